@@ -1,0 +1,75 @@
+// SocketCAN raw socket: non-blocking send/receive of classic CAN frames on one interface.
+// Thin OS access only; no iCub protocol knowledge. Interface contract shared by the daemon,
+// the board mock (tools/boards) and the vcan tests.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace gazestab::hal {
+
+/// A classic CAN frame as the protocol layers see it (no <linux/can.h> in their headers).
+struct CanFrame {
+  std::uint32_t id = 0;             ///< 11-bit standard identifier
+  std::uint8_t dlc = 0;             ///< 0..8
+  std::array<std::uint8_t, 8> data{};
+  std::int64_t rx_time_ns = 0;      ///< kernel receive timestamp, CLOCK_REALTIME ns (0 on send)
+};
+
+/// Bus state seen through CAN error frames (CAN_ERR_FLAG).
+struct CanBusStatus {
+  bool bus_off = false;
+  bool error_passive = false;
+  bool controller_problem = false;  ///< CAN_ERR_CRTL: rx/tx overflow or warning
+  std::uint32_t error_frames = 0;   ///< every error frame received
+  std::uint32_t tx_queue_full = 0;  ///< sends refused with ENOBUFS/EAGAIN (counted, not fatal)
+  std::uint32_t rx_dropped = 0;     ///< SO_RXQ_OVFL: frames the kernel dropped for this socket
+};
+
+/// Three-way result of a non-blocking call, as in ArduPilot's CANIface.
+enum class IoResult : std::int8_t { error = -1, nothing = 0, ok = 1 };
+
+/// Receive filter: accept frames with (id & mask) == (want & mask).
+struct CanFilter {
+  std::uint32_t id = 0;
+  std::uint32_t mask = 0;
+};
+
+class CanSocket {
+ public:
+  CanSocket() = default;
+  CanSocket(const CanSocket&) = delete;
+  CanSocket& operator=(const CanSocket&) = delete;
+  CanSocket(CanSocket&& other) noexcept;
+  CanSocket& operator=(CanSocket&& other) noexcept;
+  ~CanSocket();
+
+  /// Opens a raw socket bound to `iface` (e.g. "vcan0", "can0"), non-blocking, with kernel
+  /// timestamps, error frames and drop counting enabled. On failure returns false and
+  /// error() names the interface and the errno text. Not real-time safe.
+  bool open(std::string_view iface);
+  /// Replaces the receive filters (an empty span accepts every frame). Not real-time safe.
+  bool set_filters(std::span<const CanFilter> filters);
+  void close();
+  bool is_open() const { return fd_ >= 0; }
+  int fd() const { return fd_; }
+
+  /// Real-time safe: one send, never blocks. nothing = TX queue full (counted).
+  IoResult send(const CanFrame& frame);
+  /// Real-time safe: one receive, never blocks. Error frames update status() and return
+  /// nothing; data frames return ok.
+  IoResult receive(CanFrame& frame);
+
+  const CanBusStatus& status() const { return status_; }
+  const std::string& error() const { return error_; }
+
+ private:
+  int fd_ = -1;
+  CanBusStatus status_{};
+  std::string error_;
+};
+
+}  // namespace gazestab::hal

@@ -1,0 +1,4 @@
+add_library(gazestab_common STATIC eigen_assert.cpp)
+gazestab_warnings(gazestab_common)
+target_include_directories(gazestab_common PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(gazestab_eigen INTERFACE gazestab_common)

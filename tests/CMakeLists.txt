@@ -1,0 +1,17 @@
+# ctest labels: unit (pure, fast), pty (over a pseudo-terminal), vcan (real SocketCAN; run inside
+# user-mode Linux by tools/test.sh). gazestab_add_test(<name> LABEL <label> SOURCES ... LIBS ...)
+function(gazestab_add_test name)
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  gazestab_warnings(${name})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    GAZESTAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GAZESTAB_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 30)
+endfunction()
+
+add_subdirectory(config)
+add_subdirectory(kinematics)
+add_subdirectory(xsens_mt)
+add_subdirectory(icub_can)
+add_subdirectory(vcan)

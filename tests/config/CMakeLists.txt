@@ -1,0 +1,1 @@
+gazestab_add_test(config_test LABEL unit SOURCES robot_description_test.cpp LIBS gazestab_config)

@@ -1,0 +1,6 @@
+add_subdirectory(common)
+add_subdirectory(kin)
+add_subdirectory(mtx)
+add_subdirectory(imu)
+add_subdirectory(can)
+add_subdirectory(boards)
