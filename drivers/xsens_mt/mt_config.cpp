@@ -1,0 +1,122 @@
+#include "xsens_mt/mt_config.hpp"
+
+#include "xsens_mt/mt_data.hpp"
+
+namespace gazestab::xsens {
+
+std::string_view validate(const MtConfig& config) {
+  if (config.period < PERIOD_MIN || config.period > PERIOD_MAX) {
+    return "period must be 225 (512 Hz) .. 1152 (100 Hz)";
+  }
+  if (!mtdata_layout(config.output_mode, config.output_settings).supported) {
+    return "output mode/settings not supported by the MTData decoder";
+  }
+  if (config.timeout_ns <= 0) return "timeout must be positive";
+  return {};
+}
+
+std::string_view step_name(MtConfigurator::Step step) {
+  switch (step) {
+    case MtConfigurator::Step::idle: return "idle";
+    case MtConfigurator::Step::go_to_config: return "GoToConfig";
+    case MtConfigurator::Step::set_output_mode: return "SetOutputMode";
+    case MtConfigurator::Step::set_output_settings: return "SetOutputSettings";
+    case MtConfigurator::Step::set_period: return "SetPeriod";
+    case MtConfigurator::Step::go_to_measurement: return "GoToMeasurement";
+    case MtConfigurator::Step::done: return "done";
+    case MtConfigurator::Step::failed: return "failed";
+  }
+  return "?";
+}
+
+void MtConfigurator::start() {
+  step_ = Step::go_to_config;
+  failed_step_ = Step::idle;
+  failure_ = Failure::none;
+  device_error_ = 0;
+  awaiting_ack_ = false;
+  attempts_ = 0;
+  if (!validate(config_).empty()) fail(Failure::invalid_config);
+}
+
+Mid MtConfigurator::request_mid() const {
+  switch (step_) {
+    case Step::set_output_mode: return SetOutputMode;
+    case Step::set_output_settings: return SetOutputSettings;
+    case Step::set_period: return SetPeriod;
+    case Step::go_to_measurement: return Mid::GoToMeasurement;
+    default: return Mid::GoToConfig;
+  }
+}
+
+std::size_t MtConfigurator::build_request() {
+  std::array<std::uint8_t, 4> value{};
+  std::span<const std::uint8_t> data;
+  switch (step_) {
+    case Step::set_output_mode:
+    case Step::set_period:
+      put_u16_be(step_ == Step::set_period ? config_.period : config_.output_mode,
+                 std::span(value).first<2>());
+      data = std::span(value).first(2);
+      break;
+    case Step::set_output_settings:
+      put_u32_be(config_.output_settings, value);
+      data = value;
+      break;
+    default: break;
+  }
+  return build_frame(request_mid(), data, tx_);
+}
+
+std::span<const std::uint8_t> MtConfigurator::poll(std::int64_t now_ns) {
+  if (!in_progress()) return {};
+  if (awaiting_ack_) {
+    if (now_ns < deadline_ns_) return {};
+    ++stats_.timeouts;
+    if (attempts_ > config_.retries) {
+      fail(Failure::timeout);
+      return {};
+    }
+  }
+  ++attempts_;
+  ++stats_.sent;
+  awaiting_ack_ = true;
+  deadline_ns_ = now_ns + config_.timeout_ns;
+  return std::span(tx_).first(build_request());
+}
+
+void MtConfigurator::on_message(const MtMessage& message) {
+  if (!in_progress() || !awaiting_ack_) {
+    ++stats_.ignored;
+    return;
+  }
+  if (message.mid == ack_of(request_mid())) {
+    step_ = static_cast<Step>(static_cast<std::uint8_t>(step_) + 1U);
+    awaiting_ack_ = false;
+    attempts_ = 0;
+  } else if (const auto code = error_code_of(message)) {
+    device_error_ = *code;
+    fail(Failure::device_error);
+  } else {
+    ++stats_.ignored;
+  }
+}
+
+void MtConfigurator::fail(Failure failure) {
+  failed_step_ = step_;
+  failure_ = failure;
+  step_ = Step::failed;
+  awaiting_ack_ = false;
+}
+
+std::string_view MtConfigurator::failure_text() const {
+  switch (failure_) {
+    case Failure::none: return {};
+    case Failure::invalid_config: return validate(config_);
+    case Failure::timeout: return "no acknowledge before timeout (all retries used)";
+    case Failure::device_error: return error_text(device_error_);
+  }
+  return {};
+}
+
+}  // namespace gazestab::xsens
