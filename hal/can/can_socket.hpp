@@ -27,6 +27,12 @@ struct CanBusStatus {
   std::uint32_t error_frames = 0;   ///< every error frame received
   std::uint32_t tx_queue_full = 0;  ///< sends refused with ENOBUFS/EAGAIN (counted, not fatal)
   std::uint32_t rx_dropped = 0;     ///< SO_RXQ_OVFL: frames the kernel dropped for this socket
+  // Added with the implementation (one counter per failure kind):
+  std::uint32_t send_errors = 0;    ///< sends failing otherwise (ENETDOWN, EBADF, short write, ...)
+  std::uint32_t invalid_frames = 0; ///< send() refused: id > 0x7FF or dlc > 8 (nothing sent)
+  std::uint32_t receive_errors = 0; ///< recvmsg failing with anything but EAGAIN
+  std::uint32_t rx_ignored = 0;     ///< received but not representable: extended id, RTR, short read
+  std::uint32_t last_error_class = 0;  ///< CAN_ERR_MASK bits of the latest error frame
 };
 
 /// Three-way result of a non-blocking call, as in ArduPilot's CANIface.
@@ -60,14 +66,21 @@ class CanSocket {
   /// Real-time safe: one send, never blocks. nothing = TX queue full (counted).
   IoResult send(const CanFrame& frame);
   /// Real-time safe: one receive, never blocks. Error frames update status() and return
-  /// nothing; data frames return ok.
+  /// nothing; data frames return ok. (An error frame is consumed and the next queued frame
+  /// read in the same call, at most 8 error frames per call, so a drain loop
+  /// `while (receive(f) == IoResult::ok)` is not cut short by one error frame.)
   IoResult receive(CanFrame& frame);
 
   const CanBusStatus& status() const { return status_; }
+  /// Text of the last open()/set_filters() failure, e.g. "vcan0: No such device".
   const std::string& error() const { return error_; }
+  /// errno of the last failed send()/receive() (0 if none); the real-time paths do not
+  /// touch error() because building a string would allocate.
+  int last_errno() const { return last_errno_; }
 
  private:
   int fd_ = -1;
+  int last_errno_ = 0;
   CanBusStatus status_{};
   std::string error_;
 };

@@ -1,0 +1,303 @@
+// SocketCAN raw socket (see can_socket.hpp). Modelled on can-utils' candump.c/cansend.c:
+// bounded interface-name copy, kernel timestamps and drop counts from recvmsg() control
+// messages, perror-style error text, one counter per failure kind.
+#include "can/can_socket.hpp"
+
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <utility>
+#include <vector>
+
+#include "can/can_error.hpp"
+
+namespace gazestab::hal {
+
+static_assert(can_err::kErrFlag == CAN_ERR_FLAG);
+static_assert(can_err::kErrMask == CAN_ERR_MASK);
+static_assert(can_err::kCrtl == CAN_ERR_CRTL && can_err::kBusOff == CAN_ERR_BUSOFF);
+static_assert(can_err::kRestarted == CAN_ERR_RESTARTED && can_err::kBusError == CAN_ERR_BUSERROR);
+static_assert(can_err::kCrtlRxPassive == CAN_ERR_CRTL_RX_PASSIVE);
+static_assert(can_err::kCrtlTxPassive == CAN_ERR_CRTL_TX_PASSIVE);
+static_assert(can_err::kCrtlActive == CAN_ERR_CRTL_ACTIVE);
+static_assert(can_err::kCrtlRxOverflow == CAN_ERR_CRTL_RX_OVERFLOW);
+static_assert(can_err::kCrtlTxWarning == CAN_ERR_CRTL_TX_WARNING);
+static_assert(sizeof(can_frame) == 16, "classic CAN frame layout");
+
+namespace {
+
+constexpr int kMaxErrorFramesPerReceive = 8;
+
+// "<iface>: <what>: <strerror>" or, without `what`, "<iface>: <strerror>" (perror style).
+std::string describe(std::string_view iface, const char* what, int err) {
+  std::string s(iface);
+  s += ": ";
+  if (what != nullptr) {
+    s += what;
+    s += ": ";
+  }
+  s += std::strerror(err);
+  return s;
+}
+
+}  // namespace
+
+bool apply_error_frame(std::uint32_t can_id, const std::array<std::uint8_t, 8>& data,
+                       CanBusStatus& status) noexcept {
+  if ((can_id & can_err::kErrFlag) == 0U) {
+    return false;
+  }
+  const std::uint32_t cls = can_id & can_err::kErrMask;
+  ++status.error_frames;
+  status.last_error_class = cls;
+  if ((cls & can_err::kRestarted) != 0U) {
+    status.bus_off = false;
+    status.error_passive = false;
+  }
+  if ((cls & can_err::kBusOff) != 0U) {
+    status.bus_off = true;
+  }
+  if ((cls & can_err::kCrtl) != 0U) {
+    const std::uint8_t c = data[1];
+    if ((c & (can_err::kCrtlRxPassive | can_err::kCrtlTxPassive)) != 0U) {
+      status.error_passive = true;
+    }
+    if ((c & can_err::kCrtlActive) != 0U) {
+      status.error_passive = false;
+    }
+    constexpr std::uint8_t kProblem = can_err::kCrtlRxOverflow | can_err::kCrtlTxOverflow |
+                                      can_err::kCrtlRxWarning | can_err::kCrtlTxWarning;
+    if ((c & kProblem) != 0U || c == 0U) {  // 0 = CAN_ERR_CRTL_UNSPEC
+      status.controller_problem = true;
+    }
+  }
+  return true;
+}
+
+CanSocket::CanSocket(CanSocket&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)),
+      last_errno_(other.last_errno_),
+      status_(other.status_),
+      error_(std::move(other.error_)) {}
+
+CanSocket& CanSocket::operator=(CanSocket&& other) noexcept {
+  if (this != &other) {
+    close();
+    fd_ = std::exchange(other.fd_, -1);
+    last_errno_ = other.last_errno_;
+    status_ = other.status_;
+    error_ = std::move(other.error_);
+  }
+  return *this;
+}
+
+CanSocket::~CanSocket() { close(); }
+
+void CanSocket::close() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    fd_ = -1;  // not 0 (ros_odrive): 0 is a valid descriptor
+  }
+}
+
+bool CanSocket::open(std::string_view iface) {
+  close();
+  status_ = CanBusStatus{};
+  last_errno_ = 0;
+  error_.clear();
+
+  if (iface.empty() || iface.size() > IFNAMSIZ - 1) {
+    error_ = std::string(iface) + ": interface name must be 1.." +
+             std::to_string(IFNAMSIZ - 1) + " characters";
+    return false;
+  }
+  ifreq ifr{};
+  std::strncpy(ifr.ifr_name, std::string(iface).c_str(), IFNAMSIZ - 1);
+  ifr.ifr_name[IFNAMSIZ - 1] = '\0';
+
+  // Look the interface up first: this gives "vcan0: No such device" even on a kernel
+  // without CAN support, where socket(PF_CAN) would fail with a less helpful message.
+  const unsigned int index = if_nametoindex(ifr.ifr_name);
+  if (index == 0U) {
+    error_ = describe(iface, nullptr, errno);
+    return false;
+  }
+
+  const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    const int err = errno;
+    error_ = describe(iface, "socket(PF_CAN, SOCK_RAW, CAN_RAW)", err);
+    if (err == EAFNOSUPPORT) {
+      error_ += " (kernel without CAN support: run through tools/vcan-uml.sh)";
+    }
+    return false;
+  }
+  auto fail = [&](const char* what) {
+    error_ = describe(iface, what, errno);
+    ::close(fd);
+    return false;
+  };
+
+  const can_err_mask_t err_mask = CAN_ERR_MASK;
+  if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof(err_mask)) < 0) {
+    return fail("setsockopt(CAN_RAW_ERR_FILTER)");
+  }
+  const int one = 1;
+  if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one)) < 0 &&
+      ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof(one)) < 0) {
+    return fail("setsockopt(SO_TIMESTAMPNS)");
+  }
+  if (::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof(one)) < 0) {
+    return fail("setsockopt(SO_RXQ_OVFL)");
+  }
+
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = static_cast<int>(index);
+  // sockaddr_can -> sockaddr is the sockets API's own cast.
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) < 0) {
+    return fail("bind");
+  }
+  fd_ = fd;
+  return true;
+}
+
+bool CanSocket::set_filters(std::span<const CanFilter> filters) {
+  if (fd_ < 0) {
+    error_ = "set_filters: socket not open";
+    return false;
+  }
+  std::vector<can_filter> k;
+  if (filters.empty()) {
+    k.push_back(can_filter{0U, 0U});  // accept everything (a zero-length list accepts nothing)
+  } else {
+    k.reserve(filters.size());
+    for (const CanFilter& f : filters) {
+      // Include the EFF/RTR flags in the mask so only standard data frames match.
+      k.push_back(can_filter{f.id & CAN_SFF_MASK,
+                             (f.mask & CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG});
+    }
+  }
+  const auto len = static_cast<socklen_t>(k.size() * sizeof(can_filter));
+  if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, k.data(), len) < 0) {
+    error_ = describe("can", "setsockopt(CAN_RAW_FILTER)", errno);
+    return false;
+  }
+  return true;
+}
+
+IoResult CanSocket::send(const CanFrame& frame) {
+  if (fd_ < 0) {
+    last_errno_ = EBADF;
+    ++status_.send_errors;
+    return IoResult::error;
+  }
+  if (!is_valid_frame(frame)) {
+    last_errno_ = EINVAL;
+    ++status_.invalid_frames;
+    return IoResult::error;
+  }
+  can_frame k{};
+  k.can_id = frame.id;
+  k.len = frame.dlc;
+  std::memcpy(k.data, frame.data.data(), frame.dlc);
+  const ssize_t n = ::send(fd_, &k, sizeof(k), MSG_DONTWAIT);
+  if (n == static_cast<ssize_t>(sizeof(k))) {
+    return IoResult::ok;
+  }
+  if (n < 0 && (errno == ENOBUFS || errno == EAGAIN || errno == EWOULDBLOCK)) {
+    last_errno_ = errno;
+    ++status_.tx_queue_full;
+    return IoResult::nothing;
+  }
+  last_errno_ = n < 0 ? errno : EIO;  // a short write of a CAN frame should not happen
+  ++status_.send_errors;
+  return IoResult::error;
+}
+
+IoResult CanSocket::receive(CanFrame& frame) {
+  if (fd_ < 0) {
+    last_errno_ = EBADF;
+    ++status_.receive_errors;
+    return IoResult::error;
+  }
+  for (int attempt = 0; attempt < kMaxErrorFramesPerReceive; ++attempt) {
+    can_frame k{};
+    iovec iov{&k, sizeof(k)};
+    // Room for SCM_TIMESTAMPNS (or SCM_TIMESTAMP) and SO_RXQ_OVFL; on the stack.
+    alignas(cmsghdr) std::array<char, CMSG_SPACE(sizeof(timespec)) +
+                                          CMSG_SPACE(sizeof(timeval)) +
+                                          CMSG_SPACE(sizeof(std::uint32_t))> control{};
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control.data();
+    msg.msg_controllen = control.size();
+
+    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK) {
+        return IoResult::nothing;
+      }
+      if (errno == EINTR) {
+        continue;
+      }
+      last_errno_ = errno;
+      ++status_.receive_errors;
+      return IoResult::error;
+    }
+
+    std::int64_t stamp_ns = 0;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level != SOL_SOCKET) {
+        continue;
+      }
+      if (c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+        stamp_ns = to_ns(ts.tv_sec, ts.tv_nsec);
+      } else if (c->cmsg_type == SCM_TIMESTAMP) {
+        timeval tv{};
+        std::memcpy(&tv, CMSG_DATA(c), sizeof(tv));
+        stamp_ns = to_ns(tv.tv_sec, static_cast<std::int64_t>(tv.tv_usec) * 1000);
+      } else if (c->cmsg_type == SO_RXQ_OVFL) {
+        std::uint32_t dropped = 0;  // the kernel's running total for this socket
+        std::memcpy(&dropped, CMSG_DATA(c), sizeof(dropped));
+        status_.rx_dropped = dropped;
+      }
+    }
+
+    if (n != static_cast<ssize_t>(sizeof(k))) {
+      ++status_.rx_ignored;
+      continue;
+    }
+    if ((k.can_id & CAN_ERR_FLAG) != 0U) {
+      std::array<std::uint8_t, 8> data{};
+      std::memcpy(data.data(), k.data, data.size());
+      apply_error_frame(k.can_id, data, status_);
+      continue;
+    }
+    if ((k.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0U) {
+      ++status_.rx_ignored;
+      continue;
+    }
+    frame.id = k.can_id & CAN_SFF_MASK;
+    frame.dlc = k.len > 8U ? std::uint8_t{8} : k.len;
+    frame.data = {};
+    std::memcpy(frame.data.data(), k.data, frame.dlc);
+    frame.rx_time_ns = stamp_ns;
+    return IoResult::ok;
+  }
+  return IoResult::nothing;
+}
+
+}  // namespace gazestab::hal
