@@ -1,0 +1,3 @@
+gazestab_add_test(kinematics_test LABEL unit
+  SOURCES head_kinematics_test.cpp
+  LIBS gazestab_kinematics gazestab_config)
