@@ -1,0 +1,141 @@
+// iCub motor-control CAN codec: pure encode/decode between hal::CanFrame and plain structs,
+// plus the unit conversions of CanBusMotionControl (deg <-> ticks, deg/s <-> 2^-shift ticks/ms).
+// No I/O, no heap, no exceptions: every function here is real-time safe.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "can/can_socket.hpp"  // hal::CanFrame only (a plain struct; the hal library is not linked)
+#include "config/robot_description.hpp"
+#include "icub_can/icub_can_protocol.hpp"
+
+namespace gazestab::icub_can {
+
+using hal::CanFrame;
+
+/// One axis on the bus: board CAN address (1..14) and axis bit (0/1) within it.
+struct AxisAddress {
+  std::uint8_t address = 0;
+  std::uint8_t axis = 0;
+  friend constexpr bool operator==(AxisAddress, AxisAddress) = default;
+};
+constexpr AxisAddress axis_address(const JointCan& c) { return {c.address, c.axis}; }
+
+// ---- Units (§3, ControlBoardHelper + CanBusMotionControl::velocityMoveRaw) ------------------------
+/// ticks = round((deg + zero) * encoder), saturated to int32.
+std::int32_t deg_to_ticks(double deg, const JointCan& c);
+/// deg = ticks / encoder - zero.
+double ticks_to_deg(double ticks, const JointCan& c);
+/// v_can = round(v * encoder * 2^shift / 1000), saturated to +-32767 (int16, 2^-shift ticks/ms).
+std::int16_t velocity_to_can(double deg_per_s, const JointCan& c);
+double velocity_from_can(double v_can, const JointCan& c);  ///< deg/s, inverse of the above
+/// a_can = max(1, round(a * |encoder| * 2^shift / 1e6)), saturated to 32767. a <= 0 means
+/// "no acceleration set", which CanBusMotionControl sends as 1.
+std::int16_t accel_to_can(double deg_per_s2, const JointCan& c);
+inline constexpr double kNoAccel = 0.0;
+
+// ---- Host -> board polling commands (class 0, source = host) -------------------------------------
+CanFrame encode_set_control_mode(AxisAddress a, ControlMode mode);
+CanFrame encode_velocity_move(AxisAddress a, std::int16_t speed, std::int16_t accel);
+CanFrame encode_set_vel_shift(AxisAddress a, std::uint16_t shift);
+CanFrame encode_set_vel_timeout(AxisAddress a, std::int16_t timeout_ms);
+CanFrame encode_set_bcast_policy(AxisAddress a, std::uint32_t mask);
+CanFrame encode_set_min_position(AxisAddress a, std::int32_t ticks);
+CanFrame encode_set_max_position(AxisAddress a, std::int32_t ticks);
+CanFrame encode_stop_trajectory(AxisAddress a);
+CanFrame encode_get_control_mode(AxisAddress a);
+/// Protocol handshake request: d1 = host protocol major, d2 = minor (1.6).
+CanFrame encode_get_firmware_version(AxisAddress a, std::uint8_t major = CAN_PROTOCOL_MAJOR,
+                                     std::uint8_t minor = CAN_PROTOCOL_MINOR);
+/// VELOCITY_MOVE in joint units: e.g. velocity_move(eyes_version, 10) -> 003#1CB0050100.
+CanFrame velocity_move(const JointCan& c, double deg_per_s, double accel_deg_per_s2 = kNoAccel);
+
+// ---- Generic polling decoder (the board mock; reading another host's torso commands) -------------
+struct PollingMessage {
+  std::uint8_t source = 0;
+  std::uint8_t dest = 0;
+  std::uint8_t axis = 0;
+  std::uint8_t cmd = 0;    ///< raw command id (7 bits); compare with Cmd via is()
+  std::uint8_t nargs = 0;  ///< dlc - 1
+  std::array<std::uint8_t, 7> args{};  ///< data[1..7]
+
+  constexpr bool is(Cmd c) const { return cmd == static_cast<std::uint8_t>(c); }
+  AxisAddress target() const { return {dest, axis}; }
+  /// Little-endian argument fields at byte offset `at` of args (0 = data[1]); 0 if out of range.
+  std::uint8_t u8(std::size_t at) const;
+  std::uint16_t u16(std::size_t at) const;
+  std::int16_t i16(std::size_t at) const;
+  std::uint32_t u32(std::size_t at) const;
+  std::int32_t i32(std::size_t at) const;
+};
+/// Class-0 frame with dlc >= 1, else nullopt.
+std::optional<PollingMessage> decode_polling(const CanFrame& f);
+/// The ICUBCANPROTO_POL_MC_CMD__ name without prefix, "" if unknown.
+std::string_view command_name(std::uint8_t cmd);
+/// The icubCanProto_controlmode_t name ("idle", "velocity", ...), "" if unknown.
+std::string_view control_mode_name(std::uint8_t mode);
+std::optional<ControlMode> control_mode_from_name(std::string_view name);
+
+// ---- Board -> host replies -------------------------------------------------------------------------
+/// GET_FIRMWARE_VERSION reply, DLC 8: board type, fw major, fw version, build, proto major/minor, ack.
+struct FirmwareVersion {
+  std::uint8_t board_type = 0;
+  std::uint8_t fw_major = 0;    ///< version >> 8
+  std::uint8_t fw_version = 0;  ///< version & 0xff
+  std::uint8_t build = 0;
+  std::uint8_t proto_major = 0;
+  std::uint8_t proto_minor = 0;
+  bool ack = false;  ///< board accepted the host's protocol (sets _can_protocol_ack)
+  friend constexpr bool operator==(const FirmwareVersion&, const FirmwareVersion&) = default;
+};
+/// Reply frame: ID class 0, source = board address, dest = `to`, data[0] echoed from the request.
+CanFrame encode_firmware_version_reply(AxisAddress from, std::uint8_t to, const FirmwareVersion& v);
+std::optional<FirmwareVersion> decode_firmware_version_reply(const CanFrame& f);
+/// GET_CONTROL_MODE reply, DLC 3: d1 = mode, d2 = 0.
+CanFrame encode_control_mode_reply(AxisAddress from, std::uint8_t to, ControlMode mode);
+
+// ---- Periodic broadcasts (class 1) -----------------------------------------------------------------
+struct PositionBroadcast {
+  std::uint8_t address = 0;
+  std::array<std::int32_t, 2> ticks{};  ///< joint ticks of axis 0 and 1
+};
+CanFrame encode_position(const PositionBroadcast& p);
+std::optional<PositionBroadcast> decode_position(const CanFrame& f);
+
+struct AxisStatus {
+  std::uint8_t fault_flags = 0;  ///< 0x01 undervoltage, 0x02 overvoltage, 0x04 external, 0x08 overcurrent ...
+  std::uint8_t mode = 0;         ///< raw icubCanProto_controlmode_t byte
+  friend constexpr bool operator==(AxisStatus, AxisStatus) = default;
+};
+struct StatusBroadcast {
+  std::uint8_t address = 0;
+  std::array<AxisStatus, 2> axes{};
+  std::uint8_t can_status = 0;
+  std::uint8_t board_status = 0;
+  std::uint8_t tx_errors = 0;  ///< only filled on the 5-second message
+  std::uint8_t rx_errors = 0;
+};
+CanFrame encode_status(const StatusBroadcast& s);
+std::optional<StatusBroadcast> decode_status(const CanFrame& f);
+
+// ---- Joint <-> (address, axis), built once from the robot description -----------------------------
+class JointMap {
+ public:
+  /// Not real-time safe only in the sense of start-up use; no heap.
+  explicit JointMap(const RobotDescription& robot);
+  std::optional<Joint> joint_at(AxisAddress a) const;
+  const JointCan& can(Joint j) const { return can_[static_cast<std::size_t>(index(j))]; }
+  AxisAddress address_of(Joint j) const { return axis_address(can(j)); }
+
+ private:
+  static constexpr std::int8_t kNone = -1;
+  std::array<std::array<std::int8_t, AXES_PER_ADDRESS>, NUM_ADDRESSES> joint_at_{};
+  std::array<JointCan, kNumJoints> can_{};
+};
+/// "eyes_version" -> Joint::eyes_version.
+std::optional<Joint> joint_from_name(std::string_view name);
+
+}  // namespace gazestab::icub_can
