@@ -21,12 +21,12 @@ std::uint32_t get_u32(const std::array<std::uint8_t, 8>& d, std::size_t at) {
   return v;
 }
 
+/// round(x) saturated to the symmetric range +-max of Int (S_16 in CanBusMotionControl: +-32767).
 template <typename Int>
 Int saturate_round(double x) {
-  constexpr double lo = static_cast<double>(std::numeric_limits<Int>::min());
   constexpr double hi = static_cast<double>(std::numeric_limits<Int>::max());
   if (std::isnan(x)) return 0;
-  return static_cast<Int>(std::clamp(std::round(x), lo, hi));
+  return static_cast<Int>(std::clamp(std::round(x), -hi, hi));
 }
 
 double scale(const JointCan& c) { return std::ldexp(1.0, c.vel_shift); }

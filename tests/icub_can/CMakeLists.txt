@@ -1,0 +1,2 @@
+gazestab_add_test(icub_can_codec_test LABEL unit SOURCES icub_can_codec_test.cpp LIBS gazestab_icub_can)
+gazestab_add_test(icub_can_candump_format_test LABEL unit SOURCES candump_format_test.cpp LIBS gazestab_tools_common)

@@ -1,0 +1,5 @@
+# gazestab_tools_common: the can-utils text formats (candump -L log lines, cansend frames)
+# shared by the command-line tools.
+add_library(gazestab_tools_common STATIC candump_format.cpp)
+gazestab_warnings(gazestab_tools_common)
+target_include_directories(gazestab_tools_common PUBLIC ${PROJECT_SOURCE_DIR}/tools/common ${PROJECT_SOURCE_DIR}/hal)
