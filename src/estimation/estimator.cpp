@@ -1,0 +1,104 @@
+#include "estimation/estimator.hpp"
+
+namespace gazestab::est {
+
+const char* to_string(Source source) noexcept {
+  switch (source) {
+    case Source::none: return "none";
+    case Source::kff: return "kff";
+    case Source::ifb: return "ifb";
+    case Source::fused: return "fused";
+  }
+  return "unknown";
+}
+
+Estimator::Estimator(const EstimatorParams& params) noexcept
+    : params_(params),
+      torso_diff_(params.torso_differentiator),
+      neck_diff_(params.neck_differentiator),
+      bias_(params.bias),
+      fused_(params.fused) {
+  reset();
+}
+
+void Estimator::reset() noexcept {
+  reset_motion();
+  bias_.reset();
+  status_ = EstimatorStatus{};
+  status_.configured = params_.source;
+  status_.active = params_.source;
+  status_.bias = bias_.status();
+}
+
+void Estimator::reset_motion() noexcept {
+  torso_diff_.reset();
+  neck_diff_.reset();
+  fused_.reset();
+  x_fp_dot_.set_zero();
+  q_T_dot_.setZero();
+}
+
+BiasStatus Estimator::calibrate_bias(const Eigen::Vector3d& w_S, double dt) noexcept {
+  status_.bias = bias_.calibrate(w_S, dt);
+  return status_.bias;
+}
+
+const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
+                                          kin::KinStatus kin_status,
+                                          const EstimatorInputs& inputs, double dt) noexcept {
+  // Differentiators run every cycle whatever the source, so a later switch finds them settled.
+  const Eigen::Vector3d q_T = inputs.q.head<3>();
+  const Eigen::Vector3d q_N = inputs.q.segment<3>(3);
+  torso_diff_.update(q_T, dt);
+  neck_diff_.update(q_N, dt);
+  q_T_dot_ = params_.torso_velocity == TorsoVelocitySource::commanded ? inputs.q_T_dot_commanded
+                                                                      : torso_diff_.q_dot();
+  if (!q_T_dot_.allFinite()) q_T_dot_.setZero();
+
+  const bool needs_imu = params_.source == Source::ifb || params_.source == Source::fused;
+  const bool imu_ok = !status_.imu_stale && bias_.status() == BiasStatus::calibrated &&
+                      inputs.w_S.allFinite();
+  Eigen::Vector3d w_S = Eigen::Vector3d::Zero();
+  if (imu_ok) {
+    if (inputs.gyro_new) bias_.track(inputs.w_S, inputs.commanded_motion, dt);
+    w_S = inputs.w_S - bias_.bias();
+    apply_deadband(w_S, params_.gyro_deadband_rad_s);
+  }
+  status_.bias = bias_.status();
+
+  Source active = params_.source;
+  if (needs_imu && !imu_ok) active = params_.imu_fallback == ImuFallback::kff ? Source::kff : Source::none;
+  const bool fallback = active != params_.source;
+  if (fallback != status_.fallback) ++status_.fallback_changes;
+  status_.fallback = fallback;
+  status_.active = active;
+
+  if (kin_status == kin::KinStatus::non_finite_joints) {
+    x_fp_dot_.set_zero();
+    x_fp_dot_.includes_own_neck_motion = false;
+    return x_fp_dot_;
+  }
+  switch (active) {
+    case Source::none:
+      x_fp_dot_.set_zero();
+      x_fp_dot_.includes_own_neck_motion = false;
+      break;
+    case Source::kff:
+      if (params_.source == Source::fused) {
+        fused_.predict_only(data, q_T_dot_, neck_diff_.q_dot(), x_fp_dot_);
+      } else {
+        kff_velocity(data, q_T_dot_, x_fp_dot_);
+      }
+      break;
+    case Source::ifb:
+      ifb_velocity(data, kin_status, w_S, x_fp_dot_);
+      break;
+    case Source::fused:
+      fused_.update(data, kin_status, q_T_dot_, neck_diff_.q_dot(), w_S, dt, x_fp_dot_);
+      break;
+  }
+  if (!x_fp_dot_.all_finite()) x_fp_dot_.set_zero();
+  return x_fp_dot_;
+}
+
+}  // namespace gazestab::est

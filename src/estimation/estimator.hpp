@@ -1,0 +1,100 @@
+// The estimator the loop runs: one configured source (none | kFF | iFB | fused) behind one call,
+// the gyro bias, the encoder differentiators and the stale-IMU fall-back.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "estimation/fixation_velocity.hpp"
+#include "estimation/fused.hpp"
+#include "estimation/ifb.hpp"
+#include "estimation/kff.hpp"
+#include "estimation/velocity_differentiator.hpp"
+#include "kinematics/head_kinematics.hpp"
+
+namespace gazestab::est {
+
+enum class Source : std::uint8_t { none, kff, ifb, fused };
+/// Where kFF takes q_T_dot from.
+enum class TorsoVelocitySource : std::uint8_t {
+  commanded,  ///< the torso's velocity commands read off the bus
+  encoders,   ///< differentiated torso encoders
+};
+/// What replaces an iFB / fused estimate while the IMU is stale or its bias not calibrated.
+enum class ImuFallback : std::uint8_t { kff, zero };
+
+const char* to_string(Source source) noexcept;
+
+struct EstimatorParams {
+  Source source = Source::kff;
+  TorsoVelocitySource torso_velocity = TorsoVelocitySource::commanded;
+  ImuFallback imu_fallback = ImuFallback::kff;
+  VelocityDifferentiatorParams torso_differentiator{};  ///< torso boards broadcast every 4 ms
+  VelocityDifferentiatorParams neck_differentiator{};   ///< head boards every 5 ms (fused only)
+  GyroBiasParams bias{};
+  /// Original dead-band on the bias-free gyro (each component below it -> 0), rad/s.
+  /// Default 0 (off); the original used 1.1 deg/s after calibration. Sane 0..5 deg/s.
+  double gyro_deadband_rad_s = 0.0;
+  FusedParams fused{};
+};
+
+/// Everything the loop hands over each cycle.
+struct EstimatorInputs {
+  kin::JointVector q = kin::JointVector::Zero();  ///< measured joints, rad, robot-part order
+  Eigen::Vector3d q_T_dot_commanded = Eigen::Vector3d::Zero();  ///< torso commands, rad/s
+  Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< raw gyro, rad/s, IMU sensor frame
+  bool gyro_new = true;           ///< w_S is a new sample (the bias tracker uses only those)
+  bool commanded_motion = false;  ///< we or the torso are being commanded (freezes bias tracking)
+};
+
+/// What the caller logs outside the loop (compare with the last copy it logged).
+struct EstimatorStatus {
+  Source configured = Source::kff;
+  Source active = Source::kff;       ///< what produced the last output (after fall-back)
+  bool imu_stale = false;
+  bool fallback = false;             ///< active != configured because of the IMU
+  std::uint32_t fallback_changes = 0;  ///< counts fall-back entries and exits
+  BiasStatus bias = BiasStatus::calibrating;
+};
+
+class Estimator {
+ public:
+  explicit Estimator(const EstimatorParams& params = {}) noexcept;
+
+  /// Back to start: differentiators, fused ring, bias (re-calibration needed) and status.
+  void reset() noexcept;
+  /// Clears the motion history (differentiators, fused ring) but keeps the calibrated bias.
+  void reset_motion() noexcept;
+
+  /// One start-up calibration sample (head at rest). \return the bias status.
+  BiasStatus calibrate_bias(const Eigen::Vector3d& w_S, double dt) noexcept;
+
+  /// The caller's IMU watchdog.
+  void set_imu_stale(bool stale) noexcept { status_.imu_stale = stale; }
+
+  /// \param[in] data        kinematics at inputs.q.
+  /// \param[in] kin_status  result of kin::compute.
+  /// \param[in] dt          loop period, s.
+  /// \return x_fp_dot [v; w] in the root frame (zero when the source is none or fell back to zero).
+  const FixationVelocity& update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
+                                 const EstimatorInputs& inputs, double dt) noexcept;
+
+  const FixationVelocity& x_fp_dot() const noexcept { return x_fp_dot_; }
+  const EstimatorStatus& status() const noexcept { return status_; }
+  const GyroBias& bias() const noexcept { return bias_; }
+  const EstimatorParams& params() const noexcept { return params_; }
+  /// q_T_dot used by kFF in the last update, rad/s.
+  const Eigen::Vector3d& q_T_dot() const noexcept { return q_T_dot_; }
+
+ private:
+  EstimatorParams params_;
+  VelocityDifferentiator<3> torso_diff_;
+  VelocityDifferentiator<3> neck_diff_;
+  GyroBias bias_;
+  FusedEstimator fused_;
+  FixationVelocity x_fp_dot_{};
+  EstimatorStatus status_{};
+  Eigen::Vector3d q_T_dot_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace gazestab::est

@@ -1,0 +1,25 @@
+// The quantity every estimator produces and the stabilizer consumes: the 6-D velocity of the
+// fixation point, x_fp_dot = [v; w] (paper eq 13), root frame.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace gazestab::est {
+
+/// Fixation-point velocity [v; w] in the root frame.
+struct FixationVelocity {
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();  ///< translational velocity of x_fp, m/s
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();  ///< rotational velocity of the head at x_fp, rad/s
+  /// true when the estimate already contains the head motion caused by our own neck commands
+  /// (iFB: the gyro measures total head motion); false when it is the disturbance only (kFF,
+  /// fused). The stabilizer adds the neck's own translation of x_fp to the eye law only when false.
+  bool includes_own_neck_motion = false;
+
+  void set_zero() noexcept {
+    v.setZero();
+    w.setZero();
+  }
+  bool all_finite() const noexcept { return v.allFinite() && w.allFinite(); }
+};
+
+}  // namespace gazestab::est
