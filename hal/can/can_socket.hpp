@@ -27,6 +27,8 @@ struct CanBusStatus {
   std::uint32_t error_frames = 0;   ///< every error frame received
   std::uint32_t tx_queue_full = 0;  ///< sends refused with ENOBUFS/EAGAIN (counted, not fatal)
   std::uint32_t rx_dropped = 0;     ///< SO_RXQ_OVFL: frames the kernel dropped for this socket
+                                    ///< (running total, as stamped on the latest frame read:
+                                    ///< drops show with the first frame queued after them)
   // Added with the implementation (one counter per failure kind):
   std::uint32_t send_errors = 0;    ///< sends failing otherwise (ENETDOWN, EBADF, short write, ...)
   std::uint32_t invalid_frames = 0; ///< send() refused: id > 0x7FF or dlc > 8 (nothing sent)
