@@ -1,0 +1,17 @@
+// Human-readable one-line descriptions of iCub motor-control CAN frames (gazestab-can decode).
+// Not real-time safe (allocates).
+#pragma once
+
+#include <string>
+
+#include "icub_can/icub_can_codec.hpp"
+
+namespace gazestab::tools {
+
+/// e.g. "POSITION neck_pitch=1.234 neck_roll=-0.500",
+///      "VELOCITY_MOVE eyes_version 10.000 deg/s acc 1", "SET_CONTROL_MODE eyes_version velocity",
+///      "STATUS eyes_version=velocity eyes_vergence=idle", "REPLY GET_FIRMWARE_VERSION ...".
+/// Frames of other classes or types are described by their ID fields and raw bytes.
+std::string describe_frame(const hal::CanFrame& f, const icub_can::JointMap& map);
+
+}  // namespace gazestab::tools

@@ -1,0 +1,131 @@
+// gazestab-can: iCub motor-control CAN frames as text, for cansend/candump pipelines.
+//
+//   gazestab-can velocity --robot R JOINT DEG_PER_S [--accel DEG_PER_S2]
+//       prints the joint's VELOCITY_MOVE frame as cansend reads it, e.g.
+//       gazestab-can velocity --robot config/robots/icub-v2.toml eyes_version 10   ->  003#1CB0050100
+//   gazestab-can mode --robot R JOINT MODE        (idle, position, velocity, ...)  ->  003#0902
+//   gazestab-can decode --robot R [FILE|-]
+//       reads a candump -L log (or plain ID#DATA lines) and prints one line per frame:
+//       "0.012345 POSITION neck_pitch=1.234 neck_roll=-0.500" (seconds since the first frame).
+//
+// Exit status 0 on success, 1 on a refused argument or unreadable input.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include "candump_format.hpp"
+#include "config/config_error.hpp"
+#include "config/robot_description.hpp"
+#include "frame_text.hpp"
+#include "icub_can/icub_can_codec.hpp"
+
+namespace {
+
+using namespace gazestab;
+
+std::string joint_list() {
+  std::string s;
+  for (const auto n : kJointNames) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+std::optional<Joint> parse_joint(const std::string& text) {
+  const auto j = icub_can::joint_from_name(text);
+  if (!j) fmt::print(stderr, "gazestab-can: unknown joint '{}'; valid joints: {}\n", text, joint_list());
+  return j;
+}
+
+int print_velocity(const RobotDescription& robot, const std::string& joint, double v, double a) {
+  const auto j = parse_joint(joint);
+  if (!j) return 1;
+  fmt::print("{}\n", tools::frame_to_string(icub_can::velocity_move(robot.joint(*j).can, v, a)));
+  return 0;
+}
+
+int print_mode(const RobotDescription& robot, const std::string& joint, const std::string& mode_text) {
+  const auto j = parse_joint(joint);
+  if (!j) return 1;
+  const auto mode = icub_can::control_mode_from_name(mode_text);
+  if (!mode) {
+    fmt::print(stderr, "gazestab-can: unknown control mode '{}' (idle, position, velocity, direct, ...)\n", mode_text);
+    return 1;
+  }
+  const auto f = icub_can::encode_set_control_mode(icub_can::axis_address(robot.joint(*j).can), *mode);
+  fmt::print("{}\n", tools::frame_to_string(f));
+  return 0;
+}
+
+int decode_stream(const RobotDescription& robot, std::istream& in) {
+  const icub_can::JointMap map(robot);
+  std::optional<std::int64_t> t0;
+  std::string line;
+  std::size_t skipped = 0;
+  while (std::getline(in, line)) {
+    tools::LogLine l;
+    if (tools::parse_log_line(line, l)) {
+      if (!t0) t0 = l.frame.rx_time_ns;
+      const double t = static_cast<double>(l.frame.rx_time_ns - *t0) * 1e-9;
+      fmt::print("{:.6f} {}\n", t, tools::describe_frame(l.frame, map));
+    } else if (hal::CanFrame f; tools::parse_frame(line, f)) {
+      fmt::print("{}\n", tools::describe_frame(f, map));
+    } else if (!line.empty()) {
+      ++skipped;
+    }
+  }
+  if (skipped != 0) fmt::print(stderr, "gazestab-can: skipped {} unparsable line(s)\n", skipped);
+  return 0;
+}
+
+int decode_file(const RobotDescription& robot, const std::string& file) {
+  if (file == "-") return decode_stream(robot, std::cin);
+  std::ifstream in(file);
+  if (!in) {
+    fmt::print(stderr, "gazestab-can: cannot open {}\n", file);
+    return 1;
+  }
+  return decode_stream(robot, in);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"iCub motor-control CAN frames as text (candump/cansend format)", "gazestab-can"};
+  app.require_subcommand(1);
+  std::string robot_file;
+  std::string joint;
+  double speed = 0.0;
+  double accel = icub_can::kNoAccel;
+  std::string mode;
+  std::string file = "-";
+
+  auto* vel = app.add_subcommand("velocity", "print a joint's VELOCITY_MOVE frame");
+  vel->add_option("--robot", robot_file, "robot description (config/robots/*.toml)")->required();
+  vel->add_option("JOINT", joint, "joint name (neck_pitch ... eyes_vergence, torso_yaw ...)")->required();
+  vel->add_option("DEG_PER_S", speed, "joint speed, deg/s")->required();
+  vel->add_option("--accel", accel, "acceleration limit, deg/s^2 (default: none, sent as 1)");
+
+  auto* mod = app.add_subcommand("mode", "print a joint's SET_CONTROL_MODE frame");
+  mod->add_option("--robot", robot_file, "robot description")->required();
+  mod->add_option("JOINT", joint, "joint name")->required();
+  mod->add_option("MODE", mode, "idle, position, velocity, direct, forceIdle, ...")->required();
+
+  auto* dec = app.add_subcommand("decode", "describe the frames of a candump -L log, one line each");
+  dec->add_option("--robot", robot_file, "robot description")->required();
+  dec->add_option("FILE", file, "log file, - for stdin (default)");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const RobotDescription robot = load_robot_description(robot_file);
+    if (*vel) return print_velocity(robot, joint, speed, accel);
+    if (*mod) return print_mode(robot, joint, mode);
+    return decode_file(robot, file);
+  } catch (const ConfigError& e) {
+    fmt::print(stderr, "gazestab-can: {}\n", e.what());
+    return 1;
+  }
+}
