@@ -1,0 +1,11 @@
+# gazestab_sim: the simulated iCub head plant (joint dynamics driven by the board firmware
+# emulator, IMU as MT bytes, kinematic calibration error). Used in-process by the daemon's sim
+# mode and in lockstep by the experiments. No heap after construction, no syscalls.
+add_library(gazestab_sim STATIC
+  sim_params.cpp
+  joint_plant.cpp
+  calibration_error.cpp
+  imu_sim.cpp)
+gazestab_warnings(gazestab_sim)
+target_include_directories(gazestab_sim PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(gazestab_sim PUBLIC gazestab_kinematics gazestab_config gazestab_xsens)
