@@ -1,2 +1,3 @@
 gazestab_add_test(icub_can_codec_test LABEL unit SOURCES icub_can_codec_test.cpp LIBS gazestab_icub_can)
 gazestab_add_test(icub_can_candump_format_test LABEL unit SOURCES candump_format_test.cpp LIBS gazestab_tools_common)
+gazestab_add_test(icub_can_board_emulator_test LABEL unit SOURCES board_emulator_test.cpp LIBS gazestab_board_emulator)
