@@ -1,0 +1,40 @@
+// Damped least squares for the small square Jacobians of the stabilizer (3x3 J_Nw and J_E,
+// 6x6 J_NE): x = J^T (J J^T + lambda^2 I)^-1 b, through a fixed-size SVD.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace gazestab::stab {
+
+struct DlsParams {
+  /// Damping starts when the smallest singular value drops below this (units of J: m/rad for
+  /// translational rows, rad/rad for rotational; for the mixed J_NE, the smallest of both).
+  /// Typical iCub poses: sigma_min(J_Nw) ~0.9..1, sigma_min(J_E) ~0.2..0.6 m/rad,
+  /// sigma_min(J_NE) ~0.05..0.3. Default 0.02; sane 1e-4..0.2.
+  double sigma_threshold = 0.02;
+  /// Damping at sigma = 0, lambda^2 = lambda_max^2 (1 - (sigma_min/threshold)^2) below the
+  /// threshold (Nakamura & Hanafusa / Chiaverini). Bounds |x| <= |b| / (2 lambda_max).
+  /// Default 0.02; sane 1e-4..0.2, > 0.
+  double lambda_max = 0.02;
+};
+
+struct DlsResult {
+  double sigma_min = 0.0;  ///< smallest singular value of J
+  double lambda = 0.0;     ///< damping used (0: the exact inverse)
+};
+
+/// Solves J x = b in the damped least-squares sense, x = sum_i sigma_i/(sigma_i^2 + lambda^2)
+/// v_i u_i^T b. Fixed size (N = 3 or 6), no heap.
+/// \param[in]  J  N x N.   \param[in] b  N.   \param[out] x  N (zero if J or b is not finite).
+template <int N>
+DlsResult dls_solve(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<double, N, 1>& b,
+                    const DlsParams& params, Eigen::Matrix<double, N, 1>& x) noexcept;
+
+extern template DlsResult dls_solve<3>(const Eigen::Matrix<double, 3, 3>&,
+                                       const Eigen::Matrix<double, 3, 1>&, const DlsParams&,
+                                       Eigen::Matrix<double, 3, 1>&) noexcept;
+extern template DlsResult dls_solve<6>(const Eigen::Matrix<double, 6, 6>&,
+                                       const Eigen::Matrix<double, 6, 1>&, const DlsParams&,
+                                       Eigen::Matrix<double, 6, 1>&) noexcept;
+
+}  // namespace gazestab::stab

@@ -1,0 +1,154 @@
+#include "stabilization/stabilizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace gazestab::stab {
+
+const char* to_string(Law law) noexcept {
+  switch (law) {
+    case Law::decoupled: return "decoupled";
+    case Law::full: return "full";
+    case Law::eyes_only: return "eyes_only";
+  }
+  return "unknown";
+}
+
+const char* to_string(StabStatus status) noexcept {
+  switch (status) {
+    case StabStatus::ok: return "ok";
+    case StabStatus::eyes_singular: return "eyes singular (parallel optical axes)";
+    case StabStatus::invalid_kinematics: return "invalid kinematics";
+    case StabStatus::non_finite_estimate: return "non-finite estimate";
+    case StabStatus::non_finite_output: return "non-finite output";
+  }
+  return "unknown";
+}
+
+namespace {
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+}  // namespace
+
+Stabilizer::Stabilizer(const RobotDescription& robot, const StabilizerParams& params) noexcept
+    : params_(params) {
+  for (int i = 0; i < 3; ++i) {
+    const JointSpec& neck = robot.joints[static_cast<std::size_t>(index(Joint::neck_pitch) + i)];
+    const JointSpec& eye = robot.joints[static_cast<std::size_t>(index(Joint::eyes_tilt) + i)];
+    neck_min_(i) = neck.min_deg * kDegToRad;
+    neck_max_(i) = neck.max_deg * kDegToRad;
+    eye_min_(i) = eye.min_deg * kDegToRad;
+    eye_max_(i) = eye.max_deg * kDegToRad;
+  }
+  reset();
+}
+
+void Stabilizer::reset() noexcept {
+  integral_w_.setZero();
+  prev_q_N_dot_.setZero();
+  prev_q_E_dot_.setZero();
+  x_fp_ref_.setZero();
+  has_reference_ = false;
+}
+
+void Stabilizer::set_reference(const Eigen::Vector3d& x_fp_ref) noexcept {
+  if (!x_fp_ref.allFinite()) return;
+  x_fp_ref_ = x_fp_ref;
+  has_reference_ = true;
+}
+
+StabStatus Stabilizer::stop(StabStatus status, StabilizerCommand& command) noexcept {
+  command.q_N_dot.setZero();
+  command.q_E_dot.setZero();
+  command.status = status;
+  prev_q_N_dot_.setZero();
+  prev_q_E_dot_.setZero();
+  return status;
+}
+
+StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
+                              const kin::JointVector& q, const est::FixationVelocity& x_fp_dot,
+                              double dt, StabilizerCommand& command) noexcept {
+  command.limited = 0;
+  command.conditioning = DlsResult{};
+  if (kin_status == kin::KinStatus::non_finite_joints || !q.allFinite()) {
+    return stop(StabStatus::invalid_kinematics, command);
+  }
+  if (!x_fp_dot.all_finite() || !std::isfinite(dt) || !(dt > 0.0)) {
+    return stop(StabStatus::non_finite_estimate, command);
+  }
+  const bool eyes_valid = kin_status == kin::KinStatus::ok;
+
+  // Rotation to cancel: the estimate, or K times its integral (integral neck law, feedback only).
+  est::FixationVelocity target = x_fp_dot;
+  if (params_.integral_neck && x_fp_dot.includes_own_neck_motion && params_.law != Law::eyes_only) {
+    integral_w_ += x_fp_dot.w * dt;
+    const Eigen::Vector3d limit = Eigen::Vector3d::Constant(params_.integral_limit);
+    const Eigen::Vector3d clamped = integral_w_.cwiseMin(limit).cwiseMax(-limit);
+    if (clamped != integral_w_) command.limited |= kIntegralClamp;
+    integral_w_ = clamped;
+    target.w = params_.integral_gain * integral_w_;
+  }
+
+  // Position hold: x_fp_dot += k (x_fp - x_fp_ref), so the commanded motion pulls x_fp back.
+  if (eyes_valid) {
+    if (!has_reference_) set_reference(data.x_fp);
+    if (params_.position_gain > 0.0) {
+      Eigen::Vector3d error = data.x_fp - x_fp_ref_;
+      const double norm = error.norm();
+      if (norm > params_.position_error_limit) error *= params_.position_error_limit / norm;
+      target.v += params_.position_gain * error;
+    }
+  }
+
+  Eigen::Vector3d q_N_dot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d q_E_dot = Eigen::Vector3d::Zero();
+  StabStatus status = eyes_valid ? StabStatus::ok : StabStatus::eyes_singular;
+  if (!eyes_valid) {
+    // x_fp undefined: the neck can still cancel the rotation, the eyes stay still.
+    if (params_.law != Law::eyes_only) command.conditioning = neck_law(data, target.w, params_.dls, q_N_dot);
+  } else {
+    switch (params_.law) {
+      case Law::decoupled:
+        command.conditioning = decoupled_law(data, target, params_.dls, q_N_dot, q_E_dot);
+        break;
+      case Law::full:
+        command.conditioning = full_law(data, target, params_.dls, q_N_dot, q_E_dot);
+        break;
+      case Law::eyes_only:
+        command.conditioning = eye_law(data, target.v, params_.dls, q_E_dot);
+        break;
+    }
+  }
+
+  const LimitParams& lim = params_.limits;
+  if (saturate_velocity(q_N_dot, lim.neck_max_velocity)) command.limited |= kNeckVelocity;
+  if (saturate_velocity(q_E_dot, lim.eye_max_velocity)) command.limited |= kEyeVelocity;
+  if (saturate_acceleration(q_N_dot, prev_q_N_dot_, lim.neck_max_acceleration, dt)) {
+    command.limited |= kNeckAcceleration;
+  }
+  if (saturate_acceleration(q_E_dot, prev_q_E_dot_, lim.eye_max_acceleration, dt)) {
+    command.limited |= kEyeAcceleration;
+  }
+  const Eigen::Vector3d q_N = q.segment<3>(index(Joint::neck_pitch));
+  const Eigen::Vector3d q_E = q.segment<3>(index(Joint::eyes_tilt));
+  if (slow_near_limits(q_N_dot, q_N, neck_min_, neck_max_, lim.position_margin)) {
+    command.limited |= kNeckPosition;
+  }
+  if (slow_near_limits(q_E_dot, q_E, eye_min_, eye_max_, lim.position_margin)) {
+    command.limited |= kEyePosition;
+  }
+  if (vergence_floor(q_E_dot(2), q_E(2), lim.vergence_min, dt)) command.limited |= kVergenceFloor;
+
+  if (!q_N_dot.allFinite() || !q_E_dot.allFinite()) {
+    return stop(StabStatus::non_finite_output, command);
+  }
+  command.q_N_dot = q_N_dot;
+  command.q_E_dot = q_E_dot;
+  command.status = status;
+  prev_q_N_dot_ = q_N_dot;
+  prev_q_E_dot_ = q_E_dot;
+  return status;
+}
+
+}  // namespace gazestab::stab

@@ -1,0 +1,132 @@
+// The stabilizer the loop runs: the configured law (decoupled eq 16, full eq 15, eyes only), the
+// optional integral neck law, the fixation-point position hold and the limits, over a const
+// robot description and preallocated state. Fixed-size Eigen, no heap, noexcept.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "config/robot_description.hpp"
+#include "estimation/fixation_velocity.hpp"
+#include "kinematics/head_kinematics.hpp"
+#include "stabilization/dls.hpp"
+#include "stabilization/laws.hpp"
+#include "stabilization/limits.hpp"
+
+namespace gazestab::stab {
+
+enum class Law : std::uint8_t {
+  decoupled,  ///< eq 16: neck cancels w, eyes cancel v (+ the neck's own translation)
+  full,       ///< eq 15: damped -J_NE^# [v; w]
+  eyes_only,  ///< neck 0, eyes -J_E^# v
+};
+
+enum class StabStatus : std::uint8_t {
+  ok,
+  eyes_singular,        ///< kinematics parallel_axes: eye commands zero (neck still compensates)
+  invalid_kinematics,   ///< kinematics non_finite_joints: all zero
+  non_finite_estimate,  ///< x_fp_dot or dt not finite: all zero
+  non_finite_output,    ///< a command came out non-finite: all zero
+};
+
+const char* to_string(Law law) noexcept;
+const char* to_string(StabStatus status) noexcept;
+
+/// Bits of StabilizerCommand::limited.
+enum LimitBit : std::uint8_t {
+  kNeckVelocity = 1u << 0,
+  kEyeVelocity = 1u << 1,
+  kNeckAcceleration = 1u << 2,
+  kEyeAcceleration = 1u << 3,
+  kNeckPosition = 1u << 4,
+  kEyePosition = 1u << 5,
+  kVergenceFloor = 1u << 6,
+  kIntegralClamp = 1u << 7,
+};
+
+struct LimitParams {
+  /// Per-joint velocity limits, rad/s (pitch, roll, yaw | tilt, version, vergence). No physical
+  /// maximum is documented; the original logged an error above 60 deg/s. Defaults 50 deg/s
+  /// neck, 100 deg/s eyes; sane 5..200 deg/s (> 0).
+  Eigen::Vector3d neck_max_velocity = Eigen::Vector3d::Constant(0.87266462599716477);
+  Eigen::Vector3d eye_max_velocity = Eigen::Vector3d::Constant(1.7453292519943295);
+  /// Per-joint acceleration limits, rad/s^2. Defaults 1000 deg/s^2 neck, 3000 eyes;
+  /// sane 50..20000 deg/s^2 (> 0).
+  Eigen::Vector3d neck_max_acceleration = Eigen::Vector3d::Constant(17.453292519943295);
+  Eigen::Vector3d eye_max_acceleration = Eigen::Vector3d::Constant(52.359877559829883);
+  /// Width of the slowdown band inside each position limit, rad. Default 5 deg; sane 0..15 deg.
+  double position_margin = 0.087266462599716477;
+  /// Vergence is never driven below this, rad (fixation point defined; the original clamped
+  /// at 1 deg, iKinGazeCtrl stopped stabilizing below 4). Default 2 deg; sane 0.5..10 deg.
+  double vergence_min = 0.034906585039886591;
+};
+
+struct StabilizerParams {
+  Law law = Law::decoupled;
+  DlsParams dls{};
+  /// Integral neck law (later iCub controller): q_N_dot = -K J_Nw^# integral(w dt). Used only
+  /// when the estimate includes our own neck motion (iFB), since only then the integral is the
+  /// head's orientation error. Default off.
+  bool integral_neck = false;
+  /// K, 1/s. Original 10, iKinGazeCtrl 11. Sane 0.5..19 (the original rejected >= 20).
+  double integral_gain = 11.0;
+  /// Anti-windup: each component of the integral clamped to +-this, rad. Default 20 deg;
+  /// sane 1..45 deg.
+  double integral_limit = 0.3490658503988659;
+  /// Position hold: the eyes also drive x_fp back to the point captured at start,
+  /// x_fp_dot += -k (x_fp - x_fp_ref), 1/s. 0 disables. Default 0.5; sane 0..5.
+  double position_gain = 0.5;
+  /// The hold error is clamped to this length, m. Default 0.05; sane 0.005..0.5.
+  double position_error_limit = 0.05;
+  LimitParams limits{};
+};
+
+/// One cycle's output. q_N_dot / q_E_dot in rad/s, robot-part order.
+struct StabilizerCommand {
+  Eigen::Vector3d q_N_dot = Eigen::Vector3d::Zero();  ///< neck pitch, roll, yaw
+  Eigen::Vector3d q_E_dot = Eigen::Vector3d::Zero();  ///< eyes tilt, version, vergence
+  StabStatus status = StabStatus::ok;
+  std::uint8_t limited = 0;   ///< LimitBit mask of the shaping that acted this cycle
+  DlsResult conditioning{};   ///< of the eye (decoupled, eyes only) or J_NE (full) solve
+};
+
+class Stabilizer {
+ public:
+  /// Joint limits are copied from the description (deg -> rad).
+  Stabilizer(const RobotDescription& robot, const StabilizerParams& params) noexcept;
+
+  /// Stop: clears the integral, the previous command (acceleration limit starts from 0) and the
+  /// position reference (captured again at the next valid update).
+  void reset() noexcept;
+
+  /// Holds this fixation point instead of the one captured at the first update, m, root frame.
+  void set_reference(const Eigen::Vector3d& x_fp_ref) noexcept;
+  bool has_reference() const noexcept { return has_reference_; }
+  const Eigen::Vector3d& reference() const noexcept { return x_fp_ref_; }
+
+  /// \param[in]  data        kinematics at q.
+  /// \param[in]  kin_status  result of kin::compute.
+  /// \param[in]  q           measured joints, rad, robot-part order (for the limits).
+  /// \param[in]  x_fp_dot    estimate to cancel.
+  /// \param[in]  dt          loop period, s.
+  /// \param[out] command     velocity references and status.
+  StabStatus update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
+                    const kin::JointVector& q, const est::FixationVelocity& x_fp_dot, double dt,
+                    StabilizerCommand& command) noexcept;
+
+  const StabilizerParams& params() const noexcept { return params_; }
+  const Eigen::Vector3d& integral() const noexcept { return integral_w_; }
+
+ private:
+  StabStatus stop(StabStatus status, StabilizerCommand& command) noexcept;
+
+  StabilizerParams params_;
+  Eigen::Vector3d neck_min_, neck_max_, eye_min_, eye_max_;  ///< position limits, rad
+  Eigen::Vector3d integral_w_ = Eigen::Vector3d::Zero();    ///< integral of w, rad
+  Eigen::Vector3d prev_q_N_dot_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d prev_q_E_dot_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d x_fp_ref_ = Eigen::Vector3d::Zero();
+  bool has_reference_ = false;
+};
+
+}  // namespace gazestab::stab
