@@ -35,11 +35,19 @@ enum class KinStatus : std::uint8_t {
 /// fixation point is undefined. 1e-6 is ~0.057 deg of vergence, a fixation point ~70 m away.
 inline constexpr double kParallelAxesTolerance = 1e-6;
 
+namespace detail {
+inline std::array<Eigen::Matrix4d, 7> identity_frames() {
+  std::array<Eigen::Matrix4d, 7> frames;
+  for (auto& H : frames) H.setIdentity();
+  return frames;
+}
+}  // namespace detail
+
 /// Preallocated workspace and outputs of compute() (the Pinocchio "Data"). All in the root frame.
 struct HeadKinematicsData {
   /// oMi[k]: frame k of the torso+neck chain in the root frame; oMi[0] = H0, oMi[k] = H0 H_1..H_k.
   /// oMi[6] is the neck-yaw link frame (the head), the frame the eyes and x_fp are rigid with.
-  std::array<Eigen::Matrix4d, 7> oMi{};
+  std::array<Eigen::Matrix4d, 7> oMi = detail::identity_frames();
   Eigen::Matrix4d H_left = Eigen::Matrix4d::Identity();   ///< left camera frame
   Eigen::Matrix4d H_right = Eigen::Matrix4d::Identity();  ///< right camera frame
   Eigen::Matrix4d H_imu = Eigen::Matrix4d::Identity();    ///< IMU frame (H0 * 6 links * imu_HN)
