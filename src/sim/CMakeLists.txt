@@ -5,7 +5,9 @@ add_library(gazestab_sim STATIC
   sim_params.cpp
   joint_plant.cpp
   calibration_error.cpp
-  imu_sim.cpp)
+  imu_sim.cpp
+  sim_head.cpp)
 gazestab_warnings(gazestab_sim)
 target_include_directories(gazestab_sim PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(gazestab_sim PUBLIC gazestab_kinematics gazestab_config gazestab_xsens)
+target_link_libraries(gazestab_sim PUBLIC
+  gazestab_kinematics gazestab_config gazestab_xsens gazestab_icub_can gazestab_board_emulator)

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "board_emulator.hpp"
 #include "config/robot_description.hpp"
 
 namespace gazestab::sim {
@@ -53,6 +54,10 @@ struct SimParams {
   JointDynamics neck = kNeckDynamics;   ///< neck pitch, roll, yaw
   JointDynamics eyes = kEyeDynamics;    ///< eyes tilt, version, vergence
   JointDynamics torso = kTorsoDynamics; ///< torso yaw, roll, pitch
+
+  /// Board firmware options (tools/boards). home_deg is ignored: the boards start at
+  /// initial_q_deg like the joints.
+  boards::EmulatorOptions boards{};
 
   // ---- Kinematic calibration error (plant DH vs the controller's nominal description) ------
   double calib_length_error_m = 1e-3;     ///< A and D: uniform in +-this, m
