@@ -64,19 +64,32 @@ MtParser::Candidate MtParser::examine(std::size_t pos, std::size_t& total) const
                                                                         : Candidate::bad_checksum;
 }
 
-// A genuine frame is followed by the next preamble (or nothing yet). Otherwise a valid frame
-// starting inside this one means this one is a checksum collision; wait until that is decidable.
+// A candidate may start a real frame (PRE then this BID or BID_MASTER).
+bool MtParser::starts_frame(std::size_t pos, std::uint8_t bid) const {
+  return pos + 1 < end_ && buffer_[pos] == PREAMBLE &&
+         (buffer_[pos + 1] == bid || buffer_[pos + 1] == BID_MASTER);
+}
+
+// A valid frame starting inside this one means this one is a checksum collision, e.g. a truncated
+// frame completed by the start of the next one. If an inner candidate is still incomplete, wait
+// until it is decidable, unless the next frame header already follows (as in a clean stream).
+// A clean stream thus waits only when a payload ending the buffered bytes holds FA FF
+// (sample counter 0xFAFF: once per 65536 samples).
 MtParser::Verdict MtParser::judge(std::size_t pos, std::size_t total) const {
+  const std::uint8_t bid = buffer_[pos + 1];
   const std::size_t after = pos + total;
-  if (after == end_ || buffer_[after] == PREAMBLE) return Verdict::accept;
+  const bool header_follows = starts_frame(after, bid);
+  Verdict verdict = Verdict::accept;
   for (std::size_t inner = pos + 1; inner < after; ++inner) {
-    if (buffer_[inner] != PREAMBLE) continue;
+    if (!starts_frame(inner, bid)) continue;
     std::size_t inner_total = 0;
     const Candidate candidate = examine(inner, inner_total);
     if (candidate == Candidate::valid) return Verdict::collision;
-    if (candidate == Candidate::incomplete && !end_of_input_) return Verdict::wait;
+    if (candidate == Candidate::incomplete && !header_follows && !end_of_input_) {
+      verdict = Verdict::wait;
+    }
   }
-  return Verdict::accept;
+  return verdict;
 }
 
 // Counts a failed candidate and resynchronises past its preamble only. False = wait for bytes.

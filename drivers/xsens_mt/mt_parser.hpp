@@ -5,8 +5,10 @@
 // frame whose checksum fails (or whose length is implausible) costs only its preamble byte; the
 // search for the next 0xFA restarts *inside* the bad frame, so a frame hidden under a bogus
 // claimed length is never lost. On top of that, the 8-bit checksum accepts one random candidate
-// in 256: a validated candidate that is not followed by a preamble but overlaps another valid
-// frame is treated as such a collision (counted in `overlapped`) and skipped.
+// in 256: a validated candidate that is not followed by the next frame header but overlaps
+// another valid frame is treated as such a collision (counted in `overlapped`) and skipped.
+// What the checksum cannot catch is a damaged frame completed by garbage into a valid one; such a
+// message reaches the caller (an MTData one usually shows up as a length or counter anomaly).
 #pragma once
 
 #include <array>
@@ -57,6 +59,7 @@ class MtParser {
   enum class Verdict { accept, wait, collision };
 
   Candidate examine(std::size_t pos, std::size_t& total) const;
+  bool starts_frame(std::size_t pos, std::uint8_t bid) const;
   Verdict judge(std::size_t pos, std::size_t total) const;
   bool reject_candidate(Candidate candidate);
   void seek_preamble();
