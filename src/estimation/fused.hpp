@@ -25,7 +25,7 @@ class FusedEstimator {
  public:
   static constexpr int kMaxDelayCycles = 64;
 
-  explicit FusedEstimator(const FusedParams& params = {}) noexcept : params_(params) {}
+  explicit FusedEstimator(const FusedParams& params = {}) noexcept : params_(params) { reset(); }
 
   /// Clears the ring (the past predictions are zero: the robot is taken as at rest).
   void reset() noexcept;
