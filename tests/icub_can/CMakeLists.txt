@@ -1,3 +1,7 @@
 gazestab_add_test(icub_can_codec_test LABEL unit SOURCES icub_can_codec_test.cpp LIBS gazestab_icub_can)
 gazestab_add_test(icub_can_candump_format_test LABEL unit SOURCES candump_format_test.cpp LIBS gazestab_tools_common)
 gazestab_add_test(icub_can_board_emulator_test LABEL unit SOURCES board_emulator_test.cpp LIBS gazestab_board_emulator)
+gazestab_add_test(icub_can_boards_vcan_test LABEL vcan SOURCES boards_vcan_test.cpp
+  LIBS gazestab_icub_can gazestab_tools_common gazestab_hal_can)
+target_compile_definitions(icub_can_boards_vcan_test PRIVATE GAZESTAB_BOARDS_EXE="$<TARGET_FILE:gazestab-boards>")
+add_dependencies(icub_can_boards_vcan_test gazestab-boards)

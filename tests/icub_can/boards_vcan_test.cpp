@@ -1,0 +1,235 @@
+// gazestab-boards on vcan0, driven from this process through hal::CanSocket and checked with
+// can-utils (candump -L, cansend) as independent clients. Label vcan: run inside user-mode Linux,
+//   tools/vcan-uml.sh ctest --test-dir <build> -L vcan -R BoardsVcan --output-on-failure
+// Without vcan0 these tests FAIL (CanSocket::open is asserted), they never skip.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "can/can_socket.hpp"
+#include "candump_format.hpp"
+#include "icub_can/icub_can_codec.hpp"
+
+extern char** environ;
+
+namespace gazestab::icub_can {
+namespace {
+
+const std::string kRobotFile = std::string(GAZESTAB_SOURCE_DIR) + "/config/robots/icub-v2.toml";
+
+const RobotDescription& robot() {
+  static const RobotDescription r = load_robot_description(kRobotFile);
+  return r;
+}
+
+std::int64_t now_ns(clockid_t clock) {
+  timespec t{};
+  clock_gettime(clock, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+/// A child process (posix_spawnp), stdin /dev/null, stdout to `out_file` (or inherited).
+class Child {
+ public:
+  explicit Child(const std::vector<std::string>& argv, const std::string& out_file = {}) {
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    if (!out_file.empty()) posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    if (posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  ~Child() { stop(); }
+  bool started() const { return pid_ > 0; }
+  int wait() {
+    int st = 0;
+    if (pid_ <= 0 || ::waitpid(pid_, &st, 0) != pid_) return -1;
+    pid_ = -1;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  }
+  int stop() {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, SIGTERM);
+    return wait();
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+Child start_boards() { return Child({GAZESTAB_BOARDS_EXE, "--robot", kRobotFile, "--iface", "vcan0"}); }
+
+/// Receives until `pred(frame)` or `timeout_ms`; returns the matching frame.
+template <typename Pred>
+std::optional<hal::CanFrame> receive_until(hal::CanSocket& bus, int timeout_ms, Pred pred) {
+  const std::int64_t end = now_ns(CLOCK_MONOTONIC) + std::int64_t{timeout_ms} * 1'000'000;
+  while (now_ns(CLOCK_MONOTONIC) < end) {
+    hal::CanFrame f;
+    while (bus.receive(f) == hal::IoResult::ok) {
+      if (pred(f)) return f;
+    }
+    pollfd p{bus.fd(), POLLIN, 0};
+    ::poll(&p, 1, 10);
+  }
+  return std::nullopt;
+}
+
+bool is_status_mode(const hal::CanFrame& f, AxisAddress a, ControlMode m) {
+  const auto s = decode_status(f);
+  return s && s->address == a.address && s->axes[a.axis].mode == static_cast<std::uint8_t>(m);
+}
+
+struct Sample {
+  double t;    ///< s, kernel receive time
+  double deg;  ///< from the POSITION broadcast
+};
+
+/// Least-squares slope of deg over t.
+double slope(const std::vector<Sample>& s) {
+  double mt = 0, md = 0;
+  for (const auto& x : s) mt += x.t, md += x.deg;
+  mt /= static_cast<double>(s.size());
+  md /= static_cast<double>(s.size());
+  double num = 0, den = 0;
+  for (const auto& x : s) num += (x.t - mt) * (x.deg - md), den += (x.t - mt) * (x.t - mt);
+  return num / den;
+}
+
+TEST(BoardsVcan, VelocityStreamMovesAtCommandedSpeedAndWatchdogStops) {
+  hal::CanSocket bus;
+  ASSERT_TRUE(bus.open("vcan0")) << bus.error() << " (run inside tools/vcan-uml.sh)";
+  Child boards = start_boards();
+  ASSERT_TRUE(boards.started());
+  const JointMap map(robot());
+  const Joint joint = Joint::eyes_version;
+  const JointCan& c = map.can(joint);
+  const AxisAddress at = map.address_of(joint);
+  ASSERT_TRUE(receive_until(bus, 10000, [](const hal::CanFrame& f) { return decode_position(f).has_value(); }))
+      << "no POSITION broadcast from gazestab-boards";
+  ASSERT_EQ(bus.send(encode_set_control_mode(at, ControlMode::velocity)), hal::IoResult::ok);
+  ASSERT_TRUE(receive_until(bus, 2000, [&](const hal::CanFrame& f) { return is_status_mode(f, at, ControlMode::velocity); }))
+      << "no STATUS with velocity mode";
+
+  const double v_cmd = 10.0;
+  const hal::CanFrame move = velocity_move(c, v_cmd, 1e6);  // acceleration saturated: a step
+  const double v_q = velocity_from_can(velocity_to_can(v_cmd, c), c);
+  std::vector<Sample> samples;
+  samples.reserve(4000);
+  const auto record = [&](const hal::CanFrame& f) {
+    if (const auto p = decode_position(f); p && p->address == at.address) {
+      samples.push_back({static_cast<double>(f.rx_time_ns) * 1e-9, ticks_to_deg(p->ticks[at.axis], c)});
+    }
+  };
+  // Stream every 10 ms for 1 s (absolute deadlines), draining broadcasts in between.
+  timespec next{};
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  std::int64_t last_send_rt = 0;
+  for (int i = 0; i < 100; ++i) {
+    ASSERT_EQ(bus.send(move), hal::IoResult::ok);
+    last_send_rt = now_ns(CLOCK_REALTIME);
+    next.tv_nsec += 10'000'000;
+    if (next.tv_nsec >= 1'000'000'000) next.tv_nsec -= 1'000'000'000, ++next.tv_sec;
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+    hal::CanFrame f;
+    while (bus.receive(f) == hal::IoResult::ok) record(f);
+  }
+  const std::size_t streamed = samples.size();
+  // Stop streaming; watch 600 ms more.
+  receive_until(bus, 600, [&](const hal::CanFrame& f) {
+    record(f);
+    return false;
+  });
+  ASSERT_GT(streamed, 100U) << "expected ~200 POSITION broadcasts in 1 s";
+
+  // Speed from the middle of the streamed window (skip the first 200 ms).
+  std::vector<Sample> window;
+  for (std::size_t i = 0; i < streamed; ++i) {
+    if (samples[i].t > samples.front().t + 0.2) window.push_back(samples[i]);
+  }
+  ASSERT_GT(window.size(), 50U);
+  const double v_meas = slope(window);
+  std::printf("[ measured ] commanded %.3f deg/s (quantised %.4f), measured %.4f deg/s (error %.2f %%), "
+              "%zu broadcasts while streaming\n", v_cmd, v_q, v_meas, 100.0 * (v_meas - v_q) / v_q, streamed);
+  EXPECT_NEAR(v_meas, v_q, 0.1 * v_q);
+
+  // Stop: the last broadcast that differs from its predecessor marks the stop time.
+  double t_stop = samples.front().t;
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    if (samples[i].deg != samples[i - 1].deg) t_stop = samples[i].t;
+  }
+  const double delay_ms = (t_stop - static_cast<double>(last_send_rt) * 1e-9) * 1e3;
+  std::printf("[ measured ] stop %.1f ms after the last VELOCITY_MOVE (velocity timeout 100 ms)\n", delay_ms);
+  EXPECT_GT(delay_ms, 60.0);
+  EXPECT_LT(delay_ms, 250.0);
+  EXPECT_GT(samples.back().t - t_stop, 0.3) << "still moving at the end";
+  EXPECT_EQ(boards.stop(), 0) << "gazestab-boards did not exit cleanly on SIGTERM";
+}
+
+TEST(BoardsVcan, CanUtilsSeeTheFramesAndCansendIsObeyed) {
+  hal::CanSocket bus;
+  ASSERT_TRUE(bus.open("vcan0")) << bus.error() << " (run inside tools/vcan-uml.sh)";
+  const auto log = std::filesystem::temp_directory_path() / ("gazestab-boards-candump-" + std::to_string(::getpid()) + ".log");
+  Child candump({"candump", "-L", "vcan0"}, log.string());
+  ASSERT_TRUE(candump.started());
+  Child boards = start_boards();
+  ASSERT_TRUE(boards.started());
+  ASSERT_TRUE(receive_until(bus, 10000, [](const hal::CanFrame& f) { return decode_position(f).has_value(); }));
+  // candump is listening once its log has lines.
+  for (int i = 0; i < 500 && std::filesystem::file_size(log) == 0; ++i) ::usleep(10'000);
+  ASSERT_GT(std::filesystem::file_size(log), 0U) << "candump wrote nothing";
+
+  // One independent cansend: eyes_tilt (address 2, axis 1) to velocity mode.
+  Child cansend({"cansend", "vcan0", "002#8902"});
+  ASSERT_EQ(cansend.wait(), 0);
+  EXPECT_TRUE(receive_until(bus, 3000, [](const hal::CanFrame& f) { return is_status_mode(f, {2, 1}, ControlMode::velocity); }))
+      << "cansend 002#8902 not obeyed";
+  // And a VELOCITY_MOVE of ours moves the joint.
+  const JointCan& tilt = robot().joint(Joint::eyes_tilt).can;
+  const hal::CanFrame move = velocity_move(tilt, 20.0, 1e6);
+  ASSERT_EQ(bus.send(move), hal::IoResult::ok);
+  EXPECT_TRUE(receive_until(bus, 1000, [&](const hal::CanFrame& f) {
+    const auto p = decode_position(f);
+    return p && p->address == 2 && p->ticks[1] > deg_to_ticks(0.0, tilt);
+  })) << "eyes_tilt did not move";
+  ::usleep(200'000);
+  EXPECT_EQ(boards.stop(), 0);
+  candump.stop();
+
+  std::ifstream in(log);
+  std::string line;
+  bool saw_cansend = false, saw_ours = false;
+  std::vector<int> positions(16, 0);
+  while (std::getline(in, line)) {
+    tools::LogLine l;
+    if (!tools::parse_log_line(line, l)) continue;
+    EXPECT_EQ(l.iface_name(), "vcan0");
+    saw_cansend |= tools::frame_to_string(l.frame) == "002#8902";
+    saw_ours |= tools::frame_to_string(l.frame) == tools::frame_to_string(move);
+    if (const auto p = decode_position(l.frame)) ++positions[p->address];
+  }
+  std::filesystem::remove(log);
+  EXPECT_TRUE(saw_cansend);
+  EXPECT_TRUE(saw_ours) << tools::frame_to_string(move);
+  for (int a : {1, 2, 3, 5, 6}) EXPECT_GT(positions[static_cast<std::size_t>(a)], 10) << "address " << a;
+}
+
+}  // namespace
+}  // namespace gazestab::icub_can
