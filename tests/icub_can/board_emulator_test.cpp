@@ -19,7 +19,7 @@ const RobotDescription& robot() {
 }
 const JointCan& can(Joint j) { return robot().joint(j).can; }
 
-struct Fixture : ::testing::Test {
+struct BoardEmulatorSteps : ::testing::Test {
   BoardEmulator emu{robot()};
 
   void send(const hal::CanFrame& f) { emu.receive(f); }
@@ -44,7 +44,7 @@ struct Fixture : ::testing::Test {
   double tick_deg(Joint j) const { return 1.0 / std::fabs(can(j).encoder); }
 };
 
-TEST_F(Fixture, StartsIdleAtTheHomePose) {
+TEST_F(BoardEmulatorSteps, StartsIdleAtTheHomePose) {
   for (int j = 0; j < kNumJoints; ++j) {
     EXPECT_EQ(emu.mode(static_cast<Joint>(j)), ControlMode::idle);
     EXPECT_NEAR(emu.position_deg(static_cast<Joint>(j)), 0.0, tick_deg(static_cast<Joint>(j)) / 256.0);
@@ -55,7 +55,7 @@ TEST_F(Fixture, StartsIdleAtTheHomePose) {
   EXPECT_NEAR(other.position_deg(Joint::neck_yaw), 12.5, tick_deg(Joint::neck_yaw) / 256.0);
 }
 
-TEST_F(Fixture, VelocityIntegrationMatchesCommandedSpeed) {
+TEST_F(BoardEmulatorSteps, VelocityIntegrationMatchesCommandedSpeed) {
   for (const Joint j : {Joint::eyes_version, Joint::eyes_vergence, Joint::neck_pitch, Joint::neck_roll,
                         Joint::neck_yaw, Joint::eyes_tilt, Joint::torso_yaw, Joint::torso_roll, Joint::torso_pitch}) {
     SCOPED_TRACE(name(j));
@@ -71,7 +71,7 @@ TEST_F(Fixture, VelocityIntegrationMatchesCommandedSpeed) {
   }
 }
 
-TEST_F(Fixture, BroadcastPositionIsTheQuantisedTruePosition) {
+TEST_F(BoardEmulatorSteps, BroadcastPositionIsTheQuantisedTruePosition) {
   velocity_mode(Joint::eyes_version);
   int seen = 0;
   for (int t = 0; t < 500; ++t) {
@@ -89,7 +89,7 @@ TEST_F(Fixture, BroadcastPositionIsTheQuantisedTruePosition) {
   EXPECT_EQ(seen, 100);
 }
 
-TEST_F(Fixture, AccelerationLimitRamps) {
+TEST_F(BoardEmulatorSteps, AccelerationLimitRamps) {
   const Joint j = Joint::eyes_version;
   velocity_mode(j);
   const std::int16_t speed = 1456;  // ~10 deg/s
@@ -106,14 +106,14 @@ TEST_F(Fixture, AccelerationLimitRamps) {
   EXPECT_NEAR(emu.velocity_deg_s(j), (speed - acc) / 256.0 * 1000.0 / 568.88, 1e-9);
 }
 
-TEST_F(Fixture, NoAccelerationSetRampsByOneLsbPerMs) {
+TEST_F(BoardEmulatorSteps, NoAccelerationSetRampsByOneLsbPerMs) {
   velocity_mode(Joint::eyes_version);
   send(icub_can::velocity_move(can(Joint::eyes_version), 10.0));  // acc 1
   run(50);
   EXPECT_NEAR(emu.velocity_deg_s(Joint::eyes_version), 50 / 256.0 * 1000.0 / 568.88, 1e-9);
 }
 
-TEST_F(Fixture, WatchdogStopsTheJointAfterTheTimeout) {
+TEST_F(BoardEmulatorSteps, WatchdogStopsTheJointAfterTheTimeout) {
   const Joint j = Joint::neck_yaw;
   velocity_mode(j);
   send(icub_can::velocity_move(can(j), 20.0, 1e9));
@@ -133,7 +133,7 @@ TEST_F(Fixture, WatchdogStopsTheJointAfterTheTimeout) {
   EXPECT_EQ(emu.velocity_deg_s(j), 0.0);
 }
 
-TEST_F(Fixture, VelocityMoveIgnoredOutsideVelocityMode) {
+TEST_F(BoardEmulatorSteps, VelocityMoveIgnoredOutsideVelocityMode) {
   const Joint j = Joint::eyes_tilt;
   send(icub_can::velocity_move(can(j), 20.0, 1e9));  // idle
   run(50);
@@ -152,7 +152,7 @@ TEST_F(Fixture, VelocityMoveIgnoredOutsideVelocityMode) {
   EXPECT_EQ(emu.counters().bad_dlc, 1U);
 }
 
-TEST_F(Fixture, ModeChangeAndStopTrajectoryZeroTheVelocity) {
+TEST_F(BoardEmulatorSteps, ModeChangeAndStopTrajectoryZeroTheVelocity) {
   const Joint j = Joint::torso_yaw;
   velocity_mode(j);
   send(icub_can::velocity_move(can(j), 20.0, 1e9));
@@ -170,7 +170,7 @@ TEST_F(Fixture, ModeChangeAndStopTrajectoryZeroTheVelocity) {
   EXPECT_EQ(emu.velocity_deg_s(j), 0.0);  // a new VELOCITY_MOVE is needed
 }
 
-TEST_F(Fixture, LimitsStopTheJoint) {
+TEST_F(BoardEmulatorSteps, LimitsStopTheJoint) {
   // neck_roll: encoder -11.375, limits [-20, 20] deg; moving +100 deg/s hits +20 in 0.2 s.
   const Joint j = Joint::neck_roll;
   velocity_mode(j);
@@ -185,7 +185,7 @@ TEST_F(Fixture, LimitsStopTheJoint) {
   EXPECT_NEAR(emu.position_deg(Joint::eyes_vergence), 0.0, tick_deg(Joint::eyes_vergence));
 }
 
-TEST_F(Fixture, BroadcastPeriodsPerAddress) {
+TEST_F(BoardEmulatorSteps, BroadcastPeriodsPerAddress) {
   std::map<std::uint32_t, int> count;
   for (int t = 0; t < 1000; ++t) {
     emu.step_1ms();
@@ -199,7 +199,7 @@ TEST_F(Fixture, BroadcastPeriodsPerAddress) {
   EXPECT_EQ(count.size(), 10U);
 }
 
-TEST_F(Fixture, StatusOnChangeAndEveryFiveSeconds) {
+TEST_F(BoardEmulatorSteps, StatusOnChangeAndEveryFiveSeconds) {
   run(10);
   send(icub_can::encode_set_control_mode({3, 1}, ControlMode::velocity));
   int status = 0;
@@ -217,7 +217,7 @@ TEST_F(Fixture, StatusOnChangeAndEveryFiveSeconds) {
   EXPECT_EQ(status, 3);  // the change, then at 5 s and 10 s
 }
 
-TEST_F(Fixture, BcastPolicySelectsBroadcasts) {
+TEST_F(BoardEmulatorSteps, BcastPolicySelectsBroadcasts) {
   send(icub_can::encode_set_bcast_policy({1, 0}, 0));
   int from1 = 0;
   for (int t = 0; t < 100; ++t) {
@@ -228,7 +228,7 @@ TEST_F(Fixture, BcastPolicySelectsBroadcasts) {
   EXPECT_EQ(from1, 0);
 }
 
-TEST_F(Fixture, FirmwareVersionHandshakeIsAnswered) {
+TEST_F(BoardEmulatorSteps, FirmwareVersionHandshakeIsAnswered) {
   send(icub_can::encode_get_firmware_version({3, 1}));
   ASSERT_EQ(emu.outputs().size(), 1U);
   const hal::CanFrame r = emu.outputs()[0];
