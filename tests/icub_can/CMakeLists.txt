@@ -18,3 +18,5 @@ add_test(NAME GazestabCan.UnknownJointMessage
   COMMAND sh -c "$<TARGET_FILE:gazestab-can> velocity --robot ${PROJECT_SOURCE_DIR}/config/robots/icub-v2.toml left_pan 10 2>&1; true")
 set_tests_properties(GazestabCan.UnknownJointMessage PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "unknown joint 'left_pan'; valid joints: torso_yaw, .*eyes_vergence")
+gazestab_add_test(icub_can_board_emulator_noalloc_test LABEL unit SOURCES board_emulator_noalloc_test.cpp
+  LIBS gazestab_board_emulator)
