@@ -1,0 +1,202 @@
+// gazestab-imu: command-line access to an Xsens MTx, can-utils style. One JSON object per line.
+//
+//   gazestab-imu dump --port /dev/ttyUSB0 [--baud 115200] [--mode 0x0002 --settings 0x00000001]
+//                     [--period 1152] [--count N]
+//       configures the MTx (GoToConfig, SetOutputMode, SetOutputSettings, SetPeriod,
+//       GoToMeasurement) and prints its samples; reopens the port if the device is unplugged.
+//   gazestab-imu decode capture.bin [--mode 0x0002 --settings 0x00000001]
+//       decodes a raw capture ("-" = stdin): one line per MTData sample, then the counters:
+//       {"counter":1234,"acc":[0,0,9.81],"gyr":[0.01,-0.02,0.5],"mag":[0.3,0.1,-0.8]}
+//       {"frames":N,"bad_checksum":N,"skipped_bytes":N,...,"counter_gaps":N,...}
+#include <time.h>
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "serial/serial_port.hpp"
+#include "xsens_mt/mt_config.hpp"
+#include "xsens_mt/mt_data.hpp"
+#include "xsens_mt/mt_parser.hpp"
+
+namespace {
+
+using namespace gazestab;
+
+std::int64_t now_ns() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
+}
+
+template <typename Array>
+void append_array(std::string& line, std::string_view name, const Array& values) {
+  fmt::format_to(std::back_inserter(line), ",\"{}\":[{}]", name, fmt::join(values, ","));
+}
+
+std::string sample_json(const xsens::MtSample& sample, const xsens::MtDataLayout& layout) {
+  std::string line = "{";
+  if (layout.counter) fmt::format_to(std::back_inserter(line), "\"counter\":{}", sample.counter);
+  if (layout.temp) fmt::format_to(std::back_inserter(line), ",\"temp\":{}", sample.temp);
+  if (layout.acc) append_array(line, "acc", sample.acc);
+  if (layout.gyr) append_array(line, "gyr", sample.gyr);
+  if (layout.mag) append_array(line, "mag", sample.mag);
+  if (layout.orientation == xsens::Orientation::quaternion) append_array(line, "quat", sample.quat);
+  if (layout.orientation == xsens::Orientation::euler) append_array(line, "euler", sample.euler);
+  if (layout.orientation == xsens::Orientation::matrix) append_array(line, "matrix", sample.matrix);
+  if (layout.ain1 || layout.ain2) append_array(line, "ain", sample.ain);
+  if (line.size() > 1 && line[1] == ',') line.erase(1, 1);
+  return line + "}";
+}
+
+std::string stats_json(const xsens::MtParserStats& p, const xsens::MtDataStats& d) {
+  return fmt::format(
+      "{{\"frames\":{},\"bad_checksum\":{},\"skipped_bytes\":{},\"oversize\":{},\"overlapped\":{},"
+      "\"truncated\":{},\"samples\":{},\"length_mismatch\":{},\"counter_gaps\":{},"
+      "\"lost_samples\":{},\"device_errors\":{},\"other_messages\":{}}}",
+      p.frames, p.bad_checksum, p.skipped_bytes, p.oversize, p.overlapped, p.truncated, d.samples,
+      d.length_mismatch, d.counter_gaps, d.lost_samples, d.device_errors, d.other_messages);
+}
+
+/// Prints the samples among the parser's pending messages; returns how many.
+std::size_t print_samples(xsens::MtParser& parser, xsens::MtDataDecoder& decoder) {
+  std::size_t printed = 0;
+  xsens::MtMessage message;
+  xsens::MtSample sample;
+  while (parser.next(message)) {
+    if (decoder.decode(message, sample) != xsens::MtDataDecoder::Result::sample) continue;
+    fmt::print("{}\n", sample_json(sample, decoder.layout()));
+    ++printed;
+  }
+  return printed;
+}
+
+int decode_capture(const std::string& path, std::uint16_t mode, std::uint32_t settings) {
+  std::FILE* file = path == "-" ? stdin : std::fopen(path.c_str(), "rb");
+  if (file == nullptr) {
+    std::perror(path.c_str());
+    return 1;
+  }
+  xsens::MtParser parser;
+  xsens::MtDataDecoder decoder(xsens::mtdata_layout(mode, settings));
+  std::array<std::uint8_t, 4096> chunk{};
+  for (std::size_t n = 0; (n = std::fread(chunk.data(), 1, chunk.size(), file)) > 0;) {
+    parser.feed(std::span(chunk).first(n));
+    print_samples(parser, decoder);
+  }
+  if (file != stdin) std::fclose(file);
+  parser.end_of_input();
+  print_samples(parser, decoder);
+  fmt::print("{}\n", stats_json(parser.stats(), decoder.stats()));
+  return 0;
+}
+
+struct DumpOptions {
+  std::string port;
+  hal::SerialConfig serial;
+  xsens::MtConfig mt;
+  std::uint64_t count = 0;  ///< samples to print before exiting; 0 = forever
+};
+
+/// Runs the configuration state machine to completion over `port`.
+bool configure(hal::SerialPort& port, xsens::MtParser& parser, const xsens::MtConfig& config) {
+  xsens::MtConfigurator configurator(config);
+  configurator.start();
+  std::array<std::uint8_t, 512> bytes{};
+  while (configurator.in_progress()) {
+    const auto request = configurator.poll(now_ns());
+    if (!request.empty() && port.write(request).error()) break;
+    port.wait_readable(5);
+    const hal::SerialResult got = port.read(bytes);
+    if (got.error()) break;
+    parser.feed(std::span(bytes).first(got.bytes));
+    xsens::MtMessage message;
+    while (configurator.in_progress() && parser.next(message)) configurator.on_message(message);
+  }
+  if (configurator.done()) return true;
+  if (port.error().empty()) {
+    fmt::print(stderr, "gazestab-imu: {} failed: {} (error 0x{:02X})\n",
+               xsens::step_name(configurator.failed_step()), configurator.failure_text(),
+               configurator.device_error());
+  }
+  return false;
+}
+
+int dump(const DumpOptions& options) {
+  hal::SerialPort port;
+  if (!port.open(options.port, options.serial)) {
+    fmt::print(stderr, "gazestab-imu: {}\n", port.error());
+    return 1;
+  }
+  xsens::MtParser parser(xsens::MAXSHORTDATALEN);
+  xsens::MtDataDecoder decoder(xsens::mtdata_layout(options.mt.output_mode, options.mt.output_settings));
+  std::uint64_t printed = 0;
+  std::array<std::uint8_t, 512> bytes{};
+  bool configured = false;
+  while (options.count == 0 || printed < options.count) {
+    if (!configured && !(configured = configure(port, parser, options.mt)) && !port.disconnected()) {
+      if (!port.error().empty()) fmt::print(stderr, "gazestab-imu: {}\n", port.error());
+      return 1;
+    }
+    port.wait_readable(100);
+    const hal::SerialResult got = port.read(bytes);
+    if (got.error()) {
+      fmt::print(stderr, "gazestab-imu: {}: {}\n", port.path(), port.error());
+      if (!port.disconnected()) return 1;
+      while (!port.reopen()) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      fmt::print(stderr, "gazestab-imu: {} reopened\n", port.path());
+      configured = false;
+      continue;
+    }
+    parser.feed(std::span(bytes).first(got.bytes));
+    printed += print_samples(parser, decoder);
+    std::fflush(stdout);
+  }
+  fmt::print(stderr, "{}\n", stats_json(parser.stats(), decoder.stats()));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Xsens MTx command-line tool: dump a live device or decode a raw capture."};
+  app.require_subcommand(1);
+
+  DumpOptions dump_options;
+  CLI::App* dump_cmd = app.add_subcommand("dump", "configure an MTx and print its samples");
+  dump_cmd->add_option("--port", dump_options.port, "serial device, e.g. /dev/ttyUSB0")->required();
+  dump_cmd->add_option("--baud", dump_options.serial.baud, "9600..921600")->capture_default_str();
+  dump_cmd->add_option("--stop-bits", dump_options.serial.stop_bits, "1 or 2")->capture_default_str();
+  dump_cmd->add_option("--mode", dump_options.mt.output_mode, "OutputMode, e.g. 0x0006");
+  dump_cmd->add_option("--settings", dump_options.mt.output_settings, "OutputSettings, e.g. 0x00000005");
+  dump_cmd->add_option("--period", dump_options.mt.period, "1/115200 s, 225 (512 Hz) .. 1152 (100 Hz)");
+  dump_cmd->add_option("--retries", dump_options.mt.retries, "re-sends per configuration request");
+  dump_cmd->add_option("--count", dump_options.count, "exit after N samples (0 = never)");
+
+  std::string capture;
+  std::uint16_t mode = xsens::OUTPUTMODE_CALIB;
+  std::uint32_t settings = xsens::OUTPUTSETTINGS_TIMESTAMP_SAMPLECNT;
+  CLI::App* decode_cmd = app.add_subcommand("decode", "decode a raw MT byte capture");
+  decode_cmd->add_option("file", capture, "capture file, - = stdin")->required();
+  decode_cmd->add_option("--mode", mode, "OutputMode the capture was made with (0x0002)");
+  decode_cmd->add_option("--settings", settings, "OutputSettings (0x00000001)");
+  CLI11_PARSE(app, argc, argv);
+
+  if (dump_cmd->parsed()) {
+    if (const std::string_view why = xsens::validate(dump_options.mt); !why.empty()) {
+      fmt::print(stderr, "gazestab-imu: {}\n", why);
+      return 1;
+    }
+    return dump(dump_options);
+  }
+  if (!xsens::mtdata_layout(mode, settings).supported) {
+    fmt::print(stderr, "gazestab-imu: mode/settings not supported\n");
+    return 1;
+  }
+  return decode_capture(capture, mode, settings);
+}

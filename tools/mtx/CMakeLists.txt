@@ -1,0 +1,5 @@
+# gazestab-mtx: Xsens MTx emulator on a pseudo-terminal (tests, bench work).
+add_executable(gazestab-mtx mtx_main.cpp)
+target_link_libraries(gazestab-mtx PRIVATE gazestab_xsens gazestab_hal_serial fmt::fmt CLI11::CLI11)
+set_target_properties(gazestab-mtx PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+gazestab_warnings(gazestab-mtx)

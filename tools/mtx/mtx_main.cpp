@@ -1,0 +1,267 @@
+// gazestab-mtx: emulates an Xsens MTx on a pseudo-terminal, for tests and bench work.
+// Prints the slave path on the first stdout line, answers the configuration messages like the
+// device (MID+1 acks, Error 0x04 for unknown messages), and in Measurement state streams MTData
+// at the configured period (absolute-deadline clock_nanosleep) with the gyro signal it is given.
+//
+// Examples:
+//   gazestab-mtx --gyro 0.1 0 -0.2                 # constant rate of turn, rad/s
+//   gen_signal | gazestab-mtx --gyro-file -        # lines "t gx gy gz", t in s since measuring
+//   gazestab-mtx --corrupt-every 10 --stop-after 2 # flip a byte in every 10th frame, silent after 2 s
+#include <fcntl.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "serial/serial_port.hpp"
+#include "xsens_mt/mt_data.hpp"
+#include "xsens_mt/mt_frame.hpp"
+#include "xsens_mt/mt_parser.hpp"
+
+namespace {
+
+using namespace gazestab;
+using Vec3 = std::array<float, 3>;
+
+constexpr std::uint32_t EMULATED_DID = xsens::DID_TYPEH_MT | 0x0123;
+constexpr std::int64_t IDLE_TICK_NS = 1'000'000;
+
+std::int64_t now_ns() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
+}
+
+void sleep_until(std::int64_t deadline_ns) {
+  const timespec ts{deadline_ns / 1'000'000'000LL, deadline_ns % 1'000'000'000LL};
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+/// The gyro signal: a constant, or timed lines "t gx gy gz" read without blocking from a file
+/// or a pipe ("-" = stdin); the latest line with t <= elapsed time applies.
+class GyroSource {
+ public:
+  explicit GyroSource(const Vec3& constant) : value_(constant) {}
+
+  bool open(const std::string& path) {
+    fd_ = path == "-" ? STDIN_FILENO : ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    return fd_ >= 0 && ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) | O_NONBLOCK) == 0;
+  }
+
+  const Vec3& at(double elapsed_s) {
+    read_lines();
+    while (!pending_.empty() && pending_.front().t <= elapsed_s) {
+      value_ = pending_.front().gyr;
+      pending_.pop_front();
+    }
+    return value_;
+  }
+
+ private:
+  struct Point {
+    double t;
+    Vec3 gyr;
+  };
+
+  void read_lines() {
+    std::array<char, 4096> chunk{};
+    ssize_t n = 0;
+    while (fd_ >= 0 && (n = ::read(fd_, chunk.data(), chunk.size())) > 0) {
+      text_.append(chunk.data(), static_cast<std::size_t>(n));
+    }
+    for (std::size_t end = text_.find('\n'); end != std::string::npos; end = text_.find('\n')) {
+      Point point{};
+      if (std::sscanf(text_.c_str(), "%lf %f %f %f", &point.t, &point.gyr[0], &point.gyr[1],
+                      &point.gyr[2]) == 4) {
+        pending_.push_back(point);
+      }
+      text_.erase(0, end + 1);
+    }
+  }
+
+  int fd_ = -1;
+  Vec3 value_;
+  std::string text_;
+  std::deque<Point> pending_;
+};
+
+struct Faults {
+  unsigned corrupt_every = 0;  ///< flip one payload bit in every Nth MTData frame (0 = never)
+  double stop_after_s = 0.0;   ///< go silent this long after the first GoToMeasurement (0 = never)
+};
+
+class MtxEmulator {
+ public:
+  MtxEmulator(hal::PseudoTerminal& pty, GyroSource& gyro, const Faults& faults)
+      : pty_(pty), gyro_(gyro), faults_(faults) {}
+
+  /// One cycle: answer pending requests, send a sample when due; returns the next deadline.
+  std::int64_t step(std::int64_t now) {
+    if (silent(now)) return now + IDLE_TICK_NS;
+    answer_requests(now);
+    if (measuring_ && now >= next_sample_ns_) {
+      send_sample(now);
+      next_sample_ns_ += xsens::period_to_ns(period_);
+    }
+    const std::int64_t idle = now + IDLE_TICK_NS;
+    return measuring_ && next_sample_ns_ < idle ? next_sample_ns_ : idle;
+  }
+
+ private:
+  bool silent(std::int64_t now) const {
+    return faults_.stop_after_s > 0.0 && started_ns_ != 0 &&
+           static_cast<double>(now - started_ns_) * 1e-9 >= faults_.stop_after_s;
+  }
+
+  void answer_requests(std::int64_t now) {
+    std::array<std::uint8_t, 256> bytes{};
+    for (hal::SerialResult got = pty_.read(bytes); got.ok(); got = pty_.read(bytes)) {
+      parser_.feed(std::span(bytes).first(got.bytes));
+      xsens::MtMessage request;
+      while (parser_.next(request)) answer(request, now);
+    }
+  }
+
+  void answer(const xsens::MtMessage& request, std::int64_t now) {
+    using xsens::Mid;
+    const auto mid = static_cast<Mid>(request.mid);
+    if (mid == Mid::GoToConfig) {
+      measuring_ = false;
+      return send(xsens::ack_of(mid), {});
+    }
+    if (measuring_ && mid != Mid::GoToMeasurement) return send_error(xsens::ErrorCode::MESSAGEINVALID);
+    switch (mid) {
+      case Mid::GoToMeasurement: return go_to_measurement(now);
+      case Mid::ReqDID: return send_u32(xsens::ack_of(mid), EMULATED_DID);
+      case xsens::SetOutputMode: return setting_u16(request, output_mode_);
+      case xsens::SetOutputSettings: return setting_u32(request);
+      case xsens::SetPeriod: return set_period(request);
+      default: return send_error(xsens::ErrorCode::MESSAGEINVALID);
+    }
+  }
+
+  void go_to_measurement(std::int64_t now) {
+    layout_ = xsens::mtdata_layout(output_mode_, output_settings_);
+    if (!layout_.supported) return send_error(xsens::ErrorCode::PARAMETERINVALID);
+    if (!measuring_) next_sample_ns_ = now + xsens::period_to_ns(period_);
+    if (started_ns_ == 0) started_ns_ = now;
+    measuring_ = true;
+    send(xsens::ack_of(xsens::Mid::GoToMeasurement), {});
+  }
+
+  // Req (LEN 0) replies the value; Set (LEN 2) stores it and acks without data.
+  void setting_u16(const xsens::MtMessage& request, std::uint16_t& value) {
+    if (request.data.empty()) return send_u16(static_cast<std::uint8_t>(request.mid + 1), value);
+    if (request.data.size() != 2) return send_error(xsens::ErrorCode::MESSAGEINVALID);
+    value = xsens::get_u16_be(request.data.first<2>());
+    send(static_cast<std::uint8_t>(request.mid + 1), {});
+  }
+
+  void setting_u32(const xsens::MtMessage& request) {
+    if (request.data.empty()) return send_u32(xsens::ack_of(xsens::SetOutputSettings), output_settings_);
+    if (request.data.size() != 4) return send_error(xsens::ErrorCode::MESSAGEINVALID);
+    output_settings_ = xsens::get_u32_be(request.data.first<4>());
+    send(xsens::ack_of(xsens::SetOutputSettings), {});
+  }
+
+  void set_period(const xsens::MtMessage& request) {
+    if (request.data.size() == 2) {
+      const std::uint16_t period = xsens::get_u16_be(request.data.first<2>());
+      if (period < xsens::PERIOD_MIN || period > xsens::PERIOD_MAX) {
+        return send_error(xsens::ErrorCode::PERIODINVALID);
+      }
+    }
+    setting_u16(request, period_);
+  }
+
+  void send_sample(std::int64_t now) {
+    xsens::MtSample sample;
+    sample.temp = 25.0F;
+    sample.acc = {0.0F, 0.0F, 9.81F};
+    sample.gyr = gyro_.at(static_cast<double>(now - started_ns_) * 1e-9);
+    sample.mag = {0.3F, 0.1F, -0.8F};
+    sample.quat = {1.0F, 0.0F, 0.0F, 0.0F};
+    sample.matrix = {1.0F, 0.0F, 0.0F, 0.0F, 1.0F, 0.0F, 0.0F, 0.0F, 1.0F};
+    sample.counter = counter_++;
+    std::array<std::uint8_t, 128> payload{};
+    const std::size_t length = xsens::encode_mtdata(sample, layout_, payload);
+    ++frames_;
+    const bool corrupt = faults_.corrupt_every != 0 && frames_ % faults_.corrupt_every == 0;
+    send(xsens::to_byte(xsens::Mid::MTData), std::span(payload).first(length), corrupt);
+  }
+
+  void send_u16(std::uint8_t mid, std::uint16_t value) {
+    std::array<std::uint8_t, 2> data{};
+    xsens::put_u16_be(value, data);
+    send(mid, data);
+  }
+  void send_u32(std::uint8_t mid, std::uint32_t value) {
+    std::array<std::uint8_t, 4> data{};
+    xsens::put_u32_be(value, data);
+    send(mid, data);
+  }
+  void send_error(xsens::ErrorCode code) {
+    const std::array<std::uint8_t, 1> data{static_cast<std::uint8_t>(code)};
+    send(xsens::to_byte(xsens::Mid::Error), data);
+  }
+  // `corrupt` flips one bit after the checksum is computed, so the frame arrives damaged.
+  void send(std::uint8_t mid, std::span<const std::uint8_t> data, bool corrupt = false) {
+    std::array<std::uint8_t, xsens::MAXSHORTMSGLEN> frame{};
+    const std::size_t size = xsens::build_frame(xsens::BID_MASTER, mid, data, frame);
+    if (corrupt) frame[1 + frames_ % (size - 1)] ^= 0x10;
+    if (!pty_.write(std::span(frame).first(size)).ok()) ++write_failures_;
+  }
+
+  hal::PseudoTerminal& pty_;
+  GyroSource& gyro_;
+  Faults faults_;
+  xsens::MtParser parser_{xsens::MAXSHORTDATALEN};
+  std::uint16_t output_mode_ = xsens::OUTPUTMODE_ORIENT;  // factory default ([UM] p-30)
+  std::uint32_t output_settings_ = xsens::OUTPUTSETTINGS_TIMESTAMP_SAMPLECNT;
+  std::uint16_t period_ = xsens::PERIOD_100HZ;
+  xsens::MtDataLayout layout_{};
+  bool measuring_ = false;
+  std::int64_t next_sample_ns_ = 0;
+  std::int64_t started_ns_ = 0;
+  std::uint16_t counter_ = 0;
+  std::uint64_t frames_ = 0;
+  std::uint64_t write_failures_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Emulates an Xsens MTx on a pseudo-terminal; prints the slave path first."};
+  std::vector<float> gyro{0.0F, 0.0F, 0.0F};
+  std::string gyro_file;
+  Faults faults;
+  app.add_option("--gyro", gyro, "constant rate of turn X Y Z, rad/s")->expected(3);
+  app.add_option("--gyro-file", gyro_file, "lines 't gx gy gz' (t in s since GoToMeasurement), - = stdin");
+  app.add_option("--corrupt-every", faults.corrupt_every, "flip a byte in every Nth MTData frame");
+  app.add_option("--stop-after", faults.stop_after_s, "go silent S seconds after GoToMeasurement");
+  CLI11_PARSE(app, argc, argv);
+
+  GyroSource source({gyro[0], gyro[1], gyro[2]});
+  if (!gyro_file.empty() && !source.open(gyro_file)) {
+    std::perror(gyro_file.c_str());
+    return 1;
+  }
+  gazestab::hal::PseudoTerminal pty;
+  if (!pty.open()) {
+    fmt::print(stderr, "gazestab-mtx: {}\n", pty.error());
+    return 1;
+  }
+  fmt::print("{}\n", pty.slave_path());
+  std::fflush(stdout);
+  MtxEmulator emulator(pty, source, faults);
+  for (;;) sleep_until(emulator.step(now_ns()));
+}
