@@ -35,7 +35,7 @@ struct ImuStats {
 class ImuSim {
  public:
   static constexpr std::size_t kMaxFrameBytes = 128;  ///< largest MTx MTData frame is 87 bytes
-  static constexpr std::size_t kRingFrames = 64;      ///< >= 120 ms of backlog at 512 Hz
+  static constexpr std::size_t kRingFrames = 256;     ///< backlog: 2.56 s at 100 Hz, 0.5 s at 512 Hz
 
   /// Draws the per-run bias, the sampling phase and the counter start from `rng` (all zero in
   /// ideal mode). Not real-time. Precondition: validate(params) is empty.
