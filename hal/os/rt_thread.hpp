@@ -1,0 +1,35 @@
+// Real-time process and thread setup (see shared/reference/realtime-linux.md §2.4). Start-up only.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace gazestab::hal {
+
+struct RtSettings {
+  int priority = 80;         ///< SCHED_FIFO priority 1..99; 0 = SCHED_OTHER
+  int cpu = -1;              ///< CPU the control thread is pinned to; -1 = any
+  bool lock_memory = true;   ///< mlockall, malloc trim/mmap off, heap and stack prefault
+  std::size_t prefault_heap_bytes = 8u << 20;
+  std::size_t prefault_stack_bytes = 512u << 10;
+};
+
+/// What the OS granted; every refusal is one line in `warnings` and the loop runs on.
+struct RtReport {
+  bool memory_locked = false;
+  bool fifo = false;
+  bool pinned = false;
+  std::vector<std::string> warnings;
+};
+
+/// mlockall(MCL_CURRENT|MCL_FUTURE), mallopt(M_TRIM_THRESHOLD, -1), mallopt(M_MMAP_MAX, 0), then
+/// touches `prefault_heap_bytes` of heap so later allocations reuse resident pages.
+void lock_process_memory(const RtSettings& settings, RtReport& report);
+
+/// Runs `body` on a new thread created with explicit SCHED_FIFO priority and CPU affinity
+/// (PTHREAD_EXPLICIT_SCHED: without it the attributes are ignored), its stack prefaulted, and
+/// joins it. Falls back to an ordinary thread, with a warning, where the OS refuses RT.
+void run_rt_thread(const RtSettings& settings, RtReport& report, const std::function<void()>& body);
+
+}  // namespace gazestab::hal

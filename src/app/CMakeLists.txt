@@ -1,0 +1,13 @@
+add_library(gazestab_app STATIC settings.cpp sim_transport.cpp hardware_transport.cpp
+  cycle_log.cpp daemon.cpp)
+gazestab_warnings(gazestab_app)
+target_include_directories(gazestab_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(gazestab_app PUBLIC gazestab_loop gazestab_sim gazestab_motion
+  gazestab_hal_can gazestab_hal_serial gazestab_hal_os fmt::fmt)
+
+add_executable(gazestab main.cpp)
+gazestab_warnings(gazestab)
+target_link_libraries(gazestab PRIVATE gazestab_app CLI11::CLI11)
+target_compile_definitions(gazestab PRIVATE
+  GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
+set_target_properties(gazestab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

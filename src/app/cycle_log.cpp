@@ -1,0 +1,118 @@
+#include "app/cycle_log.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+
+namespace gazestab::app {
+namespace {
+
+constexpr const char* kCsvHeader =
+    "cycle,t_s,wake_latency_us,compute_us,overruns,phase,safe,source,"
+    "x_fp_x,x_fp_y,x_fp_z,v_fp_x,v_fp_y,v_fp_z,w_fp_x,w_fp_y,w_fp_z,"
+    "cmd_neck_pitch,cmd_neck_roll,cmd_neck_yaw,cmd_eyes_tilt,cmd_eyes_version,cmd_eyes_vergence,"
+    "q_torso_yaw,q_torso_roll,q_torso_pitch,q_neck_pitch,q_neck_roll,q_neck_yaw,"
+    "q_eyes_tilt,q_eyes_version,q_eyes_vergence,can_frames,imu_samples\n";
+
+}  // namespace
+
+CycleLog::CycleLog(const std::string& csv_path, double summary_period_s, bool print_summaries,
+                   est::Source configured_source)
+    : ring_(std::make_unique<Ring>()),
+      summary_period_s_(summary_period_s),
+      print_summaries_(print_summaries),
+      configured_(configured_source) {
+  if (!csv_path.empty()) {
+    csv_ = std::fopen(csv_path.c_str(), "w");
+    if (csv_ == nullptr) throw std::runtime_error(csv_path + ": cannot open the timing log");
+    std::fputs(kCsvHeader, csv_);
+  }
+  thread_ = std::thread([this] { drain_loop(); });
+}
+
+CycleLog::~CycleLog() {
+  stop();
+  if (csv_ != nullptr) std::fclose(csv_);
+}
+
+void CycleLog::stop() {
+  stopping_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+void CycleLog::drain_loop() {
+  LogRecord record;
+  for (;;) {
+    const bool last_pass = stopping_.load();
+    while (ring_->pop(record)) write(record);
+    if (last_pass) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (csv_ != nullptr) std::fflush(csv_);
+}
+
+void CycleLog::write(const LogRecord& r) {
+  const auto& c = r.report;
+  report_changes(c);
+  summarize(r);
+  if (csv_ == nullptr) return;
+  fmt::print(csv_, "{},{:.6f},{:.1f},{:.1f},{},{},{},{},", c.cycle,
+             static_cast<double>(c.t_ns - first_t_ns_) * 1e-9, r.wake_latency_ns / 1e3,
+             r.compute_ns / 1e3, r.overruns, static_cast<int>(c.phase), static_cast<int>(c.safe),
+             est::to_string(c.source));
+  fmt::print(csv_, "{:.5f},{:.5f},{:.5f},", c.x_fp[0], c.x_fp[1], c.x_fp[2]);
+  for (const float v : c.x_fp_dot) fmt::print(csv_, "{:.5f},", v);
+  for (const float v : c.cmd_deg_s) fmt::print(csv_, "{:.4f},", v);
+  for (const float v : c.q_deg) fmt::print(csv_, "{:.4f},", v);
+  fmt::print(csv_, "{},{}\n", c.can_frames, c.imu_samples);
+}
+
+void CycleLog::report_changes(const loop::CycleReport& r) {
+  if (first_) {
+    first_t_ns_ = r.t_ns;
+    next_summary_ns_ = r.t_ns + static_cast<std::int64_t>(summary_period_s_ * 1e9);
+  }
+  if (first_ || r.phase != last_.phase) fmt::print("gazestab: {}\n", loop::to_string(r.phase));
+  if (!first_ && r.safe != last_.safe && r.phase == loop::Phase::running) {
+    if (r.safe == loop::SafeReason::none) {
+      fmt::print("gazestab: stabilizing ({})\n", est::to_string(r.source));
+    } else {
+      fmt::print("gazestab: every velocity reference zero: {}\n", loop::to_string(r.safe));
+    }
+  }
+  if (!first_ && r.source != last_.source && r.safe == loop::SafeReason::none) {
+    fmt::print("gazestab: estimation source {} (configured {}){}\n", est::to_string(r.source),
+               est::to_string(configured_), r.source != configured_ ? ": IMU stale" : "");
+  }
+  first_ = false;
+  last_ = r;
+  std::fflush(stdout);
+}
+
+void CycleLog::summarize(const LogRecord& r) {
+  window_max_wake_ns_ = std::max(window_max_wake_ns_, r.wake_latency_ns);
+  window_max_compute_ns_ = std::max(window_max_compute_ns_, r.compute_ns);
+  ++window_cycles_;
+  if (r.report.t_ns < next_summary_ns_) return;
+  if (print_summaries_) {
+    const auto& c = r.report;
+    fmt::print(
+        "t {:6.1f} s  cycles {:5}  overruns {}  wake max {:6.1f} us  compute max {:5.1f} us  "
+        "{} / {}  x_fp ({:.3f} {:.3f} {:.3f})  cmd neck ({:.1f} {:.1f} {:.1f}) eyes ({:.1f} "
+        "{:.1f} {:.1f}) deg/s  log dropped {}\n",
+        static_cast<double>(c.t_ns - first_t_ns_) * 1e-9, window_cycles_, r.overruns,
+        window_max_wake_ns_ / 1e3, window_max_compute_ns_ / 1e3, loop::to_string(c.phase),
+        c.safe == loop::SafeReason::none ? est::to_string(c.source) : loop::to_string(c.safe),
+        c.x_fp[0], c.x_fp[1], c.x_fp[2], c.cmd_deg_s[0], c.cmd_deg_s[1], c.cmd_deg_s[2],
+        c.cmd_deg_s[3], c.cmd_deg_s[4], c.cmd_deg_s[5], ring_->dropped());
+    std::fflush(stdout);
+  }
+  next_summary_ns_ += static_cast<std::int64_t>(summary_period_s_ * 1e9);
+  window_max_wake_ns_ = 0;
+  window_max_compute_ns_ = 0;
+  window_cycles_ = 0;
+}
+
+}  // namespace gazestab::app

@@ -1,0 +1,65 @@
+// The log that never blocks the loop: the control thread pushes one fixed-size record per cycle
+// into a preallocated SPSC ring; an ordinary thread drains it, writes the timing log (CSV,
+// columns in docs/timing-log.md), prints a one-line summary each period and one line for every
+// change of phase, safe state or estimation source.
+#pragma once
+
+#include <atomic>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include "loop/controller.hpp"
+#include "loop/spsc_ring.hpp"
+
+namespace gazestab::app {
+
+struct LogRecord {
+  loop::CycleReport report;
+  std::int32_t wake_latency_ns = 0;
+  std::int32_t compute_ns = 0;
+  std::uint64_t overruns = 0;
+};
+
+class CycleLog {
+ public:
+  static constexpr std::size_t kCapacity = 8192;  ///< 8 s at 1 kHz
+  using Ring = loop::SpscRing<LogRecord, kCapacity>;
+
+  /// Opens `csv_path` (empty: no file) and starts the drain thread. Throws std::runtime_error.
+  CycleLog(const std::string& csv_path, double summary_period_s, bool print_summaries,
+           est::Source configured_source);
+  ~CycleLog();
+  CycleLog(const CycleLog&) = delete;
+  CycleLog& operator=(const CycleLog&) = delete;
+
+  /// Real-time safe: never blocks; a full ring drops and counts.
+  void push(const LogRecord& record) noexcept { ring_->push(record); }
+  /// Drains what is left and joins the thread.
+  void stop();
+  std::uint64_t dropped() const noexcept { return ring_->dropped(); }
+
+ private:
+  void drain_loop();
+  void write(const LogRecord& r);
+  void report_changes(const loop::CycleReport& r);
+  void summarize(const LogRecord& r);
+
+  std::unique_ptr<Ring> ring_;
+  std::FILE* csv_ = nullptr;
+  double summary_period_s_;
+  bool print_summaries_;
+  est::Source configured_;
+  std::atomic<bool> stopping_{false};
+  std::thread thread_;
+  // Drain-thread state.
+  bool first_ = true;
+  loop::CycleReport last_{};
+  std::int64_t first_t_ns_ = 0;
+  std::int64_t next_summary_ns_ = 0;
+  std::int32_t window_max_wake_ns_ = 0;
+  std::int32_t window_max_compute_ns_ = 0;
+  std::uint64_t window_cycles_ = 0;
+};
+
+}  // namespace gazestab::app

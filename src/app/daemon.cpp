@@ -1,0 +1,115 @@
+#include "app/daemon.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "app/cycle_log.hpp"
+#include "app/hardware_transport.hpp"
+#include "app/sim_transport.hpp"
+#include "os/clock.hpp"
+
+namespace gazestab::app {
+namespace {
+
+/// The boards drop frames sent back to back (icub-main's SocketCan waits 1 ms per write).
+constexpr std::int64_t kSetupFrameSpacingNs = 2 * hal::kNsPerMs;
+
+void send_paced(loop::Transport& transport, std::span<const hal::CanFrame> frames) {
+  for (const auto& frame : frames) {
+    transport.advance_to(hal::monotonic_ns());
+    transport.can_send(frame);
+    hal::sleep_until_ns(hal::monotonic_ns() + kSetupFrameSpacingNs);
+  }
+}
+
+sim::SimParams sim_params(const Settings& s, std::int64_t start_ns) {
+  sim::SimParams p;
+  p.ideal = s.sim.ideal;
+  p.start_time_ns = start_ns;
+  p.mt_period = s.controller.imu.period;
+  p.mt_output_mode = s.controller.imu.output_mode;
+  p.mt_output_settings = s.controller.imu.output_settings;
+  p.serial_baud = static_cast<std::uint32_t>(s.imu_port.baud);
+  p.serial_bits_per_byte = s.imu_port.stop_bits == 2 ? 11u : 10u;
+  return p;
+}
+
+std::string percentiles(const loop::LatencyHistogram& h) {
+  return fmt::format("min {:.1f}, p50 {:.1f}, p99 {:.1f}, p99.9 {:.1f}, max {:.1f} us", h.min_us(),
+                     h.percentile_us(0.5), h.percentile_us(0.99), h.percentile_us(0.999),
+                     h.max_us());
+}
+
+std::string percentiles_json(const loop::LatencyHistogram& h) {
+  return fmt::format(R"({{"min": {:.1f}, "p50": {:.1f}, "p99": {:.1f}, "p999": {:.1f}, "max": {:.1f}}})",
+                     h.min_us(), h.percentile_us(0.5), h.percentile_us(0.99),
+                     h.percentile_us(0.999), h.max_us());
+}
+
+}  // namespace
+
+std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::int64_t start_ns) {
+  if (settings.transport == TransportKind::hardware) {
+    return std::make_unique<HardwareTransport>(settings);
+  }
+  TorsoScript script;
+  script.self_motion = settings.sim.torso_motion == "exp_a";
+  return std::make_unique<SimTransport>(settings.robot, sim_params(settings, start_ns),
+                                        settings.sim.seed, script);
+}
+
+RunResult run_daemon(const Settings& settings, const RunOptions& options, std::atomic<bool>& stop) {
+  RunResult result;
+  const auto transport = make_transport(settings, hal::monotonic_ns());
+  loop::GazeController controller(settings.robot, settings.controller);
+  CycleLog log(settings.log.file, settings.log.summary_period_s, options.print_summary_lines,
+               settings.controller.estimation.source);
+
+  hal::RtReport rt;
+  hal::lock_process_memory(settings.rt, rt);
+
+  std::array<hal::CanFrame, 4 * kNumHeadJoints> enable{};
+  send_paced(*transport, std::span(enable).first(static_cast<std::size_t>(controller.enable_frames(enable))));
+
+  const double rate = settings.controller.rate_hz;
+  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate));
+  const std::uint64_t max_cycles =
+      options.duration_s ? static_cast<std::uint64_t>(std::llround(*options.duration_s * rate)) : 0;
+  auto body = [&](const loop::CycleClock& clock) {
+    transport->advance_to(clock.wake_ns);
+    LogRecord record;
+    record.report = controller.cycle(*transport, clock.wake_ns);
+    record.wake_latency_ns = static_cast<std::int32_t>(clock.wake_ns - clock.deadline_ns);
+    record.compute_ns = static_cast<std::int32_t>(hal::monotonic_ns() - clock.wake_ns);
+    record.overruns = result.timing.overruns;
+    log.push(record);
+  };
+  hal::run_rt_thread(settings.rt, rt, [&] {
+    loop::run_fixed_rate(period_ns, stop, max_cycles, result.timing, body);
+  });
+  for (const auto& warning : rt.warnings) fmt::print(stderr, "gazestab: warning: {}\n", warning);
+
+  std::array<hal::CanFrame, 2 * kNumHeadJoints> disable{};
+  send_paced(*transport, std::span(disable).first(static_cast<std::size_t>(controller.disable_frames(disable))));
+  log.stop();
+  result.counters = controller.counters();
+  result.log_dropped = log.dropped();
+  result.final_phase = controller.phase();
+  return result;
+}
+
+std::string describe(const loop::LoopTiming& timing) {
+  return fmt::format(
+      "cycles {}, overruns (missed periods) {}\nwake-up latency: {}\ncompute time:    {}",
+      timing.cycles, timing.overruns, percentiles(timing.wakeup), percentiles(timing.compute));
+}
+
+std::string timing_json(const loop::LoopTiming& timing) {
+  return fmt::format(
+      R"({{"wakeup_latency_us": {}, "compute_us": {}, "overruns": {}, "cycles": {}}})" "\n",
+      percentiles_json(timing.wakeup), percentiles_json(timing.compute), timing.overruns,
+      timing.cycles);
+}
+
+}  // namespace gazestab::app

@@ -1,0 +1,41 @@
+// The daemon around the loop: transport, controller, RT thread, the non-blocking log, the
+// safe state at exit. `gazestab run` and `gazestab bench-loop` both go through run_daemon().
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "app/settings.hpp"
+#include "loop/controller.hpp"
+#include "loop/fixed_rate.hpp"
+
+namespace gazestab::app {
+
+struct RunOptions {
+  std::optional<double> duration_s;   ///< stop after this long; none = until SIGINT/SIGTERM
+  bool print_summary_lines = true;    ///< the once-a-second line
+};
+
+struct RunResult {
+  loop::LoopTiming timing;
+  loop::ControllerCounters counters;
+  std::uint64_t log_dropped = 0;      ///< records the log ring had no room for
+  loop::Phase final_phase = loop::Phase::configuring_imu;
+};
+
+/// Builds the configured transport (hardware or the in-process simulated head).
+std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::int64_t start_ns);
+
+/// Runs the stabilizer until `stop` is set or the duration ends, then zeroes every velocity
+/// reference and leaves the head boards in position mode. Throws std::runtime_error when a
+/// device cannot be opened.
+RunResult run_daemon(const Settings& settings, const RunOptions& options, std::atomic<bool>& stop);
+
+/// "cycles 300, overruns 0; wake-up latency min .. max us; compute ..." in plain words.
+std::string describe(const loop::LoopTiming& timing);
+/// The bench-loop JSON: {"wakeup_latency_us": {...}, "compute_us": {...}, "overruns", "cycles"}.
+std::string timing_json(const loop::LoopTiming& timing);
+
+}  // namespace gazestab::app

@@ -1,0 +1,31 @@
+// The robot: SocketCAN for the motor boards, a termios port for the Xsens MTx.
+#pragma once
+
+#include <string>
+
+#include "app/settings.hpp"
+#include "can/can_socket.hpp"
+#include "loop/transport.hpp"
+#include "serial/serial_port.hpp"
+
+namespace gazestab::app {
+
+class HardwareTransport final : public loop::Transport {
+ public:
+  /// Opens both ports, with receive filters for the robot's boards. Throws std::runtime_error
+  /// naming the device and the reason. Not real-time safe.
+  explicit HardwareTransport(const Settings& settings);
+
+  hal::IoResult can_send(const hal::CanFrame& frame) noexcept override { return can_.send(frame); }
+  hal::IoResult can_receive(hal::CanFrame& frame) noexcept override { return can_.receive(frame); }
+  const hal::CanBusStatus& can_status() const noexcept override { return can_.status(); }
+  std::ptrdiff_t imu_read(std::span<std::uint8_t> out) noexcept override;
+  bool imu_write(std::span<const std::uint8_t> bytes) noexcept override;
+
+ private:
+  hal::CanSocket can_;
+  hal::SerialPort imu_;
+  std::int64_t next_reopen_ns_ = 0;
+};
+
+}  // namespace gazestab::app

@@ -1,0 +1,100 @@
+// gazestab: the gaze-stabilization daemon.
+//   gazestab run [--config FILE] [--duration S]
+//   gazestab check-config FILE
+//   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <fstream>
+
+#include "app/daemon.hpp"
+#include "app/settings.hpp"
+#include "config/config_error.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int /*signal*/) { g_stop.store(true); }
+
+void install_signal_handlers() {
+  struct sigaction action {};
+  action.sa_handler = &on_signal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+int run(const std::string& config, std::optional<double> duration) {
+  const auto settings = gazestab::app::load_settings(config);
+  install_signal_handlers();
+  gazestab::app::RunOptions options;
+  options.duration_s = duration;
+  const auto result = gazestab::app::run_daemon(settings, options, g_stop);
+  fmt::print("gazestab: stopped; velocity references zero, head boards in position mode\n{}\n",
+             gazestab::app::describe(result.timing));
+  fmt::print("log records dropped {}, CAN sends refused {}, safe cycles {}\n", result.log_dropped,
+             result.counters.can_tx_refused, result.counters.safe_cycles);
+  return 0;
+}
+
+/// The loop at `rate_hz`, commands still at the configured command rate (the divider grows
+/// with the loop rate, so the bus load the configuration was checked for holds).
+int bench_loop(const std::string& config, double rate_hz, double duration, const std::string& json) {
+  auto settings = gazestab::app::load_settings(config);
+  auto& c = settings.controller;
+  const double command_rate = c.rate_hz / c.command_divider;
+  c.rate_hz = rate_hz;
+  c.command_divider = std::max(1, static_cast<int>(std::lround(rate_hz / command_rate)));
+  install_signal_handlers();
+  gazestab::app::RunOptions options;
+  options.duration_s = duration;
+  options.print_summary_lines = false;
+  const auto result = gazestab::app::run_daemon(settings, options, g_stop);
+  std::ofstream(json) << gazestab::app::timing_json(result.timing);
+  fmt::print("{}\nwrote {}\n", gazestab::app::describe(result.timing), json);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"gazestab: hard real-time gaze stabilization for the iCub head"};
+  app.require_subcommand(1);
+
+  std::string run_config = GAZESTAB_DEFAULT_CONFIG;
+  std::optional<double> duration;
+  auto* run_cmd = app.add_subcommand("run", "run the stabilizer (default: the simulated head)");
+  run_cmd->add_option("--config", run_config, "runtime settings (TOML)")->check(CLI::ExistingFile);
+  run_cmd->add_option("--duration", duration, "stop after S seconds")->check(CLI::PositiveNumber);
+
+  std::string check_file;
+  auto* check_cmd = app.add_subcommand("check-config", "validate a settings file and exit");
+  check_cmd->add_option("FILE", check_file, "runtime settings (TOML)")->required();
+
+  std::string bench_config, bench_json;
+  double bench_rate = 1000.0, bench_duration = 10.0;
+  auto* bench_cmd = app.add_subcommand("bench-loop", "run the loop and write its timing as JSON");
+  bench_cmd->add_option("--config", bench_config, "runtime settings (TOML)")->required();
+  bench_cmd->add_option("--rate", bench_rate, "loop rate, Hz")->required()->check(CLI::Range(10.0, 10000.0));
+  bench_cmd->add_option("--duration", bench_duration, "seconds")->required()->check(CLI::PositiveNumber);
+  bench_cmd->add_option("--json", bench_json, "output file")->required();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*run_cmd) return run(run_config, duration);
+    if (*bench_cmd) return bench_loop(bench_config, bench_rate, bench_duration, bench_json);
+    gazestab::app::load_settings(check_file);
+    fmt::print("{}: ok\n", check_file);
+    return 0;
+  } catch (const gazestab::ConfigError& e) {
+    fmt::print(stderr, "gazestab: refused: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "gazestab: {}\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,52 @@
+// Runtime settings of the daemon (config/gazestab.toml, config/sim.toml): loaded and validated
+// once at start; a bad key is refused with file, key and reason. The schema, units and ranges
+// are the ones read in settings.cpp and documented in config/gazestab.toml.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "config/robot_description.hpp"
+#include "loop/controller.hpp"
+#include "os/rt_thread.hpp"
+
+namespace gazestab::app {
+
+enum class TransportKind { hardware, sim };
+
+struct SerialSettings {
+  std::string port;
+  int baud = 115200;
+  int stop_bits = 1;
+};
+
+struct LogSettings {
+  std::string file;           ///< timing log (CSV); empty = none
+  double summary_period_s = 1.0;
+};
+
+struct SimSettings {
+  std::uint64_t seed = 1;
+  bool ideal = false;
+  std::string torso_motion = "exp_a";  ///< none | exp_a: the Exp A torso waypoints, looped
+};
+
+struct Settings {
+  std::filesystem::path file;
+  std::filesystem::path robot_file;
+  RobotDescription robot;
+  TransportKind transport = TransportKind::hardware;
+  loop::ControllerParams controller;
+  hal::RtSettings rt;
+  std::string can_iface;
+  double max_bus_load = 0.5;
+  SerialSettings imu_port;
+  LogSettings log;
+  SimSettings sim;
+};
+
+/// Throws ConfigError (file, key, reason) for a missing, unknown, mistyped or out-of-range key,
+/// an unreadable robot description, or a bus load above max_bus_load.
+Settings load_settings(const std::filesystem::path& file);
+
+}  // namespace gazestab::app

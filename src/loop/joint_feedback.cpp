@@ -1,0 +1,66 @@
+#include "loop/joint_feedback.hpp"
+
+namespace gazestab::loop {
+namespace {
+
+using icub_can::AxisAddress;
+
+void apply_position(const icub_can::JointMap& map, const icub_can::PositionBroadcast& p,
+                    std::int64_t now_ns, JointFeedback& fb) {
+  for (std::uint8_t axis = 0; axis < 2; ++axis) {
+    const auto joint = map.joint_at(AxisAddress{p.address, axis});
+    if (!joint) continue;
+    const auto i = static_cast<std::size_t>(index(*joint));
+    fb.q_deg[i] = icub_can::ticks_to_deg(p.ticks[axis], map.can(*joint));
+    fb.q_stamp_ns[i] = now_ns;
+  }
+  ++fb.counters.positions;
+}
+
+void apply_status(const icub_can::JointMap& map, const icub_can::StatusBroadcast& s,
+                  JointFeedback& fb) {
+  for (std::uint8_t axis = 0; axis < 2; ++axis) {
+    const auto joint = map.joint_at(AxisAddress{s.address, axis});
+    if (!joint) continue;
+    const auto i = static_cast<std::size_t>(index(*joint));
+    fb.mode[i] = s.axes[axis].mode;
+    fb.fault[i] = s.axes[axis].fault_flags;
+    fb.status_seen[i] = true;
+  }
+  ++fb.counters.statuses;
+}
+
+bool apply_torso_command(const icub_can::JointMap& map, const icub_can::PollingMessage& m,
+                         std::int64_t now_ns, JointFeedback& fb) {
+  if (!m.is(icub_can::Cmd::VELOCITY_MOVE) || m.nargs < 4) return false;
+  const auto joint = map.joint_at(m.target());
+  if (!joint || index(*joint) >= kNumTorsoJoints) return false;
+  const auto i = static_cast<std::size_t>(index(*joint));
+  fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(m.i16(0), map.can(*joint));
+  fb.torso_cmd_stamp_ns[i] = now_ns;
+  ++fb.counters.torso_commands;
+  return true;
+}
+
+}  // namespace
+
+void apply_frame(const icub_can::JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
+                 JointFeedback& fb) noexcept {
+  if (const auto p = icub_can::decode_position(frame)) {
+    apply_position(map, *p, now_ns, fb);
+  } else if (const auto s = icub_can::decode_status(frame)) {
+    apply_status(map, *s, fb);
+  } else if (const auto m = icub_can::decode_polling(frame);
+             !(m && apply_torso_command(map, *m, now_ns, fb))) {
+    ++fb.counters.other;
+  }
+}
+
+bool positions_fresh(const JointFeedback& fb, std::int64_t now_ns, std::int64_t timeout_ns) noexcept {
+  for (const auto stamp : fb.q_stamp_ns) {
+    if (now_ns - stamp > timeout_ns) return false;
+  }
+  return true;
+}
+
+}  // namespace gazestab::loop

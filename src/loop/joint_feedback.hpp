@@ -1,0 +1,45 @@
+// What the bus tells the controller: joint positions (POSITION broadcasts), board states
+// (STATUS broadcasts) and the torso velocities another host commands (VELOCITY_MOVE frames to
+// the torso boards). Pure and real-time safe; the transport that delivered the frames is unknown.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "config/robot_description.hpp"
+#include "icub_can/icub_can_codec.hpp"
+
+namespace gazestab::loop {
+
+inline constexpr std::int64_t kNever = INT64_MIN / 2;
+
+struct JointFeedback {
+  std::array<double, kNumJoints> q_deg{};           ///< robot-part order
+  std::array<std::int64_t, kNumJoints> q_stamp_ns{};  ///< when each position last arrived
+  std::array<std::uint8_t, kNumJoints> mode{};      ///< control-mode byte from STATUS
+  std::array<std::uint8_t, kNumJoints> fault{};     ///< fault flags from STATUS
+  std::array<bool, kNumJoints> status_seen{};
+  std::array<double, kNumTorsoJoints> torso_cmd_deg_s{};  ///< commanded by another host
+  std::array<std::int64_t, kNumTorsoJoints> torso_cmd_stamp_ns{};
+
+  struct Counters {
+    std::uint64_t positions = 0;
+    std::uint64_t statuses = 0;
+    std::uint64_t torso_commands = 0;
+    std::uint64_t other = 0;  ///< frames of no interest (replies, other boards' traffic)
+  } counters;
+
+  JointFeedback() {
+    q_stamp_ns.fill(kNever);
+    torso_cmd_stamp_ns.fill(kNever);
+  }
+};
+
+/// Updates `fb` from one received frame, stamped `now_ns` (monotonic).
+void apply_frame(const icub_can::JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
+                 JointFeedback& fb) noexcept;
+
+/// True when every joint's position is younger than `timeout_ns`.
+bool positions_fresh(const JointFeedback& fb, std::int64_t now_ns, std::int64_t timeout_ns) noexcept;
+
+}  // namespace gazestab::loop

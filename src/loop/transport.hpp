@@ -1,0 +1,30 @@
+// The controller's view of the robot: a CAN bus and an IMU byte stream. The controller never
+// knows which transport fed it: SocketCAN + a termios port on the robot, the in-process
+// simulated head in sim mode and in lockstep tests.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "can/can_socket.hpp"
+
+namespace gazestab::loop {
+
+class Transport {
+ public:
+  virtual ~Transport() = default;
+  /// Real-time safe, non-blocking.
+  virtual hal::IoResult can_send(const hal::CanFrame& frame) noexcept = 0;
+  /// Real-time safe, non-blocking: ok with a frame, nothing when drained.
+  virtual hal::IoResult can_receive(hal::CanFrame& frame) noexcept = 0;
+  virtual const hal::CanBusStatus& can_status() const noexcept = 0;
+  /// Real-time safe, non-blocking: bytes read into `out` (0 when none), or -1 on a port error.
+  virtual std::ptrdiff_t imu_read(std::span<std::uint8_t> out) noexcept = 0;
+  /// Non-blocking write of a configuration message to the IMU; false on a port error.
+  virtual bool imu_write(std::span<const std::uint8_t> bytes) noexcept = 0;
+  /// Simulated transports advance their physics to `t_ns`; hardware ignores it.
+  virtual void advance_to(std::int64_t /*t_ns*/) noexcept {}
+};
+
+}  // namespace gazestab::loop
