@@ -44,6 +44,18 @@ class MtParser {
   /// Appends received bytes; returns how many were taken (all of them whenever next() has been
   /// drained since the last feed). Invalidates earlier MtMessage::data spans.
   std::size_t feed(std::span<const std::uint8_t> bytes);
+  /// Feeds all of `bytes`, calling on_message(const MtMessage&) for each message as it
+  /// completes, draining between partial feeds so nothing is refused. Real-time safe when
+  /// on_message is. (Progress is guaranteed: a drained parser never holds more than
+  /// BUFFER_SIZE - 1 bytes.)
+  template <typename OnMessage>
+  void feed_all(std::span<const std::uint8_t> bytes, OnMessage&& on_message) {
+    MtMessage message;
+    do {
+      bytes = bytes.subspan(feed(bytes));
+      while (next(message)) on_message(message);
+    } while (!bytes.empty());
+  }
   /// Pops the next complete valid message (its data points into the parser buffer, valid until
   /// the next feed()); false when more bytes are needed.
   bool next(MtMessage& message);

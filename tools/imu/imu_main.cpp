@@ -63,16 +63,16 @@ std::string stats_json(const xsens::MtParserStats& p, const xsens::MtDataStats& 
       d.length_mismatch, d.counter_gaps, d.lost_samples, d.device_errors, d.other_messages);
 }
 
-/// Prints the samples among the parser's pending messages; returns how many.
-std::size_t print_samples(xsens::MtParser& parser, xsens::MtDataDecoder& decoder) {
+/// Feeds received bytes; prints the samples among the messages; returns how many.
+std::size_t print_samples(xsens::MtParser& parser, xsens::MtDataDecoder& decoder,
+                          std::span<const std::uint8_t> bytes) {
   std::size_t printed = 0;
-  xsens::MtMessage message;
   xsens::MtSample sample;
-  while (parser.next(message)) {
-    if (decoder.decode(message, sample) != xsens::MtDataDecoder::Result::sample) continue;
+  parser.feed_all(bytes, [&](const xsens::MtMessage& message) {
+    if (decoder.decode(message, sample) != xsens::MtDataDecoder::Result::sample) return;
     fmt::print("{}\n", sample_json(sample, decoder.layout()));
     ++printed;
-  }
+  });
   return printed;
 }
 
@@ -86,12 +86,11 @@ int decode_capture(const std::string& path, std::uint16_t mode, std::uint32_t se
   xsens::MtDataDecoder decoder(xsens::mtdata_layout(mode, settings));
   std::array<std::uint8_t, 4096> chunk{};
   for (std::size_t n = 0; (n = std::fread(chunk.data(), 1, chunk.size(), file)) > 0;) {
-    parser.feed(std::span(chunk).first(n));
-    print_samples(parser, decoder);
+    print_samples(parser, decoder, std::span(chunk).first(n));
   }
   if (file != stdin) std::fclose(file);
   parser.end_of_input();
-  print_samples(parser, decoder);
+  print_samples(parser, decoder, {});
   fmt::print("{}\n", stats_json(parser.stats(), decoder.stats()));
   return 0;
 }
@@ -114,9 +113,8 @@ bool configure(hal::SerialPort& port, xsens::MtParser& parser, const xsens::MtCo
     port.wait_readable(5);
     const hal::SerialResult got = port.read(bytes);
     if (got.error()) break;
-    parser.feed(std::span(bytes).first(got.bytes));
-    xsens::MtMessage message;
-    while (configurator.in_progress() && parser.next(message)) configurator.on_message(message);
+    parser.feed_all(std::span(bytes).first(got.bytes),
+                    [&](const xsens::MtMessage& message) { configurator.on_message(message); });
   }
   if (configurator.done()) return true;
   if (port.error().empty()) {
@@ -153,8 +151,7 @@ int dump(const DumpOptions& options) {
       configured = false;
       continue;
     }
-    parser.feed(std::span(bytes).first(got.bytes));
-    printed += print_samples(parser, decoder);
+    printed += print_samples(parser, decoder, std::span(bytes).first(got.bytes));
     std::fflush(stdout);
   }
   fmt::print(stderr, "{}\n", stats_json(parser.stats(), decoder.stats()));

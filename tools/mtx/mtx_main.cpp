@@ -125,9 +125,8 @@ class MtxEmulator {
   void answer_requests(std::int64_t now) {
     std::array<std::uint8_t, 256> bytes{};
     for (hal::SerialResult got = pty_.read(bytes); got.ok(); got = pty_.read(bytes)) {
-      parser_.feed(std::span(bytes).first(got.bytes));
-      xsens::MtMessage request;
-      while (parser_.next(request)) answer(request, now);
+      parser_.feed_all(std::span(bytes).first(got.bytes),
+                       [&](const xsens::MtMessage& request) { answer(request, now); });
     }
   }
 
