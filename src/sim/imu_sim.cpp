@@ -33,7 +33,9 @@ float saturate(double v, double range, bool& clipped) {
 }  // namespace
 
 ImuSim::ImuSim(const SimParams& params, std::mt19937_64& rng)
-    : layout_(xsens::mtdata_layout(params.mt_output_mode, params.mt_output_settings)),
+    : mode_(params.mt_output_mode),
+      settings_(params.mt_output_settings),
+      layout_(xsens::mtdata_layout(params.mt_output_mode, params.mt_output_settings)),
       frame_size_(xsens::frame_size(layout_.length)),
       start_ns_(params.start_time_ns),
       period_(params.mt_period),
@@ -111,22 +113,70 @@ void ImuSim::sample(const ImuTruth& truth, std::mt19937_64& rng) noexcept {
   counter_ = static_cast<std::uint16_t>(counter_ + 1U);  // [UM] p-27: wraps to 0
   ++stats_.samples;
 
-  if (count_ == kRingFrames) {
-    ++stats_.dropped_frames;  // like a full receive buffer: the new frame is lost
-    return;
-  }
-  Frame& f = ring_[(head_ + count_) % kRingFrames];
+  Frame* f = new_frame();
+  if (f == nullptr) return;
   std::array<std::uint8_t, kMaxFrameBytes> payload{};
   const std::size_t len = xsens::encode_mtdata(s, layout_, payload);
-  const std::size_t size = xsens::build_frame(xsens::Mid::MTData,
-                                              std::span<const std::uint8_t>(payload.data(), len),
-                                              f.bytes);
+  commit(*f,
+         xsens::build_frame(xsens::Mid::MTData, std::span<const std::uint8_t>(payload.data(), len),
+                            f->bytes),
+         t_s + proc_ns_);
+}
+
+ImuSim::Frame* ImuSim::new_frame() noexcept {
+  if (count_ == kRingFrames) {
+    ++stats_.dropped_frames;  // like a full receive buffer: the new frame is lost
+    return nullptr;
+  }
+  return &ring_[(head_ + count_) % kRingFrames];
+}
+
+void ImuSim::commit(Frame& f, std::size_t size, std::int64_t t_ready_ns) noexcept {
   f.size = static_cast<std::uint16_t>(size);
   f.read = 0;
-  // The line is a FIFO: a frame starts after processing, and not before the previous one ends.
-  f.tx_start_ns = std::max(t_s + proc_ns_, line_free_ns_);
+  // The line is a FIFO: a frame starts once ready, and not before the previous one ends.
+  f.tx_start_ns = std::max(t_ready_ns, line_free_ns_);
   line_free_ns_ = f.tx_start_ns + byte_time_ns(size);
   ++count_;
+}
+
+void ImuSim::queue_message(std::uint8_t mid, std::span<const std::uint8_t> data,
+                           std::int64_t t_ready_ns) noexcept {
+  Frame* f = new_frame();
+  if (f == nullptr) return;
+  commit(*f, xsens::build_frame(xsens::BID_MASTER, mid, data, f->bytes), t_ready_ns);
+}
+
+void ImuSim::skip_samples_before(std::int64_t t_ns) noexcept {
+  while (next_sample_ns_ < t_ns) {
+    ++n_;
+    next_sample_ns_ = start_ns_ + phase_ns_ + sample_offset_ns(n_, period_);
+  }
+}
+
+bool ImuSim::reconfigure(std::uint16_t mode, std::uint32_t settings, std::uint16_t period,
+                         std::int64_t t_ns) noexcept {
+  const xsens::MtDataLayout layout = xsens::mtdata_layout(mode, settings);
+  if (!layout.supported || !layout.gyr || layout.length + xsens::LEN_MSGHEADERCS > kMaxFrameBytes ||
+      period < xsens::PERIOD_MIN || period > xsens::PERIOD_MAX) {
+    return false;
+  }
+  const double old_period_s = period_s_;
+  mode_ = mode;
+  settings_ = settings;
+  layout_ = layout;
+  frame_size_ = xsens::frame_size(layout.length);
+  period_ = period;
+  period_s_ = static_cast<double>(period) / xsens::PERIOD_CLOCK_HZ;
+  // Per-sample noise and walk scale with the rate.
+  sigma_ *= std::sqrt(old_period_s / period_s_);
+  walk_sigma_ *= std::sqrt(period_s_ / old_period_s);
+  start_ns_ = t_ns;
+  phase_ns_ = 0;
+  n_ = 0;
+  next_sample_ns_ = t_ns;
+  counter_ = 0;
+  return true;
 }
 
 std::size_t ImuSim::read(std::int64_t now_ns, std::span<std::uint8_t> out) noexcept {

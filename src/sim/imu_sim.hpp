@@ -46,6 +46,20 @@ class ImuSim {
   /// Generates the sample due at next_sample_ns() from `truth` and queues its frame bytes.
   /// Real-time safe.
   void sample(const ImuTruth& truth, std::mt19937_64& rng) noexcept;
+  /// Skips the samples due before `t_ns` without generating them (device in Config state).
+  void skip_samples_before(std::int64_t t_ns) noexcept;
+  /// Restarts sampling with a new output mode, settings and period (GoToMeasurement): first
+  /// sample at t_ns, sample counter from 0. False (nothing changed) if the layout is not
+  /// supported or carries no gyro data, or the period is out of range. Real-time safe.
+  bool reconfigure(std::uint16_t mode, std::uint32_t settings, std::uint16_t period,
+                   std::int64_t t_ns) noexcept;
+  /// Queues a non-MTData message (an ack, an Error) on the line, ready at `t_ready_ns`.
+  void queue_message(std::uint8_t mid, std::span<const std::uint8_t> data,
+                     std::int64_t t_ready_ns) noexcept;
+  std::uint16_t output_mode() const noexcept { return mode_; }
+  std::uint32_t output_settings() const noexcept { return settings_; }
+  std::uint16_t period() const noexcept { return period_; }
+
   /// Copies up to out.size() bytes that have arrived by `now_ns`; returns the count.
   std::size_t read(std::int64_t now_ns, std::span<std::uint8_t> out) noexcept;
   /// Arrival time of the next unread byte, or INT64_MAX if none is queued.
@@ -72,6 +86,12 @@ class ImuSim {
     std::int64_t tx_start_ns = 0;  ///< first bit on the line
   };
   std::int64_t byte_arrival_ns(const Frame& f, std::size_t j) const noexcept;
+  /// The ring slot for a new frame, or nullptr (counted) when the ring is full.
+  Frame* new_frame() noexcept;
+  void commit(Frame& f, std::size_t size, std::int64_t t_ready_ns) noexcept;
+
+  std::uint16_t mode_ = 0;
+  std::uint32_t settings_ = 0;
 
   xsens::MtDataLayout layout_{};
   std::size_t frame_size_ = 0;

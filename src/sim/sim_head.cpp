@@ -68,7 +68,11 @@ SimHead::SimHead(const RobotDescription& nominal, const SimParams& params, std::
       boards_(nominal, emulator_options(params)),
       map_(nominal),
       now_ns_(params.start_time_ns),
-      t_phys_ns_(params.start_time_ns) {
+      t_phys_ns_(params.start_time_ns),
+      mt_measurement_(params.mt_start_in_measurement),
+      mt_mode_(params.mt_output_mode),
+      mt_settings_(params.mt_output_settings),
+      mt_period_(params.mt_period) {
   for (int i = 0; i < kNumJoints; ++i) {
     firmware_pos_(i) = boards_.position_deg(static_cast<Joint>(i)) * kDeg;
   }
@@ -97,6 +101,81 @@ bool SimHead::can_receive(hal::CanFrame& frame) noexcept {
 
 std::size_t SimHead::imu_read(std::span<std::uint8_t> out) noexcept {
   return imu_.read(now_ns_, out);
+}
+
+bool SimHead::imu_write(std::span<const std::uint8_t> bytes) noexcept {
+  bool all = true;
+  while (!bytes.empty()) {
+    const std::size_t taken = mt_host_parser_.feed(bytes);
+    xsens::MtMessage m;
+    while (mt_host_parser_.next(m)) mt_device_message(m);
+    if (taken == 0) {
+      all = false;
+      break;
+    }
+    bytes = bytes.subspan(taken);
+  }
+  return all;
+}
+
+void SimHead::mt_device_message(const xsens::MtMessage& m) noexcept {
+  using xsens::Mid;
+  const std::int64_t ready = now_ns_ + imu_.processing_latency_ns();
+  const auto reply = [&](std::span<const std::uint8_t> data) {
+    imu_.queue_message(static_cast<std::uint8_t>(m.mid + 1U), data, ready);
+  };
+  std::array<std::uint8_t, 4> v{};
+  switch (static_cast<Mid>(m.mid)) {
+    case Mid::GoToConfig:
+      mt_measurement_ = false;
+      reply({});
+      return;
+    case Mid::GoToMeasurement: {
+      // Sampling restarts once the ack is on the line, on a fresh grid with the new period.
+      const std::int64_t t0 = ready + imu_.byte_time_ns(xsens::LEN_MSGHEADERCS);
+      if (imu_.reconfigure(mt_mode_, mt_settings_, mt_period_, t0)) {
+        mt_measurement_ = true;
+        reply({});
+      } else {
+        const std::array<std::uint8_t, 1> code{0x21};  // ERROR_PARAMETERINVALID
+        imu_.queue_message(xsens::to_byte(Mid::Error), code, ready);
+      }
+      return;
+    }
+    case Mid::ReqDID:
+      xsens::put_u32_be(0x00300001U, std::span<std::uint8_t, 4>(v));  // an MTx DID
+      reply(v);
+      return;
+    case Mid::ReqOutputMode:
+    case Mid::ReqPeriod:
+      if (m.data.size() == 2) {
+        const auto value = xsens::get_u16_be(m.data.first<2>());
+        (static_cast<Mid>(m.mid) == Mid::ReqOutputMode ? mt_mode_ : mt_period_) = value;
+        reply({});
+      } else if (m.data.empty()) {
+        xsens::put_u16_be(static_cast<Mid>(m.mid) == Mid::ReqOutputMode ? mt_mode_ : mt_period_,
+                          std::span<std::uint8_t, 2>(v.data(), 2));
+        reply(std::span<const std::uint8_t>(v.data(), 2));
+      } else {
+        break;
+      }
+      return;
+    case Mid::ReqOutputSettings:
+      if (m.data.size() == 4) {
+        mt_settings_ = xsens::get_u32_be(m.data.first<4>());
+        reply({});
+      } else if (m.data.empty()) {
+        xsens::put_u32_be(mt_settings_, std::span<std::uint8_t, 4>(v));
+        reply(v);
+      } else {
+        break;
+      }
+      return;
+    default:
+      break;
+  }
+  const std::array<std::uint8_t, 1> code{0x04};  // ERROR_MESSAGEINVALID
+  imu_.queue_message(xsens::to_byte(Mid::Error), code, ready);
 }
 
 void SimHead::step_to(std::int64_t t_ns) noexcept {
@@ -179,6 +258,10 @@ void SimHead::update_imu_truth() noexcept {
 void SimHead::generate_imu_samples() noexcept {
   // Zero-order hold: a sample due in [t_k, t_k + 1 ms) reads the state of step k. Generated as
   // soon as step k exists; its bytes only become readable at sample time + latency.
+  if (!mt_measurement_) {
+    imu_.skip_samples_before(t_phys_ns_ + kStepNs);  // Config state: no output
+    return;
+  }
   while (imu_.next_sample_ns() < t_phys_ns_ + kStepNs) imu_.sample(truth_, rng_);
 }
 

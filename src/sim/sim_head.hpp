@@ -21,6 +21,7 @@
 #include "config/robot_description.hpp"
 #include "kinematics/head_kinematics.hpp"
 #include "sim/imu_sim.hpp"
+#include "xsens_mt/mt_parser.hpp"
 #include "sim/joint_plant.hpp"
 #include "sim/sim_params.hpp"
 
@@ -51,6 +52,13 @@ class SimHead {
   bool can_receive(hal::CanFrame& frame) noexcept;
   /// Copies MT bytes that have arrived by now (the last step_to time); returns the count.
   std::size_t imu_read(std::span<std::uint8_t> out) noexcept;
+  /// Bytes from the host to the MTx (the daemon's configuration sequence). The device answers
+  /// in the MT byte stream (processing latency + serial time): GoToConfig stops the stream,
+  /// SetOutputMode / SetOutputSettings / SetPeriod (or their LEN-0 requests) store / report a
+  /// value, GoToMeasurement applies them and restarts sampling (counter from 0), ReqDID answers
+  /// a DID; anything else gets Error 0x04. False if bytes had to be refused (parser full).
+  bool imu_write(std::span<const std::uint8_t> bytes) noexcept;
+  bool imu_measuring() const noexcept { return mt_measurement_; }
   /// Advances the physics in 1 ms steps up to t_ns (caller's clock) and sets now = t_ns.
   /// A t_ns earlier than now is ignored.
   void step_to(std::int64_t t_ns) noexcept;
@@ -93,6 +101,7 @@ class SimHead {
   void push_rx(const hal::CanFrame& f) noexcept;
   void update_imu_truth() noexcept;
   void generate_imu_samples() noexcept;
+  void mt_device_message(const xsens::MtMessage& m) noexcept;
 
   SimParams params_;
   RobotDescription nominal_;
@@ -108,6 +117,12 @@ class SimHead {
   Eigen::Vector3d external_ = Eigen::Vector3d::Zero();
   JointPlant::Vector9d reference_ = JointPlant::Vector9d::Zero();      ///< rad/s, to the joints
   JointPlant::Vector9d firmware_pos_ = JointPlant::Vector9d::Zero();   ///< rad, last board cycle
+
+  xsens::MtParser mt_host_parser_{xsens::MAXSHORTDATALEN};  ///< host -> device bytes
+  bool mt_measurement_ = true;
+  std::uint16_t mt_mode_ = 0;       ///< stored settings, applied at GoToMeasurement
+  std::uint32_t mt_settings_ = 0;
+  std::uint16_t mt_period_ = 0;
 
   ImuTruth truth_{};
   Eigen::Vector3d w_root_ = Eigen::Vector3d::Zero();

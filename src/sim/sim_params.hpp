@@ -64,6 +64,9 @@ struct SimParams {
   double calib_offset_error_deg = 0.5;    ///< joint offsets: uniform in +-this, deg
 
   // ---- IMU (Xsens MTx) ------------------------------------------------------------------------
+  /// true: the MTx streams its stored configuration from power-up (Measurement state); false:
+  /// it waits in Config state for the host's configuration and GoToMeasurement.
+  bool mt_start_in_measurement = true;
   std::uint16_t mt_period = 1152;          ///< SetPeriod units (1/115200 s): 1152 = 100 Hz, 225 = 512 Hz
   std::uint16_t mt_output_mode = 0x0002;   ///< OUTPUTMODE_CALIB (+ optional TEMP/ORIENT)
   std::uint32_t mt_output_settings = 0x00000001;  ///< sample counter, float, acc+gyr+mag

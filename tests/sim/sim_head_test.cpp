@@ -9,6 +9,7 @@
 #include "icub_can/icub_can_codec.hpp"
 #include "kinematics/head_kinematics.hpp"
 #include "sim/calibration_error.hpp"
+#include "xsens_mt/mt_config.hpp"
 #include "sim_test_support.hpp"
 
 namespace gazestab::sim {
@@ -387,6 +388,77 @@ TEST(SimHead, SameSeedGivesIdenticalStreamsWhateverTheStepping) {
   EXPECT_EQ(a.imu, c.imu);
   EXPECT_TRUE(same_frames(a.can, c.can));
   EXPECT_NE(a.imu, d.imu);
+}
+
+}  // namespace
+}  // namespace gazestab::sim
+
+// ---- MT configuration through the daemon's configurator -------------------------------------
+
+namespace gazestab::sim {
+namespace {
+
+TEST(SimHead, TheDaemonsMtConfiguratorConfiguresTheSimulatedMtx) {
+  SimParams p;
+  p.mt_start_in_measurement = false;
+  SimHead sim(robot_v2(), p, 8);
+  xsens::MtConfig cfg;
+  cfg.period = xsens::PERIOD_200HZ;
+  cfg.output_settings = xsens::OUTPUTSETTINGS_TIMESTAMP_SAMPLECNT | xsens::OUTPUTSETTINGS_CALIBMODE_GYR;
+  xsens::MtConfigurator conf(cfg);
+  conf.start();
+  xsens::MtParser parser;
+  std::array<std::uint8_t, 256> buf{};
+  std::int64_t t = 0;
+  std::vector<std::uint8_t> bytes;
+  // Nothing streams in Config state.
+  sim.step_to(50 * kMs);
+  EXPECT_EQ(sim.imu_read(buf), 0U);
+  t = 50 * kMs;
+  while (!conf.done() && !conf.failed() && t < 2000 * kMs) {
+    const auto tx = conf.poll(t);
+    if (!tx.empty()) {
+      ASSERT_TRUE(sim.imu_write(tx));
+    }
+    t += kMs;
+    sim.step_to(t);
+    const std::size_t n = sim.imu_read(buf);
+    parser.feed(std::span<const std::uint8_t>(buf.data(), n));
+    xsens::MtMessage m;
+    while (parser.next(m)) conf.on_message(m);
+  }
+  ASSERT_TRUE(conf.done()) << conf.failure_text();
+  EXPECT_EQ(conf.stats().timeouts, 0U);
+  EXPECT_TRUE(sim.imu_measuring());
+  EXPECT_EQ(sim.imu().frame_bytes(), 19U);  // gyro only + counter
+  const std::int64_t t_done = t;
+  for (int k = 1; k <= 10; ++k) {
+    sim.step_to(t_done + k * 100 * kMs);
+    test::drain_imu(sim, bytes);
+  }
+  SimParams as_configured = p;
+  as_configured.mt_output_settings = cfg.output_settings;
+  const std::vector<xsens::MtSample> samples = test::parse_samples(bytes, as_configured);
+  EXPECT_NEAR(static_cast<double>(samples.size()), 200.0, 2.0);  // 200 Hz for 1 s
+  ASSERT_FALSE(samples.empty());
+  // The noise follows the rate: 0.1 * sqrt(200 / 2) = 1 deg/s.
+  EXPECT_NEAR(sim.imu().gyro_sigma(), 1.0 * kDeg, 1e-12);
+}
+
+TEST(SimHead, UnknownMtRequestGetsError4) {
+  SimHead sim(robot_v2(), test::ideal_params(), 8);
+  std::array<std::uint8_t, 8> frame{};
+  const std::size_t n = xsens::build_frame(xsens::Mid::ReqFWRev, {}, frame);
+  ASSERT_TRUE(sim.imu_write(std::span<const std::uint8_t>(frame.data(), n)));
+  sim.step_to(kMs / 2);
+  std::vector<std::uint8_t> bytes;
+  test::drain_imu(sim, bytes);
+  xsens::MtParser parser;
+  parser.feed(bytes);
+  xsens::MtMessage m;
+  bool error4 = false;
+  while (parser.next(m)) error4 = error4 || xsens::error_code_of(m) == std::uint8_t{0x04};
+  EXPECT_TRUE(error4);
 }
 
 }  // namespace

@@ -1,0 +1,58 @@
+// SimHead's run-time API never touches the heap: global operator new is counted around 2 s of
+// stepping, CAN traffic and MT reads (and Eigen's own allocations are forbidden meanwhile).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "icub_can/icub_can_codec.hpp"
+#include "sim_test_support.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace gazestab::sim {
+namespace {
+
+TEST(SimHeadNoHeap, RunTimeApiDoesNotAllocate) {
+  const RobotDescription& r = test::robot_v2();
+  SimParams p;
+  p.mt_output_settings = 0x00000001;
+  auto sim = std::make_unique<SimHead>(r, p, 5);
+  const JointCan& c = r.joint(Joint::neck_pitch).can;
+  std::array<std::uint8_t, 512> buf{};
+  hal::CanFrame f;
+  std::size_t bytes = 0;
+  std::size_t frames = 0;
+
+  const long before = g_allocations.load();
+  Eigen::internal::set_is_malloc_allowed(false);
+  sim->can_send(icub_can::encode_set_control_mode(icub_can::axis_address(c), icub_can::ControlMode::velocity));
+  sim->set_external_torso_velocity(Eigen::Vector3d(0.1, 0.0, 0.0));
+  for (int k = 1; k <= 200; ++k) {
+    sim->can_send(icub_can::velocity_move(c, 5.0));
+    sim->step_to(static_cast<std::int64_t>(k) * 10'000'000);
+    while (sim->can_receive(f)) ++frames;
+    bytes += sim->imu_read(buf);
+    (void)sim->true_fixation_point();
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  const long after = g_allocations.load();
+
+  EXPECT_EQ(after - before, 0);
+  EXPECT_GT(frames, 400U);
+  EXPECT_GT(bytes, 190U * 43U);
+}
+
+}  // namespace
+}  // namespace gazestab::sim
