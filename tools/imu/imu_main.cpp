@@ -125,6 +125,13 @@ bool configure(hal::SerialPort& port, xsens::MtParser& parser, const xsens::MtCo
   return false;
 }
 
+/// After an unplug (EIO / hangup): retry every 500 ms until the device is back.
+void wait_for_device(hal::SerialPort& port) {
+  fmt::print(stderr, "gazestab-imu: {}: {}\n", port.path(), port.error());
+  while (!port.reopen()) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  fmt::print(stderr, "gazestab-imu: {} reopened\n", port.path());
+}
+
 int dump(const DumpOptions& options) {
   hal::SerialPort port;
   if (!port.open(options.port, options.serial)) {
@@ -137,22 +144,19 @@ int dump(const DumpOptions& options) {
   std::array<std::uint8_t, 512> bytes{};
   bool configured = false;
   while (options.count == 0 || printed < options.count) {
-    if (!configured && !(configured = configure(port, parser, options.mt)) && !port.disconnected()) {
+    if (!configured) configured = configure(port, parser, options.mt);
+    const hal::SerialResult got = configured && port.wait_readable(100) ? port.read(bytes)
+                                                                        : hal::SerialResult{};
+    if (port.disconnected()) {
+      wait_for_device(port);
+      configured = false;
+    } else if (!configured || got.error()) {
       if (!port.error().empty()) fmt::print(stderr, "gazestab-imu: {}\n", port.error());
       return 1;
+    } else {
+      printed += print_samples(parser, decoder, std::span(bytes).first(got.bytes));
+      std::fflush(stdout);
     }
-    port.wait_readable(100);
-    const hal::SerialResult got = port.read(bytes);
-    if (got.error()) {
-      fmt::print(stderr, "gazestab-imu: {}: {}\n", port.path(), port.error());
-      if (!port.disconnected()) return 1;
-      while (!port.reopen()) std::this_thread::sleep_for(std::chrono::milliseconds(500));
-      fmt::print(stderr, "gazestab-imu: {} reopened\n", port.path());
-      configured = false;
-      continue;
-    }
-    printed += print_samples(parser, decoder, std::span(bytes).first(got.bytes));
-    std::fflush(stdout);
   }
   fmt::print(stderr, "{}\n", stats_json(parser.stats(), decoder.stats()));
   return 0;
