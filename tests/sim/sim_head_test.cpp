@@ -167,6 +167,32 @@ TEST(SimHead, IdealImuReadsTheTrueTorsoYawRateInTheSensorFrame) {
   EXPECT_NEAR(s.acc[2], 9.81, 1e-3);
 }
 
+TEST(SimHead, ImuRateIsInTheSensorFrameAtATiltedPoseWithCalibrationError) {
+  // Torso pitched, neck pitched and rolled: R_root_imu is far from a rotation about z, so a
+  // root/sensor frame mix-up or a wrong joint axis shows. Calibration error on, noise off.
+  SimParams p;
+  p.gyro_noise_density_dps_rthz = 0.0;
+  p.gyro_bias_max_dps = 0.0;
+  p.gyro_bias_walk_dps_rts = 0.0;
+  p.initial_q_deg = {0.0, 0.0, 15.0, 20.0, 10.0, -15.0, 0.0, 0.0, 5.0};
+  SimHead sim(robot_v2(), p, 21);
+  const Eigen::Vector3d rate(15.0 * kDeg, -10.0 * kDeg, 8.0 * kDeg);
+  sim.set_external_torso_velocity(rate);
+  sim.step_to(300 * kMs);
+  kin::JointVector dq = kin::JointVector::Zero();
+  dq.head<3>() = rate;
+  kin::HeadKinematicsData a;
+  kin::HeadKinematicsData b;
+  const double h = 1e-6;
+  kin::compute(sim.plant_robot(), sim.q(), a);
+  kin::compute(sim.plant_robot(), (sim.q() + h * dq).eval(), b);
+  const Eigen::AngleAxisd d(a.R_root_imu.transpose() * b.R_root_imu);
+  const Eigen::Vector3d w_fd = d.axis() * d.angle() / h;
+  EXPECT_NEAR((sim.imu_truth().gyr_S - w_fd).norm(), 0.0, 1e-6 * rate.norm());
+  // The root-frame rate differs from the sensor-frame one at this pose.
+  EXPECT_GT((sim.true_head_angular_velocity_root() - sim.imu_truth().gyr_S).norm(), 0.05 * rate.norm());
+}
+
 TEST(SimHead, GyroNoiseSigmaAndBiasOverALongRun) {
   const RobotDescription& r = robot_v2();
   SimParams p;  // all imperfections on
