@@ -5,7 +5,7 @@
 //
 // Every 1 ms (absolute deadlines, clock_nanosleep on CLOCK_MONOTONIC): drain the socket without
 // blocking into the emulator, run one board loop, send what the boards broadcast or answer.
-// Missed ticks are caught up (at most 50 per wake-up) so emulated time follows the wall clock.
+// Missed ticks are caught up (at most 200 per wake-up) so emulated time follows the wall clock.
 // SIGINT/SIGTERM end it cleanly (exit 0). Try it:
 //   gazestab-boards --robot config/robots/icub-v2.toml --iface vcan0 &
 //   cansend vcan0 003#0902; cansend vcan0 $(gazestab-can velocity --robot ... eyes_version 10 --accel 1e6)
@@ -33,7 +33,7 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
 
 constexpr long kTickNs = 1'000'000;
-constexpr int kMaxCatchUp = 50;
+constexpr int kMaxCatchUp = 200;  // ride out a starved guest (UML) up to 200 ms
 
 void add_ns(timespec& t, long ns) {
   t.tv_nsec += ns;
