@@ -124,7 +124,7 @@ std::optional<StatusBroadcast> decode_status(const CanFrame& f);
 // ---- Joint <-> (address, axis), built once from the robot description -----------------------------
 class JointMap {
  public:
-  /// Not real-time safe only in the sense of start-up use; no heap.
+  /// Built once at start-up (no heap); lookups are real-time safe.
   explicit JointMap(const RobotDescription& robot);
   std::optional<Joint> joint_at(AxisAddress a) const;
   const JointCan& can(Joint j) const { return can_[static_cast<std::size_t>(index(j))]; }
