@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <string>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
@@ -130,6 +131,13 @@ TEST_F(CameraTest, SubPixelMotionChangesImageSmoothly) {
   ASSERT_GT(d1, 0.0);
   EXPECT_GT(d2 / d1, 1.7);
   EXPECT_LT(d2 / d1, 2.3);
+  // Pixel by pixel too: the two successive quarter-pixel steps change each pixel alike
+  // (sampling the nearest texel, a pixel would jump in one step and not in the other).
+  const cv::Mat step1 = i1f - i0f;
+  const cv::Mat step2 = i2f - i1f;
+  const double unevenness = cv::norm(step2 - step1, cv::NORM_L2) / cv::norm(step2 + step1, cv::NORM_L2);
+  RecordProperty("unevenness", std::to_string(unevenness));
+  EXPECT_LT(unevenness, 0.5);  // ~0.3 here, mostly 8-bit rounding; ~0.85 with nearest texels
   // and neighbouring pixels are correlated (features span more than a pixel)
   cv::Mat gx;
   cv::Sobel(i0f, gx, CV_64F, 1, 0, 1);

@@ -110,6 +110,38 @@ TEST_F(OpticalFlowTest, StaticCameraGivesNoFlow) {
   EXPECT_LT(cam::optfl_authors(a, b), 0.05);
 }
 
+// Sensor noise of 1 grey level keeps the static floor low and leaves a 0.2 deg yaw's reading
+// within 5 %; noise draws are reproducible.
+TEST_F(OpticalFlowTest, SensorNoiseFloorIsSmall) {
+  const Eigen::Matrix4d h0 = cam::nominal_left_eye_pose();
+  const cv::Mat clean0 = render(h0);
+  const cv::Mat clean1 = render(rotated(h0, Eigen::Vector3d::UnitZ(), 0.2 * kDeg));
+  cv::RNG rng(5);
+  cv::Mat a = clean0.clone();
+  cv::Mat b = clean0.clone();
+  cv::Mat c = clean1.clone();
+  cam::add_sensor_noise(a, 1.0, rng);
+  cam::add_sensor_noise(b, 1.0, rng);
+  cam::add_sensor_noise(c, 1.0, rng);
+  EXPECT_GT(cv::norm(a, b, cv::NORM_L1), 0.0);
+  EXPECT_LT(cam::optfl_paper(a, b), 0.05);
+  EXPECT_LT(cam::optfl_authors(a, b), 0.05);
+  const double clean_p = cam::optfl_paper(clean0, clean1);
+  const double clean_a = cam::optfl_authors(clean0, clean1);
+  EXPECT_NEAR(cam::optfl_paper(a, c), clean_p, 0.05 * clean_p);
+  EXPECT_NEAR(cam::optfl_authors(a, c), clean_a, 0.05 * clean_a);
+
+  cv::RNG r1(9);
+  cv::RNG r2(9);
+  cv::Mat n1 = clean0.clone();
+  cv::Mat n2 = clean0.clone();
+  cam::add_sensor_noise(n1, 2.0, r1);
+  cam::add_sensor_noise(n2, 2.0, r2);
+  EXPECT_EQ(cv::norm(n1, n2, cv::NORM_INF), 0.0);
+  cv::Mat f32(4, 4, CV_32FC1);
+  EXPECT_THROW(cam::add_sensor_noise(f32, 1.0, r1), std::invalid_argument);
+}
+
 TEST_F(OpticalFlowTest, YawStepMatchesAnalyticRotationFlow) {
   const cam::Intrinsics& k = camera_->intrinsics();
   const Eigen::Matrix4d h0 = cam::nominal_left_eye_pose();
@@ -288,4 +320,31 @@ TEST(OpticalFlowArguments, RejectsBadInputs) {
   EXPECT_THROW(cam::optfl_authors_from_flow(cv::Mat(240, 100, CV_32FC2)), std::invalid_argument);
   // A uniform image has no flow; the authors' threshold leaves nothing, which reads as 0.
   EXPECT_EQ(cam::optfl_authors(a, a), 0.0);
+}
+
+// The reductions on synthetic fields: exactly which pixels count.
+TEST(OpticalFlowReduction, PaperAveragesInteriorPixelsOnly) {
+  cv::Mat flow(240, 320, CV_32FC2, cv::Scalar(30.0, 40.0));  // |.| = 50 in the border
+  flow(cv::Rect(20, 20, 280, 200)).setTo(cv::Scalar(3.0, 4.0));  // |.| = 5 inside
+  EXPECT_NEAR(cam::optfl_paper_from_flow(flow), 5.0, 1e-9);
+  // Raising one interior magnitude by 280*200 raises the mean by exactly 1.
+  flow.at<cv::Vec2f>(20, 20) = cv::Vec2f(0.0F, 5.0F + 280.0F * 200.0F);
+  EXPECT_NEAR(cam::optfl_paper_from_flow(flow), 6.0, 1e-6);
+  flow.at<cv::Vec2f>(19, 20) = cv::Vec2f(1e6F, 0.0F);  // border: ignored
+  flow.at<cv::Vec2f>(220, 20) = cv::Vec2f(1e6F, 0.0F);
+  flow.at<cv::Vec2f>(20, 300) = cv::Vec2f(1e6F, 0.0F);
+  EXPECT_NEAR(cam::optfl_paper_from_flow(flow), 6.0, 1e-6);
+}
+
+TEST(OpticalFlowReduction, AuthorsSampleGridAboveThreshold) {
+  cv::Mat flow(240, 320, CV_32FC2, cv::Scalar(100.0, 0.0));  // off the grid: ignored
+  int n = 0;
+  for (int v = 50; v < 190; v += 7) {
+    for (int u = 50; u < 270; u += 7) {
+      // alternate 2 px and 0.05 px (below the 0.1 px threshold: not counted)
+      flow.at<cv::Vec2f>(v, u) = (n++ % 2 == 0) ? cv::Vec2f(0.0F, 2.0F) : cv::Vec2f(0.05F, 0.0F);
+    }
+  }
+  EXPECT_EQ(n, 20 * 32);
+  EXPECT_NEAR(cam::optfl_authors_from_flow(flow), 2.0, 1e-9);
 }

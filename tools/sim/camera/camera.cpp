@@ -275,4 +275,19 @@ bool Camera::project(const Eigen::Matrix4d& H_root_cam, const Eigen::Vector3d& p
   return true;
 }
 
+void add_sensor_noise(cv::Mat& grey, double sigma, cv::RNG& rng) {
+  if (grey.type() != CV_8UC1 || !(sigma >= 0.0)) {
+    throw std::invalid_argument("add_sensor_noise: CV_8UC1 image and sigma >= 0 required");
+  }
+  if (sigma == 0.0) {
+    return;
+  }
+  cv::Mat noise(grey.size(), CV_32FC1);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, sigma);
+  cv::Mat sum;
+  grey.convertTo(sum, CV_32FC1);
+  sum += noise;
+  sum.convertTo(grey, CV_8UC1);  // rounds and saturates
+}
+
 }  // namespace gazestab::camera

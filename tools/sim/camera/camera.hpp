@@ -61,4 +61,9 @@ class Camera {
   int supersample_;
 };
 
+/// Sensor noise: adds independent zero-mean Gaussian noise of `sigma` grey levels to every pixel
+/// of a CV_8UC1 image (rounded and saturated). Deterministic for the state of `rng`.
+/// Throws std::invalid_argument for another type or a negative sigma.
+void add_sensor_noise(cv::Mat& grey, double sigma, cv::RNG& rng);
+
 }  // namespace gazestab::camera

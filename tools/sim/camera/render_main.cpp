@@ -1,7 +1,7 @@
 // gazestab-render: renders the default scene from the left eye's q = 0 pose and from that pose
 // moved by a small rotation/translation, and writes the pair and both metrics' flow fields.
 //   gazestab-render --yaw-deg 0.5 --out /tmp/r
-//   gazestab-render --move-mm 5 0 0 --seed 3 --out /tmp/r --bench 200
+//   gazestab-render --move-mm 5 0 0 --seed 3 --noise 1.0 --out /tmp/r --bench 200
 // Rotations are about the optical centre: yaw about z_root (+ turns left), pitch about y_root
 // (+ looks up); --move-mm is in the camera frame (x right, y down, z forward).
 // Writes DIR/frame0.png, DIR/frame1.png, DIR/flow_paper.png, DIR/flow_authors.png and prints
@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   int supersample = 2;
   int bench = 0;
   int threads = -1;
+  double noise = 0.0;
   std::string out_dir;
   app.add_option("--yaw-deg", yaw_deg, "rotation about z_root between the frames, deg");
   app.add_option("--pitch-deg", pitch_deg, "rotation about y_root between the frames, deg");
@@ -46,6 +47,8 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "scene texture seed");
   app.add_option("--supersample", supersample, "rays per pixel side")->check(CLI::Range(1, 8));
   app.add_option("--bench", bench, "also time this many renders and report ms/frame");
+  app.add_option("--noise", noise, "sensor noise added to each frame, grey levels (sigma)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--threads", threads, "cv::setNumThreads (default: OpenCV's choice)");
   app.add_option("--out", out_dir, "output directory (created)")->required();
   CLI11_PARSE(app, argc, argv);
@@ -72,6 +75,9 @@ int main(int argc, char** argv) {
   cv::Mat f1;
   camera.render(h0, f0);
   camera.render(h1, f1);
+  cv::RNG rng(seed);
+  cam::add_sensor_noise(f0, noise, rng);
+  cam::add_sensor_noise(f1, noise, rng);
 
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);

@@ -29,17 +29,18 @@ cv::Mat make_texture(std::uint64_t seed, const TextureSpec& spec) {
   const double f_hi = 1.0 / spec.finest_wavelength_texels;
   const double f_lo = 1.0 / spec.coarsest_wavelength_texels;
   const double inv_n = 1.0 / static_cast<double>(n);
+  const double inv_lo2 = 1.0 / (f_lo * f_lo);
+  const double inv_hi2 = 1.0 / (f_hi * f_hi);
   for (int r = 0; r < n; ++r) {
     const double fr = static_cast<double>(r <= n / 2 ? r : r - n) * inv_n;
     auto* row = spectrum.ptr<cv::Vec2f>(r);
     for (int c = 0; c < n; ++c) {
       const double fc = static_cast<double>(c <= n / 2 ? c : c - n) * inv_n;
-      const double f = std::hypot(fr, fc);
+      const double f2 = fr * fr + fc * fc;
       double a = 0.0;
-      if (f > 0.0) {
-        const double lo = f / f_lo;
-        const double hi = f / f_hi;
-        a = (1.0 - std::exp(-lo * lo)) / f * std::exp(-(hi * hi) * (hi * hi));
+      if (f2 > 0.0) {
+        const double hi2 = f2 * inv_hi2;
+        a = (1.0 - std::exp(-f2 * inv_lo2)) / std::sqrt(f2) * std::exp(-hi2 * hi2);
       }
       row[c] *= static_cast<float>(a);
     }
@@ -141,14 +142,14 @@ Scene make_default_scene(const DefaultSceneConfig& config) {
   }
   {
     TexturedPlane p = facing_patch("near-rect", Eigen::Vector3d(-0.55, 0.10, 0.30),
-                                   eye.x() + 0.55, 9, 185.0, 28.0, mix_seed(config.seed, 1));
+                                   eye.x() + 0.55, 8, 185.0, 28.0, mix_seed(config.seed, 1));
     p.half_u = 0.06;
     p.half_v = 0.05;
     scene.add(std::move(p));
   }
   {
     TexturedPlane p = facing_patch("disc", Eigen::Vector3d(-0.75, -0.15, 0.42), eye.x() + 0.75,
-                                   9, 70.0, 25.0, mix_seed(config.seed, 2));
+                                   8, 70.0, 25.0, mix_seed(config.seed, 2));
     p.shape = Shape::Disc;
     p.half_u = 0.06;
     p.half_v = 0.06;
@@ -156,7 +157,7 @@ Scene make_default_scene(const DefaultSceneConfig& config) {
   }
   {
     TexturedPlane p = facing_patch("tilted-rect", Eigen::Vector3d(-0.80, -0.22, 0.20),
-                                   eye.x() + 0.80, 9, 190.0, 25.0, mix_seed(config.seed, 3));
+                                   eye.x() + 0.80, 8, 190.0, 25.0, mix_seed(config.seed, 3));
     // Rotated 35 deg about z_root: the patch recedes to the left.
     const Eigen::Matrix3d rz =
         Eigen::AngleAxisd(35.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitZ())

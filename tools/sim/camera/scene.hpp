@@ -89,7 +89,7 @@ struct DefaultSceneConfig {
   std::uint64_t seed = 1;
   double wall_x_root = -1.0;
   bool objects = true;  ///< false: the wall alone (no window)
-  int wall_texture_log2 = 11;
+  int wall_texture_log2 = 10;  ///< 1024 texels of 2 mm: the wall's texture repeats every 2.05 m
 };
 Scene make_default_scene(const DefaultSceneConfig& config = {});
 
