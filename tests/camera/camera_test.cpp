@@ -89,6 +89,21 @@ TEST_F(CameraTest, ImageIsTexturedWithoutSaturation) {
   EXPECT_GT(hi - lo, 100.0);
 }
 
+TEST_F(CameraTest, RenderDoesNotOverwriteASharedBuffer) {
+  const Eigen::Matrix4d h0 = cam::nominal_left_eye_pose();
+  cv::Mat next;
+  camera_->render(h0, next);
+  const cv::Mat copy = next.clone();
+  const cv::Mat prev = next;  // shares the buffer
+  camera_->render(yawed(h0, 1.0 * kDeg), next);
+  EXPECT_EQ(cv::norm(prev, copy, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(next, copy, cv::NORM_L1), 0.0);
+  // an unshared buffer of the right size is reused
+  const std::uint8_t* data = next.data;
+  camera_->render(h0, next);
+  EXPECT_EQ(next.data, data);
+}
+
 TEST(CameraDeterminism, SameSeedSameImageOtherSeedOtherImage) {
   const Eigen::Matrix4d h = yawed(cam::nominal_left_eye_pose(), 3.0 * kDeg);
   cam::DefaultSceneConfig a;

@@ -205,6 +205,11 @@ inline double sample(const PlaneInCamera& p, double su, double sv) {
 }  // namespace
 
 void Camera::render(const Eigen::Matrix4d& H_root_cam, cv::Mat& out) const {
+  // A buffer shared with another cv::Mat (after `prev = next;`) is not written into: the caller's
+  // previous frame would change under it.
+  if (out.u != nullptr && out.u->refcount > 1) {
+    out.release();
+  }
   out.create(k_.height, k_.width, CV_8UC1);
   const std::vector<PlaneInCamera> planes = planes_in_camera(scene_, H_root_cam);
   const int s = supersample_;

@@ -38,7 +38,9 @@ class Camera {
   explicit Camera(Scene scene, const Intrinsics& intrinsics = {}, int supersample = 2);
 
   /// \param[in]  H_root_cam  rigid transform (rotation part orthonormal; not checked)
-  /// \param[out] out         CV_8UC1, height x width; reallocated only if its size/type differ
+  /// \param[out] out         CV_8UC1, height x width; its buffer is reused when it has the right
+  ///                         size and type and no other cv::Mat shares it (so `prev = next;
+  ///                         render(H, next);` leaves prev intact), else reallocated
   void render(const Eigen::Matrix4d& H_root_cam, cv::Mat& out) const;
 
   /// Ground truth for the pixel-centre rays.
