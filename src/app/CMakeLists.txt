@@ -1,4 +1,4 @@
-add_library(gazestab_app STATIC settings.cpp sim_transport.cpp hardware_transport.cpp
+add_library(gazestab_app STATIC settings.cpp sim_transport.cpp lockstep.cpp hardware_transport.cpp
   cycle_log.cpp daemon.cpp)
 gazestab_warnings(gazestab_app)
 target_include_directories(gazestab_app PUBLIC ${PROJECT_SOURCE_DIR}/src)

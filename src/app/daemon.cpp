@@ -23,18 +23,6 @@ void send_paced(loop::Transport& transport, std::span<const hal::CanFrame> frame
   }
 }
 
-sim::SimParams sim_params(const Settings& s, std::int64_t start_ns) {
-  sim::SimParams p;
-  p.ideal = s.sim.ideal;
-  p.start_time_ns = start_ns;
-  p.mt_period = s.controller.imu.period;
-  p.mt_output_mode = s.controller.imu.output_mode;
-  p.mt_output_settings = s.controller.imu.output_settings;
-  p.serial_baud = static_cast<std::uint32_t>(s.imu_port.baud);
-  p.serial_bits_per_byte = s.imu_port.stop_bits == 2 ? 11u : 10u;
-  return p;
-}
-
 std::string percentiles(const loop::LatencyHistogram& h) {
   return fmt::format("min {:.1f}, p50 {:.1f}, p99 {:.1f}, p99.9 {:.1f}, max {:.1f} us", h.min_us(),
                      h.percentile_us(0.5), h.percentile_us(0.99), h.percentile_us(0.999),
@@ -55,7 +43,7 @@ std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::i
   }
   TorsoScript script;
   script.self_motion = settings.sim.torso_motion == "exp_a";
-  return std::make_unique<SimTransport>(settings.robot, sim_params(settings, start_ns),
+  return std::make_unique<SimTransport>(settings.robot, to_sim_params(settings, start_ns),
                                         settings.sim.seed, script);
 }
 

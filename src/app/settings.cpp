@@ -163,4 +163,17 @@ Settings load_settings(const std::filesystem::path& file) {
   return s;
 }
 
+sim::SimParams to_sim_params(const Settings& s, std::int64_t start_ns) {
+  sim::SimParams p;
+  p.ideal = s.sim.ideal;
+  p.start_time_ns = start_ns;
+  p.mt_start_in_measurement = !s.controller.configure_imu;
+  p.mt_period = s.controller.imu.period;
+  p.mt_output_mode = s.controller.imu.output_mode;
+  p.mt_output_settings = s.controller.imu.output_settings;
+  p.serial_baud = static_cast<std::uint32_t>(s.imu_port.baud);
+  p.serial_bits_per_byte = s.imu_port.stop_bits == 2 ? 11u : 10u;
+  return p;
+}
+
 }  // namespace gazestab::app

@@ -9,6 +9,7 @@
 #include "config/robot_description.hpp"
 #include "loop/controller.hpp"
 #include "os/rt_thread.hpp"
+#include "sim/sim_params.hpp"
 
 namespace gazestab::app {
 
@@ -48,5 +49,9 @@ struct Settings {
 /// Throws ConfigError (file, key, reason) for a missing, unknown, mistyped or out-of-range key,
 /// an unreadable robot description, or a bus load above max_bus_load.
 Settings load_settings(const std::filesystem::path& file);
+
+/// The simulated head's parameters for these settings: the [sim] section, and an MTx that
+/// streams what [imu] configures (waiting for the configuration sequence when imu.configure).
+sim::SimParams to_sim_params(const Settings& settings, std::int64_t start_ns);
 
 }  // namespace gazestab::app

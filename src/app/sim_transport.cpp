@@ -39,8 +39,8 @@ std::ptrdiff_t SimTransport::imu_read(std::span<std::uint8_t> out) noexcept {
   return static_cast<std::ptrdiff_t>(head_.imu_read(out));
 }
 
-bool SimTransport::imu_write(std::span<const std::uint8_t> /*bytes*/) noexcept {
-  return true;  // the simulated MTx streams its configured output; nothing to configure
+bool SimTransport::imu_write(std::span<const std::uint8_t> bytes) noexcept {
+  return head_.imu_write(bytes);
 }
 
 void SimTransport::advance_to(std::int64_t t_ns) noexcept {
@@ -82,7 +82,7 @@ void SimTransport::torso_host_cycle(std::int64_t t_ns) noexcept {
   const auto v = torso_.command(t, torso_q_deg_);
   for (std::size_t i = 0; i < v.size(); ++i) {
     torso_q_deg_[i] += v[i] * static_cast<double>(kTorsoPeriodNs) * 1e-9;
-    host_send(icub_can::velocity_move(map_.can(static_cast<Joint>(i)), v[i]));
+    host_send(icub_can::velocity_move(map_.can(static_cast<Joint>(i)), v[i], kTorsoAccelDegS2));
   }
 }
 

@@ -28,6 +28,7 @@ class SimTransport final : public loop::Transport {
  public:
   static constexpr double kTorsoSpeedDegS = 20.0;
   static constexpr double kTorsoPauseS = 0.5;
+  static constexpr double kTorsoAccelDegS2 = 1000.0;
   static constexpr std::int64_t kTorsoPeriodNs = 10'000'000;  ///< the torso host's rate
 
   SimTransport(const RobotDescription& nominal, const sim::SimParams& params, std::uint64_t seed,
