@@ -2,16 +2,13 @@ gazestab_add_test(kinematics_test LABEL unit
   SOURCES head_kinematics_test.cpp
   LIBS gazestab_kinematics gazestab_config)
 
-# Independent implementation (Orocos KDL + least squares), when liborocos-kdl-dev is installed.
-find_package(orocos_kdl QUIET)
+# Independent implementation (Orocos KDL + least squares). liborocos-kdl-dev is in
+# tools/debian-packages.txt; a missing KDL is a configure error, not a silently skipped test.
+find_package(orocos_kdl REQUIRED)
 # Debian's orocos_kdl-config.cmake defines no imported target, only orocos_kdl_LIBRARIES.
-if(orocos_kdl_FOUND)
-  gazestab_add_test(kinematics_kdl_test LABEL unit
-    SOURCES independent_kdl_test.cpp
-    LIBS gazestab_kinematics gazestab_config ${orocos_kdl_LIBRARIES})
-else()
-  message(STATUS "gazestab: orocos_kdl not found, kinematics_kdl_test skipped")
-endif()
+gazestab_add_test(kinematics_kdl_test LABEL unit
+  SOURCES independent_kdl_test.cpp
+  LIBS gazestab_kinematics gazestab_config ${orocos_kdl_LIBRARIES})
 
 # gazestab-kin end to end against the library.
 gazestab_add_test(gazestab_kin_cli_test LABEL unit

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "serial/serial_port.hpp"
@@ -162,15 +163,21 @@ TEST(XsensSerialPort, MissingDeviceHasAClearError) {
 }
 
 TEST(XsensSerialPort, PermissionDeniedHasAClearError) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root ignores file permissions";
-  const std::string path = std::string(GAZESTAB_BINARY_DIR) + "/xsens_no_permission";
+  // Root ignores file permissions, so the open is tried by a child that dropped to nobody.
+  const std::string path = "/tmp/gazestab-xsens-no-permission-" + std::to_string(::getpid());
   std::FILE* file = std::fopen(path.c_str(), "w");
   ASSERT_NE(file, nullptr);
   std::fclose(file);
   ::chmod(path.c_str(), 0);
-  hal::SerialPort port;
-  EXPECT_FALSE(port.open(path, hal::SerialConfig{}));
-  EXPECT_NE(port.error().find("permission denied"), std::string::npos) << port.error();
+  EXPECT_EXIT(
+      {
+        if (::geteuid() == 0 && ::setuid(65534) != 0) std::_Exit(2);
+        hal::SerialPort port;
+        const bool opened = port.open(path, hal::SerialConfig{});
+        std::fprintf(stderr, "%s\n", port.error().c_str());
+        std::_Exit(!opened && port.error().find("permission denied") != std::string::npos ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "permission denied");
   ::unlink(path.c_str());
 }
 
