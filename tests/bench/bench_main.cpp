@@ -1,0 +1,177 @@
+// Speed and memory targets as side-by-side ratios measured in one run (the machines are shared
+// and noisy, so no absolute time is asserted): each target compares two benchmarks of this run,
+// taking the fastest of several repetitions of each.
+#include <benchmark/benchmark.h>
+#include <fmt/format.h>
+
+#include <map>
+#include <random>
+
+#include "../kinematics/kdl_reference.hpp"
+#include "app/lockstep.hpp"
+#include "app/settings.hpp"
+#include "xsens_mt/mt_data.hpp"
+#include "xsens_mt/mt_frame.hpp"
+#include "xsens_mt/mt_parser.hpp"
+
+namespace gazestab {
+namespace {
+
+const RobotDescription& robot() {
+  static const RobotDescription r = load_robot_description(GAZESTAB_SOURCE_DIR "/config/robots/icub-v2.toml");
+  return r;
+}
+
+std::vector<kin::JointVector> poses(std::size_t n) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  std::vector<kin::JointVector> out(n);
+  for (auto& q : out) {
+    for (int i = 0; i < kNumJoints; ++i) q(i) = u(rng);
+    q(index(Joint::eyes_vergence)) = 0.1 + std::abs(q(8));
+  }
+  return out;
+}
+
+void BM_Kinematics_Gazestab(benchmark::State& state) {
+  const auto qs = poses(256);
+  kin::HeadKinematicsData data;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(kin::compute(robot(), qs[i++ & 255], data));
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_Kinematics_Gazestab);
+
+void BM_Kinematics_Kdl(benchmark::State& state) {
+  const auto qs = poses(256);
+  kin::test::KdlHead kdl("icub-v2");
+  kin::test::KdlHeadResult result;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(kdl.compute(qs[i++ & 255], result));
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_Kinematics_Kdl);
+
+/// One control period of the loop against the simulated head (plant + transport + controller).
+void BM_Cycle_ControllerAndPlant(benchmark::State& state) {
+  const auto s = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
+  app::TorsoScript script;
+  script.self_motion = true;
+  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 1, script);
+  sim.enable();
+  sim.run_until(4.5);
+  for (auto _ : state) benchmark::DoNotOptimize(sim.step());
+  state.counters["controller_bytes"] = sizeof(loop::GazeController);
+}
+BENCHMARK(BM_Cycle_ControllerAndPlant);
+
+/// The plant alone over the same period, to separate the controller's share.
+void BM_Cycle_PlantOnly(benchmark::State& state) {
+  const auto s = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
+  app::TorsoScript script;
+  script.self_motion = true;
+  app::SimTransport transport(s.robot, app::to_sim_params(s, 0), 1, script);
+  const auto period = static_cast<std::int64_t>(1e9 / s.controller.rate_hz);
+  std::int64_t t = 0;
+  hal::CanFrame frame;
+  std::array<std::uint8_t, 256> bytes{};
+  for (auto _ : state) {
+    t += period;
+    transport.advance_to(t);
+    while (transport.can_receive(frame) == hal::IoResult::ok) benchmark::DoNotOptimize(frame);
+    benchmark::DoNotOptimize(transport.imu_read(bytes));
+  }
+}
+BENCHMARK(BM_Cycle_PlantOnly);
+
+std::vector<std::uint8_t> mt_stream(std::size_t frames) {
+  const auto layout = xsens::mtdata_layout(xsens::OUTPUTMODE_CALIB, xsens::OUTPUTSETTINGS_TIMESTAMP_SAMPLECNT);
+  std::vector<std::uint8_t> stream;
+  std::array<std::uint8_t, 64> payload{};
+  std::array<std::uint8_t, 80> frame{};
+  xsens::MtSample sample;
+  for (std::size_t i = 0; i < frames; ++i) {
+    sample.counter = static_cast<std::uint16_t>(i);
+    sample.gyr = {0.01F, -0.02F, 0.5F};
+    const auto n = xsens::encode_mtdata(sample, layout, payload);
+    const auto m = xsens::build_frame(xsens::Mid::MTData, std::span(payload.data(), n), frame);
+    stream.insert(stream.end(), frame.begin(), frame.begin() + static_cast<std::ptrdiff_t>(m));
+  }
+  return stream;
+}
+
+/// The MT parser and decoder over a calibrated + counter stream, vs a plain copy of the bytes.
+void BM_MtParse(benchmark::State& state) {
+  const auto stream = mt_stream(1000);
+  const auto layout = xsens::mtdata_layout(xsens::OUTPUTMODE_CALIB, xsens::OUTPUTSETTINGS_TIMESTAMP_SAMPLECNT);
+  for (auto _ : state) {
+    xsens::MtParser parser(xsens::MAXSHORTDATALEN);
+    xsens::MtDataDecoder decoder(layout);
+    xsens::MtMessage message;
+    xsens::MtSample sample;
+    for (std::size_t at = 0; at < stream.size(); at += 256) {
+      parser.feed(std::span(stream).subspan(at, std::min<std::size_t>(256, stream.size() - at)));
+      while (parser.next(message)) benchmark::DoNotOptimize(decoder.decode(message, sample));
+    }
+  }
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(stream.size()));
+}
+BENCHMARK(BM_MtParse);
+
+/// Collects the fastest repetition of every benchmark.
+class Collector : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const auto& run : runs) {
+      if (run.run_type != Run::RT_Iteration) continue;
+      const double ns = run.GetAdjustedCPUTime();
+      auto [it, fresh] = best_ns.try_emplace(run.run_name.function_name, ns);
+      if (!fresh) it->second = std::min(it->second, ns);
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+  std::map<std::string, double> best_ns;
+};
+
+struct Target {
+  const char* what;
+  const char* fast;
+  const char* slow;
+  double min_ratio;  ///< slow / fast must be at least this
+};
+
+}  // namespace
+}  // namespace gazestab
+
+int main(int argc, char** argv) {
+  using namespace gazestab;
+  benchmark::Initialize(&argc, argv);
+  Collector collector;
+  benchmark::RunSpecifiedBenchmarks(&collector);
+  // Measured on the 2-core development VM: KDL + least squares 4.4x slower. The target keeps a
+  // margin for shared machines.
+  const Target targets[] = {
+      {"fixed-size analytic kinematics vs KDL + dynamic least squares", "BM_Kinematics_Gazestab",
+       "BM_Kinematics_Kdl", 2.0},
+  };
+  int passed = 0, failed = 0;
+  for (const auto& t : targets) {
+    const double fast = collector.best_ns[t.fast];
+    const double slow = collector.best_ns[t.slow];
+    const double ratio = fast > 0 ? slow / fast : 0.0;
+    const bool ok = ratio >= t.min_ratio;
+    (ok ? passed : failed)++;
+    fmt::print("{}: {}: {:.2f}x (target >= {:.1f}x)\n", ok ? "PASS" : "FAIL", t.what, ratio, t.min_ratio);
+  }
+  const double cycle = collector.best_ns["BM_Cycle_ControllerAndPlant"];
+  const double plant = collector.best_ns["BM_Cycle_PlantOnly"];
+  fmt::print("controller share of a 10 ms cycle: {:.1f} us of compute ({:.2f} % of the period); "
+             "GazeController is {} bytes\n",
+             (cycle - plant) / 1e3, (cycle - plant) / 1e7 * 100.0, sizeof(loop::GazeController));
+  fmt::print("{} passed, {} failed\n", passed, failed);
+  return failed == 0 ? 0 : 1;
+}
