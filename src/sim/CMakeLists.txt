@@ -1,3 +1,10 @@
+# gazestab_board_emulator: the head/torso motor-board firmware as pure logic (frames in, frames
+# out, step_1ms()); the boards of the simulated head and of gazestab-boards on vcan.
+add_library(gazestab_board_emulator STATIC board_emulator.cpp)
+gazestab_warnings(gazestab_board_emulator)
+target_include_directories(gazestab_board_emulator PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(gazestab_board_emulator PUBLIC gazestab_icub_can)
+
 # gazestab_sim: the simulated iCub head plant (joint dynamics driven by the board firmware
 # emulator, IMU as MT bytes, kinematic calibration error). Used in-process by the daemon's sim
 # mode and in lockstep by the experiments. No heap after construction, no syscalls.

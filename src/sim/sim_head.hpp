@@ -16,7 +16,7 @@
 #include <random>
 #include <span>
 
-#include "board_emulator.hpp"
+#include "sim/board_emulator.hpp"
 #include "can/can_socket.hpp"
 #include "config/robot_description.hpp"
 #include "kinematics/head_kinematics.hpp"

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "board_emulator.hpp"
+#include "sim/board_emulator.hpp"
 #include "config/robot_description.hpp"
 
 namespace gazestab::sim {

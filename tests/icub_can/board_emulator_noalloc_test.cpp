@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <new>
 
-#include "board_emulator.hpp"
+#include "sim/board_emulator.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};

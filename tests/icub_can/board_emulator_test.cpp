@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <map>
 
-#include "board_emulator.hpp"
+#include "sim/board_emulator.hpp"
 #include "icub_can/icub_can_codec.hpp"
 
 namespace gazestab::boards {

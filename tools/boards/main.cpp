@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "board_emulator.hpp"
+#include "sim/board_emulator.hpp"
 #include "can/can_socket.hpp"
 #include "config/config_error.hpp"
 #include "config/robot_description.hpp"

@@ -1,4 +1,4 @@
-#include "board_emulator.hpp"
+#include "sim/board_emulator.hpp"
 
 #include <algorithm>
 #include <cmath>
