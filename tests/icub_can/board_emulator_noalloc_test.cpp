@@ -2,24 +2,13 @@
 // simulated head runs them inside the control loop). Counts every operator new in this binary.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <new>
 
+#include "../common/allocation_counter.hpp"
 #include "sim/board_emulator.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace gazestab::boards {
 namespace {
@@ -33,7 +22,7 @@ TEST(BoardEmulatorNoAlloc, ReceiveAndStepDoNotAllocate) {
   const hal::CanFrame move = icub_can::velocity_move(version, 10.0, 1e6);
   const hal::CanFrame hello = icub_can::encode_get_firmware_version({2, 1});
   std::size_t frames = 0;
-  const long before = g_allocations.load();
+  const gazestab::test::AllocationCounter allocations;
   emu.receive(mode);
   emu.receive(hello);
   for (int t = 0; t < 6000; ++t) {
@@ -42,8 +31,7 @@ TEST(BoardEmulatorNoAlloc, ReceiveAndStepDoNotAllocate) {
     frames += emu.outputs().size();
     emu.clear_outputs();
   }
-  const long during = g_allocations.load() - before;
-  EXPECT_EQ(during, 0);
+  EXPECT_EQ(allocations.count(), 0u);
   EXPECT_GT(frames, 6000U);
   EXPECT_NEAR(emu.position_deg(Joint::eyes_version), 30.0, 0.01);  // ran into its +30 deg limit
 }

@@ -3,50 +3,8 @@
 // every operator new and every malloc counted, and Eigen's run-time malloc check armed.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "../common/allocation_counter.hpp"
 #include "lockstep_support.hpp"
-
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-extern "C" void __libc_free(void*);
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<std::uint64_t> g_allocations{0};
-void count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-// Every C allocation of the process, libstdc++'s operator new included, ends up here.
-extern "C" void* malloc(std::size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t n, std::size_t size) {
-  count();
-  return __libc_calloc(n, size);
-}
-extern "C" void* realloc(void* p, std::size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-extern "C" void free(void* p) { __libc_free(p); }
-
-void* operator new(std::size_t n) {
-  count();
-  if (void* p = __libc_malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
 
 namespace gazestab::test {
 namespace {
@@ -66,13 +24,12 @@ TEST_P(Allocation, TenThousandCyclesAllocateNothing) {
   ASSERT_EQ(sim.controller().phase(), loop::Phase::running);
 
   Eigen::internal::set_is_malloc_allowed(false);
-  g_allocations = 0;
-  g_counting = true;
+  const AllocationCounter allocations;
   for (int i = 0; i < 10000; ++i) sim.step();
-  g_counting = false;
+  const auto count = allocations.count();
   Eigen::internal::set_is_malloc_allowed(true);
 
-  EXPECT_EQ(g_allocations.load(), 0u);
+  EXPECT_EQ(count, 0u);
   EXPECT_EQ(sim.controller().report().safe, loop::SafeReason::none);  // it really stabilized
 }
 
@@ -84,14 +41,12 @@ INSTANTIATE_TEST_SUITE_P(
                       std::pair{est::Source::fused, stab::Law::eyes_only}));
 
 TEST(AllocationCounter, SeesAnAllocation) {
-  g_allocations = 0;
-  g_counting = true;
+  const AllocationCounter allocations;
   auto* p = new int(3);
   void* q = std::malloc(16);
-  g_counting = false;
+  EXPECT_EQ(allocations.count(), 2u);
   delete p;
   std::free(q);
-  EXPECT_EQ(g_allocations.load(), 2u);
 }
 
 TEST(AllocationDeathTest, EigenCheckIsArmedInThisBuild) {

@@ -2,24 +2,13 @@
 // stepping, CAN traffic and MT reads (and Eigen's own allocations are forbidden meanwhile).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <new>
 
 #include "icub_can/icub_can_codec.hpp"
+#include "../common/allocation_counter.hpp"
 #include "sim_test_support.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace gazestab::sim {
 namespace {
@@ -35,7 +24,7 @@ TEST(SimHeadNoHeap, RunTimeApiDoesNotAllocate) {
   std::size_t bytes = 0;
   std::size_t frames = 0;
 
-  const long before = g_allocations.load();
+  const gazestab::test::AllocationCounter allocations;
   Eigen::internal::set_is_malloc_allowed(false);
   sim->can_send(icub_can::encode_set_control_mode(icub_can::axis_address(c), icub_can::ControlMode::velocity));
   sim->set_external_torso_velocity(Eigen::Vector3d(0.1, 0.0, 0.0));
@@ -47,9 +36,8 @@ TEST(SimHeadNoHeap, RunTimeApiDoesNotAllocate) {
     (void)sim->true_fixation_point();
   }
   Eigen::internal::set_is_malloc_allowed(true);
-  const long after = g_allocations.load();
 
-  EXPECT_EQ(after - before, 0);
+  EXPECT_EQ(allocations.count(), 0u);
   EXPECT_GT(frames, 400U);
   EXPECT_GT(bytes, 190U * 43U);
 }

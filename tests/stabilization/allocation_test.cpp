@@ -3,30 +3,16 @@
 // counting global operator new around 10 000 cycles each.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <new>
 
+#include "../common/allocation_counter.hpp"
 #include "estimation/est_test_support.hpp"
 #include "estimation/estimator.hpp"
 #include "stabilization/stabilizer.hpp"
 
-namespace {
-std::atomic<long> g_news{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace gazestab {
 namespace {
@@ -34,10 +20,10 @@ namespace {
 using test::kDeg;
 
 TEST(Allocation, CountingNewSeesAllocations) {
-  const long before = g_news.load();
+  const gazestab::test::AllocationCounter allocations;
   void* p = ::operator new(16);  // a direct call: not elidable like a new-expression
   ::operator delete(p);
-  EXPECT_EQ(g_news.load() - before, 1);
+  EXPECT_EQ(allocations.count(), 1u);
 }
 
 TEST(AllocationDeathTest, EigenGuardAbortsOnDynamicAllocation) {
@@ -83,7 +69,7 @@ TEST(Allocation, TenThousandCyclesAllocateNothing) {
     double checksum = 0.0;
 
     Eigen::internal::set_is_malloc_allowed(false);
-    const long before = g_news.load();
+    const gazestab::test::AllocationCounter allocations;
     for (int k = 0; k < 300; ++k) estimator.calibrate_bias(Eigen::Vector3d(0.001, -0.002, 0.0), dt);
     for (int k = 0; k < 10000; ++k) {
       const double t = k * dt;
@@ -102,9 +88,9 @@ TEST(Allocation, TenThousandCyclesAllocateNothing) {
       checksum += command.q_N_dot.sum() + command.q_E_dot.sum();
       if (k == 5000) stabilizer.reset();
     }
-    const long news = g_news.load() - before;
+    const auto news = allocations.count();
     Eigen::internal::set_is_malloc_allowed(true);
-    EXPECT_EQ(news, 0) << est::to_string(cs.source) << " / " << stab::to_string(cs.law);
+    EXPECT_EQ(news, 0u) << est::to_string(cs.source) << " / " << stab::to_string(cs.law);
     EXPECT_TRUE(std::isfinite(checksum));
     EXPECT_NE(checksum, 0.0) << "the loop did something";
   }
