@@ -76,8 +76,22 @@ void read_estimation(TableReader t, Settings& s) {
   e.imu_fallback = t.choice("imu_fallback", {"kff", "zero"}) == "zero" ? est::ImuFallback::zero
                                                                         : est::ImuFallback::kff;
   e.torso_differentiator.time_constant_s = t.number("encoder_filter_time_constant_s", 0.0, 0.2);
-  e.neck_differentiator.time_constant_s = e.torso_differentiator.time_constant_s;
-  e.fused.latency_s = t.number("fused_latency_ms", 0.0, 250.0) / 1000.0;
+  // Fused internal model (est::FusedParams): sensing latency, torso response, identified neck.
+  e.fused.sensing_latency_s = t.number("fused_sensing_latency_ms", 0.0, 100.0) / 1000.0;
+  e.fused.torso_time_constant_s = t.number("fused_torso_time_constant_s", 0.001, 0.5);
+  e.fused.neck_gain = t.number("fused_neck_gain", 0.5, 1.5);
+  e.fused.neck_natural_period_s = t.number("fused_neck_natural_period_ms", 1.0, 100.0) / 1000.0;
+  e.fused.neck_damping = t.number("fused_neck_damping", 0.05, 2.0);
+  e.fused.neck_dead_time_s = t.number("fused_neck_dead_time_ms", 0.0, 200.0) / 1000.0;
+  e.fused.residual_cutoff_hz = t.number("fused_residual_cutoff_hz", 0.0, 50.0);
+  const double neck_delay_cycles =
+      (e.fused.sensing_latency_s + e.fused.neck_dead_time_s) * s.controller.rate_hz;
+  if (neck_delay_cycles > est::JointResponseModel::kMaxInputs - 3) {
+    t.fail("fused_neck_dead_time_ms",
+           fmt::format("sensing latency + neck dead time = {:.0f} loop cycles, more than the "
+                       "model's history of {} cycles",
+                       neck_delay_cycles, est::JointResponseModel::kMaxInputs - 3));
+  }
   e.gyro_deadband_rad_s = t.number("gyro_deadband_deg_s", 0.0, 5.0) * kDeg;
   e.bias.calibration_samples = static_cast<int>(t.integer("bias_samples", 0, 5000));
   e.bias.calibration_motion_threshold_rad_s = t.number("bias_motion_threshold_deg_s", 0.5, 10.0) * kDeg;

@@ -15,7 +15,6 @@ const char* to_string(Source source) noexcept {
 Estimator::Estimator(const EstimatorParams& params) noexcept
     : params_(params),
       torso_diff_(params.torso_differentiator),
-      neck_diff_(params.neck_differentiator),
       bias_(params.bias),
       fused_(params.fused) {
   reset();
@@ -32,7 +31,6 @@ void Estimator::reset() noexcept {
 
 void Estimator::reset_motion() noexcept {
   torso_diff_.reset();
-  neck_diff_.reset();
   fused_.reset();
   x_fp_dot_.set_zero();
   q_T_dot_.setZero();
@@ -46,11 +44,9 @@ BiasStatus Estimator::calibrate_bias(const Eigen::Vector3d& w_S, double dt) noex
 const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
                                           kin::KinStatus kin_status,
                                           const EstimatorInputs& inputs, double dt) noexcept {
-  // Differentiators run every cycle whatever the source, so a later switch finds them settled.
+  // The differentiator runs every cycle whatever the source, so a later switch finds it settled.
   const Eigen::Vector3d q_T = inputs.q.head<3>();
-  const Eigen::Vector3d q_N = inputs.q.segment<3>(3);
   torso_diff_.update(q_T, dt);
-  neck_diff_.update(q_N, dt);
   q_T_dot_ = params_.torso_velocity == TorsoVelocitySource::commanded ? inputs.q_T_dot_commanded
                                                                       : torso_diff_.q_dot();
   if (!q_T_dot_.allFinite()) q_T_dot_.setZero();
@@ -73,19 +69,25 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
   status_.fallback = fallback;
   status_.active = active;
 
+  // The fused internal models step exactly once per cycle, whatever produces the output, so
+  // they stay aligned with the commands in flight.
+  const bool fused_configured = params_.source == Source::fused;
+  const Eigen::Vector3d& q_N_cmd = inputs.q_N_dot_commanded;
   if (kin_status == kin::KinStatus::non_finite_joints) {
+    if (fused_configured) fused_.advance(q_T_dot_, q_N_cmd, dt);
     x_fp_dot_.set_zero();
     x_fp_dot_.includes_own_neck_motion = false;
     return x_fp_dot_;
   }
   switch (active) {
     case Source::none:
+      if (fused_configured) fused_.advance(q_T_dot_, q_N_cmd, dt);
       x_fp_dot_.set_zero();
       x_fp_dot_.includes_own_neck_motion = false;
       break;
     case Source::kff:
-      if (params_.source == Source::fused) {
-        fused_.predict_only(data, q_T_dot_, neck_diff_.q_dot(), x_fp_dot_);
+      if (fused_configured) {
+        fused_.predict_only(data, q_T_dot_, q_N_cmd, dt, x_fp_dot_);
       } else {
         kff_velocity(data, q_T_dot_, x_fp_dot_);
       }
@@ -94,7 +96,7 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
       ifb_velocity(data, kin_status, w_S, x_fp_dot_);
       break;
     case Source::fused:
-      fused_.update(data, kin_status, q_T_dot_, neck_diff_.q_dot(), w_S, dt, x_fp_dot_);
+      fused_.update(data, kin_status, q_T_dot_, q_N_cmd, w_S, dt, x_fp_dot_);
       break;
   }
   if (!x_fp_dot_.all_finite()) x_fp_dot_.set_zero();

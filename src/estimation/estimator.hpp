@@ -1,5 +1,5 @@
 // The estimator the loop runs: one configured source (none | kFF | iFB | fused) behind one call,
-// the gyro bias, the encoder differentiators and the stale-IMU fall-back.
+// the gyro bias, the torso encoder differentiator and the stale-IMU fall-back.
 #pragma once
 
 #include <Eigen/Core>
@@ -30,7 +30,6 @@ struct EstimatorParams {
   TorsoVelocitySource torso_velocity = TorsoVelocitySource::commanded;
   ImuFallback imu_fallback = ImuFallback::kff;
   VelocityDifferentiatorParams torso_differentiator{};  ///< torso boards broadcast every 4 ms
-  VelocityDifferentiatorParams neck_differentiator{};   ///< head boards every 5 ms (fused only)
   GyroBiasParams bias{};
   /// Original dead-band on the bias-free gyro (each component below it -> 0), rad/s.
   /// Default 0 (off); the original used 1.1 deg/s after calibration. Sane 0..5 deg/s.
@@ -42,6 +41,10 @@ struct EstimatorParams {
 struct EstimatorInputs {
   kin::JointVector q = kin::JointVector::Zero();  ///< measured joints, rad, robot-part order
   Eigen::Vector3d q_T_dot_commanded = Eigen::Vector3d::Zero();  ///< torso commands, rad/s
+  /// Our own neck command of the previous cycle (the one the boards are executing now), rad/s,
+  /// robot-part order: the fused estimate's internal model predicts our own head rotation
+  /// from it.
+  Eigen::Vector3d q_N_dot_commanded = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< raw gyro, rad/s, IMU sensor frame
   bool gyro_new = true;           ///< w_S is a new sample (the bias tracker uses only those)
   bool commanded_motion = false;  ///< we or the torso are being commanded (freezes bias tracking)
@@ -61,9 +64,9 @@ class Estimator {
  public:
   explicit Estimator(const EstimatorParams& params = {}) noexcept;
 
-  /// Back to start: differentiators, fused ring, bias (re-calibration needed) and status.
+  /// Back to start: differentiator, fused models, bias (re-calibration needed) and status.
   void reset() noexcept;
-  /// Clears the motion history (differentiators, fused ring) but keeps the calibrated bias.
+  /// Clears the motion history (differentiator, fused models) but keeps the calibrated bias.
   void reset_motion() noexcept;
 
   /// One start-up calibration sample (head at rest). \return the bias status.
@@ -82,6 +85,7 @@ class Estimator {
   const FixationVelocity& x_fp_dot() const noexcept { return x_fp_dot_; }
   const EstimatorStatus& status() const noexcept { return status_; }
   const GyroBias& bias() const noexcept { return bias_; }
+  const FusedEstimator& fused() const noexcept { return fused_; }
   const EstimatorParams& params() const noexcept { return params_; }
   /// q_T_dot used by kFF in the last update, rad/s.
   const Eigen::Vector3d& q_T_dot() const noexcept { return q_T_dot_; }
@@ -89,7 +93,6 @@ class Estimator {
  private:
   EstimatorParams params_;
   VelocityDifferentiator<3> torso_diff_;
-  VelocityDifferentiator<3> neck_diff_;
   GyroBias bias_;
   FusedEstimator fused_;
   FixationVelocity x_fp_dot_{};

@@ -1,48 +1,178 @@
 #include "estimation/fused.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "estimation/kff.hpp"
 
 namespace gazestab::est {
+namespace {
+
+/// exp([A B; 0 0] h) = [e^{A h}, int_0^h e^{A s} ds B; 0, 1]: scaling and squaring of a Taylor
+/// series (|scaled| < 1/2, order 18: error << 1e-16). Bounded work, no heap.
+void zoh(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, double h, Eigen::Matrix2d& Phi,
+         Eigen::Vector2d& Gamma) noexcept {
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  M.topLeftCorner<2, 2>() = A * h;
+  M.topRightCorner<2, 1>() = B * h;
+  int squarings = 0;
+  double norm = M.cwiseAbs().rowwise().sum().maxCoeff();
+  while (norm > 0.5 && squarings < 60) {
+    norm *= 0.5;
+    ++squarings;
+  }
+  const Eigen::Matrix3d Ms = M * std::ldexp(1.0, -squarings);
+  Eigen::Matrix3d E = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d term = Eigen::Matrix3d::Identity();
+  for (int k = 1; k <= 18; ++k) {
+    term = (term * Ms) / static_cast<double>(k);
+    E += term;
+  }
+  for (int s = 0; s < squarings; ++s) E = (E * E).eval();
+  Phi = E.topLeftCorner<2, 2>();
+  Gamma = E.topRightCorner<2, 1>();
+}
+
+double finite_or(double x, double fallback) noexcept { return std::isfinite(x) ? x : fallback; }
+
+}  // namespace
+
+// ---- JointResponseModel -----------------------------------------------------------------------
+
+JointResponseModel JointResponseModel::second_order(double gain, double natural_period_s,
+                                                    double damping, double delay_s) noexcept {
+  JointResponseModel m;
+  const double Tw = std::max(finite_or(natural_period_s, 0.016), 1e-4);
+  const double wn = 1.0 / Tw;
+  const double zeta = std::max(finite_or(damping, 1.0), 1e-3);
+  m.A_ << 0.0, 1.0, -wn * wn, -2.0 * zeta * wn;
+  m.B_ << 0.0, finite_or(gain, 1.0) * wn * wn;
+  m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
+  m.reset();
+  return m;
+}
+
+JointResponseModel JointResponseModel::first_order(double gain, double time_constant_s,
+                                                   double delay_s) noexcept {
+  JointResponseModel m;
+  const double tau = std::max(finite_or(time_constant_s, 0.0), 1e-4);
+  m.A_ << -1.0 / tau, 0.0, 0.0, -1.0;
+  m.B_ << finite_or(gain, 1.0) / tau, 0.0;
+  m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
+  m.reset();
+  return m;
+}
+
+void JointResponseModel::set_input_age_cycles(int cycles) noexcept {
+  input_age_cycles_ = std::max(cycles, 0);
+  dt_ = 0.0;  // rediscretise
+}
+
+void JointResponseModel::reset() noexcept {
+  x_.setZero();
+  y_.setZero();
+  for (Eigen::Vector3d& u : u_) u.setZero();
+  head_ = 0;
+}
+
+void JointResponseModel::discretize(double dt) noexcept {
+  const double max_delay = static_cast<double>(kMaxInputs - 3) * dt;
+  const double D =
+      std::clamp(delay_s_ - static_cast<double>(input_age_cycles_) * dt, 0.0, max_delay);
+  n_ = static_cast<int>(std::floor(D / dt + 1e-9));
+  f_ = D - static_cast<double>(n_) * dt;
+  if (f_ < 1e-12 * dt) f_ = 0.0;
+  Eigen::Matrix2d Phi_rest, unused;
+  Eigen::Vector2d Gamma_f;
+  zoh(A_, B_, dt, Phi_, Gamma0_);  // Gamma0 recomputed below when f > 0
+  if (f_ > 0.0) {
+    zoh(A_, B_, dt - f_, Phi_rest, Gamma0_);
+    zoh(A_, B_, f_, unused, Gamma_f);
+    Gamma1_ = Phi_rest * Gamma_f;
+  } else {
+    Gamma1_.setZero();
+  }
+  dt_ = dt;
+}
+
+const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double dt) noexcept {
+  if (!(dt > 0.0) || !std::isfinite(dt)) return y_;
+  if (dt != dt_) discretize(dt);
+  head_ = (head_ + 1) % kMaxInputs;
+  Eigen::Vector3d& newest = u_[static_cast<std::size_t>(head_)];
+  for (int i = 0; i < 3; ++i) newest(i) = std::isfinite(u(i)) ? u(i) : 0.0;
+  const auto lag = [this](int j) -> const Eigen::Vector3d& {
+    return u_[static_cast<std::size_t>((head_ - j + kMaxInputs) % kMaxInputs)];
+  };
+  x_ = (Phi_ * x_ + Gamma1_ * lag(n_ + 2).transpose() + Gamma0_ * lag(n_ + 1).transpose()).eval();
+  y_ = x_.row(0).transpose();
+  return y_;
+}
+
+// ---- FusedEstimator ---------------------------------------------------------------------------
+
+FusedEstimator::FusedEstimator(const FusedParams& params) noexcept
+    : params_(params),
+      torso_(JointResponseModel::first_order(1.0, params.torso_time_constant_s,
+                                             params.sensing_latency_s)),
+      neck_(JointResponseModel::second_order(params.neck_gain, params.neck_natural_period_s,
+                                             params.neck_damping,
+                                             params.sensing_latency_s + params.neck_dead_time_s)) {
+  // The neck command the loop hands over is the previous cycle's: already a cycle on the bus.
+  neck_.set_input_age_cycles(1);
+  reset();
+}
 
 void FusedEstimator::reset() noexcept {
-  for (Eigen::Vector3d& w : ring_) w.setZero();
-  head_ = 0;
+  torso_.reset();
+  neck_.reset();
+  w_res_.setZero();
+  w_predicted_.setZero();
+}
+
+void FusedEstimator::step_models(const Eigen::Vector3d& q_T_dot,
+                                 const Eigen::Vector3d& q_N_dot_commanded, double dt) noexcept {
+  torso_.step(q_T_dot, dt);
+  neck_.step(q_N_dot_commanded, dt);
+}
+
+void FusedEstimator::advance(const Eigen::Vector3d& q_T_dot,
+                             const Eigen::Vector3d& q_N_dot_commanded, double dt) noexcept {
+  step_models(q_T_dot, q_N_dot_commanded, dt);
   w_res_.setZero();
 }
 
-int FusedEstimator::delay_cycles(double dt) const noexcept {
-  if (!(dt > 0.0) || !std::isfinite(dt) || !(params_.latency_s > 0.0)) return 0;
-  const double cycles = std::round(params_.latency_s / dt);
-  if (!(cycles < static_cast<double>(kMaxDelayCycles - 1))) return kMaxDelayCycles - 1;
-  return static_cast<int>(cycles);
-}
-
-Eigen::Vector3d FusedEstimator::push(const Eigen::Vector3d& w_predicted, int delay) noexcept {
-  head_ = (head_ + 1) % kMaxDelayCycles;
-  ring_[static_cast<std::size_t>(head_)] = w_predicted;
-  const int past = (head_ - delay + kMaxDelayCycles) % kMaxDelayCycles;
-  return ring_[static_cast<std::size_t>(past)];
+void FusedEstimator::predict_rotation(const kin::HeadKinematicsData& data) noexcept {
+  w_predicted_.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * torso_.velocity();
+  w_predicted_ += neck_rotation(data, neck_.velocity());
 }
 
 void FusedEstimator::predict_only(const kin::HeadKinematicsData& data,
-                                  const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot,
+                                  const Eigen::Vector3d& q_T_dot,
+                                  const Eigen::Vector3d& q_N_dot_commanded, double dt,
                                   FixationVelocity& x_fp_dot) noexcept {
+  advance(q_T_dot, q_N_dot_commanded, dt);
   kff_velocity(data, q_T_dot, x_fp_dot);
-  push(x_fp_dot.w + neck_rotation(data, q_N_dot), 0);
-  w_res_.setZero();
+  predict_rotation(data);
 }
 
 void FusedEstimator::update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
-                            const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot,
-                            const Eigen::Vector3d& w_S, double dt,
-                            FixationVelocity& x_fp_dot) noexcept {
+                            const Eigen::Vector3d& q_T_dot,
+                            const Eigen::Vector3d& q_N_dot_commanded, const Eigen::Vector3d& w_S,
+                            double dt, FixationVelocity& x_fp_dot) noexcept {
+  step_models(q_T_dot, q_N_dot_commanded, dt);
   kff_velocity(data, q_T_dot, x_fp_dot);
-  const Eigen::Vector3d w_predicted_past =
-      push(x_fp_dot.w + neck_rotation(data, q_N_dot), delay_cycles(dt));
-  w_res_.noalias() = data.R_root_imu * w_S;
-  w_res_ -= w_predicted_past;
+  predict_rotation(data);
+  Eigen::Vector3d raw;
+  raw.noalias() = data.R_root_imu * w_S;
+  raw -= w_predicted_;
+  double alpha = 1.0;
+  if (params_.residual_cutoff_hz > 0.0 && dt > 0.0 && std::isfinite(dt)) {
+    alpha = -std::expm1(-2.0 * std::numbers::pi * params_.residual_cutoff_hz * dt);
+  }
+  w_res_ += alpha * (raw - w_res_);
+  if (!w_res_.allFinite()) w_res_.setZero();
   x_fp_dot.w += w_res_;
   if (kin_status == kin::KinStatus::ok) x_fp_dot.v += w_res_.cross(data.x_fp - data.x_imu);
   x_fp_dot.includes_own_neck_motion = false;

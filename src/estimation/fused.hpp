@@ -1,8 +1,20 @@
-// Fused estimate (the paper's future work, sec. V): the kFF prediction plus the part of the gyro
-// that neither the torso prediction nor our own neck motion explains (external pushes),
-//   w_fused(t) = w_kff(t) + [w_gyro(t) - w_kff(t - L) - w_neck(t - L)]
-//   v_fused(t) = v_kff(t) + w_res(t) x (x_fp - x_imu),
-// the predictions delayed by the sensing latency L so self-motion is anticipated, not fed back.
+// Fused estimate (the paper's future work, sec. V): the kFF prediction plus the gyro's residual
+// after removing the rotation our own commands predict (an internal model / efference copy):
+//   y_T(t) = G_T(s) e^{-L s}        q_T_dot_commanded   torso, first order (tau_T)
+//   y_N(t) = G_N(s) e^{-(L+Td) s}   q_N_dot_commanded   neck, the identified plant
+//   w_hat  = J_TN[3:6, torso] y_T + J_TN[3:6, neck] y_N       (rotational rows, current pose)
+//   r      = LPF( R_root_imu w_gyro - w_hat )                  (what our commands do not explain)
+//   w_fused = w_kff(t) + r,   v_fused = v_kff(t) + r x (x_fp - x_imu),
+// with G_N(s) = K / (Tw^2 s^2 + 2 zeta Tw s + 1) and G_T(s) = 1 / (tau_T s + 1), L the sensing
+// latency (command -> boards -> joint moving -> gyro sample in the loop, minus the joint
+// dynamics). The kFF prediction is delayed by L (and passed through the joint response) before
+// the subtraction, so self-motion is anticipated and only the unpredicted part (an external push,
+// model error) is fed back. Our own neck motion is predicted from our commands, not measured, so
+// the estimate is the disturbance only (includes_own_neck_motion = false) and there is no
+// positive feedback through the neck encoders.
+//
+// Everything is fixed-size (no heap), noexcept; the discretisation is recomputed (bounded work)
+// only when dt changes.
 #pragma once
 
 #include <Eigen/Core>
@@ -14,52 +26,135 @@
 namespace gazestab::est {
 
 struct FusedParams {
-  /// Delay between a joint motion and the gyro seeing it (sensor + transport + motor
-  /// response), s. Rounded to whole loop cycles, at most FusedEstimator::kMaxDelayCycles - 1.
-  /// The authors identified a 27 ms dead time gyro-to-neck. Default 0.03 s; sane 0..0.25.
-  double latency_s = 0.03;
+  /// Sensing latency L, s: from a joint velocity command reaching the boards to the gyro sample
+  /// the loop uses reflecting it, excluding the joint's own dynamics. Default 0.010 = 1 ms (the
+  /// boards apply a VELOCITY_MOVE from their next 1 ms cycle) + 0.3 ms MTx processing + 3.7 ms
+  /// serial time of a 43-byte frame at 115200 baud + 5 ms mean sample hold (half the 10 ms MTx
+  /// period). Sane 0..0.1 s.
+  double sensing_latency_s = 0.010;
+  /// Torso response to its velocity commands, first order, time constant, s. Default 0.05
+  /// (the simulated torso; identify it on the robot). Sane 0.001..0.5 (values below 0.1 ms are
+  /// taken as 0.1 ms, i.e. practically a pure delay).
+  double torso_time_constant_s = 0.05;
+  /// Identified gyro-to-neck plant G_N(s) = K e^{-Td s} / (Tw^2 s^2 + 2 zeta Tw s + 1)
+  /// (authors' design notes, reference README): gain K, (rad/s)/(rad/s), default 0.978, sane
+  /// 0.5..1.5; natural period Tw, s, default 0.016, sane 0.001..0.1; damping zeta, default
+  /// 0.286, sane 0.05..2; dead time Td, s, default 0.027, sane 0..0.2 (if an identification
+  /// already includes the gyro's latency, lower sensing_latency_s accordingly).
+  double neck_gain = 0.978;
+  double neck_natural_period_s = 0.016;
+  double neck_damping = 0.286;
+  double neck_dead_time_s = 0.027;
+  /// Corner of a first-order low-pass on the residual, Hz; <= 0 disables it. Default 10 Hz,
+  /// the neck's natural frequency 1/(2 pi Tw) = 9.9 Hz: the neck cannot follow the residual
+  /// above it (and its resonance, zeta 0.286, would amplify the gyro noise there), while an
+  /// external push (0.2..2 Hz) passes with ~16 ms of extra lag. Sane 0 or 2..50 Hz.
+  double residual_cutoff_hz = 10.0;
 };
 
-/// Fixed-size ring of past predicted head rotations; no heap.
-class FusedEstimator {
+/// The velocity response of three joints sharing one model, y = G(s) e^{-D s} u, sampled at
+/// the loop period. u is piecewise constant over a cycle (the command of a cycle holds until
+/// the next), so the discretisation is exact (zero-order hold with a fractional delay, the
+/// modified z-transform): with D = n dt + f, 0 <= f < dt, and the input u_k starting at t_k,
+///   x(t_k - D) = Phi x(t_{k-1} - D) + Gamma1 u_{k-n-2} + Gamma0 u_{k-n-1},
+///   Phi = e^{A dt}, Gamma0 = int_0^{dt-f} e^{A s} ds B, Gamma1 = e^{A (dt-f)} int_0^f e^{A s} ds B.
+/// State per joint x = [y, y'] (second order: A = [[0, 1], [-wn^2, -2 zeta wn]], B = [0, K wn^2],
+/// wn = 1/Tw) or [y, 0] (first order: A = [[-1/tau, 0], [0, -1]], B = [K/tau, 0]).
+class JointResponseModel {
  public:
-  static constexpr int kMaxDelayCycles = 64;
+  /// Input history kept, cycles: the delay is clamped to (kMaxInputs - 3) dt (253 ms at 1 kHz;
+  /// 6 KB per model).
+  static constexpr int kMaxInputs = 256;
 
-  explicit FusedEstimator(const FusedParams& params = {}) noexcept : params_(params) { reset(); }
+  static JointResponseModel second_order(double gain, double natural_period_s, double damping,
+                                         double delay_s) noexcept;
+  static JointResponseModel first_order(double gain, double time_constant_s,
+                                        double delay_s) noexcept;
 
-  /// Clears the ring (the past predictions are zero: the robot is taken as at rest).
+  /// The input handed to step() started this many cycles before the call (0: it starts now; 1:
+  /// it is the previous cycle's command, already on the bus for a cycle). The delay used is
+  /// then max(0, delay - age dt).
+  void set_input_age_cycles(int cycles) noexcept;
+
+  /// At rest: state and input history zero.
   void reset() noexcept;
-
-  /// Delay, in cycles, used for the given dt: round(latency / dt) clamped to [0, 63].
-  int delay_cycles(double dt) const noexcept;
-
-  /// \param[in]  data        kinematics of the current pose.
-  /// \param[in]  kin_status  when not ok, the lever-arm term is dropped (v = v_kff).
-  /// \param[in]  q_T_dot     torso velocities, rad/s, robot-part order.
-  /// \param[in]  q_N_dot     measured neck velocities (differentiated encoders), rad/s.
-  /// \param[in]  w_S         bias-free gyro, rad/s, sensor frame.
-  /// \param[in]  dt          loop period, s.
-  /// \param[out] x_fp_dot    disturbance [v; w], includes_own_neck_motion = false.
-  void update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
-              const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot,
-              const Eigen::Vector3d& w_S, double dt, FixationVelocity& x_fp_dot) noexcept;
-
-  /// Records the prediction without a gyro sample (IMU stale), so the ring stays aligned.
-  /// \param[out] x_fp_dot  the kFF prediction alone.
-  void predict_only(const kin::HeadKinematicsData& data, const Eigen::Vector3d& q_T_dot,
-                    const Eigen::Vector3d& q_N_dot, FixationVelocity& x_fp_dot) noexcept;
-
-  /// The gyro rotation left unexplained in the last update(), rad/s, root frame.
-  const Eigen::Vector3d& residual() const noexcept { return w_res_; }
+  /// One loop cycle: `u` is the input that starts now (held for dt), rad/s. Non-finite
+  /// components count as 0; dt <= 0 or non-finite changes nothing. \return y at this cycle.
+  const Eigen::Vector3d& step(const Eigen::Vector3d& u, double dt) noexcept;
+  /// The modelled velocities at the last step, rad/s.
+  const Eigen::Vector3d& velocity() const noexcept { return y_; }
+  /// Whole cycles n of the delay used for the last dt, and the fraction f, s.
+  int delay_cycles() const noexcept { return n_; }
+  double delay_fraction_s() const noexcept { return f_; }
 
  private:
-  /// Pushes the prediction of this cycle and returns the one made `delay` cycles ago.
-  Eigen::Vector3d push(const Eigen::Vector3d& w_predicted, int delay) noexcept;
+  void discretize(double dt) noexcept;
+
+  Eigen::Matrix2d A_ = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d B_ = Eigen::Vector2d::Zero();
+  double delay_s_ = 0.0;
+  int input_age_cycles_ = 0;
+  double dt_ = 0.0;  ///< the discretisation's dt (0: not discretised yet)
+  Eigen::Matrix2d Phi_ = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d Gamma0_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d Gamma1_ = Eigen::Vector2d::Zero();
+  int n_ = 0;
+  double f_ = 0.0;
+  Eigen::Matrix<double, 2, 3> x_ = Eigen::Matrix<double, 2, 3>::Zero();  ///< column per joint
+  Eigen::Vector3d y_ = Eigen::Vector3d::Zero();
+  std::array<Eigen::Vector3d, kMaxInputs> u_{};  ///< ring, u_[head_] the newest
+  int head_ = 0;
+};
+
+class FusedEstimator {
+ public:
+  explicit FusedEstimator(const FusedParams& params = {}) noexcept;
+
+  /// Back to rest: the models' states and input histories and the residual filter are cleared.
+  void reset() noexcept;
+
+  /// Steps the internal models one cycle without an estimate (the residual filter is cleared).
+  /// Call it on cycles without update() / predict_only(), which step the models themselves:
+  /// the models must see every cycle's commands exactly once.
+  /// \param[in] q_T_dot            torso velocities commanded this cycle, rad/s, robot-part order.
+  /// \param[in] q_N_dot_commanded  our neck command of the previous cycle (the one the boards
+  ///                               are executing now), rad/s, robot-part order.
+  void advance(const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
+               double dt) noexcept;
+
+  /// advance() + the fused estimate.
+  /// \param[in]  data        kinematics of the current pose.
+  /// \param[in]  kin_status  when not ok, the lever-arm term is dropped (v = v_kff).
+  /// \param[in]  w_S         bias-free gyro, rad/s, sensor frame.
+  /// \param[out] x_fp_dot    disturbance [v; w], includes_own_neck_motion = false.
+  void update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
+              const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
+              const Eigen::Vector3d& w_S, double dt, FixationVelocity& x_fp_dot) noexcept;
+
+  /// advance() without a gyro sample (IMU stale): the models stay aligned, the residual filter
+  /// is cleared. \param[out] x_fp_dot  the kFF prediction alone.
+  void predict_only(const kin::HeadKinematicsData& data, const Eigen::Vector3d& q_T_dot,
+                    const Eigen::Vector3d& q_N_dot_commanded, double dt,
+                    FixationVelocity& x_fp_dot) noexcept;
+
+  /// The (filtered) gyro rotation left unexplained in the last update(), rad/s, root frame.
+  const Eigen::Vector3d& residual() const noexcept { return w_res_; }
+  /// The rotation the gyro was predicted to see in the last update(), rad/s, root frame.
+  const Eigen::Vector3d& predicted_rotation() const noexcept { return w_predicted_; }
+  const JointResponseModel& torso_model() const noexcept { return torso_; }
+  const JointResponseModel& neck_model() const noexcept { return neck_; }
+  const FusedParams& params() const noexcept { return params_; }
+
+ private:
+  void step_models(const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
+                   double dt) noexcept;
+  void predict_rotation(const kin::HeadKinematicsData& data) noexcept;
 
   FusedParams params_;
-  std::array<Eigen::Vector3d, kMaxDelayCycles> ring_{};
-  int head_ = 0;  ///< index of the newest entry
+  JointResponseModel torso_;
+  JointResponseModel neck_;
   Eigen::Vector3d w_res_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_predicted_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace gazestab::est

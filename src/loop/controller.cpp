@@ -192,6 +192,7 @@ void GazeController::stabilize(std::int64_t now_ns) noexcept {
     const bool fresh = now_ns - feedback_.torso_cmd_stamp_ns[k] <= params_.torso_command_timeout_ns;
     in.q_T_dot_commanded(i) = fresh ? feedback_.torso_cmd_deg_s[k] * kDeg : 0.0;
   }
+  in.q_N_dot_commanded = command_.q_N_dot;  // last cycle's, on the bus now (fused internal model)
   in.w_S = imu_.w_S();
   in.gyro_new = cycle_imu_samples_ > 0;
   in.commanded_motion = !in.q_T_dot_commanded.isZero() || !command_.q_N_dot.isZero() ||

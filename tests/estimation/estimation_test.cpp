@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "est_test_support.hpp"
 #include "estimation/estimator.hpp"
@@ -110,77 +111,263 @@ TEST(Ifb, DeadbandZeroesOnlyWhenEveryComponentIsSmall) {
   EXPECT_DOUBLE_EQ(w(0), 0.01);
 }
 
-// --- fused -------------------------------------------------------------------------------------
+// --- fused ---------------------------------------------------------------------------------------
+
+/// Reference for the internal model, computed independently: y = G(s) e^{-D s} u by RK4 at a
+/// fine step on x' = A x + B u(t - D), u(t) = u_j on [j dt, (j+1) dt). D and dt are whole
+/// multiples of the fine step, so the input is constant over every sub-step.
+struct ReferenceJoint {
+  Eigen::Matrix2d A;
+  Eigen::Vector2d B;
+  double delay_s, dt;
+  static constexpr double kH = 1e-4;
+  std::vector<Eigen::Vector3d> inputs;  ///< u_j
+  Eigen::Matrix<double, 2, 3> x = Eigen::Matrix<double, 2, 3>::Zero();
+  double t = 0.0;
+
+  static ReferenceJoint second_order(double K, double Tw, double zeta, double D, double dt) {
+    ReferenceJoint r{};
+    const double wn = 1.0 / Tw;
+    r.A << 0.0, 1.0, -wn * wn, -2.0 * zeta * wn;
+    r.B << 0.0, K * wn * wn;
+    r.delay_s = D;
+    r.dt = dt;
+    return r;
+  }
+  static ReferenceJoint first_order(double tau, double D, double dt) {
+    ReferenceJoint r{};
+    r.A << -1.0 / tau, 0.0, 0.0, -1.0;
+    r.B << 1.0 / tau, 0.0;
+    r.delay_s = D;
+    r.dt = dt;
+    return r;
+  }
+  Eigen::Vector3d u_at(double time) const {
+    const long j = std::lround(std::floor(time / dt + 1e-9));
+    if (time < 0.0 || j < 0 || j >= static_cast<long>(inputs.size())) return Eigen::Vector3d::Zero();
+    return inputs[static_cast<std::size_t>(j)];
+  }
+  /// Velocity at time `t_end` (advances the integration).
+  Eigen::Vector3d velocity_at(double t_end) {
+    while (t < t_end - 0.5 * kH) {
+      const Eigen::RowVector3d u = u_at(t + 0.5 * kH - delay_s).transpose();
+      const auto f = [&](const Eigen::Matrix<double, 2, 3>& s) -> Eigen::Matrix<double, 2, 3> {
+        return A * s + B * u;
+      };
+      const Eigen::Matrix<double, 2, 3> k1 = f(x), k2 = f(x + 0.5 * kH * k1),
+                                        k3 = f(x + 0.5 * kH * k2), k4 = f(x + kH * k3);
+      x += kH / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      t += kH;
+    }
+    return x.row(0).transpose();
+  }
+};
+
+Eigen::Vector3d command_at(int k) {  // a step, a reversal and a ramp, different per joint
+  if (k < 5) return Eigen::Vector3d::Zero();
+  if (k < 25) return Eigen::Vector3d(0.3, -0.1, 0.2);
+  if (k < 40) return Eigen::Vector3d(-0.2, 0.15, 0.0);
+  return Eigen::Vector3d(0.01 * (k - 40), 0.0, -0.005 * (k - 40));
+}
+
+TEST(JointResponseModel, NeckMatchesTheIdentifiedPlantIncludingTheFractionalDelay) {
+  for (const double dt : {0.01, 0.004, 0.001}) {
+    const double D = 0.037;  // 10 ms sensing + 27 ms dead time: 3.7 cycles at 100 Hz
+    JointResponseModel model = JointResponseModel::second_order(0.978, 0.016, 0.286, D);
+    ReferenceJoint ref = ReferenceJoint::second_order(0.978, 0.016, 0.286, D, dt);
+    double max_err = 0.0, max_y = 0.0;
+    const int cycles = static_cast<int>(std::lround(0.6 / dt));
+    for (int k = 0; k < cycles; ++k) {
+      const Eigen::Vector3d u = command_at(static_cast<int>(k * dt / 0.01));
+      ref.inputs.push_back(u);
+      const Eigen::Vector3d y = model.step(u, dt);  // u starts now, at t_k = k dt
+      const Eigen::Vector3d y_ref = ref.velocity_at(k * dt);
+      max_err = std::max(max_err, (y - y_ref).cwiseAbs().maxCoeff());
+      max_y = std::max(max_y, y_ref.cwiseAbs().maxCoeff());
+      if (k * dt < 0.05 + D - 1e-9) {
+        EXPECT_EQ(y.norm(), 0.0) << "nothing before the delay has passed, k " << k;
+      }
+    }
+    EXPECT_LT(max_err, 1e-7) << "dt " << dt;
+    EXPECT_GT(max_y, 0.3) << "the resonance overshoots the 0.3 rad/s step";
+  }
+}
+
+TEST(JointResponseModel, StepSettlesToTheGainAndAgeShiftsTheDelay) {
+  const double dt = 0.01;
+  JointResponseModel fresh = JointResponseModel::second_order(0.978, 0.016, 0.286, 0.037);
+  JointResponseModel aged = fresh;
+  aged.set_input_age_cycles(1);
+  const Eigen::Vector3d u(0.5, -0.25, 0.1);  // a step at t_0
+  std::vector<Eigen::Vector3d> y_fresh, y_aged;
+  for (int k = 0; k < 100; ++k) {
+    y_fresh.push_back(fresh.step(u, dt));
+    // The same step handed over a cycle late (the previous cycle's command, on the bus since
+    // t_0) gives the same response in time: aged at k+1 == fresh at k+1.
+    y_aged.push_back(aged.step(k == 0 ? Eigen::Vector3d::Zero() : u, dt));
+  }
+  for (std::size_t k = 1; k < y_fresh.size(); ++k) {
+    EXPECT_LT((y_aged[k] - y_fresh[k]).norm(), 1e-9) << k;
+  }
+  EXPECT_LT((fresh.velocity() - 0.978 * u).norm(), 1e-6);  // the identified gain
+  EXPECT_EQ(fresh.delay_cycles(), 3);
+  EXPECT_NEAR(fresh.delay_fraction_s(), 0.007, 1e-12);
+  EXPECT_EQ(aged.delay_cycles(), 2);
+}
+
+TEST(JointResponseModel, FirstOrderTorsoAndGuards) {
+  const double dt = 0.01;
+  JointResponseModel torso = JointResponseModel::first_order(1.0, 0.05, 0.010);
+  ReferenceJoint ref = ReferenceJoint::first_order(0.05, 0.010, dt);
+  double max_err = 0.0;
+  for (int k = 0; k < 80; ++k) {
+    const Eigen::Vector3d u = command_at(k);
+    ref.inputs.push_back(u);
+    max_err = std::max(max_err, (torso.step(u, dt) - ref.velocity_at(k * dt)).norm());
+  }
+  EXPECT_LT(max_err, 1e-7);
+  // Non-finite inputs count as zero; a bad dt changes nothing.
+  const Eigen::Vector3d before = torso.velocity();
+  EXPECT_EQ(torso.step(Eigen::Vector3d::Zero(), 0.0), before);
+  EXPECT_EQ(torso.step(Eigen::Vector3d::Zero(), std::nan("")), before);
+  for (int k = 0; k < 100; ++k) torso.step(Eigen::Vector3d(std::nan(""), 0.0, 0.0), dt);
+  EXPECT_TRUE(torso.velocity().allFinite());
+  EXPECT_LT(torso.velocity().norm(), 1e-6);
+  // The delay is clamped to the input history.
+  JointResponseModel slow = JointResponseModel::second_order(1.0, 0.016, 0.3, 10.0);
+  slow.step(Eigen::Vector3d::Ones(), dt);
+  EXPECT_EQ(slow.delay_cycles(), JointResponseModel::kMaxInputs - 3);
+  EXPECT_EQ(slow.delay_fraction_s(), 0.0);
+}
 
 struct FusedFixture : ::testing::Test {
   const RobotDescription& r = test::robot_v2();
   kin::HeadKinematicsData d = test::compute_ok(r, test::q_deg(0, 0, 0, -5, 0, 0, 0, 0, 10));
   const double dt = 0.01;
-  Eigen::Vector3d q_T_dot{0.35, 0.0, 0.2};   // rad/s torso yaw and pitch
+  FusedParams params{};  // the documented plant: L 10 ms, tau_T 50 ms, neck 0.978/16 ms/0.286/27 ms
   Eigen::Vector3d w_external{0.0, 0.15, -0.1};  // an external push, rad/s, root frame
   Eigen::Vector3d gyro_of(const Eigen::Vector3d& w_root) const {
     return d.R_root_imu.transpose() * w_root;
   }
+  /// The head the gyro sees when the plant is exactly the model: torso commands c_k (start at
+  /// t_k) through 1/(tau s + 1) e^{-L s}, neck commands u_j (start at t_j) through G_N e^{-(L+Td) s}.
+  ReferenceJoint torso = ReferenceJoint::first_order(0.05, 0.010, 0.01);
+  ReferenceJoint neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, 0.01);
+  Eigen::Vector3d head_rotation_at(int k) {
+    return d.J_TN.bottomLeftCorner<3, 3>() * torso.velocity_at(k * dt) +
+           neck_rotation(d, neck.velocity_at(k * dt));
+  }
 };
 
-TEST_F(FusedFixture, RecoversExternalRotationThatKffMisses) {
-  FusedEstimator fused(FusedParams{0.0});
-  FixationVelocity kff, out;
-  kff_velocity(d, q_T_dot, kff);
-  const Eigen::Vector3d w_total = kff.w + w_external;
-  fused.update(d, kin::KinStatus::ok, q_T_dot, Eigen::Vector3d::Zero(), gyro_of(w_total), dt, out);
-  EXPECT_FALSE(out.includes_own_neck_motion);
-  EXPECT_LT((out.w - w_total).norm(), 1e-12);
-  EXPECT_LT((out.v - (kff.v + w_external.cross(d.x_fp - d.x_imu))).norm(), 1e-12);
-  EXPECT_GT((kff.w - w_total).norm(), 0.15);  // kFF alone misses the push
-}
-
-TEST_F(FusedFixture, LatencyRingAlignsPredictionWithDelayedGyro) {
-  const int delay = 3;
-  FixationVelocity kff_step;
-  kff_velocity(d, q_T_dot, kff_step);
-  // The gyro sees the torso step `delay` cycles late; latency set right vs. set to zero.
-  FusedEstimator aligned(FusedParams{delay * dt});
-  FusedEstimator misaligned(FusedParams{0.0});
-  EXPECT_EQ(aligned.delay_cycles(dt), delay);
-  double max_res_aligned = 0.0, max_res_misaligned = 0.0;
-  FixationVelocity out;
-  for (int k = 0; k < 30; ++k) {
-    const Eigen::Vector3d q_T = k >= 10 ? q_T_dot : Eigen::Vector3d::Zero();
-    const Eigen::Vector3d w_seen = k >= 10 + delay ? kff_step.w : Eigen::Vector3d::Zero();
-    aligned.update(d, kin::KinStatus::ok, q_T, Eigen::Vector3d::Zero(), gyro_of(w_seen), dt, out);
-    max_res_aligned = std::max(max_res_aligned, aligned.residual().norm());
-    if (k >= 10) {
-      EXPECT_LT((out.w - kff_step.w).norm(), 1e-12) << k;  // self-motion anticipated
+TEST_F(FusedFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
+  for (const double cutoff : {0.0, 10.0}) {
+    params.residual_cutoff_hz = cutoff;
+    FusedEstimator fused(params);
+    torso = ReferenceJoint::first_order(0.05, 0.010, dt);
+    neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, dt);
+    double max_res = 0.0, max_self = 0.0;
+    Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 100; ++k) {
+      const Eigen::Vector3d c = 0.5 * command_at(k);          // torso commands this cycle
+      const Eigen::Vector3d u = -command_at(k + 3).reverse();  // our neck commands
+      torso.inputs.push_back(c);
+      neck.inputs.push_back(u);
+      const Eigen::Vector3d w_seen = head_rotation_at(k);
+      FixationVelocity kff, out;
+      kff_velocity(d, c, kff);
+      fused.update(d, kin::KinStatus::ok, c, u_prev, gyro_of(w_seen), dt, out);  // last cycle's
+      u_prev = u;
+      max_res = std::max(max_res, fused.residual().norm());
+      max_self = std::max(max_self, w_seen.norm());
+      EXPECT_FALSE(out.includes_own_neck_motion);
+      EXPECT_LT((out.w - kff.w).norm(), 1e-6) << "self-motion anticipated, k " << k;
+      EXPECT_LT((out.v - kff.v).norm(), 1e-6) << k;
     }
-    misaligned.update(d, kin::KinStatus::ok, q_T, Eigen::Vector3d::Zero(), gyro_of(w_seen), dt, out);
-    max_res_misaligned = std::max(max_res_misaligned, misaligned.residual().norm());
+    EXPECT_LT(max_res, 1e-7) << "cutoff " << cutoff;
+    EXPECT_GT(max_self, 0.2);  // the head really moved (torso and our neck)
   }
-  EXPECT_LT(max_res_aligned, 1e-12);
-  EXPECT_GT(max_res_misaligned, 0.9 * kff_step.w.norm());
 }
 
-TEST_F(FusedFixture, OwnNeckMotionIsRemovedFromTheResidual) {
-  FusedEstimator fused(FusedParams{0.0});
-  const Eigen::Vector3d q_N_dot(0.2, -0.1, 0.3);
-  FixationVelocity kff, out, ifb;
-  kff_velocity(d, q_T_dot, kff);
-  const Eigen::Vector3d w_neck = neck_rotation(d, q_N_dot);
-  const Eigen::Vector3d gyro = gyro_of(kff.w + w_neck + w_external);
-  fused.update(d, kin::KinStatus::ok, q_T_dot, q_N_dot, gyro, dt, out);
-  EXPECT_LT((out.w - (kff.w + w_external)).norm(), 1e-12);
-  EXPECT_LT((fused.residual() - w_external).norm(), 1e-12);
-  // iFB on the same gyro sees our neck too.
-  ifb_velocity(d, kin::KinStatus::ok, gyro, ifb);
-  EXPECT_GT((ifb.w - out.w).norm(), 0.3);
-  EXPECT_LT((ifb.w - out.w - w_neck).norm(), 1e-12);
+TEST_F(FusedFixture, ExternalRotationAppearsInTheResidualAtOnce) {
+  for (const double cutoff : {0.0, 10.0}) {
+    params.residual_cutoff_hz = cutoff;
+    FusedEstimator fused(params);
+    torso = ReferenceJoint::first_order(0.05, 0.010, dt);
+    neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, dt);
+    const Eigen::Vector3d c(0.35, 0.0, 0.2);
+    Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
+    FixationVelocity out;
+    const int k_push = 50;
+    const double alpha = cutoff > 0.0 ? -std::expm1(-2.0 * std::numbers::pi * cutoff * dt) : 1.0;
+    for (int k = 0; k < 60; ++k) {
+      const Eigen::Vector3d u(0.1, 0.0, -0.2);
+      torso.inputs.push_back(c);
+      neck.inputs.push_back(u);
+      const Eigen::Vector3d push = k >= k_push ? w_external : Eigen::Vector3d::Zero();
+      fused.update(d, kin::KinStatus::ok, c, u_prev, gyro_of(head_rotation_at(k) + push), dt, out);
+      u_prev = u;
+      if (k < k_push) continue;
+      // Not delayed by the sensing latency: the first-order filter's response only.
+      const double expected = 1.0 - std::pow(1.0 - alpha, k - k_push + 1);
+      EXPECT_LT((fused.residual() - expected * w_external).norm(), 1e-6) << "cutoff " << cutoff << " k " << k;
+      FixationVelocity kff;
+      kff_velocity(d, c, kff);
+      EXPECT_LT((out.w - (kff.w + fused.residual())).norm(), 1e-12);
+      EXPECT_LT((out.v - (kff.v + fused.residual().cross(d.x_fp - d.x_imu))).norm(), 1e-12);
+    }
+    if (cutoff > 0.0) {
+      EXPECT_GT(fused.residual().dot(w_external) / w_external.squaredNorm(), 0.95);  // 100 ms in
+    }
+  }
 }
 
-TEST(Fused, DelayIsClampedToTheRing) {
-  FusedEstimator fused(FusedParams{10.0});
-  EXPECT_EQ(fused.delay_cycles(0.01), FusedEstimator::kMaxDelayCycles - 1);
-  EXPECT_EQ(fused.delay_cycles(0.0), 0);
-  EXPECT_EQ(FusedEstimator(FusedParams{0.026}).delay_cycles(0.004), 7);  // round(6.5) = 7
+TEST_F(FusedFixture, PredictOnlyKeepsTheModelsAlignedAndGivesKff) {
+  params.residual_cutoff_hz = 0.0;
+  FusedEstimator fused(params);
+  const Eigen::Vector3d c(0.2, 0.0, 0.0);
+  Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 40; ++k) {
+    const Eigen::Vector3d u(0.0, 0.05 * (k % 7), -0.1);
+    torso.inputs.push_back(c);
+    neck.inputs.push_back(u);
+    const Eigen::Vector3d w_seen = head_rotation_at(k);
+    FixationVelocity out, kff;
+    kff_velocity(d, c, kff);
+    if (k >= 10 && k < 20) {
+      fused.predict_only(d, c, u_prev, dt, out);  // IMU stale
+      EXPECT_EQ(fused.residual().norm(), 0.0);
+    } else if (k >= 20 && k < 25) {
+      fused.advance(c, u_prev, dt);  // a cycle without estimate (e.g. bad kinematics)
+      out = kff;
+    } else {
+      fused.update(d, kin::KinStatus::ok, c, u_prev, gyro_of(w_seen), dt, out);
+      EXPECT_LT(fused.residual().norm(), 1e-7) << k;
+    }
+    EXPECT_LT((out.w - kff.w).norm(), 1e-6) << k;
+    u_prev = u;
+  }
+}
+
+TEST_F(FusedFixture, MeasuredOwnNeckMotionIsNotFedBackUnlikeIfb) {
+  // A gyro that sees exactly our own neck (no torso, nothing external): iFB reports it, fused
+  // does not: the neck law cancelling the fused estimate does not fight its own motion.
+  params.residual_cutoff_hz = 0.0;
+  FusedEstimator fused(params);
+  Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
+  double max_ifb = 0.0;
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector3d u(0.2, -0.1, 0.3);
+    torso.inputs.push_back(Eigen::Vector3d::Zero());
+    neck.inputs.push_back(u);
+    const Eigen::Vector3d gyro = gyro_of(head_rotation_at(k));
+    FixationVelocity out, ifb;
+    fused.update(d, kin::KinStatus::ok, Eigen::Vector3d::Zero(), u_prev, gyro, dt, out);
+    ifb_velocity(d, kin::KinStatus::ok, gyro, ifb);
+    u_prev = u;
+    EXPECT_LT(out.w.norm(), 1e-7) << k;
+    max_ifb = std::max(max_ifb, ifb.w.norm());
+  }
+  EXPECT_GT(max_ifb, 0.3);
 }
 
 // --- gyro bias -----------------------------------------------------------------------------------
