@@ -4,35 +4,11 @@
 #include <cmath>
 #include <numbers>
 
+#include "common/lti.hpp"
 #include "estimation/kff.hpp"
 
 namespace gazestab::est {
 namespace {
-
-/// exp([A B; 0 0] h) = [e^{A h}, int_0^h e^{A s} ds B; 0, 1]: scaling and squaring of a Taylor
-/// series (|scaled| < 1/2, order 18: error << 1e-16). Bounded work, no heap.
-void zoh(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, double h, Eigen::Matrix2d& Phi,
-         Eigen::Vector2d& Gamma) noexcept {
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-  M.topLeftCorner<2, 2>() = A * h;
-  M.topRightCorner<2, 1>() = B * h;
-  int squarings = 0;
-  double norm = M.cwiseAbs().rowwise().sum().maxCoeff();
-  while (norm > 0.5 && squarings < 60) {
-    norm *= 0.5;
-    ++squarings;
-  }
-  const Eigen::Matrix3d Ms = M * std::ldexp(1.0, -squarings);
-  Eigen::Matrix3d E = Eigen::Matrix3d::Identity();
-  Eigen::Matrix3d term = Eigen::Matrix3d::Identity();
-  for (int k = 1; k <= 18; ++k) {
-    term = (term * Ms) / static_cast<double>(k);
-    E += term;
-  }
-  for (int s = 0; s < squarings; ++s) E = (E * E).eval();
-  Phi = E.topLeftCorner<2, 2>();
-  Gamma = E.topRightCorner<2, 1>();
-}
 
 double finite_or(double x, double fallback) noexcept { return std::isfinite(x) ? x : fallback; }
 
@@ -44,10 +20,8 @@ JointResponseModel JointResponseModel::second_order(double gain, double natural_
                                                     double damping, double delay_s) noexcept {
   JointResponseModel m;
   const double Tw = std::max(finite_or(natural_period_s, 0.016), 1e-4);
-  const double wn = 1.0 / Tw;
   const double zeta = std::max(finite_or(damping, 1.0), 1e-3);
-  m.A_ << 0.0, 1.0, -wn * wn, -2.0 * zeta * wn;
-  m.B_ << 0.0, finite_or(gain, 1.0) * wn * wn;
+  lti::second_order(finite_or(gain, 1.0), Tw, zeta, m.A_, m.B_);
   m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
   m.reset();
   return m;
@@ -57,8 +31,7 @@ JointResponseModel JointResponseModel::first_order(double gain, double time_cons
                                                    double delay_s) noexcept {
   JointResponseModel m;
   const double tau = std::max(finite_or(time_constant_s, 0.0), 1e-4);
-  m.A_ << -1.0 / tau, 0.0, 0.0, -1.0;
-  m.B_ << finite_or(gain, 1.0) / tau, 0.0;
+  lti::first_order(finite_or(gain, 1.0), tau, m.A_, m.B_);
   m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
   m.reset();
   return m;
@@ -85,10 +58,10 @@ void JointResponseModel::discretize(double dt) noexcept {
   if (f_ < 1e-12 * dt) f_ = 0.0;
   Eigen::Matrix2d Phi_rest, unused;
   Eigen::Vector2d Gamma_f;
-  zoh(A_, B_, dt, Phi_, Gamma0_);  // Gamma0 recomputed below when f > 0
+  lti::zoh_discretize(A_, B_, dt, Phi_, Gamma0_);  // Gamma0 recomputed below when f > 0
   if (f_ > 0.0) {
-    zoh(A_, B_, dt - f_, Phi_rest, Gamma0_);
-    zoh(A_, B_, f_, unused, Gamma_f);
+    lti::zoh_discretize(A_, B_, dt - f_, Phi_rest, Gamma0_);
+    lti::zoh_discretize(A_, B_, f_, unused, Gamma_f);
     Gamma1_ = Phi_rest * Gamma_f;
   } else {
     Gamma1_.setZero();

@@ -5,42 +5,15 @@
 
 namespace gazestab::sim {
 
-void zoh_discretize(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, double T,
-                    Eigen::Matrix2d& Phi, Eigen::Vector2d& Gamma) noexcept {
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-  M.topLeftCorner<2, 2>() = A * T;
-  M.topRightCorner<2, 1>() = B * T;
-  // Scale so that |M| < 1/2, Taylor to order 18 (error << 1e-16), square back.
-  int squarings = 0;
-  double norm = M.cwiseAbs().rowwise().sum().maxCoeff();
-  while (norm > 0.5 && squarings < 60) {
-    norm *= 0.5;
-    ++squarings;
-  }
-  const Eigen::Matrix3d Ms = M * std::ldexp(1.0, -squarings);
-  Eigen::Matrix3d E = Eigen::Matrix3d::Identity();
-  Eigen::Matrix3d term = Eigen::Matrix3d::Identity();
-  for (int k = 1; k <= 18; ++k) {
-    term = (term * Ms) / static_cast<double>(k);
-    E += term;
-  }
-  for (int s = 0; s < squarings; ++s) E = (E * E).eval();
-  Phi = E.topLeftCorner<2, 2>();
-  Gamma = E.topRightCorner<2, 1>();
-}
-
 VelocityPlant::VelocityPlant(const JointDynamics& dyn) {
   Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
   Eigen::Vector2d B = Eigen::Vector2d::Zero();
   if (dyn.second_order) {
-    const double wn = 1.0 / dyn.Tw_s;
-    A << 0.0, 1.0, -wn * wn, -2.0 * dyn.zeta * wn;
-    B << 0.0, dyn.gain * wn * wn;
+    lti::second_order(dyn.gain, dyn.Tw_s, dyn.zeta, A, B);
   } else {
-    A << -1.0 / dyn.tau_s, 0.0, 0.0, -1.0;
-    B << dyn.gain / dyn.tau_s, 0.0;
+    lti::first_order(dyn.gain, dyn.tau_s, A, B);
   }
-  zoh_discretize(A, B, kStepS, Phi_, Gamma_);
+  lti::zoh_discretize(A, B, kStepS, Phi_, Gamma_);
   delay_steps_ = static_cast<int>(std::lround(dyn.dead_time_s / kStepS));
 }
 

@@ -5,17 +5,13 @@
 #include <Eigen/Core>
 #include <array>
 
+#include "common/lti.hpp"
 #include "sim/sim_params.hpp"
 
 namespace gazestab::sim {
 
 inline constexpr double kStepS = 1e-3;            ///< physics step, s
 inline constexpr std::int64_t kStepNs = 1'000'000;  ///< physics step, ns
-
-/// Zero-order-hold discretisation of x' = A x + B u over T: x+ = Phi x + Gamma u, with
-/// [Phi Gamma; 0 1] = exp([A B; 0 0] T) (scaling and squaring of a Taylor series).
-void zoh_discretize(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, double T,
-                    Eigen::Matrix2d& Phi, Eigen::Vector2d& Gamma) noexcept;
 
 /// One joint's velocity loop: y = G(s) u, u the commanded velocity (firmware reference), y the
 /// actual velocity. State-space (second order, omega_n = 1/Tw):

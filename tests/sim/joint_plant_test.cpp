@@ -33,7 +33,7 @@ TEST(SimJointPlant, ZohOfAnIntegratorIsExact) {
   const Eigen::Vector2d B(0.0, 1.0);
   Eigen::Matrix2d Phi;
   Eigen::Vector2d Gamma;
-  zoh_discretize(A, B, 0.1, Phi, Gamma);
+  lti::zoh_discretize(A, B, 0.1, Phi, Gamma);
   EXPECT_NEAR(Phi(0, 1), 0.1, 1e-15);
   EXPECT_NEAR(Gamma(0), 0.005, 1e-15);
   EXPECT_NEAR(Gamma(1), 0.1, 1e-15);
