@@ -34,7 +34,7 @@ void run_fixed_rate(std::int64_t period_ns, const std::atomic<bool>& stop,
   const std::int64_t start_ns = hal::monotonic_ns() + period_ns;
   CycleClock clock;
   while (!stop.load(std::memory_order_relaxed) &&
-         (max_cycles == 0 || timing.cycles < max_cycles)) {
+         (max_cycles == 0 || clock.index < max_cycles)) {  // periods, missed ones included
     clock.deadline_ns = start_ns + static_cast<std::int64_t>(clock.index) * period_ns;
     hal::sleep_until_ns(clock.deadline_ns);
     clock.wake_ns = hal::monotonic_ns();
