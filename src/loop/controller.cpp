@@ -192,7 +192,7 @@ void GazeController::stabilize(std::int64_t now_ns) noexcept {
     const bool fresh = now_ns - feedback_.torso_cmd_stamp_ns[k] <= params_.torso_command_timeout_ns;
     in.q_T_dot_commanded(i) = fresh ? feedback_.torso_cmd_deg_s[k] * kDeg : 0.0;
   }
-  in.q_N_dot_commanded = command_.q_N_dot;  // last cycle's, on the bus now (fused internal model)
+  in.q_N_dot_commanded = sent_q_N_dot_;  // what the boards execute now (fused internal model)
   in.w_S = imu_.w_S();
   in.gyro_new = cycle_imu_samples_ > 0;
   in.commanded_motion = !in.q_T_dot_commanded.isZero() || !command_.q_N_dot.isZero() ||
@@ -209,6 +209,7 @@ void GazeController::send_commands(Transport& transport) noexcept {
   const bool due = cycle_index_ % static_cast<std::uint64_t>(params_.command_divider) == 0;
   report_.commands_sent = due;
   if (!due) return;
+  sent_q_N_dot_ = command_.q_N_dot;
   for (int i = 0; i < kNumHeadJoints; ++i) {
     const double rad_s = i < 3 ? command_.q_N_dot(i) : command_.q_E_dot(i - 3);
     const auto frame = icub_can::velocity_move(map_.can(head_joint(i)), rad_s / kDeg,

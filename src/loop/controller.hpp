@@ -124,6 +124,7 @@ class GazeController {
   kin::KinStatus kin_status_ = kin::KinStatus::ok;
   kin::JointVector q_ = kin::JointVector::Zero();
   stab::StabilizerCommand command_{};
+  Eigen::Vector3d sent_q_N_dot_ = Eigen::Vector3d::Zero();  ///< neck references last sent
   Phase phase_ = Phase::configuring_imu;
   SafeReason safe_ = SafeReason::starting;
   std::uint64_t cycle_index_ = 0;
