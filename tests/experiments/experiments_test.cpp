@@ -1,0 +1,151 @@
+// Short versions of experiments A, B and C (a few seconds of motion, fewer conditions, one ray
+// per pixel) through the same lockstep loop and camera as gazestab-sim: the ordering the paper
+// reports must hold. The full runs and their numbers are in docs/results.md.
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "experiments.hpp"
+#include "report.hpp"
+
+namespace gazestab::experiments {
+namespace {
+
+using est::Source;
+using stab::Law;
+
+RunOptions short_options(std::uint64_t seed = 1) {
+  RunOptions o;
+  o.settings = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
+  o.seed = seed;
+  o.supersample = 1;
+  o.threads = 2;
+  return o;
+}
+
+/// `spec` with only these conditions (the baseline first when asked for).
+ExperimentSpec only(ExperimentSpec spec, std::initializer_list<Condition> conditions) {
+  spec.conditions.assign(conditions.begin(), conditions.end());
+  return spec;
+}
+
+std::string describe(const ExperimentResult& r) {
+  std::string s;
+  for (const auto& c : r.conditions) {
+    s += fmt::format("  {:<16} optFl {:.3f} px  authors {:.3f} px  reduction {:.1f} %\n",
+                     condition_name(c.condition), c.optfl_mean, c.optfl_authors_mean, c.reduction_pct);
+  }
+  return s;
+}
+
+double mean_of(const ExperimentResult& r, Source s, Law l) {
+  const ConditionResult* c = find(r, s, l);
+  EXPECT_NE(c, nullptr);
+  return c != nullptr ? c->optfl_mean : std::numeric_limits<double>::quiet_NaN();
+}
+
+TEST(Experiments, SpecsMatchTheIssue) {
+  const auto a = make_experiment(Experiment::A, 1);
+  const auto b = make_experiment(Experiment::B, 1);
+  const auto c = make_experiment(Experiment::C, 1);
+  EXPECT_EQ(a.conditions.size(), 9u);
+  EXPECT_EQ(b.conditions.size(), 3u);
+  EXPECT_EQ(c.conditions.size(), 7u);
+  for (const auto* s : {&a, &b, &c}) {
+    EXPECT_TRUE(s->conditions.front().baseline());
+    EXPECT_FALSE(s->script.loop);
+    EXPECT_GE(s->window_start_s, s->script.start_delay_s);  // after the gyro calibration
+  }
+  EXPECT_TRUE(a.script.self_motion);
+  EXPECT_EQ(a.script.push_amplitude_deg, 0.0);
+  EXPECT_FALSE(b.script.self_motion);
+  EXPECT_EQ(b.script.push_amplitude_deg, 10.0);
+  EXPECT_TRUE(c.script.self_motion);
+  EXPECT_GT(c.script.push_amplitude_deg, 0.0);
+  // A covers the whole waypoint list: 16 legs of 20 deg at 20 deg/s with 0.5 s pauses.
+  EXPECT_GT(a.window_end_s - a.window_start_s, 16 * 1.5);
+  EXPECT_LT(a.window_end_s - a.window_start_s, 40.0);
+}
+
+// Exp A, the torso-roll legs (where the paper finds the eyes alone fail): kFF with the neck
+// beats kFF with the eyes alone, and every compensation beats the baseline.
+TEST(Experiments, ShortAOrdering) {
+  auto spec = make_experiment(Experiment::A, 1);
+  spec.window_start_s = spec.script.start_delay_s + 14.1;  // leg 9: torso roll to +20 deg
+  spec.window_end_s = spec.window_start_s + 2.5;
+  spec.sample_time_s = spec.window_start_s + 0.5;
+  spec = only(spec, {{Source::none, Law::decoupled}, {Source::kff, Law::eyes_only},
+                     {Source::kff, Law::decoupled}, {Source::ifb, Law::decoupled}});
+  const auto r = run_experiment(spec, short_options());
+  SCOPED_TRACE(describe(r));
+  const double base = r.conditions.front().optfl_mean;
+  ASSERT_GT(base, 0.5);  // the torso really moved the image
+  EXPECT_LT(mean_of(r, Source::kff, Law::decoupled), 0.5 * base);
+  EXPECT_LT(mean_of(r, Source::ifb, Law::decoupled), base);
+  EXPECT_LT(mean_of(r, Source::kff, Law::decoupled), mean_of(r, Source::kff, Law::eyes_only));
+  for (const auto& c : r.conditions) {
+    EXPECT_EQ(c.t_s.size(), 125u);
+    EXPECT_FALSE(c.sample_prev.empty());
+  }
+}
+
+// Exp B: an unseen push; iFB with the neck beats the baseline.
+TEST(Experiments, ShortBOrdering) {
+  auto spec = make_experiment(Experiment::B, 1);
+  spec.window_start_s = spec.script.start_delay_s + 1.0;  // after the 1 s fade-in
+  spec.window_end_s = spec.window_start_s + 3.0;
+  spec = only(spec, {{Source::none, Law::decoupled}, {Source::ifb, Law::decoupled}});
+  const auto r = run_experiment(spec, short_options());
+  SCOPED_TRACE(describe(r));
+  const double base = r.conditions.front().optfl_mean;
+  ASSERT_GT(base, 0.5);
+  EXPECT_LT(mean_of(r, Source::ifb, Law::decoupled), 0.8 * base);
+}
+
+// Exp C: self-motion plus an unseen push; fused beats either single source. Needs the fused
+// estimator to be stable with neck+eyes.
+TEST(Experiments, ShortCFusedBeatsEitherSource) {
+  auto spec = make_experiment(Experiment::C, 1);
+  spec.window_end_s = spec.window_start_s + 3.0;
+  spec = only(spec, {{Source::none, Law::decoupled}, {Source::kff, Law::decoupled},
+                     {Source::ifb, Law::decoupled}, {Source::fused, Law::decoupled}});
+  const auto r = run_experiment(spec, short_options());
+  SCOPED_TRACE(describe(r));
+  const double fused = mean_of(r, Source::fused, Law::decoupled);
+  EXPECT_LT(fused, mean_of(r, Source::kff, Law::decoupled));
+  EXPECT_LT(fused, mean_of(r, Source::ifb, Law::decoupled));
+  EXPECT_LT(fused, r.conditions.front().optfl_mean);
+}
+
+// The same numbers on one thread as on two, and a report that names every condition.
+TEST(Experiments, DeterministicWhateverTheThreadCountAndReports) {
+  auto spec = make_experiment(Experiment::A, 3);
+  spec.window_start_s = spec.script.start_delay_s + 0.3;
+  spec.window_end_s = spec.window_start_s + 0.4;
+  spec = only(spec, {{Source::none, Law::decoupled}, {Source::kff, Law::decoupled}});
+  auto o = short_options(3);
+  o.threads = 1;
+  const auto one = run_experiment(spec, o);
+  o.threads = 2;
+  const auto two = run_experiment(spec, o);
+  ASSERT_EQ(one.conditions.size(), two.conditions.size());
+  for (std::size_t i = 0; i < one.conditions.size(); ++i) {
+    EXPECT_EQ(one.conditions[i].optfl, two.conditions[i].optfl);
+    EXPECT_EQ(one.conditions[i].optfl_authors, two.conditions[i].optfl_authors);
+  }
+  const std::string json = to_json(two, 3, false);
+  EXPECT_NE(json.find("\"experiment\": \"A\""), std::string::npos);
+  EXPECT_NE(json.find("\"seed\": 3"), std::string::npos);
+  EXPECT_NE(json.find("{\"source\": \"kff\", \"control\": \"neck_eyes\", \"optfl_mean\": "), std::string::npos);
+  EXPECT_NE(json.find("\"reduction_pct\""), std::string::npos);
+  const cv::Mat img = plot(two);
+  EXPECT_EQ(img.type(), CV_8UC3);
+  EXPECT_GT(img.rows, 100);
+}
+
+}  // namespace
+}  // namespace gazestab::experiments

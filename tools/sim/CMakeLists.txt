@@ -1,0 +1,15 @@
+# The simulated camera (gazestab_camera) and the paper's experiments in lockstep simulation:
+# gazestab_experiments (conditions, runs, reports) and gazestab-sim (the CLI).
+add_subdirectory(camera)
+
+add_library(gazestab_experiments STATIC experiments.cpp report.cpp)
+gazestab_warnings(gazestab_experiments)
+target_include_directories(gazestab_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gazestab_experiments PUBLIC gazestab_app gazestab_camera fmt::fmt Threads::Threads)
+
+add_executable(gazestab-sim sim_main.cpp)
+gazestab_warnings(gazestab-sim)
+target_link_libraries(gazestab-sim PRIVATE gazestab_experiments CLI11::CLI11)
+target_compile_definitions(gazestab-sim PRIVATE
+  GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
+set_target_properties(gazestab-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,0 +1,315 @@
+#include "experiments.hpp"
+
+#include <opencv2/core/utility.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "app/lockstep.hpp"
+#include "camera/camera.hpp"
+#include "camera/optical_flow.hpp"
+#include "camera/scene.hpp"
+#include "motion/torso_motion.hpp"
+
+namespace gazestab::experiments {
+
+const char* to_string(Experiment e) noexcept {
+  switch (e) {
+    case Experiment::A: return "A";
+    case Experiment::B: return "B";
+    case Experiment::C: return "C";
+  }
+  return "?";
+}
+
+bool parse_experiment(const std::string& text, Experiment& out) noexcept {
+  if (text.size() != 1) return false;
+  switch (std::toupper(static_cast<unsigned char>(text[0]))) {
+    case 'A': out = Experiment::A; return true;
+    case 'B': out = Experiment::B; return true;
+    case 'C': out = Experiment::C; return true;
+    default: return false;
+  }
+}
+
+const char* control_name(stab::Law law) noexcept {
+  switch (law) {
+    case stab::Law::eyes_only: return "eyes";
+    case stab::Law::decoupled: return "neck_eyes";
+    case stab::Law::full: return "full";
+  }
+  return "?";
+}
+
+std::string condition_name(const Condition& c) {
+  if (c.baseline()) return "baseline";
+  return std::string(est::to_string(c.source)) + "_" + control_name(c.law);
+}
+
+double experiment_a_duration_s() {
+  // The torso host's own open-loop integration (SimTransport::torso_host_cycle), at its rate.
+  motion::WaypointTorso torso(motion::kExperimentAWaypoints, app::SimTransport::kTorsoSpeedDegS,
+                              app::SimTransport::kTorsoPauseS, false);
+  const double dt = static_cast<double>(app::SimTransport::kTorsoPeriodNs) * 1e-9;
+  motion::TorsoDeg q{};
+  double t = 0.0;
+  while (!torso.finished() && t < 600.0) {
+    const auto v = torso.command(t, q);
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] += v[i] * dt;
+    t += dt;
+  }
+  return t;
+}
+
+namespace {
+
+constexpr double kCalibrationS = 4.0;     // TorsoScript::start_delay_s: gyro bias at rest first
+constexpr double kSettleS = 0.5;          // frames kept after the torso stops
+constexpr double kPushDurationS = 20.0;   // Exp B
+constexpr double kPushAmplitudeBDeg = 10.0;
+constexpr double kPushAmplitudeCDeg = 5.0;  // on top of A's +-20 deg: stays near the torso's limits
+
+std::uint64_t push_seed(std::uint64_t seed) { return seed * 7919u + 17u; }
+
+}  // namespace
+
+ExperimentSpec make_experiment(Experiment id, std::uint64_t seed) {
+  using est::Source;
+  using stab::Law;
+  ExperimentSpec spec;
+  spec.id = id;
+  spec.conditions.push_back(Condition{Source::none, Law::decoupled});
+  spec.script.start_delay_s = kCalibrationS;
+  spec.script.loop = false;
+  spec.window_start_s = kCalibrationS;
+  const double a_end = kCalibrationS + experiment_a_duration_s() + kSettleS;
+  switch (id) {
+    case Experiment::A:
+      for (const Source s : {Source::kff, Source::ifb, Source::fused}) {
+        for (const Law l : {Law::eyes_only, Law::decoupled}) spec.conditions.push_back({s, l});
+      }
+      for (const Source s : {Source::kff, Source::ifb}) spec.conditions.push_back({s, Law::full});
+      spec.script.self_motion = true;
+      spec.window_end_s = a_end;
+      spec.sample_time_s = kCalibrationS + 0.6;  // mid first leg: torso yaw at full speed
+      break;
+    case Experiment::B:
+      for (const Law l : {Law::eyes_only, Law::decoupled}) spec.conditions.push_back({Source::ifb, l});
+      spec.script.push_amplitude_deg = kPushAmplitudeBDeg;
+      spec.script.push_seed = push_seed(seed);
+      spec.window_end_s = kCalibrationS + kPushDurationS;
+      spec.sample_time_s = kCalibrationS + 3.0;
+      break;
+    case Experiment::C:
+      for (const Law l : {Law::decoupled, Law::eyes_only}) {
+        for (const Source s : {Source::kff, Source::ifb, Source::fused}) spec.conditions.push_back({s, l});
+      }
+      spec.script.self_motion = true;
+      spec.script.push_amplitude_deg = kPushAmplitudeCDeg;
+      spec.script.push_seed = push_seed(seed);
+      spec.window_end_s = a_end;
+      spec.sample_time_s = kCalibrationS + 0.6;
+      break;
+  }
+  return spec;
+}
+
+ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condition,
+                              const RunOptions& options, const std::function<void()>& frame_done) {
+  ConditionResult out;
+  out.condition = condition;
+
+  app::Settings s = options.settings;
+  s.sim.ideal = options.ideal;
+  s.controller.estimation.source = condition.source;
+  s.controller.stabilization.law = condition.law;
+  if (condition.baseline()) {
+    // No compensation: without an estimate only the position hold would still move the head.
+    s.controller.stabilization.position_gain = 0.0;
+    s.controller.stabilization.integral_neck = false;
+  }
+  sim::SimParams sp = app::to_sim_params(s, 0);
+  sp.ideal = options.ideal;
+
+  camera::DefaultSceneConfig scene_config;
+  scene_config.seed = options.seed;
+  const camera::Camera cam(camera::make_default_scene(scene_config), camera::Intrinsics{},
+                           options.supersample);
+
+  app::LockstepSim sim(s.robot, s.controller, sp, options.seed, spec.script);
+  sim.enable();
+
+  const auto frame_ns = static_cast<std::int64_t>(std::llround(1e9 / options.frame_rate_hz));
+  const auto start_ns = static_cast<std::int64_t>(std::llround(spec.window_start_s * 1e9));
+  const auto end_ns = static_cast<std::int64_t>(std::llround(spec.window_end_s * 1e9));
+  const auto sample_ns = static_cast<std::int64_t>(std::llround(spec.sample_time_s * 1e9));
+  const double motion_start_s = spec.script.start_delay_s;
+
+  // The plant's state at exactly `t_ns` (the controller's period divides the frame period).
+  auto advance_to = [&](std::int64_t t_ns) {
+    while (sim.head().now_ns() < t_ns) {
+      const auto& r = sim.step();
+      if (sim.head().now_ns() > start_ns && r.safe != loop::SafeReason::none) out.ever_safe = true;
+    }
+  };
+  // The same noise for every condition at a given frame: seeded by (seed, frame index).
+  auto noisy_render = [&](std::int64_t frame_index, cv::Mat& img) {
+    cam.render(sim.head().true_left_camera_pose(), img);
+    if (options.sensor_noise > 0.0) {
+      cv::RNG rng(options.seed * 1'000'003u + static_cast<std::uint64_t>(frame_index) + 1u);
+      camera::add_sensor_noise(img, options.sensor_noise, rng);
+    }
+  };
+
+  cv::Mat prev;
+  cv::Mat next;
+  cv::Mat flow;
+  std::int64_t k = 0;
+  std::int64_t t_ns = start_ns - frame_ns;
+  advance_to(t_ns);
+  noisy_render(k, prev);
+  std::int64_t best_sample_err = std::numeric_limits<std::int64_t>::max();
+  double sum = 0.0;
+  double sum_authors = 0.0;
+  for (t_ns = start_ns; t_ns < end_ns; t_ns += frame_ns) {
+    ++k;
+    advance_to(t_ns);
+    noisy_render(k, next);
+    camera::flow_paper(prev, next, flow);
+    const double p = camera::optfl_paper_from_flow(flow);
+    camera::flow_authors(prev, next, flow);
+    const double a = camera::optfl_authors_from_flow(flow);
+    const double t_rel = static_cast<double>(sim.head().now_ns()) * 1e-9 - motion_start_s;
+    out.t_s.push_back(t_rel);
+    out.optfl.push_back(p);
+    out.optfl_authors.push_back(a);
+    sum += p;
+    sum_authors += a;
+    const std::int64_t err = std::abs(t_ns - sample_ns);
+    if (err < best_sample_err) {
+      best_sample_err = err;
+      out.sample_prev = prev.clone();
+      out.sample_next = next.clone();
+      out.sample_t_s = t_rel;
+    }
+    cv::swap(prev, next);  // render() reuses `next`'s buffer only when prev does not share it
+    if (frame_done) frame_done();
+  }
+  const auto n = static_cast<double>(out.optfl.size());
+  if (n > 0.0) {
+    out.optfl_mean = sum / n;
+    out.optfl_authors_mean = sum_authors / n;
+  }
+  return out;
+}
+
+ExperimentResult run_experiment(const ExperimentSpec& spec, const RunOptions& options) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  ExperimentResult result;
+  result.spec = spec;
+  result.conditions.resize(spec.conditions.size());
+
+  const double frame_s = 1.0 / options.frame_rate_hz;
+  const auto frames_per_condition =
+      static_cast<std::size_t>(std::ceil((spec.window_end_s - spec.window_start_s) / frame_s - 1e-9));
+  const std::size_t total = frames_per_condition * spec.conditions.size();
+
+  std::atomic<std::size_t> next_condition{0};
+  std::atomic<std::size_t> frames_done{0};
+  std::atomic<std::size_t> conditions_done{0};
+  std::atomic<int> running{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+
+  const int n_threads = std::max(1, std::min<int>(options.threads, static_cast<int>(spec.conditions.size())));
+  // Each worker renders and computes flow on its own thread; OpenCV's pool stays out of it so
+  // two workers do not oversubscribe two cores (and results never depend on the thread count).
+  const int cv_threads_before = cv::getNumThreads();
+  cv::setNumThreads(1);
+  auto worker = [&]() {
+    cv::setNumThreads(1);
+    for (;;) {
+      const std::size_t i = next_condition.fetch_add(1);
+      if (i >= spec.conditions.size()) break;
+      try {
+        result.conditions[i] =
+            run_condition(spec, spec.conditions[i], options, [&] { frames_done.fetch_add(1); });
+        conditions_done.fetch_add(1);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+    running.fetch_sub(1);
+  };
+  std::vector<std::thread> threads;
+  running = n_threads;
+  for (int i = 0; i < n_threads; ++i) threads.emplace_back(worker);
+  while (running.load() > 0) {
+    if (options.progress) options.progress(conditions_done.load(), frames_done.load(), total);
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  for (auto& t : threads) t.join();
+  cv::setNumThreads(cv_threads_before);
+  if (options.progress) options.progress(conditions_done.load(), frames_done.load(), total);
+  if (error) std::rethrow_exception(error);
+
+  const ConditionResult& base = result.conditions.front();
+  for (auto& c : result.conditions) {
+    if (c.condition.baseline()) continue;
+    if (base.optfl_mean > 0.0) c.reduction_pct = 100.0 * (1.0 - c.optfl_mean / base.optfl_mean);
+    if (base.optfl_authors_mean > 0.0) {
+      c.reduction_authors_pct = 100.0 * (1.0 - c.optfl_authors_mean / base.optfl_authors_mean);
+    }
+  }
+  result.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return result;
+}
+
+const ConditionResult* find(const ExperimentResult& result, est::Source source, stab::Law law) {
+  for (const auto& c : result.conditions) {
+    if (c.condition.source == source && (c.condition.baseline() || c.condition.law == law)) return &c;
+  }
+  return nullptr;
+}
+
+Comparisons compare(const ExperimentResult& result, bool authors_metric) {
+  using est::Source;
+  using stab::Law;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto red = [&](Source s, Law l) {
+    const ConditionResult* c = find(result, s, l);
+    if (c == nullptr) return nan;
+    return authors_metric ? c->reduction_authors_pct : c->reduction_pct;
+  };
+  auto mean_of = [](std::initializer_list<double> xs) {
+    double sum = 0.0;
+    int n = 0;
+    for (const double x : xs) {
+      if (std::isnan(x)) continue;
+      sum += x;
+      ++n;
+    }
+    return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+  };
+  const double ke = red(Source::kff, Law::eyes_only);
+  const double kn = red(Source::kff, Law::decoupled);
+  const double ie = red(Source::ifb, Law::eyes_only);
+  const double in = red(Source::ifb, Law::decoupled);
+  Comparisons c{};
+  c.mean_reduction_pct = mean_of({ke, kn, ie, in});
+  c.kff_over_ifb_pct = mean_of({ke - ie, kn - in});
+  c.neck_eyes_over_eyes_pct = mean_of({kn - ke, in - ie});
+  return c;
+}
+
+}  // namespace gazestab::experiments

@@ -1,0 +1,118 @@
+// The paper's experiments (sec. IV) in simulation: each condition (estimation source x control)
+// runs the daemon's controller in lockstep with the simulated head (app::LockstepSim, simulated
+// time), the left camera is rendered at 50 frames/s from the plant's *true* pose, and optFl is
+// computed on consecutive frames with both metrics (eq 17 and the authors' evaluator).
+//   A: the torso's own motion (Exp A waypoints, commanded on the bus, once).
+//   B: an external push (band-limited random torso motion, unseen on the bus).
+//   C: both at once (beyond the paper).
+// Deterministic for a seed, whatever the number of worker threads. Tools code: allocates.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "app/settings.hpp"
+#include "app/sim_transport.hpp"
+#include "estimation/estimator.hpp"
+#include "stabilization/stabilizer.hpp"
+
+namespace gazestab::experiments {
+
+enum class Experiment : std::uint8_t { A, B, C };
+
+/// "A", "B", "C".
+const char* to_string(Experiment e) noexcept;
+/// Parses "A"/"B"/"C" (case-insensitive); false if it is none of them.
+bool parse_experiment(const std::string& text, Experiment& out) noexcept;
+
+/// One session. Baseline = Source::none: the stabilizer's commands are zero (the head is still,
+/// as in the paper's "no compensation" sessions); `law` is then irrelevant.
+struct Condition {
+  est::Source source = est::Source::none;
+  stab::Law law = stab::Law::decoupled;
+  bool baseline() const noexcept { return source == est::Source::none; }
+};
+
+/// The issue's control names: eyes | neck_eyes | full.
+const char* control_name(stab::Law law) noexcept;
+/// "baseline" for a baseline, else e.g. "kff_neck_eyes".
+std::string condition_name(const Condition& c);
+
+struct ExperimentSpec {
+  Experiment id = Experiment::A;
+  std::vector<Condition> conditions;  ///< conditions[0] is the baseline
+  app::TorsoScript script;
+  double window_start_s = 0.0;  ///< optFl is averaged over frames in [start, end), simulated s
+  double window_end_s = 0.0;
+  double sample_time_s = 0.0;   ///< the frame pair ending nearest this time is kept
+};
+
+/// The full experiment as in the issue: A = 9 conditions (baseline; kFF, iFB, fused x eyes,
+/// neck+eyes; kFF, iFB x full), the Exp A waypoints once; B = baseline, iFB x eyes, neck+eyes, 20 s of a
+/// +-10 deg push; C = baseline; kFF, iFB, fused x neck+eyes, eyes; A's waypoints with a +-5 deg
+/// push. The push seed derives from `seed`.
+ExperimentSpec make_experiment(Experiment id, std::uint64_t seed);
+
+/// Exp A's motion from rest to the end of the waypoint list, s (WaypointTorso's nominal
+/// duration plus the deceleration tails).
+double experiment_a_duration_s();
+
+struct RunOptions {
+  app::Settings settings;       ///< e.g. app::load_settings("config/sim.toml"); source/law overridden
+  std::uint64_t seed = 1;       ///< plant (calibration error, IMU bias/noise), scene, sensor noise
+  bool ideal = false;           ///< SimParams::ideal: every plant imperfection off
+  int supersample = 2;          ///< camera rays per pixel side
+  double frame_rate_hz = 50.0;  ///< the evaluator's rate
+  double sensor_noise = 1.0;    ///< grey levels (sigma) added to every frame; 0 = none
+  int threads = 2;              ///< conditions run in parallel on this many threads
+  /// Called from the calling thread about 4 times a second: conditions finished, frames done,
+  /// frames in total.
+  std::function<void(std::size_t conditions, std::size_t frames, std::size_t total)> progress;
+};
+
+struct ConditionResult {
+  Condition condition;
+  std::vector<double> t_s;            ///< end of each frame pair, s since the motion started
+  std::vector<double> optfl;          ///< eq 17, px/frame
+  std::vector<double> optfl_authors;  ///< the authors' evaluator, px/frame
+  double optfl_mean = 0.0;
+  double optfl_authors_mean = 0.0;
+  double reduction_pct = 0.0;          ///< 100 (1 - optfl_mean / baseline's); 0 for the baseline
+  double reduction_authors_pct = 0.0;  ///< the same with the authors' metric
+  cv::Mat sample_prev, sample_next;    ///< the frame pair at spec.sample_time_s (CV_8UC1)
+  double sample_t_s = 0.0;             ///< its end, s since the motion started
+  bool ever_safe = false;              ///< the controller zeroed its commands at some point in the window
+};
+
+struct ExperimentResult {
+  ExperimentSpec spec;
+  std::vector<ConditionResult> conditions;  ///< in spec order
+  double wall_time_s = 0.0;
+};
+
+/// Runs every condition of `spec`. Throws std::runtime_error if a worker fails.
+ExperimentResult run_experiment(const ExperimentSpec& spec, const RunOptions& options);
+
+/// One condition alone (what each worker runs).
+ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condition,
+                              const RunOptions& options,
+                              const std::function<void()>& frame_done = {});
+
+/// The paper's comparisons over the measured conditions (percentage points of reduction):
+/// mean reduction over {kFF, iFB} x {eyes, neck+eyes} that are present; kFF minus iFB, averaged
+/// over the controls; neck+eyes minus eyes, averaged over the sources. NaN when not measurable.
+struct Comparisons {
+  double mean_reduction_pct;
+  double kff_over_ifb_pct;
+  double neck_eyes_over_eyes_pct;
+};
+Comparisons compare(const ExperimentResult& result, bool authors_metric = false);
+
+/// Finds a condition; nullptr if absent.
+const ConditionResult* find(const ExperimentResult& result, est::Source source, stab::Law law);
+
+}  // namespace gazestab::experiments

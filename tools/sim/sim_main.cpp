@@ -1,0 +1,108 @@
+// gazestab-sim: the paper's experiments in simulation (tools/sim/experiments.hpp).
+//   gazestab-sim --exp A --seed 1 --out results/a1 --json results/a1.json [--ideal]
+// Writes DIR/optflow.csv, DIR/optflow.png (eq 17), DIR/optflow_authors.png (the authors'
+// metric), DIR/sample_<condition>_{pair,flow}.png for the baseline and the best condition, and
+// the JSON summary; a progress line on stderr. Exit 1 on a bad argument or a write error.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "experiments.hpp"
+#include "report.hpp"
+
+#ifndef GAZESTAB_DEFAULT_CONFIG
+#define GAZESTAB_DEFAULT_CONFIG "config/sim.toml"
+#endif
+
+int main(int argc, char** argv) {
+  namespace ex = gazestab::experiments;
+  CLI::App app{"Run one of the paper's experiments (A, B) or C in lockstep simulation."};
+  std::string exp_name;
+  std::uint64_t seed = 1;
+  std::string out_dir;
+  std::string json_file;
+  bool ideal = false;
+  std::string config = GAZESTAB_DEFAULT_CONFIG;
+  int threads = 2;
+  int supersample = 2;
+  double noise = 1.0;
+  app.add_option("--exp", exp_name, "experiment: A | B | C")->required();
+  app.add_option("--seed", seed, "plant, scene and push seed");
+  app.add_option("--out", out_dir, "output directory (created)")->required();
+  app.add_option("--json", json_file, "summary JSON file")->required();
+  app.add_flag("--ideal", ideal, "turn every plant imperfection off");
+  app.add_option("--config", config, "runtime settings (the simulated robot and controller)");
+  app.add_option("--threads", threads, "conditions run in parallel")->check(CLI::Range(1, 64));
+  app.add_option("--supersample", supersample, "camera rays per pixel side")->check(CLI::Range(1, 8));
+  app.add_option("--noise", noise, "camera sensor noise, grey levels (sigma)")->check(CLI::NonNegativeNumber);
+  CLI11_PARSE(app, argc, argv);
+
+  ex::Experiment id{};
+  if (!ex::parse_experiment(exp_name, id)) {
+    std::fprintf(stderr, "gazestab-sim: --exp must be A, B or C, not '%s'\n", exp_name.c_str());
+    return 1;
+  }
+  try {
+    ex::RunOptions options;
+    options.settings = gazestab::app::load_settings(config);
+    options.seed = seed;
+    options.ideal = ideal;
+    options.threads = threads;
+    options.supersample = supersample;
+    options.sensor_noise = noise;
+    const ex::ExperimentSpec spec = ex::make_experiment(id, seed);
+    int last_pct = -1;
+    std::size_t last_conditions = 0;
+    options.progress = [&](std::size_t conditions, std::size_t frames, std::size_t total) {
+      const int pct = total > 0 ? static_cast<int>(100 * frames / total) : 100;
+      if (pct == last_pct && conditions == last_conditions) return;
+      last_pct = pct;
+      last_conditions = conditions;
+      std::fprintf(stderr, "\r %s: %zu/%zu conditions, %3d %%", ex::to_string(id), conditions,
+                   spec.conditions.size(), pct);
+      std::fflush(stderr);
+    };
+    const ex::ExperimentResult result = ex::run_experiment(spec, options);
+    std::fprintf(stderr, "\n");
+
+    const std::filesystem::path dir(out_dir);
+    std::filesystem::create_directories(dir);
+    bool ok = ex::write_csv(result, dir / "optflow.csv");
+    ok = cv::imwrite((dir / "optflow.png").string(), ex::plot(result, false)) && ok;
+    ok = cv::imwrite((dir / "optflow_authors.png").string(), ex::plot(result, true)) && ok;
+    ok = ex::save_samples(result, dir) && ok;
+    const std::filesystem::path json_path(json_file);
+    if (json_path.has_parent_path()) std::filesystem::create_directories(json_path.parent_path());
+    std::ofstream json(json_path);
+    json << ex::to_json(result, seed, ideal);
+    json.close();
+    ok = static_cast<bool>(json) && ok;
+    if (!ok) {
+      std::fprintf(stderr, "gazestab-sim: cannot write the outputs (%s, %s)\n", out_dir.c_str(),
+                   json_file.c_str());
+      return 1;
+    }
+    fmt::print("Exp {} seed {}{}: {:.0f} s\n", ex::to_string(id), seed, ideal ? " (ideal)" : "",
+               result.wall_time_s);
+    fmt::print("{:<20} {:>10} {:>10} {:>9} {:>9}\n", "condition", "optFl", "authors", "red %", "red_a %");
+    for (const auto& c : result.conditions) {
+      fmt::print("{:<20} {:>10.4f} {:>10.4f} {:>9.1f} {:>9.1f}{}\n", ex::condition_name(c.condition),
+                 c.optfl_mean, c.optfl_authors_mean, c.reduction_pct, c.reduction_authors_pct,
+                 c.ever_safe ? "  (controller went safe)" : "");
+    }
+    const ex::Comparisons p = ex::compare(result);
+    fmt::print("mean reduction {:.1f} %, kFF over iFB {:.1f} points, neck+eyes over eyes {:.1f} points\n",
+               p.mean_reduction_pct, p.kff_over_ifb_pct, p.neck_eyes_over_eyes_pct);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "\ngazestab-sim: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
