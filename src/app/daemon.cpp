@@ -82,6 +82,7 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   send_paced(*transport, std::span(disable).first(static_cast<std::size_t>(controller.disable_frames(disable))));
   log.stop();
   result.counters = controller.counters();
+  result.can = transport->can_status();
   result.log_dropped = log.dropped();
   result.final_phase = controller.phase();
   return result;

@@ -22,6 +22,7 @@ struct RunResult {
   loop::LoopTiming timing;
   loop::ControllerCounters counters;
   std::uint64_t log_dropped = 0;      ///< records the log ring had no room for
+  hal::CanBusStatus can{};            ///< the bus at exit: error frames, drops, TX refusals
   loop::Phase final_phase = loop::Phase::configuring_imu;
 };
 

@@ -36,8 +36,10 @@ int run(const std::string& config, std::optional<double> duration) {
   const auto result = gazestab::app::run_daemon(settings, options, g_stop);
   fmt::print("gazestab: stopped; velocity references zero, head boards in position mode\n{}\n",
              gazestab::app::describe(result.timing));
-  fmt::print("log records dropped {}, CAN sends refused {}, safe cycles {}\n", result.log_dropped,
-             result.counters.can_tx_refused, result.counters.safe_cycles);
+  fmt::print("log records dropped {}, CAN sends refused {}, CAN frames dropped by the kernel {}, "
+             "CAN error frames {}, safe cycles {}\n",
+             result.log_dropped, result.counters.can_tx_refused, result.can.rx_dropped,
+             result.can.error_frames, result.counters.safe_cycles);
   return 0;
 }
 

@@ -86,6 +86,7 @@ const CycleReport& GazeController::cycle(Transport& transport, std::int64_t now_
   update_kinematics();
   advance_phase(transport, now_ns);
   safe_ = check_safety(transport, now_ns);
+  if (safe_ == SafeReason::board_not_in_velocity) query_modes(transport, now_ns);
   if (safe_ == SafeReason::none) {
     stabilize(now_ns);
   } else {
@@ -174,6 +175,22 @@ SafeReason GazeController::check_safety(const Transport& transport,
   }
   if (kin_status_ == kin::KinStatus::non_finite_joints) return SafeReason::non_finite;
   return SafeReason::none;
+}
+
+void GazeController::query_modes(Transport& transport, std::int64_t now_ns) noexcept {
+  if (now_ns < next_mode_query_ns_) return;
+  next_mode_query_ns_ = now_ns + kModeQueryPeriodNs;
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const Joint j = head_joint(i);
+    if (feedback_.mode[static_cast<std::size_t>(index(j))] ==
+        static_cast<std::uint8_t>(icub_can::ControlMode::velocity)) {
+      continue;
+    }
+    if (transport.can_send(icub_can::encode_get_control_mode(map_.address_of(j))) !=
+        hal::IoResult::ok) {
+      ++counters_.can_tx_refused;
+    }
+  }
 }
 
 void GazeController::update_kinematics() noexcept {

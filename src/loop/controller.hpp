@@ -75,6 +75,7 @@ struct ControllerCounters {
 class GazeController {
  public:
   static constexpr int kMaxFramesPerCycle = 256;
+  static constexpr std::int64_t kModeQueryPeriodNs = 500'000'000;
 
   /// Validates nothing new (settings are validated when loaded); builds every workspace.
   GazeController(const RobotDescription& robot, const ControllerParams& params);
@@ -104,6 +105,9 @@ class GazeController {
   void drain(Transport& transport, std::int64_t now_ns) noexcept;
   void advance_phase(Transport& transport, std::int64_t now_ns) noexcept;
   SafeReason check_safety(const Transport& transport, std::int64_t now_ns) const noexcept;
+  /// Asks the head boards not known to be in velocity mode for their mode (GET_CONTROL_MODE),
+  /// at most every kModeQueryPeriodNs: a lost STATUS frame then costs 0.5 s, not 5 s.
+  void query_modes(Transport& transport, std::int64_t now_ns) noexcept;
   void update_kinematics() noexcept;
   void stabilize(std::int64_t now_ns) noexcept;
   void send_commands(Transport& transport) noexcept;
@@ -127,6 +131,7 @@ class GazeController {
   Eigen::Vector3d sent_q_N_dot_ = Eigen::Vector3d::Zero();  ///< neck references last sent
   Phase phase_ = Phase::configuring_imu;
   SafeReason safe_ = SafeReason::starting;
+  std::int64_t next_mode_query_ns_ = 0;
   std::uint64_t cycle_index_ = 0;
   std::uint32_t cycle_frames_ = 0;
   std::uint32_t cycle_imu_samples_ = 0;

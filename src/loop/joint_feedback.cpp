@@ -42,6 +42,20 @@ bool apply_torso_command(const icub_can::JointMap& map, const icub_can::PollingM
   return true;
 }
 
+/// A board's answer to GET_CONTROL_MODE (class 0, source = the board): the axis' mode, for a
+/// STATUS broadcast that was lost (boards send STATUS only on change and every 5 s).
+bool apply_mode_reply(const icub_can::JointMap& map, const icub_can::PollingMessage& m,
+                      JointFeedback& fb) {
+  if (!m.is(icub_can::Cmd::GET_CONTROL_MODE) || m.source == 0 || m.nargs < 1) return false;
+  const auto joint = map.joint_at(icub_can::AxisAddress{m.source, m.axis});
+  if (!joint) return false;
+  const auto i = static_cast<std::size_t>(index(*joint));
+  fb.mode[i] = m.u8(0);
+  fb.status_seen[i] = true;
+  ++fb.counters.statuses;
+  return true;
+}
+
 }  // namespace
 
 void apply_frame(const icub_can::JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
@@ -51,7 +65,7 @@ void apply_frame(const icub_can::JointMap& map, const hal::CanFrame& frame, std:
   } else if (const auto s = icub_can::decode_status(frame)) {
     apply_status(map, *s, fb);
   } else if (const auto m = icub_can::decode_polling(frame);
-             !(m && apply_torso_command(map, *m, now_ns, fb))) {
+             !(m && (apply_torso_command(map, *m, now_ns, fb) || apply_mode_reply(map, *m, fb)))) {
     ++fb.counters.other;
   }
 }

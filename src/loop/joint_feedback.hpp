@@ -1,5 +1,5 @@
 // What the bus tells the controller: joint positions (POSITION broadcasts), board states
-// (STATUS broadcasts) and the torso velocities another host commands (VELOCITY_MOVE frames to
+// (STATUS broadcasts, GET_CONTROL_MODE replies) and the torso velocities another host commands (VELOCITY_MOVE frames to
 // the torso boards). Pure and real-time safe; the transport that delivered the frames is unknown.
 #pragma once
 
@@ -24,7 +24,7 @@ struct JointFeedback {
 
   struct Counters {
     std::uint64_t positions = 0;
-    std::uint64_t statuses = 0;
+    std::uint64_t statuses = 0;        ///< STATUS broadcasts and GET_CONTROL_MODE replies
     std::uint64_t torso_commands = 0;
     std::uint64_t other = 0;  ///< frames of no interest (replies, other boards' traffic)
   } counters;

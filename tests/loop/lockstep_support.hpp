@@ -55,6 +55,7 @@ class FaultyTransport final : public loop::Transport {
  public:
   explicit FaultyTransport(loop::Transport& inner) : inner_(inner) {}
   std::int64_t drop_positions_from_ns = -1;
+  std::int64_t drop_status_from_ns = -1;
   std::int64_t drop_imu_from_ns = -1;
   std::int64_t bus_off_from_ns = -1;
   std::function<void(const hal::CanFrame&)> on_send;
@@ -68,7 +69,10 @@ class FaultyTransport final : public loop::Transport {
       const auto r = inner_.can_receive(f);
       if (r != hal::IoResult::ok) return r;
       const bool position = (f.id & 0x70F) == 0x101;
-      if (!(position && active(drop_positions_from_ns))) return r;
+      const bool status = (f.id & 0x70F) == 0x103;
+      if (!(position && active(drop_positions_from_ns)) && !(status && active(drop_status_from_ns))) {
+        return r;
+      }
     }
   }
   const hal::CanBusStatus& can_status() const noexcept override {

@@ -155,6 +155,21 @@ TEST(Safety, StaleEncodersZeroEveryReferenceWithinOnePeriod) {
   for (std::size_t i = run.sent_speeds.size() - 6; i < run.sent_speeds.size(); ++i) EXPECT_EQ(run.sent_speeds[i], 0);
 }
 
+TEST(Safety, LostStatusFramesAreRecoveredByAskingTheBoards) {
+  // Every STATUS broadcast is lost: the controller asks GET_CONTROL_MODE and starts anyway.
+  const auto s = with(Source::kff, Law::decoupled);
+  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
+  FaultyTransport faulty(sim.transport());
+  faulty.drop_status_from_ns = 0;
+  int mode_queries = 0;
+  faulty.on_send = [&](const hal::CanFrame& f) { mode_queries += (f.data[0] & 0x7F) == 7; };
+  sim.enable();
+  while (sim.time_s() < kMotionStart + 0.5) sim.step(faulty);
+  EXPECT_EQ(sim.controller().report().safe, loop::SafeReason::none);
+  EXPECT_GT(mode_queries, 0);
+  EXPECT_LE(mode_queries, 6 * 2);  // 6 joints, at most every 0.5 s, answered at once
+}
+
 TEST(Safety, BusOffZeroesAtTheNextCycle) {
   const auto run = run_with_fault(with(Source::kff, Law::decoupled),
                                   [](FaultyTransport& f, std::int64_t t) { f.bus_off_from_ns = t; });
