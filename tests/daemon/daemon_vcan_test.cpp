@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/child_process.hpp"
 #include "can/can_socket.hpp"
 #include "estimation/kff.hpp"
 #include "icub_can/icub_can_codec.hpp"
@@ -75,101 +76,8 @@ std::string read_file(const fs::path& file) {
 
 // ---- child processes ---------------------------------------------------------------------------
 
-struct ChildIo {
-  std::string stdout_file;  ///< "" = inherited (unless stdout_pipe)
-  std::string stderr_file;  ///< "" = inherited
-  bool stdin_pipe = false;  ///< else /dev/null
-  bool stdout_pipe = false;
-};
-
-/// A child process (posix_spawn); SIGTERM + reap on destruction.
-class Child {
- public:
-  Child(const std::vector<std::string>& argv, const ChildIo& io) {
-    int in[2] = {-1, -1};
-    int out[2] = {-1, -1};
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    if (io.stdin_pipe && ::pipe2(in, O_CLOEXEC) == 0) {
-      posix_spawn_file_actions_adddup2(&fa, in[0], STDIN_FILENO);
-    } else {
-      posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-    }
-    if (io.stdout_pipe && ::pipe2(out, O_CLOEXEC) == 0) {
-      posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
-    } else if (!io.stdout_file.empty()) {
-      posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, io.stdout_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    }
-    if (!io.stderr_file.empty()) {
-      posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, io.stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    }
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    if (posix_spawn(&pid_, args[0], &fa, nullptr, args.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
-    if (in[0] >= 0) ::close(in[0]);
-    if (out[1] >= 0) ::close(out[1]);
-    stdin_ = in[1];
-    stdout_ = out[0];
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() {
-    stop();
-    if (stdin_ >= 0) ::close(stdin_);
-    if (stdout_ >= 0) ::close(stdout_);
-  }
-
-  bool started() const { return pid_ > 0; }
-  bool running() {
-    if (pid_ <= 0) return false;
-    int st = 0;
-    const pid_t r = ::waitpid(pid_, &st, WNOHANG);
-    if (r == 0) return true;
-    pid_ = -1;
-    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    return false;
-  }
-  /// Exit status (128 + signal if killed); -1 if it did not end within `timeout_ms` (then SIGKILL).
-  int wait_exit(int timeout_ms) {
-    for (int waited = 0; running(); waited += 10) {
-      if (waited >= timeout_ms) {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, nullptr, 0);
-        pid_ = -1;
-        return -1;
-      }
-      ::usleep(10'000);
-    }
-    return status_;
-  }
-  int stop(int timeout_ms = 15000) {
-    if (!running()) return status_;
-    ::kill(pid_, SIGTERM);
-    return wait_exit(timeout_ms);
-  }
-
-  /// One stdout line (stdout_pipe) without its newline; false on EOF or timeout.
-  bool read_line(std::string& line, int timeout_ms) {
-    line.clear();
-    for (char c = 0; c != '\n';) {
-      pollfd pfd{stdout_, POLLIN, 0};
-      if (::poll(&pfd, 1, timeout_ms) <= 0 || ::read(stdout_, &c, 1) != 1) return false;
-      if (c != '\n') line += c;
-    }
-    return true;
-  }
-  bool write_stdin(const std::string& text) {
-    return ::write(stdin_, text.data(), text.size()) == static_cast<ssize_t>(text.size());
-  }
-
- private:
-  pid_t pid_ = -1;
-  int status_ = -1;
-  int stdin_ = -1;
-  int stdout_ = -1;
-};
+using test::ChildIo;
+using test::ChildProcess;
 
 // ---- the bus, as the torso host sees it -----------------------------------------------------------
 
@@ -418,7 +326,7 @@ class DaemonVcan : public ::testing::Test {
   }
 
   void start_boards() {
-    boards_ = std::make_unique<Child>(
+    boards_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{GAZESTAB_BOARDS_EXE, "--robot", kRobotFile, "--iface", "vcan0"},
         ChildIo{"", (dir_ / "boards.err").string(), false, false});
     ASSERT_TRUE(boards_->started());
@@ -432,7 +340,7 @@ class DaemonVcan : public ::testing::Test {
   void start_mtx(const std::vector<std::string>& args, bool stdin_pipe = false) {
     std::vector<std::string> argv{GAZESTAB_MTX_EXE};
     argv.insert(argv.end(), args.begin(), args.end());
-    mtx_ = std::make_unique<Child>(argv, ChildIo{"", (dir_ / "mtx.err").string(), stdin_pipe, true});
+    mtx_ = std::make_unique<ChildProcess>(argv, ChildIo{"", (dir_ / "mtx.err").string(), stdin_pipe, true});
     ASSERT_TRUE(mtx_->started());
     ASSERT_TRUE(mtx_->read_line(pty_, 10000)) << "gazestab-mtx printed no pty path";
     ASSERT_EQ(pty_.rfind("/dev/", 0), 0U) << pty_;
@@ -484,13 +392,13 @@ class DaemonVcan : public ::testing::Test {
     }
     settings_ = dir_ / "gazestab.toml";
     std::ofstream(settings_) << out;
-    Child check({GAZESTAB_DAEMON_EXE, "check-config", settings_.string()},
+    ChildProcess check({GAZESTAB_DAEMON_EXE, "check-config", settings_.string()},
                 ChildIo{(dir_ / "check.out").string(), (dir_ / "check.err").string(), false, false});
     ASSERT_EQ(check.wait_exit(30000), 0) << read_file(dir_ / "check.err") << "\n" << out;
   }
 
   void start_daemon(double duration_s) {
-    daemon_ = std::make_unique<Child>(
+    daemon_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{GAZESTAB_DAEMON_EXE, "run", "--config", settings_.string(), "--duration",
                                  std::to_string(duration_s)},
         ChildIo{(dir_ / "daemon.out").string(), (dir_ / "daemon.err").string(), false, false});
@@ -563,9 +471,9 @@ class DaemonVcan : public ::testing::Test {
   fs::path dir_;
   fs::path settings_;
   std::string pty_;
-  std::unique_ptr<Child> boards_;
-  std::unique_ptr<Child> mtx_;
-  std::unique_ptr<Child> daemon_;
+  std::unique_ptr<ChildProcess> boards_;
+  std::unique_ptr<ChildProcess> mtx_;
+  std::unique_ptr<ChildProcess> daemon_;
 };
 
 TEST_F(DaemonVcan, KffNeckCancelsTorsoYawAtTheCommandRateAndStopsSafely) {

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/child_process.hpp"
 #include "can/can_socket.hpp"
 #include "candump_format.hpp"
 #include "icub_can/icub_can_codec.hpp"
@@ -43,39 +44,7 @@ std::int64_t now_ns(clockid_t clock) {
   return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
 
-/// A child process (posix_spawnp), stdin /dev/null, stdout to `out_file` (or inherited).
-class Child {
- public:
-  explicit Child(const std::vector<std::string>& argv, const std::string& out_file = {}) {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    if (!out_file.empty()) posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    if (posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() { stop(); }
-  bool started() const { return pid_ > 0; }
-  int wait() {
-    int st = 0;
-    if (pid_ <= 0 || ::waitpid(pid_, &st, 0) != pid_) return -1;
-    pid_ = -1;
-    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  }
-  int stop() {
-    if (pid_ <= 0) return -1;
-    ::kill(pid_, SIGTERM);
-    return wait();
-  }
-
- private:
-  pid_t pid_ = -1;
-};
+using test::ChildProcess;
 
 /// Room for a few seconds of broadcasts while the test is busy (e.g. spawning cansend).
 void enlarge_receive_buffer(hal::CanSocket& bus) {
@@ -97,7 +66,7 @@ bool file_contains(const std::filesystem::path& file, const std::string& text, i
   return false;
 }
 
-Child start_boards() { return Child({GAZESTAB_BOARDS_EXE, "--robot", kRobotFile, "--iface", "vcan0"}); }
+ChildProcess start_boards() { return ChildProcess({GAZESTAB_BOARDS_EXE, "--robot", kRobotFile, "--iface", "vcan0"}); }
 
 /// Receives until `pred(frame)` or `timeout_ms`; returns the matching frame.
 template <typename Pred>
@@ -183,7 +152,7 @@ TEST(BoardsVcan, VelocityStreamMovesAtCommandedSpeedAndWatchdogStops) {
   hal::CanSocket bus;
   ASSERT_TRUE(bus.open("vcan0")) << bus.error() << " (run inside tools/vcan-uml.sh)";
   enlarge_receive_buffer(bus);
-  Child boards = start_boards();
+  ChildProcess boards = start_boards();
   ASSERT_TRUE(boards.started());
   const JointMap map(robot());
   const Joint joint = Joint::eyes_version;
@@ -241,9 +210,9 @@ TEST(BoardsVcan, CanUtilsSeeTheFramesAndCansendIsObeyed) {
   const auto dir = std::filesystem::is_directory("/dev/shm") ? std::filesystem::path("/dev/shm")
                                                              : std::filesystem::temp_directory_path();
   const auto log = dir / ("gazestab-boards-candump-" + std::to_string(::getpid()) + ".log");
-  Child candump({"candump", "-L", "-r", "4000000", "vcan0"}, log.string());
+  ChildProcess candump({"candump", "-L", "-r", "4000000", "vcan0"}, test::stdout_to(log.string()));
   ASSERT_TRUE(candump.started());
-  Child boards = start_boards();
+  ChildProcess boards = start_boards();
   ASSERT_TRUE(boards.started());
   ASSERT_TRUE(receive_until(bus, 10000, [](const hal::CanFrame& f) { return decode_position(f).has_value(); }));
   // candump is listening once its log has lines.
@@ -252,7 +221,7 @@ TEST(BoardsVcan, CanUtilsSeeTheFramesAndCansendIsObeyed) {
 
   // One independent cansend: eyes_tilt (address 2, axis 1) to velocity mode. Then ask the board
   // (GET_CONTROL_MODE) rather than wait for the one STATUS frame, which a slow guest may drop.
-  Child cansend({"cansend", "vcan0", "002#8902"});
+  ChildProcess cansend({"cansend", "vcan0", "002#8902"});
   ASSERT_EQ(cansend.wait(), 0);
   ASSERT_EQ(bus.send(encode_get_control_mode({2, 1})), hal::IoResult::ok);
   const auto mode_reply = receive_until(bus, 3000, [](const hal::CanFrame& f) {

@@ -29,6 +29,7 @@
 #include <thread>
 #include <vector>
 
+#include "../common/child_process.hpp"
 #include "can/can_socket.hpp"
 
 extern char** environ;
@@ -73,73 +74,7 @@ IoResult receive_within(CanSocket& s, CanFrame& f, std::chrono::milliseconds tim
   }
 }
 
-/// A child process (posix_spawnp) with stdout on a pipe we read; stdin is /dev/null.
-class Child {
- public:
-  explicit Child(const std::vector<std::string>& argv) {
-    int fds[2];
-    if (::pipe2(fds, O_CLOEXEC) != 0) {
-      return;
-    }
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
-    std::vector<char*> args;
-    for (const std::string& a : argv) {
-      args.push_back(const_cast<char*>(a.c_str()));
-    }
-    args.push_back(nullptr);
-    if (posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), environ) != 0) {
-      pid_ = -1;
-    }
-    posix_spawn_file_actions_destroy(&fa);
-    ::close(fds[1]);
-    out_ = fds[0];
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() {
-    stop();
-    if (out_ >= 0) {
-      ::close(out_);
-    }
-  }
-  bool started() const { return pid_ > 0; }
-  /// Reads what is available within `timeout`; returns the accumulated output.
-  const std::string& read_for(std::chrono::milliseconds timeout) {
-    pollfd p{out_, POLLIN, 0};
-    if (::poll(&p, 1, static_cast<int>(timeout.count())) > 0) {
-      std::array<char, 4096> buf{};
-      const ssize_t n = ::read(out_, buf.data(), buf.size());
-      if (n > 0) {
-        text_.append(buf.data(), static_cast<std::size_t>(n));
-      }
-    }
-    return text_;
-  }
-  /// Waits for exit; returns the exit status (or -1).
-  int wait() {
-    int st = 0;
-    if (pid_ <= 0 || ::waitpid(pid_, &st, 0) != pid_) {
-      return -1;
-    }
-    pid_ = -1;
-    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  }
-  void stop() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGTERM);
-      wait();
-    }
-  }
-  const std::string& text() const { return text_; }
-
- private:
-  pid_t pid_ = -1;
-  int out_ = -1;
-  std::string text_;
-};
+using test::ChildProcess;
 
 class Vcan : public ::testing::Test {
  protected:
@@ -283,32 +218,32 @@ TEST_F(Vcan, KernelTimestampsNonZeroAndMonotonic) {
 TEST_F(Vcan, CandumpPrintsWhatWeSend) {
   CanSocket tx;
   open_ok(tx, "vcan0");
-  Child dump({"candump", "-L", "vcan0,003:7FF,7FE:7FF"});
+  ChildProcess dump({"candump", "-L", "vcan0,003:7FF,7FE:7FF"}, test::stdout_piped());
   ASSERT_TRUE(dump.started()) << "cannot start candump (can-utils installed?)";
   // candump has no ready signal: send a probe until it shows up.
   const auto end = Clock::now() + 10s;
-  while (dump.text().find("7FE#") == std::string::npos && Clock::now() < end) {
+  while (dump.output().find("7FE#") == std::string::npos && Clock::now() < end) {
     ASSERT_EQ(tx.send(make(0x7FE, {})), IoResult::ok);
-    dump.read_for(100ms);
+    dump.read_available(100);
   }
-  ASSERT_NE(dump.text().find("7FE#"), std::string::npos) << "candump printed: " << dump.text();
+  ASSERT_NE(dump.output().find("7FE#"), std::string::npos) << "candump printed: " << dump.output();
   ASSERT_EQ(tx.send(make(0x003, {0x1C, 0xB0, 0x05, 0x01, 0x00})), IoResult::ok);
   ASSERT_EQ(tx.send(make(0x003, {})), IoResult::ok);
   const std::regex line1(R"(\(\d{10}\.\d{6}\) vcan0 003#1CB0050100\n)");
   const std::regex line2(R"(\(\d{10}\.\d{6}\) vcan0 003#\n)");
   const auto end2 = Clock::now() + 5s;
-  while (!std::regex_search(dump.text(), line2) && Clock::now() < end2) {
-    dump.read_for(100ms);
+  while (!std::regex_search(dump.output(), line2) && Clock::now() < end2) {
+    dump.read_available(100);
   }
-  EXPECT_TRUE(std::regex_search(dump.text(), line1)) << dump.text();
-  EXPECT_TRUE(std::regex_search(dump.text(), line2)) << dump.text();
+  EXPECT_TRUE(std::regex_search(dump.output(), line1)) << dump.output();
+  EXPECT_TRUE(std::regex_search(dump.output(), line2)) << dump.output();
 }
 
 TEST_F(Vcan, ReceivesWhatCansendSent) {
   CanSocket rx;
   open_ok(rx, "vcan0");
   only(rx, 0x123);
-  Child send({"cansend", "vcan0", "123#DEADBEEF"});
+  ChildProcess send({"cansend", "vcan0", "123#DEADBEEF"});
   ASSERT_TRUE(send.started()) << "cannot start cansend (can-utils installed?)";
   EXPECT_EQ(send.wait(), 0);
   CanFrame f{};

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "corrupt_stream.hpp"
-#include "subprocess.hpp"
+#include "../common/child_process.hpp"
 
 namespace gazestab::xsens {
 namespace {
@@ -33,7 +33,7 @@ TEST(XsensImuDecode, CorruptedCaptureGivesExactlyItsIntactSamples) {
     std::mt19937 rng(static_cast<std::mt19937::result_type>(seed));
     const test::Corrupted corrupted = test::corrupted_stream(rng, 300);
     const std::string path = write_capture(corrupted.stream, seed);
-    test::Subprocess imu({GAZESTAB_IMU, "decode", path});
+    gazestab::test::ChildProcess imu({GAZESTAB_IMU, "decode", path}, gazestab::test::piped());
     ASSERT_TRUE(imu.started());
     std::vector<std::uint16_t> counters;
     std::string line;
@@ -61,7 +61,7 @@ TEST(XsensImuDecode, GoldenExampleDecodesToItsJson) {
       "FA FF 32 26 00000000 00000000 411CF5C3 3C23D70A BCA3D70A 3F000000 3E99999A 3DCCCCCD "
       "BF4CCCCD 04D2 AF");
   const std::string path = write_capture(frame, 0);
-  test::Subprocess imu({GAZESTAB_IMU, "decode", path});
+  gazestab::test::ChildProcess imu({GAZESTAB_IMU, "decode", path}, gazestab::test::piped());
   std::string line;
   ASSERT_TRUE(imu.read_line(line, 10'000));
   EXPECT_EQ(line,

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "serial/serial_port.hpp"
-#include "subprocess.hpp"
+#include "../common/child_process.hpp"
 #include "xsens_mt/mt_config.hpp"
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_parser.hpp"
@@ -92,7 +92,7 @@ class MtHost {
 };
 
 TEST(XsensMtPty, ConfiguresTheEmulatorAndReceivesTheGivenGyro) {
-  test::Subprocess mtx({GAZESTAB_MTX, "--gyro", "0.25", "-0.5", "1.5"});
+  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--gyro", "0.25", "-0.5", "1.5"}, gazestab::test::piped());
   std::string path;
   ASSERT_TRUE(mtx.read_line(path, LINE_TIMEOUT_MS));
   MtConfig config;
@@ -118,7 +118,7 @@ std::string fmt_line(const Vec3& gyr) {
 }
 
 TEST(XsensMtPty, GyroStreamedThroughAPipeReachesTheSamples) {
-  test::Subprocess mtx({GAZESTAB_MTX, "--gyro-file", "-"});
+  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--gyro-file", "-"}, gazestab::test::piped());
   std::string path;
   ASSERT_TRUE(mtx.read_line(path, LINE_TIMEOUT_MS));
   MtConfig config;
@@ -136,7 +136,7 @@ TEST(XsensMtPty, GyroStreamedThroughAPipeReachesTheSamples) {
 }
 
 TEST(XsensMtPty, CorruptedFramesAreCountedAndTheRestDecoded) {
-  test::Subprocess mtx({GAZESTAB_MTX, "--gyro", "1", "2", "3", "--corrupt-every", "4"});
+  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--gyro", "1", "2", "3", "--corrupt-every", "4"}, gazestab::test::piped());
   std::string path;
   ASSERT_TRUE(mtx.read_line(path, LINE_TIMEOUT_MS));
   MtConfig config;
