@@ -10,8 +10,7 @@ function(gazestab_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 30)
 endfunction()
 
-foreach(dir config kinematics xsens_mt icub_can vcan estimation stabilization sim loop app camera daemon experiments bench)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+foreach(dir config kinematics xsens_mt icub_can vcan estimation stabilization sim loop app
+        camera daemon experiments bench)
+  add_subdirectory(${dir})
 endforeach()
