@@ -74,9 +74,10 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
     log.push(record);
   };
   hal::run_rt_thread(settings.rt, rt, [&] {
+    // What the OS refused (memory lock, SCHED_FIFO, affinity) is said once, before the first cycle.
+    for (const auto& warning : rt.warnings) fmt::print(stderr, "gazestab: warning: {}\n", warning);
     loop::run_fixed_rate(period_ns, stop, max_cycles, result.timing, body);
   });
-  for (const auto& warning : rt.warnings) fmt::print(stderr, "gazestab: warning: {}\n", warning);
 
   std::array<hal::CanFrame, 2 * kNumHeadJoints> disable{};
   send_paced(*transport, std::span(disable).first(static_cast<std::size_t>(controller.disable_frames(disable))));
