@@ -12,6 +12,7 @@
 #include <sys/uio.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -224,6 +225,74 @@ IoResult CanSocket::send(const CanFrame& frame) {
   return IoResult::error;
 }
 
+namespace {
+
+constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(timeval)) +
+                                      CMSG_SPACE(sizeof(std::uint32_t));
+
+/// Buffers of one message: the frame and room for SCM_TIMESTAMPNS (or SCM_TIMESTAMP) and
+/// SO_RXQ_OVFL. Lives on the caller's stack.
+struct RxSlot {
+  can_frame k{};
+  iovec iov{};
+  alignas(cmsghdr) std::array<char, kControlBytes> control{};
+
+  void prepare(msghdr& msg) {
+    iov = {&k, sizeof(k)};
+    msg = msghdr{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control.data();
+    msg.msg_controllen = control.size();
+  }
+};
+
+/// One received message of `n` bytes: its timestamp and the kernel's drop count from the
+/// control data, then the frame. Returns true for a data frame (written to `out`); an error
+/// frame updates `status`, anything else is counted as ignored.
+bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, CanBusStatus& status,
+                    CanFrame& out) {
+  std::int64_t stamp_ns = 0;
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level != SOL_SOCKET) continue;
+    if (c->cmsg_type == SCM_TIMESTAMPNS) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+      stamp_ns = to_ns(ts.tv_sec, ts.tv_nsec);
+    } else if (c->cmsg_type == SCM_TIMESTAMP) {
+      timeval tv{};
+      std::memcpy(&tv, CMSG_DATA(c), sizeof(tv));
+      stamp_ns = to_ns(tv.tv_sec, static_cast<std::int64_t>(tv.tv_usec) * 1000);
+    } else if (c->cmsg_type == SO_RXQ_OVFL) {
+      std::uint32_t dropped = 0;  // the kernel's running total for this socket
+      std::memcpy(&dropped, CMSG_DATA(c), sizeof(dropped));
+      status.rx_dropped = dropped;
+    }
+  }
+  if (n != static_cast<ssize_t>(sizeof(k))) {
+    ++status.rx_ignored;
+    return false;
+  }
+  if ((k.can_id & CAN_ERR_FLAG) != 0U) {
+    std::array<std::uint8_t, 8> data{};
+    std::memcpy(data.data(), k.data, data.size());
+    apply_error_frame(k.can_id, data, status);
+    return false;
+  }
+  if ((k.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0U) {
+    ++status.rx_ignored;
+    return false;
+  }
+  out.id = k.can_id & CAN_SFF_MASK;
+  out.dlc = k.len > 8U ? std::uint8_t{8} : k.len;
+  out.data = {};
+  std::memcpy(out.data.data(), k.data, out.dlc);
+  out.rx_time_ns = stamp_ns;
+  return true;
+}
+
+}  // namespace
+
 IoResult CanSocket::receive(CanFrame& frame) {
   if (fd_ < 0) {
     last_errno_ = EBADF;
@@ -231,73 +300,53 @@ IoResult CanSocket::receive(CanFrame& frame) {
     return IoResult::error;
   }
   for (int attempt = 0; attempt < kMaxErrorFramesPerReceive; ++attempt) {
-    can_frame k{};
-    iovec iov{&k, sizeof(k)};
-    // Room for SCM_TIMESTAMPNS (or SCM_TIMESTAMP) and SO_RXQ_OVFL; on the stack.
-    alignas(cmsghdr) std::array<char, CMSG_SPACE(sizeof(timespec)) +
-                                          CMSG_SPACE(sizeof(timeval)) +
-                                          CMSG_SPACE(sizeof(std::uint32_t))> control{};
-    msghdr msg{};
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = control.data();
-    msg.msg_controllen = control.size();
-
+    RxSlot slot;
+    msghdr msg;
+    slot.prepare(msg);
     const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
     if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) {
-        return IoResult::nothing;
-      }
-      if (errno == EINTR) {
-        continue;
-      }
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return IoResult::nothing;
+      if (errno == EINTR) continue;
       last_errno_ = errno;
       ++status_.receive_errors;
       return IoResult::error;
     }
-
-    std::int64_t stamp_ns = 0;
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level != SOL_SOCKET) {
-        continue;
-      }
-      if (c->cmsg_type == SCM_TIMESTAMPNS) {
-        timespec ts{};
-        std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-        stamp_ns = to_ns(ts.tv_sec, ts.tv_nsec);
-      } else if (c->cmsg_type == SCM_TIMESTAMP) {
-        timeval tv{};
-        std::memcpy(&tv, CMSG_DATA(c), sizeof(tv));
-        stamp_ns = to_ns(tv.tv_sec, static_cast<std::int64_t>(tv.tv_usec) * 1000);
-      } else if (c->cmsg_type == SO_RXQ_OVFL) {
-        std::uint32_t dropped = 0;  // the kernel's running total for this socket
-        std::memcpy(&dropped, CMSG_DATA(c), sizeof(dropped));
-        status_.rx_dropped = dropped;
-      }
-    }
-
-    if (n != static_cast<ssize_t>(sizeof(k))) {
-      ++status_.rx_ignored;
-      continue;
-    }
-    if ((k.can_id & CAN_ERR_FLAG) != 0U) {
-      std::array<std::uint8_t, 8> data{};
-      std::memcpy(data.data(), k.data, data.size());
-      apply_error_frame(k.can_id, data, status_);
-      continue;
-    }
-    if ((k.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0U) {
-      ++status_.rx_ignored;
-      continue;
-    }
-    frame.id = k.can_id & CAN_SFF_MASK;
-    frame.dlc = k.len > 8U ? std::uint8_t{8} : k.len;
-    frame.data = {};
-    std::memcpy(frame.data.data(), k.data, frame.dlc);
-    frame.rx_time_ns = stamp_ns;
-    return IoResult::ok;
+    if (decode_message(msg, n, slot.k, status_, frame)) return IoResult::ok;
   }
   return IoResult::nothing;
+}
+
+std::size_t CanSocket::receive_many(std::span<CanFrame> out) {
+  if (fd_ < 0) {
+    last_errno_ = EBADF;
+    ++status_.receive_errors;
+    return 0;
+  }
+  std::array<RxSlot, kMaxBatch> slots;
+  std::array<mmsghdr, kMaxBatch> msgs{};
+  const auto count = static_cast<unsigned>(std::min(out.size(), kMaxBatch));
+  std::size_t frames = 0;
+  // A batch of nothing but error frames does not end the drain.
+  for (int batch = 0; batch < kMaxErrorFramesPerReceive && frames == 0; ++batch) {
+    for (unsigned i = 0; i < count; ++i) slots[i].prepare(msgs[i].msg_hdr);
+    const int got = ::recvmmsg(fd_, msgs.data(), count, MSG_DONTWAIT, nullptr);
+    if (got < 0) {
+      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+        last_errno_ = errno;
+        ++status_.receive_errors;
+      }
+      return frames;
+    }
+    for (int i = 0; i < got; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (decode_message(msgs[k].msg_hdr, static_cast<ssize_t>(msgs[k].msg_len), slots[k].k,
+                         status_, out[frames])) {
+        ++frames;
+      }
+    }
+    if (static_cast<unsigned>(got) < count) break;
+  }
+  return frames;
 }
 
 }  // namespace gazestab::hal

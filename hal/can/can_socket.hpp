@@ -72,6 +72,11 @@ class CanSocket {
   /// read in the same call, at most 8 error frames per call, so a drain loop
   /// `while (receive(f) == IoResult::ok)` is not cut short by one error frame.)
   IoResult receive(CanFrame& frame);
+  /// Real-time safe, never blocks: up to min(out.size(), kMaxBatch) queued frames with one
+  /// recvmmsg (one system call per cycle instead of one per frame). Error frames update
+  /// status() and are not returned. Returns the number of data frames written to `out`.
+  std::size_t receive_many(std::span<CanFrame> out);
+  static constexpr std::size_t kMaxBatch = 32;
 
   const CanBusStatus& status() const { return status_; }
   /// Text of the last open()/set_filters() failure, e.g. "vcan0: No such device".

@@ -32,6 +32,19 @@ HardwareTransport::HardwareTransport(const Settings& settings) {
   if (!imu_.open(settings.imu_port.port, serial)) throw std::runtime_error(imu_.error());
 }
 
+hal::IoResult HardwareTransport::can_receive(hal::CanFrame& frame) noexcept {
+  if (rx_next_ == rx_count_) {
+    const auto errors = can_.status().receive_errors;
+    rx_next_ = 0;
+    rx_count_ = can_.receive_many(rx_);
+    if (rx_count_ == 0) {
+      return can_.status().receive_errors != errors ? hal::IoResult::error : hal::IoResult::nothing;
+    }
+  }
+  frame = rx_[rx_next_++];
+  return hal::IoResult::ok;
+}
+
 std::ptrdiff_t HardwareTransport::imu_read(std::span<std::uint8_t> out) noexcept {
   if (imu_.disconnected()) {
     // An unplugged USB converter: try to reopen once a second (a syscall, but only while the

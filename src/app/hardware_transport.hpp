@@ -1,6 +1,7 @@
 // The robot: SocketCAN for the motor boards, a termios port for the Xsens MTx.
 #pragma once
 
+#include <array>
 #include <string>
 
 #include "app/settings.hpp"
@@ -17,13 +18,17 @@ class HardwareTransport final : public loop::Transport {
   explicit HardwareTransport(const Settings& settings);
 
   hal::IoResult can_send(const hal::CanFrame& frame) noexcept override { return can_.send(frame); }
-  hal::IoResult can_receive(hal::CanFrame& frame) noexcept override { return can_.receive(frame); }
+  /// Serves frames from a batch read with one recvmmsg, refilled when empty.
+  hal::IoResult can_receive(hal::CanFrame& frame) noexcept override;
   const hal::CanBusStatus& can_status() const noexcept override { return can_.status(); }
   std::ptrdiff_t imu_read(std::span<std::uint8_t> out) noexcept override;
   bool imu_write(std::span<const std::uint8_t> bytes) noexcept override;
 
  private:
   hal::CanSocket can_;
+  std::array<hal::CanFrame, hal::CanSocket::kMaxBatch> rx_{};
+  std::size_t rx_next_ = 0;
+  std::size_t rx_count_ = 0;
   hal::SerialPort imu_;
   std::int64_t next_reopen_ns_ = 0;
 };

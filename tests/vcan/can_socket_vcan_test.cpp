@@ -288,6 +288,44 @@ TEST_F(Vcan, ErrorFramesUpdateStatus) {
   EXPECT_FALSE(rx.status().bus_off);
 }
 
+TEST_F(Vcan, ReceiveManyDrainsInOrderSkippingErrorFrames) {
+  CanSocket tx;
+  CanSocket rx;
+  open_ok(tx, "vcan0");
+  open_ok(rx, "vcan0");
+  only(rx, 0x066);
+  constexpr int kFrames = 70;  // more than two batches
+  for (int i = 0; i < kFrames; ++i) {
+    ASSERT_EQ(tx.send(make(0x066, {static_cast<std::uint8_t>(i)})), IoResult::ok);
+    if (i == 10) {
+      can_frame k{};
+      k.can_id = CAN_ERR_FLAG | CAN_ERR_CRTL;
+      k.len = CAN_ERR_DLC;
+      k.data[1] = CAN_ERR_CRTL_RX_WARNING;
+      ASSERT_EQ(::send(tx.fd(), &k, sizeof(k), 0), static_cast<ssize_t>(sizeof(k)));
+    }
+  }
+  pollfd p{rx.fd(), POLLIN, 0};
+  ASSERT_EQ(::poll(&p, 1, 2000), 1);
+  std::this_thread::sleep_for(50ms);  // everything queued on the loopback
+  std::array<CanFrame, CanSocket::kMaxBatch> batch{};
+  std::vector<int> seen;
+  int calls = 0;
+  for (std::size_t n; (n = rx.receive_many(batch)) > 0; ++calls) {
+    EXPECT_LE(n, batch.size());
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_EQ(batch[i].id, 0x066U);
+      EXPECT_GT(batch[i].rx_time_ns, 0);
+      seen.push_back(batch[i].data[0]);
+    }
+  }
+  ASSERT_EQ(seen.size(), static_cast<std::size_t>(kFrames));
+  for (int i = 0; i < kFrames; ++i) EXPECT_EQ(seen[static_cast<std::size_t>(i)], i);
+  EXPECT_EQ(calls, 3);  // 32 + 32 + 6: one system call per batch
+  EXPECT_EQ(rx.status().error_frames, 1U);
+  EXPECT_TRUE(rx.status().controller_problem);
+}
+
 // SO_RXQ_OVFL: a reader with a tiny receive buffer that does not keep up loses frames; the
 // kernel stamps its running drop count on each frame it queues, so the count is seen with
 // the first frame queued after the drops; then every frame is accounted for.
