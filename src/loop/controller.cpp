@@ -52,7 +52,10 @@ GazeController::GazeController(const RobotDescription& robot, const ControllerPa
       imu_config_(params.imu),
       estimator_(params.estimation),
       stabilizer_(robot, params.stabilization) {
-  if (!params_.configure_imu) phase_ = Phase::waiting_for_sensors;
+  // kFF needs no IMU: a missing or silent MTx must not keep it from starting.
+  if (!params_.configure_imu || !needs_imu(params_.estimation.source)) {
+    phase_ = Phase::waiting_for_sensors;
+  }
 }
 
 int GazeController::enable_frames(std::array<hal::CanFrame, 4 * kNumHeadJoints>& out) const {

@@ -170,6 +170,28 @@ TEST(Safety, LostStatusFramesAreRecoveredByAskingTheBoards) {
   EXPECT_LE(mode_queries, 6 * 2);  // 6 joints, at most every 0.5 s, answered at once
 }
 
+TEST(Safety, KffStartsWithoutAnImu) {
+  const auto s = with(Source::kff, Law::decoupled);
+  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
+  FaultyTransport faulty(sim.transport());
+  faulty.drop_imu_from_ns = 0;
+  sim.enable();
+  while (sim.time_s() < kMotionStart + 0.5) sim.step(faulty);
+  EXPECT_EQ(sim.controller().report().safe, loop::SafeReason::none);
+  EXPECT_EQ(sim.controller().report().source, Source::kff);
+}
+
+TEST(Safety, FusedWaitsForTheImuConfiguration) {
+  const auto s = with(Source::fused, Law::decoupled);
+  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
+  FaultyTransport faulty(sim.transport());
+  faulty.drop_imu_from_ns = 0;
+  sim.enable();
+  while (sim.time_s() < kMotionStart + 0.5) sim.step(faulty);
+  EXPECT_NE(sim.controller().report().safe, loop::SafeReason::none);
+  for (const float v : sim.controller().report().cmd_deg_s) EXPECT_EQ(v, 0.0f);
+}
+
 TEST(Safety, BusOffZeroesAtTheNextCycle) {
   const auto run = run_with_fault(with(Source::kff, Law::decoupled),
                                   [](FaultyTransport& f, std::int64_t t) { f.bus_off_from_ns = t; });
