@@ -52,8 +52,9 @@ class MtHost {
       if (!request.empty()) {
         EXPECT_EQ(port_.write(request).bytes, request.size());
       }
+      // Stop draining once configured: at 400 Hz the MTData stream never leaves a gap.
       MtMessage message;
-      while (receive(message)) configurator_.on_message(message);
+      while (configurator_.in_progress() && receive(message)) configurator_.on_message(message);
     }
     return configurator_.done();
   }
