@@ -75,7 +75,9 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
     next_summary_ns_ = r.t_ns + static_cast<std::int64_t>(summary_period_s_ * 1e9);
   }
   if (first_ || r.phase != last_.phase) fmt::print("gazestab: {}\n", loop::to_string(r.phase));
-  if (!first_ && r.safe != last_.safe && r.phase == loop::Phase::running) {
+  // last_ starts as a default report (safe = starting), so a loop that stabilizes from its very
+  // first cycle (kFF needs no IMU calibration) still says so.
+  if (r.safe != last_.safe && r.phase == loop::Phase::running) {
     if (r.safe == loop::SafeReason::none) {
       fmt::print("gazestab: stabilizing ({})\n", est::to_string(r.source));
     } else {
