@@ -76,18 +76,28 @@ void read_estimation(TableReader t, Settings& s) {
   e.imu_fallback = t.choice("imu_fallback", {"kff", "zero"}) == "zero" ? est::ImuFallback::zero
                                                                         : est::ImuFallback::kff;
   e.torso_differentiator.time_constant_s = t.number("encoder_filter_time_constant_s", 0.0, 0.2);
-  // Fused internal model (est::FusedParams): sensing latency, torso response, identified neck.
-  e.fused.sensing_latency_s = t.number("fused_sensing_latency_ms", 0.0, 100.0) / 1000.0;
-  e.fused.torso_time_constant_s = t.number("fused_torso_time_constant_s", 0.001, 0.5);
-  e.fused.neck_gain = t.number("fused_neck_gain", 0.5, 1.5);
-  e.fused.neck_natural_period_s = t.number("fused_neck_natural_period_ms", 1.0, 100.0) / 1000.0;
-  e.fused.neck_damping = t.number("fused_neck_damping", 0.05, 2.0);
-  e.fused.neck_dead_time_s = t.number("fused_neck_dead_time_ms", 0.0, 200.0) / 1000.0;
-  e.fused.residual_cutoff_hz = t.number("fused_residual_cutoff_hz", 0.0, 50.0);
+  e.ifb_own_motion_model = t.boolean_or("ifb_own_motion_model", true);
+  // The internal model (est::InternalModelParams): sensing latency, torso response, identified
+  // neck, assumed eyes, latency compensation.
+  e.model.sensing_latency_s = t.number("model_sensing_latency_ms", 0.0, 100.0) / 1000.0;
+  e.model.torso_time_constant_s = t.number("model_torso_time_constant_s", 0.001, 0.5);
+  e.model.neck_gain = t.number("model_neck_gain", 0.5, 1.5);
+  e.model.neck_natural_period_s = t.number("model_neck_natural_period_ms", 1.0, 100.0) / 1000.0;
+  e.model.neck_damping = t.number("model_neck_damping", 0.05, 2.0);
+  e.model.neck_dead_time_s = t.number("model_neck_dead_time_ms", 0.0, 200.0) / 1000.0;
+  e.model.residual_cutoff_hz = t.number("model_residual_cutoff_hz", 0.0, 50.0);
+  e.model.eye_natural_period_s = t.number("model_eye_natural_period_ms", 1.0, 100.0) / 1000.0;
+  e.model.eye_damping = t.number("model_eye_damping", 0.05, 2.0);
+  e.model.eye_dead_time_s = t.number("model_eye_dead_time_ms", 0.0, 200.0) / 1000.0;
+  e.model.latency_compensation = t.boolean_or("model_latency_compensation", true);
+  e.model.rate_time_constant_s = t.number("model_rate_time_constant_s", 0.005, 0.2);
+  e.model.disturbance_pivot = t.choice("model_disturbance_pivot", {"torso", "imu"}) == "imu"
+                                  ? est::DisturbancePivot::imu
+                                  : est::DisturbancePivot::torso;
   const double neck_delay_cycles =
-      (e.fused.sensing_latency_s + e.fused.neck_dead_time_s) * s.controller.rate_hz;
+      (e.model.sensing_latency_s + e.model.neck_dead_time_s) * s.controller.rate_hz;
   if (neck_delay_cycles > est::JointResponseModel::kMaxInputs - 3) {
-    t.fail("fused_neck_dead_time_ms",
+    t.fail("model_neck_dead_time_ms",
            fmt::format("sensing latency + neck dead time = {:.0f} loop cycles, more than the "
                        "model's history of {} cycles",
                        neck_delay_cycles, est::JointResponseModel::kMaxInputs - 3));

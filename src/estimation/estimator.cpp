@@ -16,7 +16,7 @@ Estimator::Estimator(const EstimatorParams& params) noexcept
     : params_(params),
       torso_diff_(params.torso_differentiator),
       bias_(params.bias),
-      fused_(params.fused) {
+      model_(params.model) {
   reset();
 }
 
@@ -31,9 +31,14 @@ void Estimator::reset() noexcept {
 
 void Estimator::reset_motion() noexcept {
   torso_diff_.reset();
-  fused_.reset();
+  model_.reset();
   x_fp_dot_.set_zero();
   q_T_dot_.setZero();
+}
+
+bool Estimator::uses_model() const noexcept {
+  return params_.source == Source::fused ||
+         (params_.source == Source::ifb && params_.ifb_own_motion_model);
 }
 
 BiasStatus Estimator::calibrate_bias(const Eigen::Vector3d& w_S, double dt) noexcept {
@@ -69,34 +74,41 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
   status_.fallback = fallback;
   status_.active = active;
 
-  // The fused internal models step exactly once per cycle, whatever produces the output, so
-  // they stay aligned with the commands in flight.
-  const bool fused_configured = params_.source == Source::fused;
+  // The internal model steps exactly once per cycle, whatever produces the output, so it stays
+  // aligned with the commands in flight. iFB has no feed-forward: its model sees no torso.
+  const bool model = uses_model();
+  Eigen::Vector3d model_torso = Eigen::Vector3d::Zero();
+  if (params_.source == Source::fused) model_torso = q_T_dot_;
   const Eigen::Vector3d& q_N_cmd = inputs.q_N_dot_commanded;
   if (kin_status == kin::KinStatus::non_finite_joints) {
-    if (fused_configured) fused_.advance(q_T_dot_, q_N_cmd, dt);
+    if (model) model_.advance(model_torso, q_N_cmd, dt);
     x_fp_dot_.set_zero();
     x_fp_dot_.includes_own_neck_motion = false;
     return x_fp_dot_;
   }
   switch (active) {
     case Source::none:
-      if (fused_configured) fused_.advance(q_T_dot_, q_N_cmd, dt);
+      if (model) model_.advance(model_torso, q_N_cmd, dt);
       x_fp_dot_.set_zero();
       x_fp_dot_.includes_own_neck_motion = false;
       break;
     case Source::kff:
-      if (fused_configured) {
-        fused_.predict_only(data, q_T_dot_, q_N_cmd, dt, x_fp_dot_);
+      if (params_.source == Source::fused) {
+        model_.predict_only(data, q_T_dot_, q_N_cmd, dt, x_fp_dot_);
       } else {
+        if (model) model_.advance(model_torso, q_N_cmd, dt);
         kff_velocity(data, q_T_dot_, x_fp_dot_);
       }
       break;
     case Source::ifb:
-      ifb_velocity(data, kin_status, w_S, x_fp_dot_);
+      if (model) {
+        model_.update(data, kin_status, model_torso, q_N_cmd, w_S, dt, x_fp_dot_);
+      } else {
+        ifb_velocity(data, kin_status, w_S, x_fp_dot_);
+      }
       break;
     case Source::fused:
-      fused_.update(data, kin_status, q_T_dot_, q_N_cmd, w_S, dt, x_fp_dot_);
+      model_.update(data, kin_status, q_T_dot_, q_N_cmd, w_S, dt, x_fp_dot_);
       break;
   }
   if (!x_fp_dot_.all_finite()) x_fp_dot_.set_zero();

@@ -6,8 +6,8 @@
 #include <cstdint>
 
 #include "estimation/fixation_velocity.hpp"
-#include "estimation/fused.hpp"
 #include "estimation/ifb.hpp"
+#include "estimation/internal_model.hpp"
 #include "estimation/kff.hpp"
 #include "estimation/velocity_differentiator.hpp"
 #include "kinematics/head_kinematics.hpp"
@@ -34,7 +34,11 @@ struct EstimatorParams {
   /// Original dead-band on the bias-free gyro (each component below it -> 0), rad/s.
   /// Default 0 (off); the original used 1.1 deg/s after calibration. Sane 0..5 deg/s.
   double gyro_deadband_rad_s = 0.0;
-  FusedParams fused{};
+  /// iFB separates our own neck motion from the gyro with the internal model (the disturbance
+  /// drives the neck open loop, latency-compensated; the eyes see the neck's modelled motion).
+  /// false: the paper's iFB on the raw gyro (total head motion; the neck by the integral law).
+  bool ifb_own_motion_model = true;
+  InternalModelParams model{};
 };
 
 /// Everything the loop hands over each cycle.
@@ -42,8 +46,7 @@ struct EstimatorInputs {
   kin::JointVector q = kin::JointVector::Zero();  ///< measured joints, rad, robot-part order
   Eigen::Vector3d q_T_dot_commanded = Eigen::Vector3d::Zero();  ///< torso commands, rad/s
   /// Our own neck command of the previous cycle (the one the boards are executing now), rad/s,
-  /// robot-part order: the fused estimate's internal model predicts our own head rotation
-  /// from it.
+  /// robot-part order: the internal model predicts our own head rotation from it.
   Eigen::Vector3d q_N_dot_commanded = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< raw gyro, rad/s, IMU sensor frame
   bool gyro_new = true;           ///< w_S is a new sample (the bias tracker uses only those)
@@ -64,9 +67,9 @@ class Estimator {
  public:
   explicit Estimator(const EstimatorParams& params = {}) noexcept;
 
-  /// Back to start: differentiator, fused models, bias (re-calibration needed) and status.
+  /// Back to start: differentiator, internal model, bias (re-calibration needed) and status.
   void reset() noexcept;
-  /// Clears the motion history (differentiator, fused models) but keeps the calibrated bias.
+  /// Clears the motion history (differentiator, internal model) but keeps the calibrated bias.
   void reset_motion() noexcept;
 
   /// One start-up calibration sample (head at rest). \return the bias status.
@@ -85,7 +88,7 @@ class Estimator {
   const FixationVelocity& x_fp_dot() const noexcept { return x_fp_dot_; }
   const EstimatorStatus& status() const noexcept { return status_; }
   const GyroBias& bias() const noexcept { return bias_; }
-  const FusedEstimator& fused() const noexcept { return fused_; }
+  const InternalModelEstimator& model() const noexcept { return model_; }
   const EstimatorParams& params() const noexcept { return params_; }
   /// q_T_dot used by kFF in the last update, rad/s.
   const Eigen::Vector3d& q_T_dot() const noexcept { return q_T_dot_; }
@@ -94,7 +97,11 @@ class Estimator {
   EstimatorParams params_;
   VelocityDifferentiator<3> torso_diff_;
   GyroBias bias_;
-  FusedEstimator fused_;
+  /// True when the configured source runs the internal model (fused; iFB with the own-motion
+  /// model).
+  bool uses_model() const noexcept;
+
+  InternalModelEstimator model_;
   FixationVelocity x_fp_dot_{};
   EstimatorStatus status_{};
   Eigen::Vector3d q_T_dot_ = Eigen::Vector3d::Zero();

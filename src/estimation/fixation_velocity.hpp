@@ -11,15 +11,26 @@ struct FixationVelocity {
   Eigen::Vector3d v = Eigen::Vector3d::Zero();  ///< translational velocity of x_fp, m/s
   Eigen::Vector3d w = Eigen::Vector3d::Zero();  ///< rotational velocity of the head at x_fp, rad/s
   /// true when the estimate already contains the head motion caused by our own neck commands
-  /// (iFB: the gyro measures total head motion); false when it is the disturbance only (kFF,
-  /// fused). The stabilizer adds the neck's own translation of x_fp to the eye law only when false.
+  /// (iFB on the raw gyro, which measures the total head motion); false when it is the
+  /// disturbance only (kFF, the internal-model estimates). The stabilizer adds the neck's own
+  /// translation of x_fp to the eye law only when false.
   bool includes_own_neck_motion = false;
+  /// The translation of x_fp our own neck motion gives when the eye commands of this cycle take
+  /// effect (internal model of the neck's response to our commands), m/s; valid when
+  /// has_own_neck_translation. Without it the eye law takes the neck's command of this cycle
+  /// as already executed.
+  Eigen::Vector3d v_own_neck = Eigen::Vector3d::Zero();
+  bool has_own_neck_translation = false;
 
   void set_zero() noexcept {
     v.setZero();
     w.setZero();
+    v_own_neck.setZero();
+    has_own_neck_translation = false;
   }
-  bool all_finite() const noexcept { return v.allFinite() && w.allFinite(); }
+  bool all_finite() const noexcept {
+    return v.allFinite() && w.allFinite() && v_own_neck.allFinite();
+  }
 };
 
 }  // namespace gazestab::est

@@ -13,6 +13,8 @@ void ifb_velocity(const kin::HeadKinematicsData& data, kin::KinStatus kin_status
     x_fp_dot.v.setZero();
   }
   x_fp_dot.includes_own_neck_motion = true;
+  x_fp_dot.v_own_neck.setZero();
+  x_fp_dot.has_own_neck_translation = false;
 }
 
 void apply_deadband(Eigen::Vector3d& w, double threshold) noexcept {

@@ -7,6 +7,8 @@ void kff_velocity(const kin::HeadKinematicsData& data, const Eigen::Vector3d& q_
   x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * q_T_dot;
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * q_T_dot;
   x_fp_dot.includes_own_neck_motion = false;
+  x_fp_dot.v_own_neck.setZero();
+  x_fp_dot.has_own_neck_translation = false;
 }
 
 Eigen::Vector3d neck_rotation(const kin::HeadKinematicsData& data,

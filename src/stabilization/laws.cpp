@@ -31,7 +31,9 @@ DlsResult decoupled_law(const kin::HeadKinematicsData& data, const est::Fixation
                         Eigen::Vector3d& q_E_dot) noexcept {
   neck_law(data, x_fp_dot.w, dls, q_N_dot);
   Eigen::Vector3d v = x_fp_dot.v;
-  if (!x_fp_dot.includes_own_neck_motion) v += neck_translation(data, q_N_dot);
+  if (!x_fp_dot.includes_own_neck_motion) {
+    v += x_fp_dot.has_own_neck_translation ? x_fp_dot.v_own_neck : neck_translation(data, q_N_dot);
+  }
   return eye_law(data, v, dls, q_E_dot);
 }
 

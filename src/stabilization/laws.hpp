@@ -30,8 +30,10 @@ Eigen::Vector3d neck_translation(const kin::HeadKinematicsData& data,
                                  const Eigen::Vector3d& q_N_dot) noexcept;
 
 /// Decoupled law (eq 16, as in the original headEyes mode): the neck cancels w, the eyes cancel
-/// v plus, when x_fp_dot is a disturbance-only estimate (kFF, fused), the translation J_Nv q_N_dot
-/// that the neck's own compensation gives x_fp: q_E_dot = -J_E^# (v + J_Nv q_N_dot). With iFB
+/// v plus, when x_fp_dot is a disturbance-only estimate (kFF, the internal-model estimates), the
+/// translation that the neck's own compensation gives x_fp: q_E_dot = -J_E^# (v + J_Nv q_N_dot),
+/// with the neck's modelled velocity when the eye commands act (x_fp_dot.v_own_neck) if the
+/// estimate has it, else this cycle's q_N_dot as if executed at once. With the raw-gyro iFB
 /// (includes_own_neck_motion) the gyro already sees the neck, and v is used directly.
 /// \return the conditioning of the eye solve (the neck's is rarely an issue).
 DlsResult decoupled_law(const kin::HeadKinematicsData& data, const est::FixationVelocity& x_fp_dot,

@@ -8,7 +8,7 @@
 
 #include "est_test_support.hpp"
 #include "estimation/estimator.hpp"
-#include "estimation/fused.hpp"
+#include "estimation/internal_model.hpp"
 #include "estimation/ifb.hpp"
 #include "estimation/kff.hpp"
 #include "estimation/velocity_differentiator.hpp"
@@ -244,7 +244,15 @@ struct FusedFixture : ::testing::Test {
   const RobotDescription& r = test::robot_v2();
   kin::HeadKinematicsData d = test::compute_ok(r, test::q_deg(0, 0, 0, -5, 0, 0, 0, 0, 10));
   const double dt = 0.01;
-  FusedParams params{};  // the documented plant: L 10 ms, tau_T 50 ms, neck 0.978/16 ms/0.286/27 ms
+  InternalModelParams params = residual_only();
+  /// The documented plant (L 10 ms, tau_T 50 ms, neck 0.978/16 ms/0.286/27 ms) without latency
+  /// compensation and with eq 14's lever: w = J_Tw c + r, v = J_Tv c + r x (x_fp - x_imu).
+  static InternalModelParams residual_only() {
+    InternalModelParams p{};
+    p.latency_compensation = false;
+    p.disturbance_pivot = DisturbancePivot::imu;
+    return p;
+  }
   Eigen::Vector3d w_external{0.0, 0.15, -0.1};  // an external push, rad/s, root frame
   Eigen::Vector3d gyro_of(const Eigen::Vector3d& w_root) const {
     return d.R_root_imu.transpose() * w_root;
@@ -262,7 +270,7 @@ struct FusedFixture : ::testing::Test {
 TEST_F(FusedFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
-    FusedEstimator fused(params);
+    InternalModelEstimator fused(params);
     torso = ReferenceJoint::first_order(0.05, 0.010, dt);
     neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, dt);
     double max_res = 0.0, max_self = 0.0;
@@ -291,7 +299,7 @@ TEST_F(FusedFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
 TEST_F(FusedFixture, ExternalRotationAppearsInTheResidualAtOnce) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
-    FusedEstimator fused(params);
+    InternalModelEstimator fused(params);
     torso = ReferenceJoint::first_order(0.05, 0.010, dt);
     neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, dt);
     const Eigen::Vector3d c(0.35, 0.0, 0.2);
@@ -323,7 +331,7 @@ TEST_F(FusedFixture, ExternalRotationAppearsInTheResidualAtOnce) {
 
 TEST_F(FusedFixture, PredictOnlyKeepsTheModelsAlignedAndGivesKff) {
   params.residual_cutoff_hz = 0.0;
-  FusedEstimator fused(params);
+  InternalModelEstimator fused(params);
   const Eigen::Vector3d c(0.2, 0.0, 0.0);
   Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
   for (int k = 0; k < 40; ++k) {
@@ -348,11 +356,103 @@ TEST_F(FusedFixture, PredictOnlyKeepsTheModelsAlignedAndGivesKff) {
   }
 }
 
+TEST_F(FusedFixture, HorizonsComeFromThePlantLatencies) {
+  const InternalModelParams p{};  // documented plant
+  EXPECT_NEAR(p.neck_latency_s(), 0.027 + 2.0 * 0.286 * 0.016, 1e-15);  // 36.2 ms
+  EXPECT_NEAR(p.eye_latency_s(), 0.010 + 2.0 * 0.7 * 0.008, 1e-15);     // 21.2 ms
+  EXPECT_NEAR(p.neck_horizon_s(), 0.010 + p.neck_latency_s(), 1e-15);   // 46.2 ms
+  EXPECT_NEAR(p.eye_horizon_s(), 0.010 + p.eye_latency_s(), 1e-15);     // 31.2 ms
+  EXPECT_EQ(params.neck_horizon_s(), 0.0);  // latency compensation off
+  EXPECT_EQ(params.eye_horizon_s(), 0.0);
+}
+
+TEST_F(FusedFixture, LatencyCompensationExtrapolatesAnExternalRampOverEachActuatorsHorizon) {
+  InternalModelParams p{};
+  p.residual_cutoff_hz = 0.0;
+  p.disturbance_pivot = DisturbancePivot::imu;
+  InternalModelEstimator est(p);
+  const Eigen::Vector3d slope(0.5, -0.2, 0.3);  // rad/s^2: an external push accelerating
+  FixationVelocity out;
+  for (int k = 0; k < 60; ++k) {
+    const Eigen::Vector3d w_ext = slope * (k * dt);
+    est.update(d, kin::KinStatus::ok, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+               gyro_of(w_ext), dt, out);
+  }
+  // The rate filter settled (0.6 s = 30 time constants) on the ramp's slope.
+  EXPECT_LT((est.residual_rate() - slope).norm(), 1e-9);
+  const Eigen::Vector3d w_now = slope * (59 * dt);
+  EXPECT_LT((est.residual() - w_now).norm(), 1e-12);
+  EXPECT_LT((out.w - (w_now + p.neck_horizon_s() * slope)).norm(), 1e-9);
+  const Eigen::Vector3d w_eyes = w_now + p.eye_horizon_s() * slope;
+  EXPECT_LT((out.v - w_eyes.cross(d.x_fp - d.x_imu)).norm(), 1e-9);
+  EXPECT_TRUE(out.has_own_neck_translation);
+  EXPECT_EQ(out.v_own_neck.norm(), 0.0);  // our neck was never commanded
+}
+
+TEST_F(FusedFixture, TorsoFeedForwardIsTheModelledTorsoWhenEachActuatorActs) {
+  InternalModelParams p{};
+  p.residual_cutoff_hz = 0.0;
+  InternalModelEstimator est(p);
+  const Eigen::Vector3d c(0.35, 0.0, 0.2);
+  FixationVelocity out;
+  for (int k = 0; k < 100; ++k) {
+    est.predict_only(d, c, Eigen::Vector3d::Zero(), dt, out);
+    const Eigen::Vector3d y_now = est.torso_now_model().velocity();
+    const auto at = [&](double latency) {
+      return Eigen::Vector3d(c + std::exp(-latency / p.torso_time_constant_s) * (y_now - c));
+    };
+    EXPECT_LT((out.w - d.J_TN.bottomLeftCorner<3, 3>() * at(p.neck_latency_s())).norm(), 1e-12) << k;
+    EXPECT_LT((out.v - d.J_TN.topLeftCorner<3, 3>() * at(p.eye_latency_s())).norm(), 1e-12) << k;
+    if (k == 0) {
+      EXPECT_LT(out.w.norm(), (d.J_TN.bottomLeftCorner<3, 3>() * c).norm());  // not at once
+    }
+  }
+  FixationVelocity kff;
+  kff_velocity(d, c, kff);
+  EXPECT_LT((out.w - kff.w).norm(), 1e-8);  // 1 s of a held command: the torso is there
+}
+
+TEST_F(FusedFixture, TorsoPivotGivesTheTranslationAPushOnTheTorsoJointsWouldGive) {
+  InternalModelParams p = residual_only();
+  p.residual_cutoff_hz = 0.0;
+  p.disturbance_pivot = DisturbancePivot::torso;
+  InternalModelEstimator est(p);
+  const Eigen::Vector3d q_T_push(0.2, -0.1, 0.15);  // rad/s, unseen on the bus
+  const Eigen::Vector3d w_push = d.J_TN.bottomLeftCorner<3, 3>() * q_T_push;
+  FixationVelocity out;
+  est.update(d, kin::KinStatus::ok, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+             gyro_of(w_push), dt, out);
+  EXPECT_LT((out.w - w_push).norm(), 1e-12);
+  EXPECT_LT((out.v - d.J_TN.topLeftCorner<3, 3>() * q_T_push).norm(), 1e-12);
+  // Eq 14's lever (a rotation about the IMU) gives a different, smaller translation here.
+  EXPECT_GT((out.v - w_push.cross(d.x_fp - d.x_imu)).norm(), 0.1 * out.v.norm());
+}
+
+TEST_F(FusedFixture, OwnNeckTranslationIsTheNeckModelledWhenTheEyesAct) {
+  InternalModelParams p{};
+  InternalModelEstimator est(p);
+  ReferenceJoint neck_at_eyes = ReferenceJoint::second_order(
+      0.978, 0.016, 0.286, std::max(p.neck_dead_time_s - p.eye_latency_s(), dt), dt);
+  Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
+  FixationVelocity out;
+  double max_v = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    const Eigen::Vector3d u = -command_at(k).reverse();
+    neck_at_eyes.inputs.push_back(u);
+    est.predict_only(d, Eigen::Vector3d::Zero(), u_prev, dt, out);
+    u_prev = u;
+    const Eigen::Vector3d expected = d.J_TN.topRightCorner<3, 3>() * neck_at_eyes.velocity_at(k * dt);
+    EXPECT_LT((out.v_own_neck - expected).norm(), 1e-6) << k;
+    max_v = std::max(max_v, expected.norm());
+  }
+  EXPECT_GT(max_v, 0.01);
+}
+
 TEST_F(FusedFixture, MeasuredOwnNeckMotionIsNotFedBackUnlikeIfb) {
   // A gyro that sees exactly our own neck (no torso, nothing external): iFB reports it, fused
   // does not: the neck law cancelling the fused estimate does not fight its own motion.
   params.residual_cutoff_hz = 0.0;
-  FusedEstimator fused(params);
+  InternalModelEstimator fused(params);
   Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
   double max_ifb = 0.0;
   for (int k = 0; k < 50; ++k) {
@@ -502,6 +602,7 @@ TEST(Estimator, FallsBackWhenImuStaleAndCountsChanges) {
   const kin::HeadKinematicsData d = test::compute_ok(r, q);
   EstimatorParams p;
   p.source = Source::ifb;
+  p.ifb_own_motion_model = false;  // the raw gyro: out.w is the sample itself
   p.bias.calibration_samples = 10;
   Estimator e(p);
   EstimatorInputs in;
@@ -537,6 +638,40 @@ TEST(Estimator, FallsBackWhenImuStaleAndCountsChanges) {
   z.set_imu_stale(true);
   EXPECT_EQ(z.update(d, kin::KinStatus::ok, in, 0.01).v.norm(), 0.0);
   EXPECT_EQ(z.status().active, Source::none);
+}
+
+TEST(Estimator, IfbOwnMotionModelTakesOurNeckOutOfTheGyroAndIgnoresTheTorsoCommands) {
+  const RobotDescription& r = test::robot_v2();
+  const kin::JointVector q = test::q_deg(0, 0, 0, -5, 0, 0, 0, 0, 10);
+  const kin::HeadKinematicsData d = test::compute_ok(r, q);
+  EstimatorParams p;
+  p.source = Source::ifb;
+  p.bias.calibration_samples = 0;  // calibrated at once, bias 0
+  p.model.latency_compensation = false;
+  p.model.residual_cutoff_hz = 0.0;
+  EstimatorParams raw = p;
+  raw.ifb_own_motion_model = false;
+  Estimator model_ifb(p), raw_ifb(raw);
+  ReferenceJoint neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, 0.01);
+  EstimatorInputs in;
+  in.q = q;
+  in.q_T_dot_commanded = Eigen::Vector3d(0.3, 0.0, 0.0);  // on the bus, but iFB has no feed-forward
+  const Eigen::Vector3d w_external(0.0, 0.1, -0.05);
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector3d u(0.2, -0.1, 0.3);
+    neck.inputs.push_back(u);
+    // The gyro sees our neck and an external rotation (the torso commands never moved the head).
+    const Eigen::Vector3d w_head = neck_rotation(d, neck.velocity_at(k * 0.01)) + w_external;
+    in.w_S = d.R_root_imu.transpose() * w_head;
+    const FixationVelocity& m = model_ifb.update(d, kin::KinStatus::ok, in, 0.01);
+    const FixationVelocity& g = raw_ifb.update(d, kin::KinStatus::ok, in, 0.01);
+    in.q_N_dot_commanded = u;  // the boards execute it from the next cycle
+    EXPECT_LT((m.w - w_external).norm(), 1e-7) << k;
+    EXPECT_FALSE(m.includes_own_neck_motion);
+    EXPECT_TRUE(m.has_own_neck_translation);
+    EXPECT_LT((g.w - w_head).norm(), 1e-12) << k;
+    EXPECT_TRUE(g.includes_own_neck_motion);
+  }
 }
 
 TEST(Estimator, KffFromDifferentiatedEncoders) {

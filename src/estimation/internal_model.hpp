@@ -1,17 +1,29 @@
-// Fused estimate (the paper's future work, sec. V): the kFF prediction plus the gyro's residual
-// after removing the rotation our own commands predict (an internal model / efference copy):
-//   y_T(t) = G_T(s) e^{-L s}        q_T_dot_commanded   torso, first order (tau_T)
+// The internal-model estimate (an efference copy of our own commands) behind the fused source
+// (the paper's future work, sec. V) and the iFB source's own-motion mode: the gyro's residual
+// after removing the rotation our own commands predict, extrapolated over the actuators' latency:
+//   y_T(t) = G_T(s) e^{-L s}        q_T_dot_commanded   torso, first order (tau_T); 0 for iFB
 //   y_N(t) = G_N(s) e^{-(L+Td) s}   q_N_dot_commanded   neck, the identified plant
 //   w_hat  = J_TN[3:6, torso] y_T + J_TN[3:6, neck] y_N       (rotational rows, current pose)
 //   r      = LPF( R_root_imu w_gyro - w_hat )                  (what our commands do not explain)
-//   w_fused = w_kff(t) + r,   v_fused = v_kff(t) + r x (x_fp - x_imu),
+//   w      = J_Tw y_T(t + a_N) + r + h_N r',    v = J_Tv y_T(t + a_E) + T(r + h_E r'),
+//   v_own_neck = J_Nv G_N(s) e^{-max(Td - a_E, dt) s} q_N_dot_commanded,
 // with G_N(s) = K / (Tw^2 s^2 + 2 zeta Tw s + 1) and G_T(s) = 1 / (tau_T s + 1), L the sensing
 // latency (command -> boards -> joint moving -> gyro sample in the loop, minus the joint
 // dynamics). The kFF prediction is delayed by L (and passed through the joint response) before
 // the subtraction, so self-motion is anticipated and only the unpredicted part (an external push,
 // model error) is fed back. Our own neck motion is predicted from our commands, not measured, so
-// the estimate is the disturbance only (includes_own_neck_motion = false) and there is no
-// positive feedback through the neck encoders.
+// w is the disturbance only and there is no positive feedback through the neck.
+//
+// (J_T, J_N: the torso and neck columns of J_TN, rows v and w.) Latency compensation: r is the
+// disturbance as it was L ago; the neck's command acts a_N = Td + 2 zeta Tw later (the
+// low-frequency group delay of G_N e^{-Td s}), the eyes' a_E later. So the neck cancels r
+// extrapolated over h_N = L + a_N (46 ms with the documented plant) and the torso's modelled
+// velocity at t + a_N (its first-order response, the command held); the eyes r over h_E = L + a_E
+// (31 ms), the torso at t + a_E and the neck's modelled motion at their own action time
+// (v_own_neck; its delay is at least the cycle the command has been on the bus, since this
+// cycle's command is not known yet). r' is a low-passed difference of r. T(w) is the translation of x_fp a rotation w
+// gives: about the torso joints, J_Tv J_Tw^-1 w (an agent pushing the body; the default), or
+// about the IMU, w x (x_fp - x_imu) (eq 14; the gyro cannot tell).
 //
 // Everything is fixed-size (no heap), noexcept; the discretisation is recomputed (bounded work)
 // only when dt changes.
@@ -19,13 +31,20 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 
 #include "estimation/fixation_velocity.hpp"
 #include "kinematics/head_kinematics.hpp"
 
 namespace gazestab::est {
 
-struct FusedParams {
+/// Where the unexplained rotation r is taken to happen, for the translation it gives x_fp.
+enum class DisturbancePivot : std::uint8_t {
+  torso,  ///< at the torso joints: J_Tv J_Tw^-1 r (falls back to imu near a torso singularity)
+  imu,    ///< about the IMU, eq 14: r x (x_fp - x_imu)
+};
+
+struct InternalModelParams {
   /// Sensing latency L, s: from a joint velocity command reaching the boards to the gyro sample
   /// the loop uses reflecting it, excluding the joint's own dynamics. Default 0.010 = 1 ms (the
   /// boards apply a VELOCITY_MOVE from their next 1 ms cycle) + 0.3 ms MTx processing + 3.7 ms
@@ -50,6 +69,39 @@ struct FusedParams {
   /// above it (and its resonance, zeta 0.286, would amplify the gyro noise there), while an
   /// external push (0.2..2 Hz) passes with ~16 ms of extra lag. Sane 0 or 2..50 Hz.
   double residual_cutoff_hz = 10.0;
+  /// The eyes' plant, assumed (nothing identified is published; the simulated eyes, src/sim):
+  /// second order, natural period Tw, s (default 0.008, sane 0.001..0.1), damping (default 0.7,
+  /// sane 0.05..2), dead time Td, s (default 0.010, sane 0..0.2). Only their latency a_E is used.
+  double eye_natural_period_s = 0.008;
+  double eye_damping = 0.7;
+  double eye_dead_time_s = 0.010;
+  /// Extrapolate the residual over the actuators' latency (h_N, h_E above). Default on.
+  bool latency_compensation = true;
+  /// Time constant of the low-pass on the residual's difference r', s. Default 0.02 (the gyro's
+  /// 0.7 deg/s of noise per 100 Hz sample becomes ~45 deg/s^2 rms, ~1.5 deg/s on the 31 ms eye
+  /// extrapolation). Sane 0.005..0.2.
+  double rate_time_constant_s = 0.02;
+  DisturbancePivot disturbance_pivot = DisturbancePivot::torso;
+
+  /// Latency of a joint's velocity response K e^{-Td s}/(Tw^2 s^2 + 2 zeta Tw s + 1) at low
+  /// frequency (its group delay at 0 Hz), s.
+  static constexpr double actuation_latency_s(double dead_time_s, double natural_period_s,
+                                              double damping) noexcept {
+    return dead_time_s + 2.0 * damping * natural_period_s;
+  }
+  double neck_latency_s() const noexcept {
+    return actuation_latency_s(neck_dead_time_s, neck_natural_period_s, neck_damping);
+  }
+  double eye_latency_s() const noexcept {
+    return actuation_latency_s(eye_dead_time_s, eye_natural_period_s, eye_damping);
+  }
+  /// h_N, h_E: 0 without latency compensation.
+  double neck_horizon_s() const noexcept {
+    return latency_compensation ? sensing_latency_s + neck_latency_s() : 0.0;
+  }
+  double eye_horizon_s() const noexcept {
+    return latency_compensation ? sensing_latency_s + eye_latency_s() : 0.0;
+  }
 };
 
 /// The velocity response of three joints sharing one model, y = G(s) e^{-D s} u, sampled at
@@ -106,11 +158,11 @@ class JointResponseModel {
   int head_ = 0;
 };
 
-class FusedEstimator {
+class InternalModelEstimator {
  public:
-  explicit FusedEstimator(const FusedParams& params = {}) noexcept;
+  explicit InternalModelEstimator(const InternalModelParams& params = {}) noexcept;
 
-  /// Back to rest: the models' states and input histories and the residual filter are cleared.
+  /// Back to rest: the models' states and input histories and the residual filters are cleared.
   void reset() noexcept;
 
   /// Steps the internal models one cycle without an estimate (the residual filter is cleared).
@@ -126,34 +178,60 @@ class FusedEstimator {
   /// \param[in]  data        kinematics of the current pose.
   /// \param[in]  kin_status  when not ok, the lever-arm term is dropped (v = v_kff).
   /// \param[in]  w_S         bias-free gyro, rad/s, sensor frame.
-  /// \param[out] x_fp_dot    disturbance [v; w], includes_own_neck_motion = false.
+  /// \param[out] x_fp_dot    disturbance [v; w] (extrapolated, see above) and v_own_neck;
+  ///                         includes_own_neck_motion = false, has_own_neck_translation = true.
   void update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
               const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
               const Eigen::Vector3d& w_S, double dt, FixationVelocity& x_fp_dot) noexcept;
 
   /// advance() without a gyro sample (IMU stale): the models stay aligned, the residual filter
-  /// is cleared. \param[out] x_fp_dot  the kFF prediction alone.
+  /// is cleared. \param[out] x_fp_dot  the kFF prediction and v_own_neck.
   void predict_only(const kin::HeadKinematicsData& data, const Eigen::Vector3d& q_T_dot,
                     const Eigen::Vector3d& q_N_dot_commanded, double dt,
                     FixationVelocity& x_fp_dot) noexcept;
 
   /// The (filtered) gyro rotation left unexplained in the last update(), rad/s, root frame.
   const Eigen::Vector3d& residual() const noexcept { return w_res_; }
+  /// Its rate r', rad/s^2 (0 without latency compensation).
+  const Eigen::Vector3d& residual_rate() const noexcept { return w_res_rate_; }
   /// The rotation the gyro was predicted to see in the last update(), rad/s, root frame.
   const Eigen::Vector3d& predicted_rotation() const noexcept { return w_predicted_; }
   const JointResponseModel& torso_model() const noexcept { return torso_; }
   const JointResponseModel& neck_model() const noexcept { return neck_; }
-  const FusedParams& params() const noexcept { return params_; }
+  /// The torso's velocity now (no sensing latency), the start of its extrapolation.
+  const JointResponseModel& torso_now_model() const noexcept { return torso_now_; }
+  /// The neck's velocity when this cycle's eye commands take effect (delay max(Td - a_E, dt)).
+  const JointResponseModel& neck_at_eyes_model() const noexcept { return neck_at_eyes_; }
+  const InternalModelParams& params() const noexcept { return params_; }
 
  private:
   void step_models(const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
                    double dt) noexcept;
   void predict_rotation(const kin::HeadKinematicsData& data) noexcept;
+  void filter_residual(const Eigen::Vector3d& raw, double dt) noexcept;
+  void clear_residual() noexcept;
+  void write_estimate(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
+                      const Eigen::Vector3d& q_T_dot, FixationVelocity& x_fp_dot) const noexcept;
+  /// The torso's modelled velocity latency_s from now (the command itself without latency
+  /// compensation), rad/s.
+  void torso_at_action(const Eigen::Vector3d& q_T_dot, double latency_s,
+                       Eigen::Vector3d& y) const noexcept;
+  /// T(w) above.
+  void disturbance_translation(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w,
+                               Eigen::Vector3d& v) const noexcept;
 
-  FusedParams params_;
+  /// The torso's rotation axes (unit columns of J_Tw) span less than this volume: singular.
+  static constexpr double kMinTorsoAxesDeterminant = 0.1;
+
+  InternalModelParams params_;
   JointResponseModel torso_;
+  JointResponseModel torso_now_;
   JointResponseModel neck_;
+  JointResponseModel neck_at_eyes_;
   Eigen::Vector3d w_res_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_res_prev_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_res_rate_ = Eigen::Vector3d::Zero();
+  bool residual_started_ = false;  ///< w_res_prev_ holds a residual of the previous update
   Eigen::Vector3d w_predicted_ = Eigen::Vector3d::Zero();
 };
 

@@ -1,0 +1,236 @@
+#include "estimation/internal_model.hpp"
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "common/lti.hpp"
+#include "estimation/kff.hpp"
+
+namespace gazestab::est {
+namespace {
+
+double finite_or(double x, double fallback) noexcept { return std::isfinite(x) ? x : fallback; }
+
+}  // namespace
+
+// ---- JointResponseModel -----------------------------------------------------------------------
+
+JointResponseModel JointResponseModel::second_order(double gain, double natural_period_s,
+                                                    double damping, double delay_s) noexcept {
+  JointResponseModel m;
+  const double Tw = std::max(finite_or(natural_period_s, 0.016), 1e-4);
+  const double zeta = std::max(finite_or(damping, 1.0), 1e-3);
+  lti::second_order(finite_or(gain, 1.0), Tw, zeta, m.A_, m.B_);
+  m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
+  m.reset();
+  return m;
+}
+
+JointResponseModel JointResponseModel::first_order(double gain, double time_constant_s,
+                                                   double delay_s) noexcept {
+  JointResponseModel m;
+  const double tau = std::max(finite_or(time_constant_s, 0.0), 1e-4);
+  lti::first_order(finite_or(gain, 1.0), tau, m.A_, m.B_);
+  m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
+  m.reset();
+  return m;
+}
+
+void JointResponseModel::set_input_age_cycles(int cycles) noexcept {
+  input_age_cycles_ = std::max(cycles, 0);
+  dt_ = 0.0;  // rediscretise
+}
+
+void JointResponseModel::reset() noexcept {
+  x_.setZero();
+  y_.setZero();
+  for (Eigen::Vector3d& u : u_) u.setZero();
+  head_ = 0;
+}
+
+void JointResponseModel::discretize(double dt) noexcept {
+  const double max_delay = static_cast<double>(kMaxInputs - 3) * dt;
+  const double D =
+      std::clamp(delay_s_ - static_cast<double>(input_age_cycles_) * dt, 0.0, max_delay);
+  n_ = static_cast<int>(std::floor(D / dt + 1e-9));
+  f_ = D - static_cast<double>(n_) * dt;
+  if (f_ < 1e-12 * dt) f_ = 0.0;
+  Eigen::Matrix2d Phi_rest, unused;
+  Eigen::Vector2d Gamma_f;
+  lti::zoh_discretize(A_, B_, dt, Phi_, Gamma0_);  // Gamma0 recomputed below when f > 0
+  if (f_ > 0.0) {
+    lti::zoh_discretize(A_, B_, dt - f_, Phi_rest, Gamma0_);
+    lti::zoh_discretize(A_, B_, f_, unused, Gamma_f);
+    Gamma1_ = Phi_rest * Gamma_f;
+  } else {
+    Gamma1_.setZero();
+  }
+  dt_ = dt;
+}
+
+const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double dt) noexcept {
+  if (!(dt > 0.0) || !std::isfinite(dt)) return y_;
+  if (dt != dt_) discretize(dt);
+  head_ = (head_ + 1) % kMaxInputs;
+  Eigen::Vector3d& newest = u_[static_cast<std::size_t>(head_)];
+  for (int i = 0; i < 3; ++i) newest(i) = std::isfinite(u(i)) ? u(i) : 0.0;
+  const auto lag = [this](int j) -> const Eigen::Vector3d& {
+    return u_[static_cast<std::size_t>((head_ - j + kMaxInputs) % kMaxInputs)];
+  };
+  x_ = (Phi_ * x_ + Gamma1_ * lag(n_ + 2).transpose() + Gamma0_ * lag(n_ + 1).transpose()).eval();
+  y_ = x_.row(0).transpose();
+  return y_;
+}
+
+// ---- InternalModelEstimator -------------------------------------------------------------------
+
+InternalModelEstimator::InternalModelEstimator(const InternalModelParams& params) noexcept
+    : params_(params),
+      torso_(JointResponseModel::first_order(1.0, params.torso_time_constant_s,
+                                             params.sensing_latency_s)),
+      torso_now_(JointResponseModel::first_order(1.0, params.torso_time_constant_s, 0.0)),
+      neck_(JointResponseModel::second_order(params.neck_gain, params.neck_natural_period_s,
+                                             params.neck_damping,
+                                             params.sensing_latency_s + params.neck_dead_time_s)),
+      neck_at_eyes_(JointResponseModel::second_order(
+          params.neck_gain, params.neck_natural_period_s, params.neck_damping,
+          std::max(params.neck_dead_time_s - params.eye_latency_s(), 0.0))) {
+  // The neck command the loop hands over is the previous cycle's: already a cycle on the bus.
+  neck_.set_input_age_cycles(1);
+  neck_at_eyes_.set_input_age_cycles(1);
+  reset();
+}
+
+void InternalModelEstimator::reset() noexcept {
+  torso_.reset();
+  torso_now_.reset();
+  neck_.reset();
+  neck_at_eyes_.reset();
+  clear_residual();
+  w_predicted_.setZero();
+}
+
+void InternalModelEstimator::clear_residual() noexcept {
+  w_res_.setZero();
+  w_res_prev_.setZero();
+  w_res_rate_.setZero();
+  residual_started_ = false;
+}
+
+void InternalModelEstimator::step_models(const Eigen::Vector3d& q_T_dot,
+                                         const Eigen::Vector3d& q_N_dot_commanded,
+                                         double dt) noexcept {
+  torso_.step(q_T_dot, dt);
+  torso_now_.step(q_T_dot, dt);
+  neck_.step(q_N_dot_commanded, dt);
+  neck_at_eyes_.step(q_N_dot_commanded, dt);
+}
+
+void InternalModelEstimator::advance(const Eigen::Vector3d& q_T_dot,
+                                     const Eigen::Vector3d& q_N_dot_commanded, double dt) noexcept {
+  step_models(q_T_dot, q_N_dot_commanded, dt);
+  clear_residual();
+}
+
+void InternalModelEstimator::predict_rotation(const kin::HeadKinematicsData& data) noexcept {
+  w_predicted_.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * torso_.velocity();
+  w_predicted_ += neck_rotation(data, neck_.velocity());
+}
+
+void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double dt) noexcept {
+  const bool dt_ok = dt > 0.0 && std::isfinite(dt);
+  double alpha = 1.0;
+  if (params_.residual_cutoff_hz > 0.0 && dt_ok) {
+    alpha = -std::expm1(-2.0 * std::numbers::pi * params_.residual_cutoff_hz * dt);
+  }
+  w_res_ += alpha * (raw - w_res_);
+  if (!w_res_.allFinite()) {
+    clear_residual();
+    return;
+  }
+  if (params_.latency_compensation && dt_ok) {
+    if (residual_started_) {
+      const double beta = dt / (params_.rate_time_constant_s + dt);
+      w_res_rate_ += beta * ((w_res_ - w_res_prev_) / dt - w_res_rate_);
+    }
+    w_res_prev_ = w_res_;
+    residual_started_ = true;
+  }
+}
+
+void InternalModelEstimator::torso_at_action(const Eigen::Vector3d& q_T_dot, double latency_s,
+                                             Eigen::Vector3d& y) const noexcept {
+  if (!params_.latency_compensation) {
+    y = q_T_dot;  // the command, as plain kFF
+    return;
+  }
+  // The first-order response from its present state, the command held for latency_s.
+  const double decay = std::exp(-latency_s / std::max(params_.torso_time_constant_s, 1e-4));
+  y = q_T_dot + decay * (torso_now_.velocity() - q_T_dot);
+}
+
+void InternalModelEstimator::disturbance_translation(const kin::HeadKinematicsData& data,
+                                                     const Eigen::Vector3d& w,
+                                                     Eigen::Vector3d& v) const noexcept {
+  if (params_.disturbance_pivot == DisturbancePivot::torso) {
+    Eigen::Matrix3d J_Tw_inv;
+    bool invertible = false;
+    data.J_TN.bottomLeftCorner<3, 3>().computeInverseWithCheck(J_Tw_inv, invertible,
+                                                              kMinTorsoAxesDeterminant);
+    if (invertible) {
+      v.noalias() = data.J_TN.topLeftCorner<3, 3>() * (J_Tw_inv * w);
+      return;
+    }
+  }
+  v = w.cross(data.x_fp - data.x_imu);  // eq 14: a rotation about the IMU
+}
+
+void InternalModelEstimator::write_estimate(const kin::HeadKinematicsData& data,
+                                            kin::KinStatus kin_status,
+                                            const Eigen::Vector3d& q_T_dot,
+                                            FixationVelocity& x_fp_dot) const noexcept {
+  Eigen::Vector3d y_T_neck;
+  Eigen::Vector3d y_T_eyes;
+  torso_at_action(q_T_dot, params_.neck_latency_s(), y_T_neck);
+  torso_at_action(q_T_dot, params_.eye_latency_s(), y_T_eyes);
+  x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_neck;
+  x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * y_T_eyes;
+  x_fp_dot.w += w_res_ + params_.neck_horizon_s() * w_res_rate_;
+  if (kin_status == kin::KinStatus::ok) {
+    const Eigen::Vector3d r_eyes = w_res_ + params_.eye_horizon_s() * w_res_rate_;
+    Eigen::Vector3d v_res;
+    disturbance_translation(data, r_eyes, v_res);
+    x_fp_dot.v += v_res;
+  }
+  x_fp_dot.includes_own_neck_motion = false;
+  x_fp_dot.v_own_neck.noalias() = data.J_TN.topRightCorner<3, 3>() * neck_at_eyes_.velocity();
+  x_fp_dot.has_own_neck_translation = true;
+}
+
+void InternalModelEstimator::predict_only(const kin::HeadKinematicsData& data,
+                                          const Eigen::Vector3d& q_T_dot,
+                                          const Eigen::Vector3d& q_N_dot_commanded, double dt,
+                                          FixationVelocity& x_fp_dot) noexcept {
+  advance(q_T_dot, q_N_dot_commanded, dt);
+  predict_rotation(data);
+  write_estimate(data, kin::KinStatus::ok, q_T_dot, x_fp_dot);
+}
+
+void InternalModelEstimator::update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
+                                    const Eigen::Vector3d& q_T_dot,
+                                    const Eigen::Vector3d& q_N_dot_commanded,
+                                    const Eigen::Vector3d& w_S, double dt,
+                                    FixationVelocity& x_fp_dot) noexcept {
+  step_models(q_T_dot, q_N_dot_commanded, dt);
+  predict_rotation(data);
+  Eigen::Vector3d raw;
+  raw.noalias() = data.R_root_imu * w_S;
+  raw -= w_predicted_;
+  filter_residual(raw, dt);
+  write_estimate(data, kin_status, q_T_dot, x_fp_dot);
+}
+
+}  // namespace gazestab::est
