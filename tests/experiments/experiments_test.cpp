@@ -93,35 +93,44 @@ TEST(Experiments, ShortAOrdering) {
   }
 }
 
-// Exp B: an unseen push; iFB with the neck beats the baseline.
+// Exp B: an unseen push; iFB with the neck removes most of the image motion (the issue's target
+// is 70 % over the whole run) and beats iFB with the eyes alone.
 TEST(Experiments, ShortBOrdering) {
   auto spec = make_experiment(Experiment::B, 1);
   spec.window_start_s = spec.script.start_delay_s + 1.0;  // after the 1 s fade-in
   spec.window_end_s = spec.window_start_s + 3.0;
-  spec = only(spec, {{Source::none, Law::decoupled}, {Source::ifb, Law::decoupled}});
+  spec = only(spec, {{Source::none, Law::decoupled}, {Source::ifb, Law::eyes_only},
+                     {Source::ifb, Law::decoupled}});
   const auto r = run_experiment(spec, short_options());
   SCOPED_TRACE(describe(r));
   const double base = r.conditions.front().optfl_mean;
   ASSERT_GT(base, 0.5);
-  EXPECT_LT(mean_of(r, Source::ifb, Law::decoupled), 0.8 * base);
+  EXPECT_LT(mean_of(r, Source::ifb, Law::decoupled), 0.3 * base);
+  EXPECT_LT(mean_of(r, Source::ifb, Law::decoupled), mean_of(r, Source::ifb, Law::eyes_only));
+
+  // gazestab-slip's camera-free measure tracks eq 17 here (the seed sweeps rely on it).
+  const auto slip = run_slip(spec, short_options());
+  ASSERT_EQ(slip.size(), r.conditions.size());
+  for (std::size_t i = 1; i < slip.size(); ++i) {
+    EXPECT_NEAR(slip[i].reduction_pct, r.conditions[i].reduction_pct, 3.0)
+        << condition_name(slip[i].condition);
+  }
 }
 
-// Exp C: self-motion plus an unseen push; fused beats either single source. Needs the fused
-// estimator to be stable with neck+eyes.
-// Issue 5 asks fused to beat either single source in Exp C. Measured: fused beats kFF (which
-// cannot see the push) but not iFB with the integral neck law, whose eyes and neck close the loop
-// on the measured head rotation; docs/results.md gives the numbers. This test holds what is met.
-TEST(Experiments, ShortCFusedBeatsKffAndBaseline) {
+// Exp C: self-motion plus an unseen push; fused beats either single source, with the neck and
+// with the eyes alone. (Fused's edge over iFB is small: both extrapolate the push the same way;
+// fused also anticipates the torso's own accelerations. So the window is 6 s, two legs.)
+TEST(Experiments, ShortCFusedBeatsEitherSource) {
   auto spec = make_experiment(Experiment::C, 1);
-  spec.window_end_s = spec.window_start_s + 3.0;
-  spec = only(spec, {{Source::none, Law::decoupled}, {Source::kff, Law::decoupled},
-                     {Source::ifb, Law::decoupled}, {Source::fused, Law::decoupled}});
+  spec.window_end_s = spec.window_start_s + 6.0;
   const auto r = run_experiment(spec, short_options());
   SCOPED_TRACE(describe(r));
-  const double fused = mean_of(r, Source::fused, Law::decoupled);
-  EXPECT_LT(fused, mean_of(r, Source::kff, Law::decoupled));
-  EXPECT_LT(fused, 0.6 * r.conditions.front().optfl_mean);
-  EXPECT_LT(mean_of(r, Source::ifb, Law::decoupled), r.conditions.front().optfl_mean);
+  for (const Law law : {Law::decoupled, Law::eyes_only}) {
+    const double fused = mean_of(r, Source::fused, law);
+    EXPECT_LT(fused, mean_of(r, Source::kff, law)) << control_name(law);
+    EXPECT_LT(fused, mean_of(r, Source::ifb, law)) << control_name(law);
+    EXPECT_LT(fused, 0.5 * r.conditions.front().optfl_mean) << control_name(law);
+  }
 }
 
 // The same numbers on one thread as on two, and a report that names every condition.

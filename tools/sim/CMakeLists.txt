@@ -1,8 +1,9 @@
 # The simulated camera (gazestab_camera) and the paper's experiments in lockstep simulation:
-# gazestab_experiments (conditions, runs, reports) and gazestab-sim (the CLI).
+# gazestab_experiments (conditions, runs, reports), gazestab-sim (the CLI) and gazestab-slip
+# (the same conditions without the camera, for seed sweeps).
 add_subdirectory(camera)
 
-add_library(gazestab_experiments STATIC experiments.cpp report.cpp)
+add_library(gazestab_experiments STATIC experiments.cpp report.cpp slip.cpp)
 gazestab_warnings(gazestab_experiments)
 target_include_directories(gazestab_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gazestab_experiments PUBLIC gazestab_app gazestab_camera fmt::fmt Threads::Threads)
@@ -13,3 +14,10 @@ target_link_libraries(gazestab-sim PRIVATE gazestab_experiments CLI11::CLI11)
 target_compile_definitions(gazestab-sim PRIVATE
   GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
 set_target_properties(gazestab-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+add_executable(gazestab-slip slip_main.cpp)
+gazestab_warnings(gazestab-slip)
+target_link_libraries(gazestab-slip PRIVATE gazestab_experiments CLI11::CLI11)
+target_compile_definitions(gazestab-slip PRIVATE
+  GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
+set_target_properties(gazestab-slip PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

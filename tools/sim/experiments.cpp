@@ -122,11 +122,7 @@ ExperimentSpec make_experiment(Experiment id, std::uint64_t seed) {
   return spec;
 }
 
-ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condition,
-                              const RunOptions& options, const std::function<void()>& frame_done) {
-  ConditionResult out;
-  out.condition = condition;
-
+app::Settings condition_settings(const RunOptions& options, const Condition& condition) {
   app::Settings s = options.settings;
   s.sim.ideal = options.ideal;
   s.controller.estimation.source = condition.source;
@@ -136,6 +132,15 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
     s.controller.stabilization.position_gain = 0.0;
     s.controller.stabilization.integral_neck = false;
   }
+  return s;
+}
+
+ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condition,
+                              const RunOptions& options, const std::function<void()>& frame_done) {
+  ConditionResult out;
+  out.condition = condition;
+
+  const app::Settings s = condition_settings(options, condition);
   sim::SimParams sp = app::to_sim_params(s, 0);
   sp.ideal = options.ideal;
 

@@ -97,10 +97,26 @@ struct ExperimentResult {
 /// Runs every condition of `spec`. Throws std::runtime_error if a worker fails.
 ExperimentResult run_experiment(const ExperimentSpec& spec, const RunOptions& options);
 
+/// options.settings with the condition's source and law (and, for the baseline, no hold).
+app::Settings condition_settings(const RunOptions& options, const Condition& condition);
+
 /// One condition alone (what each worker runs).
 ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condition,
                               const RunOptions& options,
                               const std::function<void()>& frame_done = {});
+
+/// The camera-free measure (gazestab-slip, for sweeps over many seeds): at the same 50 Hz frame
+/// times, the mean image motion of a 7x5 grid of points on the wall (eq 17's region, the points
+/// where the first frame's rays meet the wall plane, reprojected from the second frame's pose)
+/// and the true left camera's angular speed. Seconds per experiment instead of minutes; it
+/// tracks eq 17 on this scene within about a point of reduction (docs/results.md).
+struct SlipResult {
+  Condition condition;
+  double wall_flow_px = 0.0;      ///< mean over frame pairs, px/frame
+  double camera_speed_deg_s = 0.0;
+  double reduction_pct = 0.0;     ///< of wall_flow_px against the baseline's
+};
+std::vector<SlipResult> run_slip(const ExperimentSpec& spec, const RunOptions& options);
 
 /// The paper's comparisons over the measured conditions (percentage points of reduction):
 /// mean reduction over {kFF, iFB} x {eyes, neck+eyes} that are present; kFF minus iFB, averaged
