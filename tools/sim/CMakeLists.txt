@@ -8,16 +8,11 @@ gazestab_warnings(gazestab_experiments)
 target_include_directories(gazestab_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gazestab_experiments PUBLIC gazestab_app gazestab_camera fmt::fmt Threads::Threads)
 
-add_executable(gazestab-sim sim_main.cpp)
-gazestab_warnings(gazestab-sim)
-target_link_libraries(gazestab-sim PRIVATE gazestab_experiments CLI11::CLI11)
-target_compile_definitions(gazestab-sim PRIVATE
-  GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
-set_target_properties(gazestab-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-
-add_executable(gazestab-slip slip_main.cpp)
-gazestab_warnings(gazestab-slip)
-target_link_libraries(gazestab-slip PRIVATE gazestab_experiments CLI11::CLI11)
-target_compile_definitions(gazestab-slip PRIVATE
-  GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
-set_target_properties(gazestab-slip PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+foreach(tool sim slip)
+  add_executable(gazestab-${tool} ${tool}_main.cpp)
+  gazestab_warnings(gazestab-${tool})
+  target_link_libraries(gazestab-${tool} PRIVATE gazestab_experiments CLI11::CLI11)
+  target_compile_definitions(gazestab-${tool} PRIVATE
+    GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
+  set_target_properties(gazestab-${tool} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+endforeach()
