@@ -21,9 +21,10 @@
 // velocity at t + a_N (its first-order response, the command held); the eyes r over h_E = L + a_E
 // (31 ms), the torso at t + a_E and the neck's modelled motion at their own action time
 // (v_own_neck; its delay is at least the cycle the command has been on the bus, since this
-// cycle's command is not known yet). r' is a low-passed difference of r. T(w) is the translation of x_fp a rotation w
-// gives: about the torso joints, J_Tv J_Tw^-1 w (an agent pushing the body; the default), or
-// about the IMU, w x (x_fp - x_imu) (eq 14; the gyro cannot tell).
+// cycle's command is not known yet). r' is a low-passed difference of r. T(w) is the
+// translation of x_fp a rotation w gives: about the torso joints, J_Tv J_Tw^-1 w (an agent
+// pushing the body; the default), or about the IMU, w x (x_fp - x_imu) (eq 14; the gyro cannot
+// tell which).
 //
 // Everything is fixed-size (no heap), noexcept; the discretisation is recomputed (bounded work)
 // only when dt changes.
