@@ -11,14 +11,15 @@ struct DlsParams {
   /// translational rows, rad/rad for rotational; for the mixed J_NE, the smallest of both).
   /// Measured over 400 random in-limit v1/v2 poses (vergence 5..30 deg): sigma_min(J_Nw) >= 0.86,
   /// sigma_min(J_E) >= 0.11 m/rad, sigma_min(J_NE) median 0.027, 5 % below 0.004 (the neck and
-  /// the eyes counter-rotating barely move x_fp), 0.031 at the central pose. With the default,
-  /// the decoupled law is never damped and the full law is damped on ~35 % of those poses.
-  /// Default 0.02; sane 1e-4..0.2.
-  double sigma_threshold = 0.02;
+  /// the eyes counter-rotating barely move x_fp), 0.031 at the central pose. The default damps
+  /// that counter-rotation in the full law (with 0.02 it was inverted: Exp A's torso pitch drove
+  /// neck pitch and eye tilt into opposite limits, docs/results.md) and leaves the decoupled law
+  /// undamped. Default 0.1; sane 1e-4..0.2.
+  double sigma_threshold = 0.1;
   /// Damping at sigma = 0, lambda^2 = lambda_max^2 (1 - (sigma_min/threshold)^2) below the
   /// threshold (Nakamura & Hanafusa / Chiaverini). Bounds |x| <= |b| / (2 lambda_max).
-  /// Default 0.02; sane 1e-4..0.2, > 0.
-  double lambda_max = 0.02;
+  /// Default 0.1; sane 1e-4..0.2, > 0.
+  double lambda_max = 0.1;
 };
 
 struct DlsResult {

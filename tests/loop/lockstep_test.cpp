@@ -59,7 +59,8 @@ TEST_P(Compensation, OpposesTorsoMotion) {
 INSTANTIATE_TEST_SUITE_P(
     EveryMode, Compensation,
     ::testing::Values(Condition{Source::kff, Law::decoupled, 0.3}, Condition{Source::kff, Law::eyes_only, 0.9},
-                      Condition{Source::kff, Law::full, 0.9}, Condition{Source::ifb, Law::decoupled, 0.6},
+                      Condition{Source::kff, Law::full, 0.3}, Condition{Source::ifb, Law::decoupled, 0.6},
+                      Condition{Source::ifb, Law::full, 0.6},
                       Condition{Source::ifb, Law::eyes_only, 0.9}, Condition{Source::fused, Law::decoupled, 0.3},
                       Condition{Source::fused, Law::eyes_only, 0.9}),
     [](const auto& param_info) {
@@ -68,9 +69,12 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(Lockstep, DecoupledAndFullAgreeDuringTorsoYaw) {
-  // The first leg of Exp A is a pure torso yaw, where eq 15 and eq 16 give the same command.
+  // The first leg of Exp A is a pure torso yaw, where eq 15 and eq 16 give the same command
+  // (undamped eq 15: the default damping of 0.1 trades this equality for robustness).
   auto run = [](Law law) {
-    const auto s = with(Source::kff, law);
+    auto s = with(Source::kff, law);
+    s.controller.stabilization.dls.sigma_threshold = 0.02;
+    s.controller.stabilization.dls.lambda_max = 0.02;
     auto sp = app::to_sim_params(s, 0);
     sp.ideal = true;
     app::LockstepSim sim(s.robot, s.controller, sp, 1, self_motion());

@@ -112,7 +112,11 @@ TEST(Laws, CompensationCancelsTheKffDisturbance) {
 // pose yaw: neck 19.70 vs 20.54 (4 %). For torso roll the full law instead cancels the rotation
 // of the cyclopean eye frame too and asks for ~-97 deg/s neck yaw against ~-97 version.
 TEST(Laws, DecoupledAndFullAgreeOnTorsoYaw) {
-  const DlsParams dls;
+  // Undamped here (sigma_min(J_NE) 0.031 at the central pose): the exact eq 15. The default
+  // damping (0.1) deliberately gives up this equality for the counter-rotation direction.
+  DlsParams dls;
+  dls.sigma_threshold = 0.02;
+  dls.lambda_max = 0.02;
   const Eigen::Vector3d q_T_dot(20 * kDeg, 0, 0);
   {
     const kin::HeadKinematicsData d = test::compute_ok(test::robot_v2(), test::q_deg(0, 0, 0, 0, 0, 0, 0, 0, 10));
