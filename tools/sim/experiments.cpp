@@ -237,10 +237,11 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, const RunOptions& op
   const int n_threads = std::max(1, std::min<int>(options.threads, static_cast<int>(spec.conditions.size())));
   // Each worker renders and computes flow on its own thread; OpenCV's pool stays out of it so
   // two workers do not oversubscribe two cores (and results never depend on the thread count).
+  // Set once, here: the setting is process-wide (TBB), and changing it while another worker is
+  // inside OpenCV is a race (it crashed a test run).
   const int cv_threads_before = cv::getNumThreads();
   cv::setNumThreads(1);
   auto worker = [&]() {
-    cv::setNumThreads(1);
     for (;;) {
       const std::size_t i = next_condition.fetch_add(1);
       if (i >= spec.conditions.size()) break;
