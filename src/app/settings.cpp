@@ -76,6 +76,7 @@ void read_estimation(TableReader t, Settings& s) {
   e.imu_fallback = t.choice("imu_fallback", {"kff", "zero"}) == "zero" ? est::ImuFallback::zero
                                                                         : est::ImuFallback::kff;
   e.torso_differentiator.time_constant_s = t.number("encoder_filter_time_constant_s", 0.0, 0.2);
+  e.kff_own_motion_model = t.boolean_or("kff_own_motion_model", true);
   e.ifb_own_motion_model = t.boolean_or("ifb_own_motion_model", true);
   // The internal model (est::InternalModelParams): sensing latency, torso response, identified
   // neck, assumed eyes, latency compensation.

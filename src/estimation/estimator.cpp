@@ -37,8 +37,16 @@ void Estimator::reset_motion() noexcept {
 }
 
 bool Estimator::uses_model() const noexcept {
-  return params_.source == Source::fused ||
-         (params_.source == Source::ifb && params_.ifb_own_motion_model);
+  switch (params_.source) {
+    case Source::kff:
+      // The model's torso input is a command: differentiated encoders go through J_TN as they are.
+      return params_.kff_own_motion_model &&
+             params_.torso_velocity == TorsoVelocitySource::commanded;
+    case Source::ifb: return params_.ifb_own_motion_model;
+    case Source::fused: return true;
+    case Source::none: return false;
+  }
+  return false;
 }
 
 BiasStatus Estimator::calibrate_bias(const Eigen::Vector3d& w_S, double dt) noexcept {
@@ -77,8 +85,9 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
   // The internal model steps exactly once per cycle, whatever produces the output, so it stays
   // aligned with the commands in flight. iFB has no feed-forward: its model sees no torso.
   const bool model = uses_model();
+  const bool model_predicts_kff = model && params_.source != Source::ifb;
   Eigen::Vector3d model_torso = Eigen::Vector3d::Zero();
-  if (params_.source == Source::fused) model_torso = q_T_dot_;
+  if (model_predicts_kff) model_torso = q_T_dot_;
   const Eigen::Vector3d& q_N_cmd = inputs.q_N_dot_commanded;
   if (kin_status == kin::KinStatus::non_finite_joints) {
     if (model) model_.advance(model_torso, q_N_cmd, dt);
@@ -93,7 +102,7 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
       x_fp_dot_.includes_own_neck_motion = false;
       break;
     case Source::kff:
-      if (params_.source == Source::fused) {
+      if (model_predicts_kff) {
         model_.predict_only(data, q_T_dot_, q_N_cmd, dt, x_fp_dot_);
       } else {
         if (model) model_.advance(model_torso, q_N_cmd, dt);

@@ -38,6 +38,10 @@ struct EstimatorParams {
   /// drives the neck open loop, latency-compensated; the eyes see the neck's modelled motion).
   /// false: the paper's iFB on the raw gyro (total head motion; the neck by the integral law).
   bool ifb_own_motion_model = true;
+  /// kFF takes the internal model's prediction (the torso's modelled velocity when the neck and
+  /// the eyes act, the eyes see our neck's modelled motion) instead of the torso command through
+  /// J_TN at once (the paper's kFF, false). Only with TorsoVelocitySource::commanded.
+  bool kff_own_motion_model = true;
   InternalModelParams model{};
 };
 
@@ -97,8 +101,8 @@ class Estimator {
   EstimatorParams params_;
   VelocityDifferentiator<3> torso_diff_;
   GyroBias bias_;
-  /// True when the configured source runs the internal model (fused; iFB with the own-motion
-  /// model).
+  /// True when the configured source runs the internal model (fused; kFF and iFB with their
+  /// own-motion model).
   bool uses_model() const noexcept;
 
   InternalModelEstimator model_;

@@ -17,9 +17,9 @@
 // (J_T, J_N: the torso and neck columns of J_TN, rows v and w.) Latency compensation: r is the
 // disturbance as it was L ago; the neck's command acts a_N = Td + 2 zeta Tw later (the
 // low-frequency group delay of G_N e^{-Td s}), the eyes' a_E later. So the neck cancels r
-// extrapolated over h_N = L + a_N (46 ms with the documented plant) and the torso's modelled
+// extrapolated over h_N = L + a_N (41 ms with the documented plant) and the torso's modelled
 // velocity at t + a_N (its first-order response, the command held); the eyes r over h_E = L + a_E
-// (31 ms), the torso at t + a_E and the neck's modelled motion at their own action time
+// (26 ms), the torso at t + a_E and the neck's modelled motion at their own action time
 // (v_own_neck; its delay is at least the cycle the command has been on the bus, since this
 // cycle's command is not known yet). r' is a low-passed difference of r. T(w) is the
 // translation of x_fp a rotation w gives: about the torso joints, J_Tv J_Tw^-1 w (an agent
@@ -47,11 +47,14 @@ enum class DisturbancePivot : std::uint8_t {
 
 struct InternalModelParams {
   /// Sensing latency L, s: from a joint velocity command reaching the boards to the gyro sample
-  /// the loop uses reflecting it, excluding the joint's own dynamics. Default 0.010 = 1 ms (the
+  /// the loop uses reflecting it, excluding the joint's own dynamics. Default 0.005 = 1 ms (the
   /// boards apply a VELOCITY_MOVE from their next 1 ms cycle) + 0.3 ms MTx processing + 3.7 ms
-  /// serial time of a 43-byte frame at 115200 baud + 5 ms mean sample hold (half the 10 ms MTx
-  /// period). Sane 0..0.1 s.
-  double sensing_latency_s = 0.010;
+  /// serial time of a 43-byte frame at 115200 baud: the fixed part of the path. The sample hold
+  /// (0..10 ms at 100 Hz) is left out on purpose: an over-estimate makes the model subtract our
+  /// own neck's rotation too late, and that error feeds back through the neck (measured in the
+  /// simulated Exp A: stable and within 5 points from 10 ms under to 3 ms over the plant's
+  /// latency, unstable from 6 ms over), while an under-estimate costs little. Sane 0..0.1 s.
+  double sensing_latency_s = 0.005;
   /// Torso response to its velocity commands, first order, time constant, s. Default 0.05
   /// (the simulated torso; identify it on the robot). Sane 0.001..0.5 (values below 0.1 ms are
   /// taken as 0.1 ms, i.e. practically a pure delay).
@@ -79,7 +82,7 @@ struct InternalModelParams {
   /// Extrapolate the residual over the actuators' latency (h_N, h_E above). Default on.
   bool latency_compensation = true;
   /// Time constant of the low-pass on the residual's difference r', s. Default 0.02 (the gyro's
-  /// 0.7 deg/s of noise per 100 Hz sample becomes ~45 deg/s^2 rms, ~1.5 deg/s on the 31 ms eye
+  /// 0.7 deg/s of noise per 100 Hz sample becomes ~45 deg/s^2 rms, ~1.2 deg/s on the 26 ms eye
   /// extrapolation). Sane 0.005..0.2.
   double rate_time_constant_s = 0.02;
   DisturbancePivot disturbance_pivot = DisturbancePivot::torso;

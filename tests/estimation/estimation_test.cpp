@@ -240,12 +240,15 @@ TEST(JointResponseModel, FirstOrderTorsoAndGuards) {
   EXPECT_EQ(slow.delay_fraction_s(), 0.0);
 }
 
+/// The documented sensing latency (InternalModelParams' default), s.
+const double kSensingLatency = InternalModelParams{}.sensing_latency_s;
+
 struct FusedFixture : ::testing::Test {
   const RobotDescription& r = test::robot_v2();
   kin::HeadKinematicsData d = test::compute_ok(r, test::q_deg(0, 0, 0, -5, 0, 0, 0, 0, 10));
   const double dt = 0.01;
   InternalModelParams params = residual_only();
-  /// The documented plant (L 10 ms, tau_T 50 ms, neck 0.978/16 ms/0.286/27 ms) without latency
+  /// The documented plant (L 5 ms, tau_T 50 ms, neck 0.978/16 ms/0.286/27 ms) without latency
   /// compensation and with eq 14's lever: w = J_Tw c + r, v = J_Tv c + r x (x_fp - x_imu).
   static InternalModelParams residual_only() {
     InternalModelParams p{};
@@ -259,8 +262,8 @@ struct FusedFixture : ::testing::Test {
   }
   /// The head the gyro sees when the plant is exactly the model: torso commands c_k (start at
   /// t_k) through 1/(tau s + 1) e^{-L s}, neck commands u_j (start at t_j) through G_N e^{-(L+Td) s}.
-  ReferenceJoint torso = ReferenceJoint::first_order(0.05, 0.010, 0.01);
-  ReferenceJoint neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, 0.01);
+  ReferenceJoint torso = ReferenceJoint::first_order(0.05, kSensingLatency, 0.01);
+  ReferenceJoint neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, 0.01);
   Eigen::Vector3d head_rotation_at(int k) {
     return d.J_TN.bottomLeftCorner<3, 3>() * torso.velocity_at(k * dt) +
            neck_rotation(d, neck.velocity_at(k * dt));
@@ -271,8 +274,8 @@ TEST_F(FusedFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
     InternalModelEstimator fused(params);
-    torso = ReferenceJoint::first_order(0.05, 0.010, dt);
-    neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, dt);
+    torso = ReferenceJoint::first_order(0.05, kSensingLatency, dt);
+    neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, dt);
     double max_res = 0.0, max_self = 0.0;
     Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
     for (int k = 0; k < 100; ++k) {
@@ -300,8 +303,8 @@ TEST_F(FusedFixture, ExternalRotationAppearsInTheResidualAtOnce) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
     InternalModelEstimator fused(params);
-    torso = ReferenceJoint::first_order(0.05, 0.010, dt);
-    neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, dt);
+    torso = ReferenceJoint::first_order(0.05, kSensingLatency, dt);
+    neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, dt);
     const Eigen::Vector3d c(0.35, 0.0, 0.2);
     Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
     FixationVelocity out;
@@ -360,8 +363,8 @@ TEST_F(FusedFixture, HorizonsComeFromThePlantLatencies) {
   const InternalModelParams p{};  // documented plant
   EXPECT_NEAR(p.neck_latency_s(), 0.027 + 2.0 * 0.286 * 0.016, 1e-15);  // 36.2 ms
   EXPECT_NEAR(p.eye_latency_s(), 0.010 + 2.0 * 0.7 * 0.008, 1e-15);     // 21.2 ms
-  EXPECT_NEAR(p.neck_horizon_s(), 0.010 + p.neck_latency_s(), 1e-15);   // 46.2 ms
-  EXPECT_NEAR(p.eye_horizon_s(), 0.010 + p.eye_latency_s(), 1e-15);     // 31.2 ms
+  EXPECT_NEAR(p.neck_horizon_s(), 0.005 + p.neck_latency_s(), 1e-15);   // 41.2 ms
+  EXPECT_NEAR(p.eye_horizon_s(), 0.005 + p.eye_latency_s(), 1e-15);     // 26.2 ms
   EXPECT_EQ(params.neck_horizon_s(), 0.0);  // latency compensation off
   EXPECT_EQ(params.eye_horizon_s(), 0.0);
 }
@@ -652,7 +655,7 @@ TEST(Estimator, IfbOwnMotionModelTakesOurNeckOutOfTheGyroAndIgnoresTheTorsoComma
   EstimatorParams raw = p;
   raw.ifb_own_motion_model = false;
   Estimator model_ifb(p), raw_ifb(raw);
-  ReferenceJoint neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, 0.037, 0.01);
+  ReferenceJoint neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, 0.01);
   EstimatorInputs in;
   in.q = q;
   in.q_T_dot_commanded = Eigen::Vector3d(0.3, 0.0, 0.0);  // on the bus, but iFB has no feed-forward

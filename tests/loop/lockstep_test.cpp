@@ -68,11 +68,31 @@ INSTANTIATE_TEST_SUITE_P(
                          stab::to_string(param_info.param.law));
     });
 
+// The internal model assumes 5 ms of sensing latency; the ideal plant's gyro has none. An
+// over-estimate is the dangerous direction (the model subtracts our own neck's rotation too
+// late, and that error feeds back through the neck): with the former 10 ms default, iFB and
+// fused with the neck oscillated here (Exp A: -172 % / -204 %).
+TEST(Lockstep, InternalModelStaysStableWithoutImuLatency) {
+  for (const Source source : {Source::ifb, Source::fused}) {
+    auto baseline_settings = with(Source::none, Law::decoupled);
+    auto s = with(source, Law::decoupled);
+    baseline_settings.sim.ideal = true;
+    s.sim.ideal = true;
+    const auto baseline = measure_slip(baseline_settings, self_motion(), kMotionStart, kMotionEnd);
+    const auto compensated = measure_slip(s, self_motion(), kMotionStart, kMotionEnd);
+    EXPECT_LT(compensated.mean_deg_s, 0.3 * baseline.mean_deg_s)
+        << est::to_string(source) << ": baseline " << baseline.mean_deg_s << " deg/s, compensated "
+        << compensated.mean_deg_s;
+  }
+}
+
 TEST(Lockstep, DecoupledAndFullAgreeDuringTorsoYaw) {
   // The first leg of Exp A is a pure torso yaw, where eq 15 and eq 16 give the same command
-  // (undamped eq 15: the default damping of 0.1 trades this equality for robustness).
+  // (the paper's kFF and undamped eq 15: the default damping of 0.1 trades this equality for
+  // robustness, and the eye law of eq 16 takes the neck's modelled motion by default).
   auto run = [](Law law) {
     auto s = with(Source::kff, law);
+    s.controller.estimation.kff_own_motion_model = false;
     s.controller.stabilization.dls.sigma_threshold = 0.02;
     s.controller.stabilization.dls.lambda_max = 0.02;
     auto sp = app::to_sim_params(s, 0);
