@@ -243,7 +243,7 @@ TEST(JointResponseModel, FirstOrderTorsoAndGuards) {
 /// The documented sensing latency (InternalModelParams' default), s.
 const double kSensingLatency = InternalModelParams{}.sensing_latency_s;
 
-struct FusedFixture : ::testing::Test {
+struct InternalModelFixture : ::testing::Test {
   const RobotDescription& r = test::robot_v2();
   kin::HeadKinematicsData d = test::compute_ok(r, test::q_deg(0, 0, 0, -5, 0, 0, 0, 0, 10));
   const double dt = 0.01;
@@ -270,7 +270,7 @@ struct FusedFixture : ::testing::Test {
   }
 };
 
-TEST_F(FusedFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
+TEST_F(InternalModelFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
     InternalModelEstimator fused(params);
@@ -299,7 +299,7 @@ TEST_F(FusedFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
   }
 }
 
-TEST_F(FusedFixture, ExternalRotationAppearsInTheResidualAtOnce) {
+TEST_F(InternalModelFixture, ExternalRotationAppearsInTheResidualAtOnce) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
     InternalModelEstimator fused(params);
@@ -332,7 +332,7 @@ TEST_F(FusedFixture, ExternalRotationAppearsInTheResidualAtOnce) {
   }
 }
 
-TEST_F(FusedFixture, PredictOnlyKeepsTheModelsAlignedAndGivesKff) {
+TEST_F(InternalModelFixture, PredictOnlyKeepsTheModelsAlignedAndGivesKff) {
   params.residual_cutoff_hz = 0.0;
   InternalModelEstimator fused(params);
   const Eigen::Vector3d c(0.2, 0.0, 0.0);
@@ -359,7 +359,7 @@ TEST_F(FusedFixture, PredictOnlyKeepsTheModelsAlignedAndGivesKff) {
   }
 }
 
-TEST_F(FusedFixture, HorizonsComeFromThePlantLatencies) {
+TEST_F(InternalModelFixture, HorizonsComeFromThePlantLatencies) {
   const InternalModelParams p{};  // documented plant
   EXPECT_NEAR(p.neck_latency_s(), 0.027 + 2.0 * 0.286 * 0.016, 1e-15);  // 36.2 ms
   EXPECT_NEAR(p.eye_latency_s(), 0.010 + 2.0 * 0.7 * 0.008, 1e-15);     // 21.2 ms
@@ -369,7 +369,7 @@ TEST_F(FusedFixture, HorizonsComeFromThePlantLatencies) {
   EXPECT_EQ(params.eye_horizon_s(), 0.0);
 }
 
-TEST_F(FusedFixture, LatencyCompensationExtrapolatesAnExternalRampOverEachActuatorsHorizon) {
+TEST_F(InternalModelFixture, LatencyCompensationExtrapolatesAnExternalRampOverEachActuatorsHorizon) {
   InternalModelParams p{};
   p.residual_cutoff_hz = 0.0;
   p.disturbance_pivot = DisturbancePivot::imu;
@@ -392,7 +392,7 @@ TEST_F(FusedFixture, LatencyCompensationExtrapolatesAnExternalRampOverEachActuat
   EXPECT_EQ(out.v_own_neck.norm(), 0.0);  // our neck was never commanded
 }
 
-TEST_F(FusedFixture, TorsoFeedForwardIsTheModelledTorsoWhenEachActuatorActs) {
+TEST_F(InternalModelFixture, TorsoFeedForwardIsTheModelledTorsoWhenEachActuatorActs) {
   InternalModelParams p{};
   p.residual_cutoff_hz = 0.0;
   InternalModelEstimator est(p);
@@ -415,7 +415,7 @@ TEST_F(FusedFixture, TorsoFeedForwardIsTheModelledTorsoWhenEachActuatorActs) {
   EXPECT_LT((out.w - kff.w).norm(), 1e-8);  // 1 s of a held command: the torso is there
 }
 
-TEST_F(FusedFixture, TorsoPivotGivesTheTranslationAPushOnTheTorsoJointsWouldGive) {
+TEST_F(InternalModelFixture, TorsoPivotGivesTheTranslationAPushOnTheTorsoJointsWouldGive) {
   InternalModelParams p = residual_only();
   p.residual_cutoff_hz = 0.0;
   p.disturbance_pivot = DisturbancePivot::torso;
@@ -431,7 +431,7 @@ TEST_F(FusedFixture, TorsoPivotGivesTheTranslationAPushOnTheTorsoJointsWouldGive
   EXPECT_GT((out.v - w_push.cross(d.x_fp - d.x_imu)).norm(), 0.1 * out.v.norm());
 }
 
-TEST_F(FusedFixture, OwnNeckTranslationIsTheNeckModelledWhenTheEyesAct) {
+TEST_F(InternalModelFixture, OwnNeckTranslationIsTheNeckModelledWhenTheEyesAct) {
   InternalModelParams p{};
   InternalModelEstimator est(p);
   ReferenceJoint neck_at_eyes = ReferenceJoint::second_order(
@@ -451,7 +451,7 @@ TEST_F(FusedFixture, OwnNeckTranslationIsTheNeckModelledWhenTheEyesAct) {
   EXPECT_GT(max_v, 0.01);
 }
 
-TEST_F(FusedFixture, MeasuredOwnNeckMotionIsNotFedBackUnlikeIfb) {
+TEST_F(InternalModelFixture, MeasuredOwnNeckMotionIsNotFedBackUnlikeIfb) {
   // A gyro that sees exactly our own neck (no torso, nothing external): iFB reports it, fused
   // does not: the neck law cancelling the fused estimate does not fight its own motion.
   params.residual_cutoff_hz = 0.0;

@@ -11,10 +11,6 @@
 
 #include "experiments.hpp"
 
-#ifndef GAZESTAB_DEFAULT_CONFIG
-#define GAZESTAB_DEFAULT_CONFIG "config/sim.toml"
-#endif
-
 int main(int argc, char** argv) {
   namespace ex = gazestab::experiments;
   CLI::App app{"Experiments A, B, C without the camera: image motion of wall points per condition."};
