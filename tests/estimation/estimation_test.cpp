@@ -262,8 +262,17 @@ struct InternalModelFixture : ::testing::Test {
   }
   /// The head the gyro sees when the plant is exactly the model: torso commands c_k (start at
   /// t_k) through 1/(tau s + 1) e^{-L s}, neck commands u_j (start at t_j) through G_N e^{-(L+Td) s}.
-  ReferenceJoint torso = ReferenceJoint::first_order(0.05, kSensingLatency, 0.01);
-  ReferenceJoint neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, 0.01);
+  ReferenceJoint torso = reference_torso();
+  ReferenceJoint neck = reference_neck();
+  ReferenceJoint reference_torso() const { return ReferenceJoint::first_order(0.05, kSensingLatency, dt); }
+  ReferenceJoint reference_neck() const {
+    return ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, dt);
+  }
+  /// Back to rest with no inputs (each cutoff of a test starts from scratch).
+  void reset_plant() {
+    torso = reference_torso();
+    neck = reference_neck();
+  }
   Eigen::Vector3d head_rotation_at(int k) {
     return d.J_TN.bottomLeftCorner<3, 3>() * torso.velocity_at(k * dt) +
            neck_rotation(d, neck.velocity_at(k * dt));
@@ -274,8 +283,7 @@ TEST_F(InternalModelFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
     InternalModelEstimator fused(params);
-    torso = ReferenceJoint::first_order(0.05, kSensingLatency, dt);
-    neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, dt);
+    reset_plant();
     double max_res = 0.0, max_self = 0.0;
     Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
     for (int k = 0; k < 100; ++k) {
@@ -303,8 +311,7 @@ TEST_F(InternalModelFixture, ExternalRotationAppearsInTheResidualAtOnce) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
     InternalModelEstimator fused(params);
-    torso = ReferenceJoint::first_order(0.05, kSensingLatency, dt);
-    neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, dt);
+    reset_plant();
     const Eigen::Vector3d c(0.35, 0.0, 0.2);
     Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
     FixationVelocity out;
