@@ -148,9 +148,6 @@ CanFrame encode_set_bcast_policy(AxisAddress a, std::uint32_t mask) {
 CanFrame encode_set_min_position(AxisAddress a, std::int32_t ticks) {
   return polling_u32(a, Cmd::SET_MIN_POSITION, static_cast<std::uint32_t>(ticks));
 }
-CanFrame encode_set_max_position(AxisAddress a, std::int32_t ticks) {
-  return polling_u32(a, Cmd::SET_MAX_POSITION, static_cast<std::uint32_t>(ticks));
-}
 CanFrame encode_stop_trajectory(AxisAddress a) { return polling(a, Cmd::STOP_TRAJECTORY, DLC_STOP_TRAJECTORY); }
 CanFrame encode_get_control_mode(AxisAddress a) { return polling(a, Cmd::GET_CONTROL_MODE, DLC_GET_CONTROL_MODE); }
 CanFrame encode_get_firmware_version(AxisAddress a, std::uint8_t major, std::uint8_t minor) {
@@ -259,30 +256,6 @@ std::optional<StatusBroadcast> decode_status(const CanFrame& f) {
   const auto& d = f.data;
   return StatusBroadcast{id_source(f.id), {AxisStatus{d[0], d[1]}, AxisStatus{d[2], d[3]}},
                          d[4], d[5], d[6], d[7]};
-}
-
-// ---- joint map -----------------------------------------------------------------------------------
-JointMap::JointMap(const RobotDescription& robot) {
-  for (auto& row : joint_at_) row.fill(kNone);
-  for (int j = 0; j < kNumJoints; ++j) {
-    const JointCan& c = robot.joints[static_cast<std::size_t>(j)].can;
-    can_[static_cast<std::size_t>(j)] = c;
-    if (c.address < NUM_ADDRESSES && c.axis < AXES_PER_ADDRESS) {
-      joint_at_[c.address][c.axis] = static_cast<std::int8_t>(j);
-    }
-  }
-}
-std::optional<Joint> JointMap::joint_at(AxisAddress a) const {
-  if (a.address >= NUM_ADDRESSES || a.axis >= AXES_PER_ADDRESS) return std::nullopt;
-  const std::int8_t j = joint_at_[a.address][a.axis];
-  if (j == kNone) return std::nullopt;
-  return static_cast<Joint>(j);
-}
-std::optional<Joint> joint_from_name(std::string_view name) {
-  for (int j = 0; j < kNumJoints; ++j) {
-    if (kJointNames[static_cast<std::size_t>(j)] == name) return static_cast<Joint>(j);
-  }
-  return std::nullopt;
 }
 
 }  // namespace gazestab::icub_can

@@ -8,9 +8,9 @@
 #include <optional>
 #include <string_view>
 
-#include "can/can_socket.hpp"  // hal::CanFrame only (a plain struct; the hal library is not linked)
-#include "config/robot_description.hpp"
+#include "can/can_frame.hpp"
 #include "icub_can/icub_can_protocol.hpp"
+#include "icub_can/joint_can.hpp"
 
 namespace gazestab::icub_can {
 
@@ -44,7 +44,6 @@ CanFrame encode_set_vel_shift(AxisAddress a, std::uint16_t shift);
 CanFrame encode_set_vel_timeout(AxisAddress a, std::int16_t timeout_ms);
 CanFrame encode_set_bcast_policy(AxisAddress a, std::uint32_t mask);
 CanFrame encode_set_min_position(AxisAddress a, std::int32_t ticks);
-CanFrame encode_set_max_position(AxisAddress a, std::int32_t ticks);
 CanFrame encode_stop_trajectory(AxisAddress a);
 CanFrame encode_get_control_mode(AxisAddress a);
 /// Protocol handshake request: d1 = host protocol major, d2 = minor (1.6).
@@ -120,22 +119,5 @@ struct StatusBroadcast {
 };
 CanFrame encode_status(const StatusBroadcast& s);
 std::optional<StatusBroadcast> decode_status(const CanFrame& f);
-
-// ---- Joint <-> (address, axis), built once from the robot description -----------------------------
-class JointMap {
- public:
-  /// Built once at start-up (no heap); lookups are real-time safe.
-  explicit JointMap(const RobotDescription& robot);
-  std::optional<Joint> joint_at(AxisAddress a) const;
-  const JointCan& can(Joint j) const { return can_[static_cast<std::size_t>(index(j))]; }
-  AxisAddress address_of(Joint j) const { return axis_address(can(j)); }
-
- private:
-  static constexpr std::int8_t kNone = -1;
-  std::array<std::array<std::int8_t, AXES_PER_ADDRESS>, NUM_ADDRESSES> joint_at_{};
-  std::array<JointCan, kNumJoints> can_{};
-};
-/// "eyes_version" -> Joint::eyes_version.
-std::optional<Joint> joint_from_name(std::string_view name);
 
 }  // namespace gazestab::icub_can

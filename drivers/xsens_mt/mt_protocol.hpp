@@ -1,6 +1,6 @@
 // Xsens MTi/MTx legacy "MT Low-Level Communication Protocol": datasheet facts only.
 // Names follow the MTi and MTx User Manual MT0100P ([UM]) and Xsens' MTComm.h ([MTComm]);
-// see /work/shared/reference/xsens-mt-protocol.md for page references.
+// see ../shared/reference/xsens-mt-protocol.md for page references.
 #pragma once
 
 #include <cstddef>

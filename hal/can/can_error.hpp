@@ -5,7 +5,7 @@
 #include <array>
 #include <cstdint>
 
-#include "can/can_socket.hpp"
+#include "can/can_frame.hpp"
 
 namespace gazestab::hal {
 

@@ -1,4 +1,4 @@
-// Real-time process and thread setup (see shared/reference/realtime-linux.md §2.4). Start-up only.
+// Real-time process and thread setup (see ../shared/reference/realtime-linux.md §2.4). Start-up only.
 #pragma once
 
 #include <functional>

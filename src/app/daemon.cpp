@@ -6,7 +6,7 @@
 
 #include "app/cycle_log.hpp"
 #include "app/hardware_transport.hpp"
-#include "app/sim_transport.hpp"
+#include "sim/sim_transport.hpp"
 #include "os/clock.hpp"
 
 namespace gazestab::app {
@@ -41,9 +41,9 @@ std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::i
   if (settings.transport == TransportKind::hardware) {
     return std::make_unique<HardwareTransport>(settings);
   }
-  TorsoScript script;
+  sim::TorsoScript script;
   script.self_motion = settings.sim.torso_motion == "exp_a";
-  return std::make_unique<SimTransport>(settings.robot, to_sim_params(settings, start_ns),
+  return std::make_unique<sim::SimTransport>(settings.robot, to_sim_params(settings, start_ns),
                                         settings.sim.seed, script);
 }
 

@@ -6,6 +6,7 @@
 
 #include "config/toml_reader.hpp"
 #include "loop/bus_load.hpp"
+#include "config/robot_loader.hpp"
 
 namespace gazestab::app {
 namespace {

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <string>
 
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 #include "loop/controller.hpp"
 #include "os/rt_thread.hpp"
 #include "sim/sim_params.hpp"

@@ -2,7 +2,7 @@
 // fixation point, its Jacobians and the head IMU pose. Fixed-size Eigen only; no heap, no
 // exceptions: everything here may run inside the real-time loop.
 //
-// Conventions (shared/reference/icub-head-kinematics.md §0): standard DH links
+// Conventions (../shared/reference/icub-head-kinematics.md §0): standard DH links
 // H_i = Rz(q_i + offset) Tz(D) Tx(A) Rx(alpha), chains H = H0 * H_1 ... H_N * HN (iKin), all
 // results in the root frame (x backward, y right, z up), metres and radians.
 #pragma once
@@ -12,7 +12,7 @@
 #include <array>
 #include <cstdint>
 
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 
 namespace gazestab::kin {
 

@@ -1,7 +1,7 @@
 // CAN bus load that a configuration implies, computed once at start.
 #pragma once
 
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 
 namespace gazestab::loop {
 

@@ -6,9 +6,10 @@
 #include <cstdint>
 #include <optional>
 
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 #include "estimation/estimator.hpp"
 #include "icub_can/icub_can_codec.hpp"
+#include "robot/joint_map.hpp"
 #include "kinematics/head_kinematics.hpp"
 #include "loop/imu_input.hpp"
 #include "loop/joint_feedback.hpp"
@@ -118,7 +119,7 @@ class GazeController {
   const RobotDescription& robot_;
   ControllerParams params_;
   double dt_;
-  icub_can::JointMap map_;
+  JointMap map_;
   JointFeedback feedback_;
   ImuInput imu_;
   xsens::MtConfigurator imu_config_;

@@ -5,7 +5,7 @@ namespace {
 
 using icub_can::AxisAddress;
 
-void apply_position(const icub_can::JointMap& map, const icub_can::PositionBroadcast& p,
+void apply_position(const JointMap& map, const icub_can::PositionBroadcast& p,
                     std::int64_t now_ns, JointFeedback& fb) {
   for (std::uint8_t axis = 0; axis < 2; ++axis) {
     const auto joint = map.joint_at(AxisAddress{p.address, axis});
@@ -17,7 +17,7 @@ void apply_position(const icub_can::JointMap& map, const icub_can::PositionBroad
   ++fb.counters.positions;
 }
 
-void apply_status(const icub_can::JointMap& map, const icub_can::StatusBroadcast& s,
+void apply_status(const JointMap& map, const icub_can::StatusBroadcast& s,
                   JointFeedback& fb) {
   for (std::uint8_t axis = 0; axis < 2; ++axis) {
     const auto joint = map.joint_at(AxisAddress{s.address, axis});
@@ -30,7 +30,7 @@ void apply_status(const icub_can::JointMap& map, const icub_can::StatusBroadcast
   ++fb.counters.statuses;
 }
 
-bool apply_torso_command(const icub_can::JointMap& map, const icub_can::PollingMessage& m,
+bool apply_torso_command(const JointMap& map, const icub_can::PollingMessage& m,
                          std::int64_t now_ns, JointFeedback& fb) {
   if (!m.is(icub_can::Cmd::VELOCITY_MOVE) || m.nargs < 4) return false;
   const auto joint = map.joint_at(m.target());
@@ -44,7 +44,7 @@ bool apply_torso_command(const icub_can::JointMap& map, const icub_can::PollingM
 
 /// A board's answer to GET_CONTROL_MODE (class 0, source = the board): the axis' mode, for a
 /// STATUS broadcast that was lost (boards send STATUS only on change and every 5 s).
-bool apply_mode_reply(const icub_can::JointMap& map, const icub_can::PollingMessage& m,
+bool apply_mode_reply(const JointMap& map, const icub_can::PollingMessage& m,
                       JointFeedback& fb) {
   if (!m.is(icub_can::Cmd::GET_CONTROL_MODE) || m.source == 0 || m.nargs < 1) return false;
   const auto joint = map.joint_at(icub_can::AxisAddress{m.source, m.axis});
@@ -58,7 +58,7 @@ bool apply_mode_reply(const icub_can::JointMap& map, const icub_can::PollingMess
 
 }  // namespace
 
-void apply_frame(const icub_can::JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
+void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
                  JointFeedback& fb) noexcept {
   if (const auto p = icub_can::decode_position(frame)) {
     apply_position(map, *p, now_ns, fb);

@@ -6,8 +6,9 @@
 #include <array>
 #include <cstdint>
 
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 #include "icub_can/icub_can_codec.hpp"
+#include "robot/joint_map.hpp"
 
 namespace gazestab::loop {
 
@@ -36,7 +37,7 @@ struct JointFeedback {
 };
 
 /// Updates `fb` from one received frame, stamped `now_ns` (monotonic).
-void apply_frame(const icub_can::JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
+void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
                  JointFeedback& fb) noexcept;
 
 /// True when every joint's position is younger than `timeout_ns`.

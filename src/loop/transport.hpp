@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <span>
 
-#include "can/can_socket.hpp"
+#include "can/can_frame.hpp"
 
 namespace gazestab::loop {
 

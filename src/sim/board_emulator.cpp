@@ -279,7 +279,7 @@ void BoardEmulator::set_position_deg(Joint j, double deg) {
   const icub_can::AxisAddress at = map_.address_of(j);
   if (board_at(at.address) == nullptr || at.axis > 1) return;
   Axis& a = axis_of(j);
-  const JointCan& c = map_.can(j);
+  const icub_can::JointCan& c = map_.can(j);
   const double ticks = std::clamp((deg + c.zero_deg) * c.encoder, static_cast<double>(a.min_ticks),
                                   static_cast<double>(a.max_ticks));
   set_ticks(a.position, a.frac, a.vel_shift, ticks);

@@ -25,8 +25,9 @@
 #include <cstdint>
 #include <span>
 
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 #include "icub_can/icub_can_codec.hpp"
+#include "robot/joint_map.hpp"
 
 namespace gazestab::boards {
 
@@ -117,7 +118,7 @@ class BoardEmulator {
   void broadcast(Board& b);
   void push(const hal::CanFrame& f);
 
-  icub_can::JointMap map_;
+  JointMap map_;
   std::array<Board, kMaxBoards> boards_{};
   std::size_t num_boards_ = 0;
   std::array<std::int8_t, icub_can::NUM_ADDRESSES> board_index_{};

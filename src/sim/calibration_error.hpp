@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 
 namespace gazestab::sim {
 

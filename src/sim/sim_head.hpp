@@ -16,9 +16,10 @@
 #include <random>
 #include <span>
 
+#include "robot/joint_map.hpp"
 #include "sim/board_emulator.hpp"
-#include "can/can_socket.hpp"
-#include "config/robot_description.hpp"
+#include "can/can_frame.hpp"
+#include "robot/robot_description.hpp"
 #include "kinematics/head_kinematics.hpp"
 #include "sim/imu_sim.hpp"
 #include "xsens_mt/mt_parser.hpp"
@@ -110,7 +111,7 @@ class SimHead {
   JointPlant joints_;
   ImuSim imu_;
   boards::BoardEmulator boards_;
-  icub_can::JointMap map_;
+  JointMap map_;
 
   std::int64_t now_ns_ = 0;
   std::int64_t t_phys_ns_ = 0;

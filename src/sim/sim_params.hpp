@@ -8,7 +8,7 @@
 #include <string_view>
 
 #include "sim/board_emulator.hpp"
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 
 namespace gazestab::sim {
 
@@ -28,7 +28,7 @@ struct JointDynamics {
   double dead_time_s = 0.0; ///< Td, s, rounded to whole 1 ms steps
 };
 
-/// Identified gyro-to-neck plant (authors' design notes, shared/reference/README.md).
+/// Identified gyro-to-neck plant (authors' design notes, ../shared/reference/README.md).
 inline constexpr JointDynamics kNeckDynamics{true, 0.978, 0.016, 0.286, 0.0, 0.027};
 /// Eyes: ASSUMED faster and better damped than the neck (no identification published):
 /// Tw 8 ms, zeta 0.7, Td 10 ms, K 1.

@@ -6,7 +6,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
-#include "config/robot_description.hpp"
+#include "robot/robot_description.hpp"
 #include "estimation/fixation_velocity.hpp"
 #include "kinematics/head_kinematics.hpp"
 #include "stabilization/dls.hpp"

@@ -7,12 +7,13 @@
 #include <map>
 #include <random>
 
-#include "../kinematics/kdl_reference.hpp"
-#include "app/lockstep.hpp"
+#include "kinematics/kdl_reference.hpp"
+#include "sim/lockstep.hpp"
 #include "app/settings.hpp"
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_frame.hpp"
 #include "xsens_mt/mt_parser.hpp"
+#include "config/robot_loader.hpp"
 
 namespace gazestab {
 namespace {
@@ -59,9 +60,9 @@ BENCHMARK(BM_Kinematics_Kdl);
 /// One control period of the loop against the simulated head (plant + transport + controller).
 void BM_Cycle_ControllerAndPlant(benchmark::State& state) {
   const auto s = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
-  app::TorsoScript script;
+  sim::TorsoScript script;
   script.self_motion = true;
-  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 1, script);
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 1, script);
   sim.enable();
   sim.run_until(4.5);
   for (auto _ : state) benchmark::DoNotOptimize(sim.step());
@@ -72,9 +73,9 @@ BENCHMARK(BM_Cycle_ControllerAndPlant);
 /// The plant alone over the same period, to separate the controller's share.
 void BM_Cycle_PlantOnly(benchmark::State& state) {
   const auto s = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
-  app::TorsoScript script;
+  sim::TorsoScript script;
   script.self_motion = true;
-  app::SimTransport transport(s.robot, app::to_sim_params(s, 0), 1, script);
+  sim::SimTransport transport(s.robot, app::to_sim_params(s, 0), 1, script);
   const auto period = static_cast<std::int64_t>(1e9 / s.controller.rate_hz);
   std::int64_t t = 0;
   hal::CanFrame frame;

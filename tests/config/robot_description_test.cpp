@@ -6,7 +6,7 @@
 #include <string>
 
 #include "config/config_error.hpp"
-#include "config/robot_description.hpp"
+#include "config/robot_loader.hpp"
 
 namespace gazestab {
 namespace {

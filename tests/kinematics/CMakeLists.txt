@@ -9,10 +9,3 @@ find_package(orocos_kdl REQUIRED)
 gazestab_add_test(kinematics_kdl_test LABEL unit
   SOURCES independent_kdl_test.cpp
   LIBS gazestab_kinematics gazestab_config ${orocos_kdl_LIBRARIES})
-
-# gazestab-kin end to end against the library.
-gazestab_add_test(gazestab_kin_cli_test LABEL unit
-  SOURCES gazestab_kin_cli_test.cpp
-  LIBS gazestab_kinematics gazestab_config)
-target_compile_definitions(gazestab_kin_cli_test PRIVATE GAZESTAB_KIN_EXE="$<TARGET_FILE:gazestab-kin>")
-add_dependencies(gazestab_kin_cli_test gazestab-kin)

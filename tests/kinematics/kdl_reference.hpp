@@ -1,5 +1,5 @@
 // An independent implementation of the head kinematics: Orocos KDL chains built from DH tables
-// typed in here from shared/reference/icub-head-kinematics.md §1 (not from the toml files), the
+// typed in here from ../shared/reference/icub-head-kinematics.md §1 (not from the toml files), the
 // IMU end transform as the 2014 virtual DH link, and the fixation point by a dynamic-size
 // least-squares solve of min |o_l + a z_l - o_r - b z_r| (not the paper's closed form).
 // Shared by the independent-implementation test and the benchmarks.

@@ -6,7 +6,7 @@
 #include <random>
 #include <string>
 
-#include "config/robot_description.hpp"
+#include "config/robot_loader.hpp"
 #include "kinematics/head_kinematics.hpp"
 
 namespace gazestab::kin::test {

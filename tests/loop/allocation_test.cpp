@@ -3,7 +3,7 @@
 // every operator new and every malloc counted, and Eigen's run-time malloc check armed.
 #include <gtest/gtest.h>
 
-#include "../common/allocation_counter.hpp"
+#include "common/allocation_counter.hpp"
 #include "lockstep_support.hpp"
 
 namespace gazestab::test {
@@ -15,10 +15,10 @@ TEST_P(Allocation, TenThousandCyclesAllocateNothing) {
   auto s = sim_settings();
   s.controller.estimation.source = GetParam().first;
   s.controller.stabilization.law = GetParam().second;
-  app::TorsoScript script;
+  sim::TorsoScript script;
   script.self_motion = true;
   script.push_amplitude_deg = 5.0;
-  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 4, script);
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 4, script);
   sim.enable();
   sim.run_until(4.2);  // IMU configured, bias calibrated, the torso starting to move
   ASSERT_EQ(sim.controller().phase(), loop::Phase::running);

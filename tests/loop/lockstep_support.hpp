@@ -6,7 +6,7 @@
 #include <cmath>
 #include <functional>
 
-#include "app/lockstep.hpp"
+#include "sim/lockstep.hpp"
 #include "app/settings.hpp"
 
 namespace gazestab::test {
@@ -28,9 +28,9 @@ struct SlipStats {
 };
 
 /// Runs a lockstep sim and measures the left camera's angular speed between t0 and t1 (s).
-inline SlipStats measure_slip(const app::Settings& s, const app::TorsoScript& script, double t0,
+inline SlipStats measure_slip(const app::Settings& s, const sim::TorsoScript& script, double t0,
                               double t1, std::uint64_t seed = 7) {
-  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), seed, script);
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), seed, script);
   sim.enable();
   sim.run_until(t0);
   SlipStats stats;

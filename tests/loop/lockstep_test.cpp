@@ -15,8 +15,8 @@ using stab::Law;
 constexpr double kMotionStart = 4.5;
 constexpr double kMotionEnd = 11.0;
 
-app::TorsoScript self_motion() {
-  app::TorsoScript script;
+sim::TorsoScript self_motion() {
+  sim::TorsoScript script;
   script.self_motion = true;
   return script;
 }
@@ -30,7 +30,7 @@ app::Settings with(Source source, Law law) {
 
 TEST(Lockstep, ReachesRunningAfterImuConfigurationAndCalibration) {
   const auto s = with(Source::fused, Law::decoupled);
-  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 3, self_motion());
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 3, self_motion());
   sim.enable();
   sim.run_until(4.0);
   EXPECT_TRUE(sim.controller().imu_configurator().done());
@@ -97,7 +97,7 @@ TEST(Lockstep, DecoupledAndFullAgreeDuringTorsoYaw) {
     s.controller.stabilization.dls.lambda_max = 0.02;
     auto sp = app::to_sim_params(s, 0);
     sp.ideal = true;
-    app::LockstepSim sim(s.robot, s.controller, sp, 1, self_motion());
+    sim::LockstepSim sim(s.robot, s.controller, sp, 1, self_motion());
     sim.enable();
     sim.run_until(kMotionStart + 0.3);
     return sim.step().cmd_deg_s;
@@ -146,7 +146,7 @@ struct FaultRun {
 };
 
 FaultRun run_with_fault(app::Settings s, const std::function<void(FaultyTransport&, std::int64_t)>& arm) {
-  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
   FaultyTransport faulty(sim.transport());
   sim.enable();
   sim.run_until(kMotionStart + 0.5);
@@ -182,7 +182,7 @@ TEST(Safety, StaleEncodersZeroEveryReferenceWithinOnePeriod) {
 TEST(Safety, LostStatusFramesAreRecoveredByAskingTheBoards) {
   // Every STATUS broadcast is lost: the controller asks GET_CONTROL_MODE and starts anyway.
   const auto s = with(Source::kff, Law::decoupled);
-  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
   FaultyTransport faulty(sim.transport());
   faulty.drop_status_from_ns = 0;
   int mode_queries = 0;
@@ -196,7 +196,7 @@ TEST(Safety, LostStatusFramesAreRecoveredByAskingTheBoards) {
 
 TEST(Safety, KffStartsWithoutAnImu) {
   const auto s = with(Source::kff, Law::decoupled);
-  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
   FaultyTransport faulty(sim.transport());
   faulty.drop_imu_from_ns = 0;
   sim.enable();
@@ -207,7 +207,7 @@ TEST(Safety, KffStartsWithoutAnImu) {
 
 TEST(Safety, FusedWaitsForTheImuConfiguration) {
   const auto s = with(Source::fused, Law::decoupled);
-  app::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
   FaultyTransport faulty(sim.transport());
   faulty.drop_imu_from_ns = 0;
   sim.enable();

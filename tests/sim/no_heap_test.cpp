@@ -6,7 +6,7 @@
 #include <new>
 
 #include "icub_can/icub_can_codec.hpp"
-#include "../common/allocation_counter.hpp"
+#include "common/allocation_counter.hpp"
 #include "sim_test_support.hpp"
 
 
@@ -18,7 +18,7 @@ TEST(SimHeadNoHeap, RunTimeApiDoesNotAllocate) {
   SimParams p;
   p.mt_output_settings = 0x00000001;
   auto sim = std::make_unique<SimHead>(r, p, 5);
-  const JointCan& c = r.joint(Joint::neck_pitch).can;
+  const icub_can::JointCan& c = r.joint(Joint::neck_pitch).can;
   std::array<std::uint8_t, 512> buf{};
   hal::CanFrame f;
   std::size_t bytes = 0;

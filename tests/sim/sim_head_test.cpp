@@ -25,7 +25,7 @@ constexpr std::int64_t kMs = 1'000'000;
 TEST(SimHead, VelocityModeRoundTripThroughCanFrames) {
   const RobotDescription& r = robot_v2();
   SimHead sim(r, test::ideal_params(), 1);
-  const JointCan& c = r.joint(Joint::neck_yaw).can;
+  const icub_can::JointCan& c = r.joint(Joint::neck_yaw).can;
   const int ny = index(Joint::neck_yaw);
 
   sim.can_send(icub_can::encode_set_control_mode(icub_can::axis_address(c), icub_can::ControlMode::velocity));
@@ -113,7 +113,7 @@ TEST(SimHead, ExternalTorsoMotionMovesTheTorsoWithNoFramesOnTheBus) {
   // The firmware knows nothing of it ...
   EXPECT_NEAR(sim.boards().position_deg(Joint::torso_yaw), 0.0, 1e-9);
   // ... but its encoders do.
-  const JointCan& c = r.joint(Joint::torso_yaw).can;
+  const icub_can::JointCan& c = r.joint(Joint::torso_yaw).can;
   double last_deg = 0.0;
   for (const hal::CanFrame& f : frames) {
     if (const auto pos = icub_can::decode_position(f); pos && pos->address == c.address) {
@@ -366,7 +366,7 @@ struct Streams {
 Streams run(std::uint64_t seed, std::int64_t chunk_ns) {
   const RobotDescription& r = robot_v2();
   SimHead sim(r, SimParams{}, seed);
-  const JointCan& c = r.joint(Joint::eyes_version).can;
+  const icub_can::JointCan& c = r.joint(Joint::eyes_version).can;
   sim.can_send(icub_can::encode_set_control_mode(icub_can::axis_address(c), icub_can::ControlMode::velocity));
   sim.set_external_torso_velocity(Eigen::Vector3d(0.0, 5.0 * kDeg, 0.0));
   Streams out;

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "config/robot_description.hpp"
+#include "config/robot_loader.hpp"
 #include "sim/sim_head.hpp"
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_parser.hpp"

@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "../common/allocation_counter.hpp"
+#include "common/allocation_counter.hpp"
 #include "estimation/est_test_support.hpp"
 #include "estimation/estimator.hpp"
 #include "stabilization/stabilizer.hpp"

@@ -22,7 +22,7 @@
 #include "sim/board_emulator.hpp"
 #include "can/can_socket.hpp"
 #include "config/config_error.hpp"
-#include "config/robot_description.hpp"
+#include "config/robot_loader.hpp"
 #include "icub_can/icub_can_codec.hpp"
 
 namespace {
@@ -50,7 +50,7 @@ bool before(const timespec& a, const timespec& b) {
 bool parse_home(const std::vector<std::string>& items, boards::EmulatorOptions& o) {
   for (const auto& item : items) {
     const auto eq = item.find('=');
-    const auto j = icub_can::joint_from_name(item.substr(0, eq));
+    const auto j = joint_from_name(item.substr(0, eq));
     if (eq == std::string::npos || !j) {
       fmt::print(stderr, "gazestab-boards: --home wants JOINT=DEG with a joint of the robot, got '{}'\n", item);
       return false;

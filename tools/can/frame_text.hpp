@@ -5,6 +5,7 @@
 #include <string>
 
 #include "icub_can/icub_can_codec.hpp"
+#include "robot/joint_map.hpp"
 
 namespace gazestab::tools {
 
@@ -12,6 +13,6 @@ namespace gazestab::tools {
 ///      "VELOCITY_MOVE eyes_version 10.000 deg/s acc 1", "SET_CONTROL_MODE eyes_version velocity",
 ///      "STATUS eyes_version=velocity eyes_vergence=idle", "REPLY GET_FIRMWARE_VERSION ...".
 /// Frames of other classes or types are described by their ID fields and raw bytes.
-std::string describe_frame(const hal::CanFrame& f, const icub_can::JointMap& map);
+std::string describe_frame(const hal::CanFrame& f, const JointMap& map);
 
 }  // namespace gazestab::tools

@@ -20,9 +20,10 @@
 
 #include "candump_format.hpp"
 #include "config/config_error.hpp"
-#include "config/robot_description.hpp"
+#include "config/robot_loader.hpp"
 #include "frame_text.hpp"
 #include "icub_can/icub_can_codec.hpp"
+#include "robot/joint_map.hpp"
 
 namespace {
 
@@ -35,7 +36,7 @@ std::string joint_list() {
 }
 
 std::optional<Joint> parse_joint(const std::string& text) {
-  const auto j = icub_can::joint_from_name(text);
+  const auto j = joint_from_name(text);
   if (!j) fmt::print(stderr, "gazestab-can: unknown joint '{}'; valid joints: {}\n", text, joint_list());
   return j;
 }
@@ -61,7 +62,7 @@ int print_mode(const RobotDescription& robot, const std::string& joint, const st
 }
 
 int decode_stream(const RobotDescription& robot, std::istream& in) {
-  const icub_can::JointMap map(robot);
+  const JointMap map(robot);
   std::optional<std::int64_t> t0;
   std::string line;
   std::size_t skipped = 0;

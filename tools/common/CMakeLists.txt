@@ -2,4 +2,5 @@
 # shared by the command-line tools.
 add_library(gazestab_tools_common STATIC candump_format.cpp)
 gazestab_warnings(gazestab_tools_common)
-target_include_directories(gazestab_tools_common PUBLIC ${PROJECT_SOURCE_DIR}/tools/common ${PROJECT_SOURCE_DIR}/hal)
+target_include_directories(gazestab_tools_common PUBLIC ${PROJECT_SOURCE_DIR}/tools/common)
+target_link_libraries(gazestab_tools_common PUBLIC gazestab_hal_can_frame)

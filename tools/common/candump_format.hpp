@@ -25,7 +25,7 @@
 #include <string>
 #include <string_view>
 
-#include "can/can_socket.hpp"
+#include "can/can_frame.hpp"
 
 namespace gazestab::tools {
 

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "config/robot_description.hpp"
+#include "config/robot_loader.hpp"
 #include "kinematics/head_kinematics.hpp"
 
 namespace {

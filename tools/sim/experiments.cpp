@@ -13,11 +13,11 @@
 #include <stdexcept>
 #include <thread>
 
-#include "app/lockstep.hpp"
+#include "sim/lockstep.hpp"
 #include "camera/camera.hpp"
 #include "camera/optical_flow.hpp"
 #include "camera/scene.hpp"
-#include "motion/torso_motion.hpp"
+#include "sim/torso_motion.hpp"
 
 namespace gazestab::experiments {
 
@@ -56,9 +56,9 @@ std::string condition_name(const Condition& c) {
 
 double experiment_a_duration_s() {
   // The torso host's own open-loop integration (SimTransport::torso_host_cycle), at its rate.
-  motion::WaypointTorso torso(motion::kExperimentAWaypoints, app::SimTransport::kTorsoSpeedDegS,
-                              app::SimTransport::kTorsoPauseS, false);
-  const double dt = static_cast<double>(app::SimTransport::kTorsoPeriodNs) * 1e-9;
+  motion::WaypointTorso torso(motion::kExperimentAWaypoints, sim::SimTransport::kTorsoSpeedDegS,
+                              sim::SimTransport::kTorsoPauseS, false);
+  const double dt = static_cast<double>(sim::SimTransport::kTorsoPeriodNs) * 1e-9;
   motion::TorsoDeg q{};
   double t = 0.0;
   while (!torso.finished() && t < 600.0) {
@@ -149,7 +149,7 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
   const camera::Camera cam(camera::make_default_scene(scene_config), camera::Intrinsics{},
                            options.supersample);
 
-  app::LockstepSim sim(s.robot, s.controller, sp, options.seed, spec.script);
+  sim::LockstepSim sim(s.robot, s.controller, sp, options.seed, spec.script);
   sim.enable();
 
   const auto frame_ns = static_cast<std::int64_t>(std::llround(1e9 / options.frame_rate_hz));

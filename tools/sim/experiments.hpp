@@ -1,5 +1,5 @@
 // The paper's experiments (sec. IV) in simulation: each condition (estimation source x control)
-// runs the daemon's controller in lockstep with the simulated head (app::LockstepSim, simulated
+// runs the daemon's controller in lockstep with the simulated head (sim::LockstepSim, simulated
 // time), the left camera is rendered at 50 frames/s from the plant's *true* pose, and optFl is
 // computed on consecutive frames with both metrics (eq 17 and the authors' evaluator).
 //   A: the torso's own motion (Exp A waypoints, commanded on the bus, once).
@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "app/settings.hpp"
-#include "app/sim_transport.hpp"
+#include "sim/sim_transport.hpp"
 #include "estimation/estimator.hpp"
 #include "stabilization/stabilizer.hpp"
 
@@ -45,7 +45,7 @@ std::string condition_name(const Condition& c);
 struct ExperimentSpec {
   Experiment id = Experiment::A;
   std::vector<Condition> conditions;  ///< conditions[0] is the baseline
-  app::TorsoScript script;
+  sim::TorsoScript script;
   double window_start_s = 0.0;  ///< optFl is averaged over frames in [start, end), simulated s
   double window_end_s = 0.0;
   double sample_time_s = 0.0;   ///< the frame pair ending nearest this time is kept

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "app/lockstep.hpp"
+#include "sim/lockstep.hpp"
 #include "camera/camera.hpp"
 #include "camera/scene.hpp"
 #include "experiments.hpp"
@@ -42,7 +42,7 @@ SlipResult run_condition_slip(const ExperimentSpec& spec, const Condition& condi
   const app::Settings s = condition_settings(options, condition);
   sim::SimParams sp = app::to_sim_params(s, 0);
   sp.ideal = options.ideal;
-  app::LockstepSim sim(s.robot, s.controller, sp, options.seed, spec.script);
+  sim::LockstepSim sim(s.robot, s.controller, sp, options.seed, spec.script);
   sim.enable();
   const camera::Intrinsics k{};
   const double wall_x = camera::DefaultSceneConfig{}.wall_x_root;

@@ -1,0 +1,2 @@
+add_subdirectory(xsens_mt)
+add_subdirectory(icub_can)
