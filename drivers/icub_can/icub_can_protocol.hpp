@@ -1,6 +1,7 @@
 // iCub motor-control CAN protocol (MC4 "4DC", 2BLLDC, 2BLL boards): wire facts only.
 // Names follow icub-firmware-shared can/canProtocolLib (ICUBCANPROTO_CLASS_*,
-// ICUBCANPROTO_POL_MC_CMD__*, ICUBCANPROTO_PER_MC_MSG__*, icubCanProto_controlmode_t);
+// ICUBCANPROTO_POL_MC_CMD__*, ICUBCANPROTO_PER_MC_MSG__*, icubCanProto_controlmode_t), spelled as
+// there (not kName) so each can be found in the firmware;
 // see ../shared/reference/icub-can-protocol.md for the sources of every number.
 #pragma once
 

@@ -26,7 +26,7 @@ std::string_view step_name(MtConfigurator::Step step) {
     case MtConfigurator::Step::done: return "done";
     case MtConfigurator::Step::failed: return "failed";
   }
-  return "?";
+  return "unknown";
 }
 
 void MtConfigurator::start() {

@@ -35,7 +35,7 @@ struct MtParserStats {
 class MtParser {
  public:
   /// Holds the longest frame plus one more, so an overlap decision never runs out of room.
-  static constexpr std::size_t BUFFER_SIZE = 2 * MAXMSGLEN;
+  static constexpr std::size_t kBufferSize = 2 * MAXMSGLEN;
 
   /// `max_payload` bounds the LEN the parser believes (MAXDATALEN; an MTx never sends more
   /// than MAXSHORTDATALEN, and a smaller bound shortens the stall behind a bogus length).
@@ -47,7 +47,7 @@ class MtParser {
   /// Feeds all of `bytes`, calling on_message(const MtMessage&) for each message as it
   /// completes, draining between partial feeds so nothing is refused. Real-time safe when
   /// on_message is. (Progress is guaranteed: a drained parser never holds more than
-  /// BUFFER_SIZE - 1 bytes.)
+  /// kBufferSize - 1 bytes.)
   template <typename OnMessage>
   void feed_all(std::span<const std::uint8_t> bytes, OnMessage&& on_message) {
     MtMessage message;
@@ -78,7 +78,7 @@ class MtParser {
   void skip(std::size_t count);
   void compact();
 
-  std::array<std::uint8_t, BUFFER_SIZE> buffer_{};
+  std::array<std::uint8_t, kBufferSize> buffer_{};
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
   std::size_t max_payload_;

@@ -1,5 +1,6 @@
 // Xsens MTi/MTx legacy "MT Low-Level Communication Protocol": datasheet facts only.
-// Names follow the MTi and MTx User Manual MT0100P ([UM]) and Xsens' MTComm.h ([MTComm]);
+// Names follow the MTi and MTx User Manual MT0100P ([UM]) and Xsens' MTComm.h ([MTComm]), spelled
+// as there (not kName) so each can be found in the vendor's text;
 // see ../shared/reference/xsens-mt-protocol.md for page references.
 #pragma once
 

@@ -31,8 +31,8 @@ namespace {
 using namespace gazestab;
 using Vec3 = std::array<float, 3>;
 
-constexpr std::uint32_t EMULATED_DID = xsens::DID_TYPEH_MT | 0x0123;
-constexpr std::int64_t IDLE_TICK_NS = 1'000'000;
+constexpr std::uint32_t kEmulatedDid = xsens::DID_TYPEH_MT | 0x0123;
+constexpr std::int64_t kIdleTickNs = 1'000'000;
 
 std::int64_t now_ns() {
   timespec ts{};
@@ -106,13 +106,13 @@ class MtxEmulator {
 
   /// One cycle: answer pending requests, send a sample when due; returns the next deadline.
   std::int64_t step(std::int64_t now) {
-    if (silent(now)) return now + IDLE_TICK_NS;
+    if (silent(now)) return now + kIdleTickNs;
     answer_requests(now);
     if (measuring_ && now >= next_sample_ns_) {
       send_sample(now);
       next_sample_ns_ += xsens::period_to_ns(period_);
     }
-    const std::int64_t idle = now + IDLE_TICK_NS;
+    const std::int64_t idle = now + kIdleTickNs;
     return measuring_ && next_sample_ns_ < idle ? next_sample_ns_ : idle;
   }
 
@@ -140,7 +140,7 @@ class MtxEmulator {
     if (measuring_ && mid != Mid::GoToMeasurement) return send_error(xsens::ErrorCode::MESSAGEINVALID);
     switch (mid) {
       case Mid::GoToMeasurement: return go_to_measurement(now);
-      case Mid::ReqDID: return send_u32(xsens::ack_of(mid), EMULATED_DID);
+      case Mid::ReqDID: return send_u32(xsens::ack_of(mid), kEmulatedDid);
       case xsens::SetOutputMode: return setting_u16(request, output_mode_);
       case xsens::SetOutputSettings: return setting_u32(request);
       case xsens::SetPeriod: return set_period(request);

@@ -27,7 +27,7 @@ const char* to_string(Experiment e) noexcept {
     case Experiment::B: return "B";
     case Experiment::C: return "C";
   }
-  return "?";
+  return "unknown";
 }
 
 bool parse_experiment(const std::string& text, Experiment& out) noexcept {
@@ -46,7 +46,7 @@ const char* control_name(stab::Law law) noexcept {
     case stab::Law::decoupled: return "neck_eyes";
     case stab::Law::full: return "full";
   }
-  return "?";
+  return "unknown";
 }
 
 std::string condition_name(const Condition& c) {

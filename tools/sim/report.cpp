@@ -27,7 +27,7 @@ std::string control_label(stab::Law law) {
     case stab::Law::decoupled: return "neck + eyes (6 DoF, decoupled)";
     case stab::Law::full: return "neck + eyes (6 DoF, full 6x6 law)";
   }
-  return "?";
+  return "unknown";
 }
 
 std::string source_label(est::Source s) {
@@ -37,7 +37,7 @@ std::string source_label(est::Source s) {
     case est::Source::ifb: return "iFB";
     case est::Source::fused: return "fused";
   }
-  return "?";
+  return "unknown";
 }
 
 cv::Scalar source_colour(est::Source s) {  // BGR

@@ -203,12 +203,12 @@ TEST(XsensMtParserCorruption, EndOfInputResynchronisesThroughAnIncompleteCandida
 
 TEST(XsensMtParserStreaming, FeedRefusesWhatDoesNotFitAndCountsIt) {
   MtParser parser;
-  std::vector<std::uint8_t> zeros(MtParser::BUFFER_SIZE + 10, 0x00);
-  EXPECT_EQ(parser.feed(zeros), MtParser::BUFFER_SIZE);
+  std::vector<std::uint8_t> zeros(MtParser::kBufferSize + 10, 0x00);
+  EXPECT_EQ(parser.feed(zeros), MtParser::kBufferSize);
   EXPECT_EQ(parser.stats().refused_bytes, 10U);
   MtMessage message;
   EXPECT_FALSE(parser.next(message));
-  EXPECT_EQ(parser.stats().skipped_bytes, MtParser::BUFFER_SIZE);
+  EXPECT_EQ(parser.stats().skipped_bytes, MtParser::kBufferSize);
 }
 
 TEST(XsensMtParserStreaming, ByteByByteFeedEmitsEachFrameOnItsLastByte) {
