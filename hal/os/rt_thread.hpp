@@ -7,8 +7,9 @@
 
 namespace gazestab::hal {
 
+/// Settings keys, ranges and defaults of priority, cpu, lock_memory: settings schema, [loop].
 struct RtSettings {
-  int priority = 80;         ///< SCHED_FIFO priority 1..99; 0 = SCHED_OTHER
+  int priority = 80;         ///< SCHED_FIFO priority; 0 = SCHED_OTHER
   int cpu = -1;              ///< CPU the control thread is pinned to; -1 = any
   bool lock_memory = true;   ///< mlockall, malloc trim/mmap off, heap and stack prefault
   std::size_t prefault_heap_bytes = 8u << 20;

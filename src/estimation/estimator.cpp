@@ -3,13 +3,8 @@
 namespace gazestab::est {
 
 const char* to_string(Source source) noexcept {
-  switch (source) {
-    case Source::none: return "none";
-    case Source::kff: return "kff";
-    case Source::ifb: return "ifb";
-    case Source::fused: return "fused";
-  }
-  return "unknown";
+  const auto i = static_cast<std::size_t>(source);
+  return i < kSourceNames.size() ? kSourceNames[i].data() : "unknown";
 }
 
 Estimator::Estimator(const EstimatorParams& params) noexcept

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
+#include <string_view>
 
 #include "estimation/fixation_velocity.hpp"
 #include "estimation/ifb.hpp"
@@ -15,13 +17,17 @@
 namespace gazestab::est {
 
 enum class Source : std::uint8_t { none, kff, ifb, fused };
+/// Names of Source, by value: to_string, the settings ([estimation] source) and the docs.
+inline constexpr std::array<std::string_view, 4> kSourceNames{"none", "kff", "ifb", "fused"};
 /// Where kFF takes q_T_dot from.
 enum class TorsoVelocitySource : std::uint8_t {
   commanded,  ///< the torso's velocity commands read off the bus
   encoders,   ///< differentiated torso encoders
 };
+inline constexpr std::array<std::string_view, 2> kTorsoVelocitySourceNames{"commanded", "encoders"};
 /// What replaces an iFB / fused estimate while the IMU is stale or its bias not calibrated.
 enum class ImuFallback : std::uint8_t { kff, zero };
+inline constexpr std::array<std::string_view, 2> kImuFallbackNames{"kff", "zero"};
 
 const char* to_string(Source source) noexcept;
 
@@ -31,8 +37,9 @@ struct EstimatorParams {
   ImuFallback imu_fallback = ImuFallback::kff;
   VelocityDifferentiatorParams torso_differentiator{};  ///< torso boards broadcast every 4 ms
   GyroBiasParams bias{};
-  /// Original dead-band on the bias-free gyro (each component below it -> 0), rad/s.
-  /// Default 0 (off); the original used 1.1 deg/s after calibration. Sane 0..5 deg/s.
+  // Settings keys, units, ranges and defaults: settings schema, [estimation].
+  /// Original dead-band on the bias-free gyro (each component below it -> 0), rad/s; 0 = off
+  /// (the original used 1.1 deg/s after calibration).
   double gyro_deadband_rad_s = 0.0;
   /// iFB separates our own neck motion from the gyro with the internal model (the disturbance
   /// drives the neck open loop, latency-compensated; the eyes see the neck's modelled motion).

@@ -33,9 +33,11 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <string_view>
 
 #include "estimation/fixation_velocity.hpp"
 #include "kinematics/head_kinematics.hpp"
+#include "robot/head_dynamics.hpp"
 
 namespace gazestab::est {
 
@@ -44,46 +46,44 @@ enum class DisturbancePivot : std::uint8_t {
   torso,  ///< at the torso joints: J_Tv J_Tw^-1 r (falls back to imu near a torso singularity)
   imu,    ///< about the IMU, eq 14: r x (x_fp - x_imu)
 };
+/// Names of DisturbancePivot, by value (settings, docs).
+inline constexpr std::array<std::string_view, 2> kDisturbancePivotNames{"torso", "imu"};
 
 struct InternalModelParams {
+  // Units as below; the settings' keys, units, ranges and defaults: settings schema,
+  // [estimation] model_* (src/app/settings_schema.cpp). These C++ defaults are the head's
+  // documented responses (robot/head_dynamics.hpp).
   /// Sensing latency L, s: from a joint velocity command reaching the boards to the gyro sample
-  /// the loop uses reflecting it, excluding the joint's own dynamics. Default 0.005 = 1 ms (the
-  /// boards apply a VELOCITY_MOVE from their next 1 ms cycle) + 0.3 ms MTx processing + 3.7 ms
-  /// serial time of a 43-byte frame at 115200 baud: the fixed part of the path. The sample hold
-  /// (0..10 ms at 100 Hz) is left out on purpose: an over-estimate makes the model subtract our
-  /// own neck's rotation too late, and that error feeds back through the neck (measured in the
-  /// simulated Exp A: stable from 10 ms under to 5 ms over the plant's latency, losing up to 9
-  /// points of optFl reduction at the ends; oscillating from 6-7 ms over). Sane 0..0.1 s.
+  /// the loop uses reflecting it, excluding the joint's own dynamics: 1 ms (the boards apply a
+  /// VELOCITY_MOVE from their next 1 ms cycle) + 0.3 ms MTx processing + 3.7 ms serial time of a
+  /// 43-byte frame at 115200 baud, the fixed part of the path. The sample hold (0..10 ms at
+  /// 100 Hz) is left out on purpose: an over-estimate makes the model subtract our own neck's
+  /// rotation too late, and that error feeds back through the neck (docs/results.md).
   double sensing_latency_s = 0.005;
-  /// Torso response to its velocity commands, first order, time constant, s. Default 0.05
-  /// (the simulated torso; identify it on the robot). Sane 0.001..0.5 (values below 0.1 ms are
-  /// taken as 0.1 ms, i.e. practically a pure delay).
-  double torso_time_constant_s = 0.05;
-  /// Identified gyro-to-neck plant G_N(s) = K e^{-Td s} / (Tw^2 s^2 + 2 zeta Tw s + 1)
-  /// (authors' design notes, reference README): gain K, (rad/s)/(rad/s), default 0.978, sane
-  /// 0.5..1.5; natural period Tw, s, default 0.016, sane 0.001..0.1; damping zeta, default
-  /// 0.286, sane 0.05..2; dead time Td, s, default 0.027, sane 0..0.2 (if an identification
-  /// already includes the gyro's latency, lower sensing_latency_s accordingly).
-  double neck_gain = 0.978;
-  double neck_natural_period_s = 0.016;
-  double neck_damping = 0.286;
-  double neck_dead_time_s = 0.027;
-  /// Corner of a first-order low-pass on the residual, Hz; <= 0 disables it. Default 10 Hz,
-  /// the neck's natural frequency 1/(2 pi Tw) = 9.9 Hz: the neck cannot follow the residual
-  /// above it (and its resonance, zeta 0.286, would amplify the gyro noise there), while an
-  /// external push (0.2..2 Hz) passes with ~16 ms of extra lag. Sane 0 or 2..50 Hz.
+  /// Torso response to its velocity commands, first order, time constant, s (values below
+  /// 0.1 ms are taken as 0.1 ms, i.e. practically a pure delay).
+  double torso_time_constant_s = kTorsoResponseTimeConstantS;
+  /// Neck plant G_N(s) = K e^{-Td s} / (Tw^2 s^2 + 2 zeta Tw s + 1): gain K, (rad/s)/(rad/s);
+  /// natural period Tw, s; damping zeta; dead time Td, s (if an identification already includes
+  /// the gyro's latency, lower sensing_latency_s accordingly).
+  double neck_gain = kNeckResponse.gain;
+  double neck_natural_period_s = kNeckResponse.natural_period_s;
+  double neck_damping = kNeckResponse.damping;
+  double neck_dead_time_s = kNeckResponse.dead_time_s;
+  /// Corner of a first-order low-pass on the residual, Hz; <= 0 disables it. The neck's natural
+  /// frequency 1/(2 pi Tw): the neck cannot follow the residual above it (and its resonance
+  /// would amplify the gyro noise there), while an external push (0.2..2 Hz) passes with a
+  /// little extra lag.
   double residual_cutoff_hz = 10.0;
-  /// The eyes' plant, assumed (nothing identified is published; the simulated eyes, src/sim):
-  /// second order, natural period Tw, s (default 0.008, sane 0.001..0.1), damping (default 0.7,
-  /// sane 0.05..2), dead time Td, s (default 0.010, sane 0..0.2). Only their latency a_E is used.
-  double eye_natural_period_s = 0.008;
-  double eye_damping = 0.7;
-  double eye_dead_time_s = 0.010;
-  /// Extrapolate the residual over the actuators' latency (h_N, h_E above). Default on.
+  /// The eyes' plant, assumed (nothing identified is published): second order, natural period
+  /// Tw, s; damping; dead time Td, s. Only their latency a_E is used.
+  double eye_natural_period_s = kEyeResponse.natural_period_s;
+  double eye_damping = kEyeResponse.damping;
+  double eye_dead_time_s = kEyeResponse.dead_time_s;
+  /// Extrapolate the residual over the actuators' latency (h_N, h_E above).
   bool latency_compensation = true;
-  /// Time constant of the low-pass on the residual's difference r', s. Default 0.02 (the gyro's
-  /// 0.7 deg/s of noise per 100 Hz sample becomes ~45 deg/s^2 rms, ~1.2 deg/s on the 26 ms eye
-  /// extrapolation). Sane 0.005..0.2.
+  /// Time constant of the low-pass on the residual's difference r', s (the gyro's noise per
+  /// sample becomes a large rate noise without it).
   double rate_time_constant_s = 0.02;
   DisturbancePivot disturbance_pivot = DisturbancePivot::torso;
 

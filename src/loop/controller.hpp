@@ -19,6 +19,7 @@
 
 namespace gazestab::loop {
 
+/// Settings keys, units, ranges and defaults: settings schema (src/app/settings_schema.cpp).
 struct ControllerParams {
   double rate_hz = 100.0;            ///< cycles per second
   int command_divider = 1;           ///< VELOCITY_MOVE frames every N cycles

@@ -7,8 +7,9 @@
 #include <cstdint>
 #include <string_view>
 
-#include "sim/board_emulator.hpp"
+#include "robot/head_dynamics.hpp"
 #include "robot/robot_description.hpp"
+#include "sim/board_emulator.hpp"
 
 namespace gazestab::sim {
 
@@ -22,19 +23,20 @@ struct JointDynamics {
 
   bool second_order = true;
   double gain = 1.0;        ///< K, (rad/s) / (rad/s)
-  double Tw_s = 0.016;      ///< natural period Tw = 1/omega_n, s (second order)
-  double zeta = 0.286;      ///< damping ratio (second order), > 0
-  double tau_s = 0.05;      ///< time constant, s (first order)
+  double Tw_s = kNeckResponse.natural_period_s;  ///< natural period Tw = 1/omega_n, s (second order)
+  double zeta = kNeckResponse.damping;           ///< damping ratio (second order), > 0
+  double tau_s = kTorsoResponseTimeConstantS;  ///< time constant, s (first order)
   double dead_time_s = 0.0; ///< Td, s, rounded to whole 1 ms steps
 };
 
-/// Identified gyro-to-neck plant (authors' design notes, ../shared/reference/README.md).
-inline constexpr JointDynamics kNeckDynamics{true, 0.978, 0.016, 0.286, 0.0, 0.027};
-/// Eyes: ASSUMED faster and better damped than the neck (no identification published):
-/// Tw 8 ms, zeta 0.7, Td 10 ms, K 1.
-inline constexpr JointDynamics kEyeDynamics{true, 1.0, 0.008, 0.7, 0.0, 0.010};
-/// Torso: first order on velocity, tau 50 ms, no dead time, K 1.
-inline constexpr JointDynamics kTorsoDynamics{false, 1.0, 0.0, 0.0, 0.05, 0.0};
+/// The simulated plant is the head's documented responses (robot/head_dynamics.hpp: the
+/// identified neck, the assumed eyes and torso); change a simulated joint here or per SimParams.
+constexpr JointDynamics second_order(const SecondOrderResponse& r) {
+  return JointDynamics{true, r.gain, r.natural_period_s, r.damping, 0.0, r.dead_time_s};
+}
+inline constexpr JointDynamics kNeckDynamics = second_order(kNeckResponse);
+inline constexpr JointDynamics kEyeDynamics = second_order(kEyeResponse);
+inline constexpr JointDynamics kTorsoDynamics{false, 1.0, 0.0, 0.0, kTorsoResponseTimeConstantS, 0.0};
 
 struct SimParams {
   /// Turns every imperfection off: gyro noise, bias, bias random walk, IMU latency (processing

@@ -7,12 +7,8 @@
 namespace gazestab::stab {
 
 const char* to_string(Law law) noexcept {
-  switch (law) {
-    case Law::decoupled: return "decoupled";
-    case Law::full: return "full";
-    case Law::eyes_only: return "eyes_only";
-  }
-  return "unknown";
+  const auto i = static_cast<std::size_t>(law);
+  return i < kLawNames.size() ? kLawNames[i].data() : "unknown";
 }
 
 const char* to_string(StabStatus status) noexcept {

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
+#include <string_view>
 
 #include "robot/robot_description.hpp"
 #include "estimation/fixation_velocity.hpp"
@@ -20,6 +22,10 @@ enum class Law : std::uint8_t {
   full,       ///< eq 15: damped -J_NE^# [v; w]
   eyes_only,  ///< neck 0, eyes -J_E^# v
 };
+/// Names of Law, by value: to_string and logs.
+inline constexpr std::array<std::string_view, 3> kLawNames{"decoupled", "full", "eyes_only"};
+/// The settings' spelling of Law, by value ([stabilization] control; experiment labels).
+inline constexpr std::array<std::string_view, 3> kLawSettingNames{"neck_eyes", "full", "eyes"};
 
 enum class StabStatus : std::uint8_t {
   ok,
@@ -45,38 +51,38 @@ enum LimitBit : std::uint8_t {
 };
 
 struct LimitParams {
-  /// Per-joint velocity limits, rad/s (pitch, roll, yaw | tilt, version, vergence). No physical
-  /// maximum is documented; the original logged an error above 60 deg/s. Defaults 50 deg/s
-  /// neck, 100 deg/s eyes; sane 5..200 deg/s (> 0).
+  // Settings keys, units, ranges and defaults: settings schema, [stabilization].
+  /// Per-joint velocity limits, rad/s (pitch, roll, yaw | tilt, version, vergence), > 0. No
+  /// physical maximum is documented; the original logged an error above 60 deg/s.
   Eigen::Vector3d neck_max_velocity = Eigen::Vector3d::Constant(0.87266462599716477);
   Eigen::Vector3d eye_max_velocity = Eigen::Vector3d::Constant(1.7453292519943295);
-  /// Per-joint acceleration limits, rad/s^2. Defaults 1000 deg/s^2 neck, 3000 eyes;
-  /// sane 50..20000 deg/s^2 (> 0).
+  /// Per-joint acceleration limits, rad/s^2, > 0.
   Eigen::Vector3d neck_max_acceleration = Eigen::Vector3d::Constant(17.453292519943295);
   Eigen::Vector3d eye_max_acceleration = Eigen::Vector3d::Constant(52.359877559829883);
-  /// Width of the slowdown band inside each position limit, rad. Default 5 deg; sane 0..15 deg.
+  /// Width of the slowdown band inside each position limit, rad.
   double position_margin = 0.087266462599716477;
   /// Vergence is never driven below this, rad (fixation point defined; the original clamped
-  /// at 1 deg, iKinGazeCtrl stopped stabilizing below 4). Default 2 deg; sane 0.5..10 deg.
+  /// at 1 deg, iKinGazeCtrl stopped stabilizing below 4).
   double vergence_min = 0.034906585039886591;
 };
 
 struct StabilizerParams {
+  // Settings keys, units, ranges and defaults: settings schema, [stabilization]; the members
+  // without a key (integral_limit, position_error_limit) are fixed here.
   Law law = Law::decoupled;
   DlsParams dls{};
   /// Integral neck law (later iCub controller): q_N_dot = -K J_Nw^# integral(w dt). Used only
   /// when the estimate includes our own neck motion (iFB), since only then the integral is the
-  /// head's orientation error. Default off.
+  /// head's orientation error.
   bool integral_neck = false;
-  /// K, 1/s. Original 10, iKinGazeCtrl 11. Sane 0.5..19 (the original rejected >= 20).
+  /// K, 1/s. Original 10, iKinGazeCtrl 11 (the original rejected >= 20).
   double integral_gain = 11.0;
-  /// Anti-windup: each component of the integral clamped to +-this, rad. Default 20 deg;
-  /// sane 1..45 deg.
+  /// Anti-windup: each component of the integral clamped to +-this, rad (20 deg).
   double integral_limit = 0.3490658503988659;
   /// Position hold: the eyes also drive x_fp back to the point captured at start,
-  /// x_fp_dot += -k (x_fp - x_fp_ref), 1/s. 0 disables. Default 0.5; sane 0..5.
+  /// x_fp_dot += -k (x_fp - x_fp_ref), 1/s. 0 disables.
   double position_gain = 0.5;
-  /// The hold error is clamped to this length, m. Default 0.05; sane 0.005..0.5.
+  /// The hold error is clamped to this length, m.
   double position_error_limit = 0.05;
   LimitParams limits{};
 };
