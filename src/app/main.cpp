@@ -1,6 +1,7 @@
 // gazestab: the gaze-stabilization daemon.
 //   gazestab run [--config FILE] [--duration S]
 //   gazestab check-config FILE
+//   gazestab config-reference [FILE]
 //   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -12,6 +13,7 @@
 
 #include "app/daemon.hpp"
 #include "app/settings.hpp"
+#include "app/settings_schema.hpp"
 #include "config/config_error.hpp"
 
 namespace {
@@ -77,6 +79,13 @@ int main(int argc, char** argv) {
   auto* check_cmd = app.add_subcommand("check-config", "validate a settings file and exit");
   check_cmd->add_option("FILE", check_file, "runtime settings (TOML)")->required();
 
+  std::string reference_file;
+  auto* reference_cmd = app.add_subcommand(
+      "config-reference",
+      "print every settings key (Markdown); with FILE, FILE rewritten with the reference comments "
+      "(config/gazestab.toml is exactly that for itself)");
+  reference_cmd->add_option("FILE", reference_file, "runtime settings (TOML)")->check(CLI::ExistingFile);
+
   std::string bench_config, bench_json;
   double bench_rate = 1000.0, bench_duration = 10.0;
   auto* bench_cmd = app.add_subcommand("bench-loop", "run the loop and write its timing as JSON");
@@ -89,6 +98,12 @@ int main(int argc, char** argv) {
   try {
     if (*run_cmd) return run(run_config, duration);
     if (*bench_cmd) return bench_loop(bench_config, bench_rate, bench_duration, bench_json);
+    if (*reference_cmd) {
+      fmt::print("{}", reference_file.empty()
+                           ? gazestab::app::schema::render_reference()
+                           : gazestab::app::schema::render_settings_file(reference_file));
+      return 0;
+    }
     gazestab::app::load_settings(check_file);
     fmt::print("{}: ok\n", check_file);
     return 0;

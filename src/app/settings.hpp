@@ -1,10 +1,13 @@
 // Runtime settings of the daemon (config/gazestab.toml, config/sim.toml): loaded and validated
-// once at start; a bad key is refused with file, key and reason. The schema, units and ranges
-// are the ones read in settings.cpp and documented in config/gazestab.toml.
+// once at start; a bad key is refused with file, line, key and reason. Keys, units, ranges and
+// defaults: the settings schema (app/settings_schema.hpp), which drives the loader and the
+// reference comments of config/gazestab.toml.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "robot/robot_description.hpp"
 #include "loop/controller.hpp"
@@ -14,6 +17,10 @@
 namespace gazestab::app {
 
 enum class TransportKind { hardware, sim };
+/// Names of TransportKind, by value (the top-level `transport` key).
+inline constexpr std::array<std::string_view, 2> kTransportNames{"hardware", "sim"};
+/// The simulated torso host's motions (SimSettings::torso_motion).
+inline constexpr std::array<std::string_view, 2> kTorsoMotionNames{"none", "exp_a"};
 
 struct SerialSettings {
   std::string port;
@@ -46,8 +53,10 @@ struct Settings {
   SimSettings sim;
 };
 
-/// Throws ConfigError (file, key, reason) for a missing, unknown, mistyped or out-of-range key,
-/// an unreadable robot description, or a bus load above max_bus_load.
+/// Throws ConfigError (file, line, key, reason) for a missing, unknown, mistyped or out-of-range
+/// key, an unreadable robot description, or a bus load above max_bus_load. `file` may start with
+/// `include = "BASE.toml"` (relative to it; config/sim.toml over config/gazestab.toml): its keys
+/// replace the base's, and a refusal names the file where the key is written.
 Settings load_settings(const std::filesystem::path& file);
 
 /// The simulated head's parameters for these settings: the [sim] section, and an MTx that

@@ -5,18 +5,22 @@
 
 namespace gazestab {
 
-/// A configuration refused at start: which file, which key, and why.
+/// A configuration refused at start: which file, which key, and why; the line of the key when
+/// the file gives it (0 = no line: a missing key, or a whole-file refusal).
 class ConfigError : public std::runtime_error {
  public:
-  ConfigError(std::string file, std::string key, std::string reason)
-      : std::runtime_error(file + ": " + key + ": " + reason),
-        file_(std::move(file)), key_(std::move(key)), reason_(std::move(reason)) {}
+  ConfigError(std::string file, std::string key, std::string reason, int line = 0)
+      : std::runtime_error(
+            (line > 0 ? file + ":" + std::to_string(line) : file) + ": " + key + ": " + reason),
+        file_(std::move(file)), key_(std::move(key)), reason_(std::move(reason)), line_(line) {}
   const std::string& file() const { return file_; }
   const std::string& key() const { return key_; }
   const std::string& reason() const { return reason_; }
+  int line() const { return line_; }
 
  private:
   std::string file_, key_, reason_;
+  int line_ = 0;
 };
 
 }  // namespace gazestab

@@ -1,6 +1,7 @@
 #include "config/toml_reader.hpp"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -18,6 +19,90 @@ toml::table parse_file(const std::filesystem::path& file) {
   }
 }
 
+namespace {
+
+void merge_into(toml::table& base, toml::table&& overlay) {
+  for (auto&& [key, node] : overlay) {
+    toml::node* existing = base.get(key.str());
+    if (existing != nullptr && existing->is_table() && node.is_table()) {
+      merge_into(*existing->as_table(), std::move(*node.as_table()));
+    } else {
+      base.insert_or_assign(key, std::move(node));  // moved: keeps its source region
+    }
+  }
+}
+
+toml::table parse_chain(const std::filesystem::path& file,
+                        std::vector<std::filesystem::path>& chain) {
+  toml::table table = parse_file(file);
+  const toml::node* include = table.get("include");
+  if (include == nullptr) return table;
+  const int line = static_cast<int>(include->source().begin.line);
+  const auto name = include->value_exact<std::string>();
+  if (!name || name->empty()) {
+    throw ConfigError(file.string(), "include", "expected the path of the base file (a string)",
+                      line);
+  }
+  const std::filesystem::path base = file.parent_path() / *name;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(base, ec)) {
+    throw ConfigError(file.string(), "include",
+                      fmt::format("cannot read the base file {}", base.string()), line);
+  }
+  const auto id = std::filesystem::weakly_canonical(base, ec);
+  for (const auto& seen : chain) {
+    if (seen == id) {
+      std::string cycle;
+      for (const auto& f : chain) cycle += f.filename().string() + " -> ";
+      throw ConfigError(file.string(), "include",
+                        fmt::format("include cycle: {}{}", cycle, base.filename().string()), line);
+    }
+  }
+  chain.push_back(id);
+  toml::table merged = parse_chain(base, chain);
+  chain.pop_back();
+  table.erase("include");
+  merge_into(merged, std::move(table));
+  return merged;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0u : 1u)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+toml::table parse_file_with_includes(const std::filesystem::path& file) {
+  std::error_code ec;
+  std::vector<std::filesystem::path> chain{std::filesystem::weakly_canonical(file, ec)};
+  return parse_chain(file, chain);
+}
+
+std::string closest_key(std::string_view key, const std::vector<std::string_view>& known) {
+  std::string best;
+  std::size_t best_distance = 3;
+  for (const std::string_view k : known) {
+    std::size_t d = edit_distance(key, k);
+    if (d > 2 && (k.starts_with(key) || key.starts_with(k))) d = 2;
+    if (d < best_distance) {
+      best_distance = d;
+      best = std::string(k);
+    }
+  }
+  return best;
+}
+
 TableReader::TableReader(const toml::table& table, std::string file, std::string prefix)
     : table_(&table), file_(std::move(file)), prefix_(std::move(prefix)) {}
 
@@ -26,7 +111,18 @@ std::string TableReader::path_of(std::string_view key) const {
 }
 
 void TableReader::fail(std::string_view key, const std::string& reason) const {
+  const toml::node* node = table_->get(key);
+  if (node != nullptr && node->source().path != nullptr) {
+    throw ConfigError(*node->source().path, path_of(key), reason,
+                      static_cast<int>(node->source().begin.line));
+  }
   throw ConfigError(file_, path_of(key), reason);
+}
+
+std::filesystem::path TableReader::source_file(std::string_view key) const {
+  const toml::node* node = table_->get(key);
+  if (node != nullptr && node->source().path != nullptr) return *node->source().path;
+  return file_;
 }
 
 bool TableReader::has(std::string_view key) const { return table_->contains(key); }
@@ -165,9 +261,27 @@ std::vector<TableReader> TableReader::tables(std::string_view key, std::size_t c
   return out;
 }
 
+namespace {
+std::string unknown_key(std::string_view key, const std::string& suggestion) {
+  return suggestion.empty() ? fmt::format("unknown key '{}'", key)
+                            : fmt::format("unknown key '{}' (did you mean '{}'?)", key, suggestion);
+}
+}  // namespace
+
 void TableReader::done() const {
   for (const auto& [key, node] : *table_) {
-    if (read_.find(key.str()) == read_.end()) fail(key.str(), "unknown key");
+    if (read_.find(key.str()) == read_.end()) {
+      const std::vector<std::string_view> known(read_.begin(), read_.end());
+      fail(key.str(), unknown_key(key.str(), closest_key(key.str(), known)));
+    }
+  }
+}
+
+void TableReader::refuse_unknown(const std::vector<std::string_view>& known) const {
+  for (const auto& [key, node] : *table_) {
+    if (std::find(known.begin(), known.end(), key.str()) == known.end()) {
+      fail(key.str(), unknown_key(key.str(), closest_key(key.str(), known)));
+    }
   }
 }
 

@@ -18,6 +18,18 @@ namespace gazestab::config {
 /// Parses `file`; a syntax error becomes a ConfigError with the line and column.
 toml::table parse_file(const std::filesystem::path& file);
 
+/// Parses `file` and, when its root has `include = "BASE"` (a path relative to `file`), the base
+/// first (recursively): the result is the base with `file`'s keys laid over it, table by table
+/// (a key of the overlay replaces the base's; a table present in both is merged key by key;
+/// arrays are replaced whole). The `include` key itself is removed. Every node keeps the source
+/// (file, line) it was parsed from, so refusals name the file where the key is written.
+/// Refuses a missing base, a non-string include and an include cycle (ConfigError naming the
+/// including file and the chain).
+toml::table parse_file_with_includes(const std::filesystem::path& file);
+
+/// The known key closest to `key` (edit distance <= 2, or one a prefix of the other), or "".
+std::string closest_key(std::string_view key, const std::vector<std::string_view>& known);
+
 class TableReader {
  public:
   /// `prefix` is the dotted path of `table` inside the file ("" for the root).
@@ -45,10 +57,18 @@ class TableReader {
 
   /// Refuses every key of the table that was not read.
   void done() const;
+  /// Refuses the first key of the table that is not in `known`, naming it and the closest known
+  /// key: "unknown key 'rate_hx' (did you mean 'rate_hz'?)". Call before reading, so a typo is
+  /// reported as itself and not as the key it was meant to be, missing.
+  void refuse_unknown(const std::vector<std::string_view>& known) const;
 
+  /// ConfigError for `key`: the file and line where the key is written when it is in the table
+  /// (with include, possibly a base file), else this reader's file and no line.
   [[noreturn]] void fail(std::string_view key, const std::string& reason) const;
   std::string path_of(std::string_view key) const;
   const std::string& file() const { return file_; }
+  /// The file `key` was read from (with include, possibly a base file); file() when absent.
+  std::filesystem::path source_file(std::string_view key) const;
 
  private:
   const toml::node& require(std::string_view key);

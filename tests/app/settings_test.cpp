@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,6 +19,36 @@ std::string read_text(const std::filesystem::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+/// 1-based line of the first occurrence of `text` in config/`name`.
+int line_of(const std::string& name, const std::string& text) {
+  const std::string all = read_text(kConfig / name);
+  const auto at = all.find(text);
+  EXPECT_NE(at, std::string::npos) << text;
+  return 1 + static_cast<int>(std::count(all.begin(), all.begin() + static_cast<long>(at), '\n'));
+}
+
+/// Writes `text` as config/.test-PID-`name` (beside the shipped files, so relative paths
+/// resolve) and removes it when the guard goes.
+struct TempConfig {
+  std::filesystem::path path;
+  TempConfig(const std::string& name, const std::string& text)
+      : path(kConfig / (".test-" + std::to_string(::getpid()) + "-" + name)) {
+    std::ofstream(path) << text;
+  }
+  ~TempConfig() { std::filesystem::remove(path); }
+  std::string file_name() const { return path.filename().string(); }
+};
+
+ConfigError refusal_of(const std::filesystem::path& file) {
+  try {
+    load_settings(file);
+  } catch (const ConfigError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "accepted " << file;
+  return ConfigError("", "", "");
 }
 
 /// Loads `base` with `from` replaced by `to`, written beside the original so that the relative
@@ -55,7 +86,31 @@ TEST(Settings, BothShippedConfigsLoad) {
 TEST(Settings, RefusesUnknownKeyWithItsName) {
   const auto e = refusal("gazestab.toml", "[loop]\n", "[loop]\nrate = 100\n");
   EXPECT_EQ(e.key(), "loop.rate");
-  EXPECT_EQ(e.reason(), "unknown key");
+  EXPECT_EQ(e.reason(), "unknown key 'rate' (did you mean 'rate_hz'?)");
+}
+
+TEST(Settings, NamesATypoAsItselfNotTheKeyItHidesAsMissing) {
+  const auto e = refusal("gazestab.toml", "rate_hz = 100.0", "rate_hx = 100.0");
+  EXPECT_EQ(e.key(), "loop.rate_hx");
+  EXPECT_EQ(e.reason(), "unknown key 'rate_hx' (did you mean 'rate_hz'?)");
+  EXPECT_EQ(e.line(), line_of("gazestab.toml", "rate_hz = 100.0"));
+  // Unknown keys are checked in every section before any value is read.
+  const auto later = refusal("gazestab.toml", "dls_lambda_max = 0.1", "dls_lambda_mx = 0.1");
+  EXPECT_EQ(later.key(), "stabilization.dls_lambda_mx");
+  const auto section = refusal("gazestab.toml", "[stabilization]", "[stabilisation]");
+  EXPECT_EQ(section.reason(), "unknown key 'stabilisation' (did you mean 'stabilization'?)");
+}
+
+TEST(Settings, RefusalsCarryTheLineOfTheKey) {
+  const auto range = refusal("gazestab.toml", "priority = 80", "priority = 120");
+  EXPECT_EQ(range.line(), line_of("gazestab.toml", "priority = 80"));
+  EXPECT_NE(std::string(range.what()).find(".toml:" + std::to_string(range.line()) + ": loop.priority: "),
+            std::string::npos) << range.what();
+  // A check across keys too (the semantic refusals).
+  const auto watchdog = refusal("gazestab.toml", "command_divider = 1", "command_divider = 10");
+  EXPECT_EQ(watchdog.line(), line_of("gazestab.toml", "board_velocity_timeout_ms = 100"));
+  // A missing key has no line.
+  EXPECT_EQ(refusal("gazestab.toml", "timeout_ms = 40", "").line(), 0);
 }
 
 TEST(Settings, RefusesMisspelledChoice) {
@@ -122,6 +177,116 @@ TEST(BusLoad, A1kHzLoopWithCommandsAt100HzIsAccepted) {
   std::ofstream(file) << text;
   EXPECT_NO_THROW(load_settings(file));
   std::filesystem::remove(file);
+}
+
+}  // namespace
+}  // namespace gazestab::app
+
+namespace gazestab::app {
+namespace {
+
+// --- include: config/sim.toml is an overlay on config/gazestab.toml --------------------------------
+
+TEST(Overlay, SimTomlNamesOnlyWhatDiffersAndInheritsTheRest) {
+  const std::string text = read_text(kConfig / "sim.toml");
+  EXPECT_NE(text.find("include = \"gazestab.toml\""), std::string::npos);
+  EXPECT_EQ(text.find("[stabilization]"), std::string::npos);  // all of it inherited
+  EXPECT_EQ(text.find("model_neck_gain"), std::string::npos);
+  const auto robot = load_settings(kConfig / "gazestab.toml");
+  const auto sim = load_settings(kConfig / "sim.toml");
+  EXPECT_EQ(sim.robot_file, robot.robot_file);  // relative to gazestab.toml, where it is written
+  EXPECT_EQ(sim.transport, TransportKind::sim);
+  EXPECT_EQ(sim.rt.cpu, -1);
+  EXPECT_EQ(sim.controller.estimation.source, est::Source::fused);
+  EXPECT_EQ(sim.log.file, "");
+  EXPECT_EQ(sim.controller.rate_hz, robot.controller.rate_hz);
+  EXPECT_EQ(sim.rt.priority, robot.rt.priority);
+  EXPECT_EQ(sim.controller.estimation.model.neck_gain, robot.controller.estimation.model.neck_gain);
+  EXPECT_EQ(sim.controller.stabilization.law, robot.controller.stabilization.law);
+}
+
+TEST(Overlay, ARefusalNamesTheFileWhereTheBadKeyIs) {
+  // In the overlay: the overlay is named.
+  const TempConfig top("top.toml", "include = \"gazestab.toml\"\n[loop]\npriority = 120\n");
+  const auto e = refusal_of(top.path);
+  EXPECT_EQ(e.file(), top.path.string());
+  EXPECT_EQ(e.key(), "loop.priority");
+  EXPECT_EQ(e.line(), 3);
+  // In the base: the base is named, with its line.
+  std::string base_text = read_text(kConfig / "gazestab.toml");
+  base_text.replace(base_text.find("priority = 80"), 13, "priority = 120");
+  const TempConfig base("base.toml", base_text);
+  const TempConfig over("over.toml", "include = \"" + base.file_name() + "\"\ntransport = \"hardware\"\n");
+  const auto b = refusal_of(over.path);
+  EXPECT_EQ(b.file(), base.path.string());
+  EXPECT_EQ(b.line(), line_of("gazestab.toml", "priority = 80"));
+  // An unknown key in the overlay, with its suggestion.
+  const TempConfig typo("typo.toml", "include = \"gazestab.toml\"\n[imu]\nretires = 3\n");
+  const auto t = refusal_of(typo.path);
+  EXPECT_EQ(t.file(), typo.path.string());
+  EXPECT_EQ(t.reason(), "unknown key 'retires' (did you mean 'retries'?)");
+}
+
+TEST(Overlay, OverlayValuesReplaceTheBasesAndSimNeedsTheSimTransport) {
+  const TempConfig top("top.toml", "include = \"sim.toml\"\n[sim]\nseed = 7\n[loop]\nrate_hz = 200.0\n");
+  const auto s = load_settings(top.path);
+  EXPECT_EQ(s.sim.seed, 7u);
+  EXPECT_EQ(s.sim.torso_motion, "exp_a");
+  EXPECT_EQ(s.controller.rate_hz, 200.0);
+  EXPECT_EQ(s.controller.estimation.source, est::Source::fused);  // from sim.toml
+  const TempConfig hw("hw.toml", "include = \"sim.toml\"\ntransport = \"hardware\"\n");
+  EXPECT_EQ(refusal_of(hw.path).key(), "sim");
+}
+
+TEST(Overlay, RefusesMissingBasesAndCycles) {
+  const TempConfig missing("missing.toml", "include = \"no-such-base.toml\"\n");
+  const auto m = refusal_of(missing.path);
+  EXPECT_EQ(m.key(), "include");
+  EXPECT_EQ(m.file(), missing.path.string());
+  EXPECT_NE(m.reason().find("no-such-base.toml"), std::string::npos) << m.reason();
+  const std::string a_name = ".test-" + std::to_string(::getpid()) + "-cycle-a.toml";
+  const TempConfig b("cycle-b.toml", "include = \"" + a_name + "\"\n");
+  const TempConfig a("cycle-a.toml", "include = \"" + b.file_name() + "\"\n");
+  const auto c = refusal_of(a.path);
+  EXPECT_EQ(c.key(), "include");
+  EXPECT_NE(c.reason().find("include cycle"), std::string::npos) << c.reason();
+}
+
+// --- enum names: one array per enum -----------------------------------------------------------
+
+TEST(EnumNames, ToStringAndTheSettingsChoicesComeFromTheArrays) {
+  for (std::size_t i = 0; i < est::kSourceNames.size(); ++i) {
+    EXPECT_EQ(est::to_string(static_cast<est::Source>(i)), est::kSourceNames[i]);
+  }
+  for (std::size_t i = 0; i < stab::kLawNames.size(); ++i) {
+    EXPECT_EQ(stab::to_string(static_cast<stab::Law>(i)), stab::kLawNames[i]);
+  }
+  // Every name of the array is accepted and lands on its enum value.
+  for (std::size_t i = 0; i < stab::kLawSettingNames.size(); ++i) {
+    std::string text = read_text(kConfig / "gazestab.toml");
+    text.replace(text.find("control = \"neck_eyes\""), 21,
+                 "control = \"" + std::string(stab::kLawSettingNames[i]) + "\"");
+    const TempConfig f("law.toml", text);
+    EXPECT_EQ(load_settings(f.path).controller.stabilization.law, static_cast<stab::Law>(i));
+  }
+  for (std::size_t i = 0; i < est::kSourceNames.size(); ++i) {
+    const TempConfig f("source.toml", "include = \"gazestab.toml\"\n[estimation]\nsource = \"" +
+                                          std::string(est::kSourceNames[i]) + "\"\n");
+    EXPECT_EQ(load_settings(f.path).controller.estimation.source, static_cast<est::Source>(i));
+  }
+}
+
+TEST(Defaults, AnOptionalKeyLeftOutTakesTheSchemasDefault) {
+  std::string text = read_text(kConfig / "gazestab.toml");
+  for (const std::string key : {"lock_memory = true", "configure = true", "integral_neck = true"}) {
+    const auto at = text.find(key);
+    text.erase(at, text.find('\n', at) - at);
+  }
+  const TempConfig f("defaults.toml", text);
+  const auto s = load_settings(f.path);
+  EXPECT_TRUE(s.rt.lock_memory);
+  EXPECT_TRUE(s.controller.configure_imu);
+  EXPECT_FALSE(s.controller.stabilization.integral_neck);  // the default, not the file's true
 }
 
 }  // namespace

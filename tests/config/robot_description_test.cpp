@@ -79,7 +79,8 @@ TEST(RobotDescription, RefusesMisspelledKey) {
 TEST(RobotDescription, RefusesUnknownKey) {
   const auto e = refusal("[can]\n", "[can]\nbaudrate = 1000000\n");
   EXPECT_EQ(e.key(), "can.baudrate");
-  EXPECT_EQ(e.reason(), "unknown key");
+  EXPECT_TRUE(e.reason().starts_with("unknown key 'baudrate'")) << e.reason();
+  EXPECT_GT(e.line(), 0);
 }
 
 TEST(RobotDescription, RefusesUnknownSection) {

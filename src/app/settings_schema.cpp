@@ -1,0 +1,423 @@
+#include "app/settings_schema.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "config/toml_reader.hpp"
+
+namespace gazestab::app::schema {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr std::int64_t kMs = 1'000'000;
+
+// ---- Row builders (required unless wrapped in optional()) -------------------------------------
+
+Row number(std::string_view key, std::string_view unit, double min, double max,
+           std::string_view description, Setter set) {
+  Row r;
+  r.key = key;
+  r.type = Type::number;
+  r.unit = unit;
+  r.min = min;
+  r.max = max;
+  r.description = description;
+  r.set = set;
+  return r;
+}
+
+Row integer(std::string_view key, std::string_view unit, std::int64_t min, std::int64_t max,
+            std::string_view description, Setter set, Format format = Format::decimal) {
+  Row r;
+  r.key = key;
+  r.type = Type::integer;
+  r.unit = unit;
+  r.imin = min;
+  r.imax = max;
+  r.description = description;
+  r.set = set;
+  r.format = format;
+  return r;
+}
+
+Row boolean(std::string_view key, bool fallback, std::string_view description, Setter set) {
+  Row r;
+  r.key = key;
+  r.type = Type::boolean;
+  r.required = false;
+  r.fallback.boolean = fallback;
+  r.description = description;
+  r.set = set;
+  return r;
+}
+
+Row text(std::string_view key, std::string_view description, Setter set) {
+  Row r;
+  r.key = key;
+  r.type = Type::string;
+  r.description = description;
+  r.set = set;
+  return r;
+}
+
+Row choice(std::string_view key, std::span<const std::string_view> names,
+           std::string_view description, Setter set) {
+  Row r;
+  r.key = key;
+  r.type = Type::choice;
+  r.choices = names;
+  r.description = description;
+  r.set = set;
+  return r;
+}
+
+Row with_note(Row r, std::string_view note) {
+  r.note = note;
+  return r;
+}
+
+template <typename E>
+E as(const Value& v) {
+  return static_cast<E>(v.choice);
+}
+
+// ---- The tables -------------------------------------------------------------------------------
+
+std::vector<Section> make_sections() {
+  std::vector<Section> out;
+  out.push_back(Section{"", "", {
+      text("robot", "robot description, relative to the file that names it",
+           [](Settings& s, const Value& v) { s.robot_file = v.origin.parent_path() / v.text; }),
+      choice("transport", kTransportNames,
+             "hardware: SocketCAN + serial; sim: the in-process simulated head",
+             [](Settings& s, const Value& v) { s.transport = as<TransportKind>(v); }),
+  }});
+
+  out.push_back(Section{"loop", "", {
+      number("rate_hz", "Hz", 10.0, 2000.0, "control loop rate; the original stabilizer ran at 100 Hz",
+             [](Settings& s, const Value& v) { s.controller.rate_hz = v.number; }),
+      integer("command_divider", "", 1, 100, "VELOCITY_MOVE every N cycles",
+              [](Settings& s, const Value& v) { s.controller.command_divider = static_cast<int>(v.integer); }),
+      integer("priority", "", 0, 99, "SCHED_FIFO priority of the control thread; 0 = ordinary thread",
+              [](Settings& s, const Value& v) { s.rt.priority = static_cast<int>(v.integer); }),
+      integer("cpu", "", -1, 1023, "CPU the control thread is pinned to; -1 = any",
+              [](Settings& s, const Value& v) { s.rt.cpu = static_cast<int>(v.integer); }),
+      boolean("lock_memory", true, "mlockall + heap and stack prefault",
+              [](Settings& s, const Value& v) { s.rt.lock_memory = v.boolean; }),
+  }});
+
+  out.push_back(Section{"can", "", {
+      text("iface", "SocketCAN interface, 1 Mbit/s (ip link set can0 type can bitrate 1000000), 1..15 characters",
+           [](Settings& s, const Value& v) { s.can_iface = v.text; }),
+      integer("board_velocity_timeout_ms", "ms", 10, 2000,
+              "SET_VEL_TIMEOUT: the boards stop a joint without fresh VELOCITY_MOVE",
+              [](Settings& s, const Value& v) { s.controller.board_velocity_timeout_ms = static_cast<int>(v.integer); }),
+      number("command_accel_deg_s2", "deg/s^2", 0.0, 1e6,
+             "VELOCITY_MOVE acceleration: the boards must not ramp (1 LSB would take 1.5 s to 10 deg/s on the eyes)",
+             [](Settings& s, const Value& v) { s.controller.command_accel_deg_s2 = v.number; }),
+      integer("encoder_timeout_ms", "ms", 5, 1000, "older POSITION broadcasts (5 ms period) stop the stabilizer",
+              [](Settings& s, const Value& v) { s.controller.encoder_timeout_ns = v.integer * kMs; }),
+      integer("torso_command_timeout_ms", "ms", 10, 2000, "older torso VELOCITY_MOVE frames count as zero velocity",
+              [](Settings& s, const Value& v) { s.controller.torso_command_timeout_ns = v.integer * kMs; }),
+      number("max_bus_load", "", 0.05, 0.5, "refuse a configuration above this CAN bus load (fraction)",
+             [](Settings& s, const Value& v) { s.max_bus_load = v.number; }),
+  }});
+
+  out.push_back(Section{"imu", "", {
+      text("port", "the MTx's serial port (USB converters: see docs/deployment.md, FTDI latency)",
+           [](Settings& s, const Value& v) { s.imu_port.port = v.text; }),
+      integer("baud", "bit/s", 9600, 921600, "serial baud rate",
+              [](Settings& s, const Value& v) { s.imu_port.baud = static_cast<int>(v.integer); }),
+      integer("stop_bits", "", 1, 2, "1, or 2 for MTx made before 2008",
+              [](Settings& s, const Value& v) { s.imu_port.stop_bits = static_cast<int>(v.integer); }),
+      boolean("configure", true, "run GoToConfig .. GoToMeasurement at start",
+              [](Settings& s, const Value& v) { s.controller.configure_imu = v.boolean; }),
+      integer("output_mode", "", 0, 0xFFFF, "SetOutputMode: 0x0002 = calibrated data",
+              [](Settings& s, const Value& v) { s.controller.imu.output_mode = static_cast<std::uint16_t>(v.integer); },
+              Format::hex4),
+      integer("output_settings", "", 0, 0xFFFFFFFF, "SetOutputSettings: 0x00000001 = sample counter, float, acc + gyr + mag",
+              [](Settings& s, const Value& v) { s.controller.imu.output_settings = static_cast<std::uint32_t>(v.integer); },
+              Format::hex8),
+      integer("period", "1/115200 s", 225, 1152, "SetPeriod: 1152 = 100 Hz .. 225 = 512 Hz",
+              [](Settings& s, const Value& v) { s.controller.imu.period = static_cast<std::uint16_t>(v.integer); }),
+      integer("retries", "", 0, 20, "re-sends per configuration message",
+              [](Settings& s, const Value& v) { s.controller.imu.retries = static_cast<unsigned>(v.integer); }),
+      integer("config_timeout_ms", "ms", 10, 5000, "per configuration attempt",
+              [](Settings& s, const Value& v) { s.controller.imu.timeout_ns = v.integer * kMs; }),
+      integer("timeout_ms", "ms", 5, 1000, "an older gyro sample is stale (iKinGazeCtrl imu::timeout 0.04 s)",
+              [](Settings& s, const Value& v) { s.controller.imu_timeout_ns = v.integer * kMs; }),
+  }});
+
+  out.push_back(Section{"estimation", "", {
+      choice("source", est::kSourceNames, "the estimate of the fixation point's velocity the stabilizer cancels",
+             [](Settings& s, const Value& v) { s.controller.estimation.source = as<est::Source>(v); }),
+      choice("torso_velocity", est::kTorsoVelocitySourceNames,
+             "kFF input: the torso's VELOCITY_MOVE commands read off the bus, or its differentiated encoders",
+             [](Settings& s, const Value& v) { s.controller.estimation.torso_velocity = as<est::TorsoVelocitySource>(v); }),
+      choice("imu_fallback", est::kImuFallbackNames, "a stale IMU makes iFB/fused fall back to this",
+             [](Settings& s, const Value& v) { s.controller.estimation.imu_fallback = as<est::ImuFallback>(v); }),
+      number("encoder_filter_time_constant_s", "s", 0.0, 0.2, "low-pass of the differentiated torso encoders",
+             [](Settings& s, const Value& v) { s.controller.estimation.torso_differentiator.time_constant_s = v.number; }),
+      boolean("kff_own_motion_model", true,
+              "kFF through the internal model (the torso when neck and eyes act, our neck's modelled motion for the eyes); "
+              "false = the paper's kFF; needs torso_velocity = commanded",
+              [](Settings& s, const Value& v) { s.controller.estimation.kff_own_motion_model = v.boolean; }),
+      boolean("ifb_own_motion_model", true,
+              "iFB takes our own neck motion out of the gyro with the internal model; false = the paper's raw gyro (neck by the integral law)",
+              [](Settings& s, const Value& v) { s.controller.estimation.ifb_own_motion_model = v.boolean; }),
+      with_note(number("model_sensing_latency_ms", "ms", 0.0, 100.0,
+                       "command -> boards (1) -> gyro sample in the loop (0.3 MTx + 3.7 serial): the fixed part; the 0-10 ms "
+                       "sample hold is left out since over-estimating destabilizes the neck (docs/results.md)",
+                       [](Settings& s, const Value& v) { s.controller.estimation.model.sensing_latency_s = v.number / 1000.0; }),
+                "The internal model (fused, and the own-motion modes of kFF and iFB): the gyro's residual after removing\n"
+                "the rotation our own commands predict (torso commands through a first-order response, our neck\n"
+                "commands through the neck plant, both delayed by the sensing latency), extrapolated over the\n"
+                "actuators' latency (neck L + Td + 2 zeta Tw, eyes likewise). The plant numbers of the robot: the\n"
+                "identified neck and the assumed eyes (robot/head_dynamics.hpp, the simulated head's too)."),
+      number("model_torso_time_constant_s", "s", 0.001, 0.5, "torso velocity response, first order",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.torso_time_constant_s = v.number; }),
+      number("model_neck_gain", "", 0.5, 1.5, "neck plant K e^{-Td s}/(Tw^2 s^2 + 2 zeta Tw s + 1): K",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.neck_gain = v.number; }),
+      number("model_neck_natural_period_ms", "ms", 1.0, 100.0, "... Tw",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.neck_natural_period_s = v.number / 1000.0; }),
+      number("model_neck_damping", "", 0.05, 2.0, "... zeta",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.neck_damping = v.number; }),
+      number("model_neck_dead_time_ms", "ms", 0.0, 200.0, "... Td; with the sensing latency at most the model's history (253 cycles)",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.neck_dead_time_s = v.number / 1000.0; }),
+      number("model_residual_cutoff_hz", "Hz", 0.0, 50.0, "first-order low-pass on the residual (the neck's 1/(2 pi Tw)); 0 = off",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.residual_cutoff_hz = v.number; }),
+      number("model_eye_natural_period_ms", "ms", 1.0, 100.0, "eye plant, assumed (none identified): Tw",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.eye_natural_period_s = v.number / 1000.0; }),
+      number("model_eye_damping", "", 0.05, 2.0, "... zeta",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.eye_damping = v.number; }),
+      number("model_eye_dead_time_ms", "ms", 0.0, 200.0, "... Td",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.eye_dead_time_s = v.number / 1000.0; }),
+      boolean("model_latency_compensation", true, "extrapolate the residual over the latencies above",
+              [](Settings& s, const Value& v) { s.controller.estimation.model.latency_compensation = v.boolean; }),
+      number("model_rate_time_constant_s", "s", 0.005, 0.2, "low-pass of the residual's rate used by the extrapolation",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.rate_time_constant_s = v.number; }),
+      choice("model_disturbance_pivot", est::kDisturbancePivotNames,
+             "the unexplained rotation happens at: the torso (an agent pushing the body) or the IMU (eq 14)",
+             [](Settings& s, const Value& v) { s.controller.estimation.model.disturbance_pivot = as<est::DisturbancePivot>(v); }),
+      number("gyro_deadband_deg_s", "deg/s", 0.0, 5.0, "the original's dead-band (1.1 deg/s); 0 = off",
+             [](Settings& s, const Value& v) { s.controller.estimation.gyro_deadband_rad_s = v.number * kDeg; }),
+      integer("bias_samples", "", 0, 5000, "gyro samples averaged at rest at start (the original's 300); 0 = no calibration",
+              [](Settings& s, const Value& v) { s.controller.estimation.bias.calibration_samples = static_cast<int>(v.integer); }),
+      number("bias_motion_threshold_deg_s", "deg/s", 0.5, 10.0, "calibration restarts when the head moves more than this",
+             [](Settings& s, const Value& v) { s.controller.estimation.bias.calibration_motion_threshold_rad_s = v.number * kDeg; }),
+      number("bias_tracking_time_constant_s", "s", 0.0, 600.0, "online bias tracking while still; 0 = off",
+             [](Settings& s, const Value& v) { s.controller.estimation.bias.tracking_time_constant_s = v.number; }),
+  }});
+
+  out.push_back(Section{"stabilization", "", {
+      choice("control", stab::kLawSettingNames,
+             "neck_eyes: decoupled, eq 16; full: 6x6 DLS, eq 15; eyes: the eyes only",
+             [](Settings& s, const Value& v) { s.controller.stabilization.law = as<stab::Law>(v); }),
+      boolean("integral_neck", false, "the later iCub integral neck law for the raw-gyro iFB (ifb_own_motion_model = false)",
+              [](Settings& s, const Value& v) { s.controller.stabilization.integral_neck = v.boolean; }),
+      number("integral_gain", "1/s", 0.5, 19.0, "its gain (the original rejected >= 20)",
+             [](Settings& s, const Value& v) { s.controller.stabilization.integral_gain = v.number; }),
+      number("position_gain", "1/s", 0.0, 5.0, "hold the fixation point captured at start; 0 = off",
+             [](Settings& s, const Value& v) { s.controller.stabilization.position_gain = v.number; }),
+      number("neck_max_velocity_deg_s", "deg/s", 5.0, 200.0, "per neck joint",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.neck_max_velocity.setConstant(v.number * kDeg); }),
+      number("eye_max_velocity_deg_s", "deg/s", 5.0, 200.0, "per eye joint",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.eye_max_velocity.setConstant(v.number * kDeg); }),
+      number("neck_max_acceleration_deg_s2", "deg/s^2", 50.0, 20000.0, "per neck joint",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.neck_max_acceleration.setConstant(v.number * kDeg); }),
+      number("eye_max_acceleration_deg_s2", "deg/s^2", 50.0, 20000.0, "per eye joint",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.eye_max_acceleration.setConstant(v.number * kDeg); }),
+      number("position_margin_deg", "deg", 0.0, 15.0, "velocities toward a joint limit slow down inside this band",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.position_margin = v.number * kDeg; }),
+      number("vergence_min_deg", "deg", 0.5, 10.0, "vergence is never driven below this",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.vergence_min = v.number * kDeg; }),
+      number("dls_sigma_threshold", "", 1e-4, 0.2,
+             "damped least squares below this singular value (full law: sigma_min(J_NE) ~0.03 near home)",
+             [](Settings& s, const Value& v) { s.controller.stabilization.dls.sigma_threshold = v.number; }),
+      number("dls_lambda_max", "", 1e-4, 0.2, "the damping at a zero singular value",
+             [](Settings& s, const Value& v) { s.controller.stabilization.dls.lambda_max = v.number; }),
+  }});
+
+  out.push_back(Section{"log", "", {
+      text("file", "per-cycle timing log (docs/timing-log.md); \"\" = none",
+           [](Settings& s, const Value& v) { s.log.file = v.text; }),
+      number("summary_period_s", "s", 0.1, 60.0, "one summary line this often",
+             [](Settings& s, const Value& v) { s.log.summary_period_s = v.number; }),
+  }});
+
+  out.push_back(Section{"sim", "Only with transport = \"sim\": the simulated head (src/sim).", {
+      integer("seed", "", 0, INT64_MAX, "plant imperfections (calibration error, gyro bias and noise)",
+              [](Settings& s, const Value& v) { s.sim.seed = static_cast<std::uint64_t>(v.integer); }),
+      boolean("ideal", false, "true turns every imperfection off",
+              [](Settings& s, const Value& v) { s.sim.ideal = v.boolean; }),
+      choice("torso_motion", kTorsoMotionNames, "exp_a: Exp A's torso waypoints at 20 deg/s, looped",
+             [](Settings& s, const Value& v) { s.sim.torso_motion = std::string(kTorsoMotionNames[v.choice]); }),
+  }, true});
+  return out;
+}
+
+// ---- Rendering --------------------------------------------------------------------------------
+
+std::string format_number(double v) {
+  std::string s = fmt::format("{}", v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string format_integer(std::int64_t v, Format f) {
+  switch (f) {
+    case Format::hex4: return fmt::format("0x{:04X}", v);
+    case Format::hex8: return fmt::format("0x{:08X}", v);
+    case Format::decimal: break;
+  }
+  return fmt::format("{}", v);
+}
+
+std::string toml_string(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string format_value(const Row& row, const Value& v) {
+  switch (row.type) {
+    case Type::number: return format_number(v.number);
+    case Type::integer: return format_integer(v.integer, row.format);
+    case Type::boolean: return v.boolean ? "true" : "false";
+    case Type::string: return toml_string(v.text);
+    case Type::choice: return toml_string(row.choices[v.choice]);
+  }
+  return {};
+}
+
+/// The value as the file writes it (its own type: an integer in a number row stays an integer).
+std::string format_node(const Row& row, const toml::node& node) {
+  if (auto d = node.value_exact<double>()) return format_number(*d);
+  if (auto i = node.value_exact<std::int64_t>()) return format_integer(*i, row.format);
+  if (auto b = node.value_exact<bool>()) return *b ? "true" : "false";
+  if (auto t = node.value_exact<std::string>()) return toml_string(*t);
+  std::ostringstream out;
+  out << "<" << node.type() << ">";
+  return out.str();
+}
+
+void comment_lines(std::string& out, std::string_view text) {
+  while (!text.empty()) {
+    const auto end = text.find('\n');
+    out += fmt::format("# {}\n", text.substr(0, end));
+    if (end == std::string_view::npos) break;
+    text.remove_prefix(end + 1);
+  }
+}
+
+}  // namespace
+
+const std::vector<Section>& sections() {
+  static const std::vector<Section> kSections = make_sections();
+  return kSections;
+}
+
+std::string row_summary(const Row& row) {
+  std::string s;
+  switch (row.type) {
+    case Type::number:
+      s = fmt::format("{}{}..{}", row.unit.empty() ? "" : fmt::format("{}, ", row.unit), row.min, row.max);
+      break;
+    case Type::integer:
+      s = fmt::format("{}{}..{}", row.unit.empty() ? "" : fmt::format("{}, ", row.unit),
+                      format_integer(row.imin, row.format), format_integer(row.imax, row.format));
+      break;
+    case Type::choice:
+      for (std::size_t i = 0; i < row.choices.size(); ++i) {
+        s += (i == 0 ? "" : " | ") + std::string(row.choices[i]);
+      }
+      break;
+    case Type::boolean:
+    case Type::string:
+      break;
+  }
+  if (!row.required) {
+    s += fmt::format("{}optional, default {}", s.empty() ? "" : "; ", format_value(row, row.fallback));
+  }
+  return s;
+}
+
+std::string render_settings_file(const std::filesystem::path& file) {
+  const toml::table table = config::parse_file_with_includes(file);
+  std::string out;
+  {
+    std::ifstream in(file);
+    std::string line;
+    while (std::getline(in, line) && line.starts_with("#")) out += line + "\n";
+  }
+  for (const Section& section : sections()) {
+    const toml::table* sub = section.name.empty() ? &table : table[section.name].as_table();
+    if (sub == nullptr && section.sim_only) continue;
+    std::vector<std::pair<std::string, std::string>> lines;  // "key = value", comment
+    for (const Row& row : section.rows) {
+      const toml::node* node = sub != nullptr ? sub->get(row.key) : nullptr;
+      std::string assignment;
+      if (node != nullptr) {
+        assignment = fmt::format("{} = {}", row.key, format_node(row, *node));
+      } else if (!row.required) {
+        assignment = fmt::format("{} = {}", row.key, format_value(row, row.fallback));
+      } else {
+        assignment = fmt::format("# {} = (missing: required)", row.key);
+      }
+      const std::string summary = row_summary(row);
+      lines.emplace_back(std::move(assignment),
+                         summary.empty() ? std::string(row.description)
+                                         : fmt::format("{} [{}]", row.description, summary));
+    }
+    std::size_t width = 0;
+    for (const auto& l : lines) width = std::max(width, l.first.size());
+    out += "\n";
+    if (!section.description.empty()) comment_lines(out, section.description);
+    if (!section.name.empty()) out += fmt::format("[{}]\n", section.name);
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      if (!section.rows[i].note.empty()) comment_lines(out, section.rows[i].note);
+      out += fmt::format("{:<{}}  # {}\n", lines[i].first, width, lines[i].second);
+    }
+  }
+  return out;
+}
+
+std::string render_reference() {
+  std::string out =
+      "# gazestab settings reference\n\n"
+      "Generated by `gazestab config-reference` from the settings schema "
+      "(src/app/settings_schema.cpp). Every key is required unless a default is given; unknown "
+      "keys are refused. A file may start with `include = \"BASE.toml\"` (relative to it): its "
+      "keys then replace the base's.\n";
+  for (const Section& section : sections()) {
+    out += fmt::format("\n## {}\n\n", section.name.empty() ? "(top level)" : fmt::format("[{}]", section.name));
+    if (!section.description.empty()) out += fmt::format("{}\n\n", section.description);
+    out += "| key | type | unit | range / choices | default | description |\n";
+    out += "|---|---|---|---|---|---|\n";
+    for (const Row& row : section.rows) {
+      static constexpr std::array<std::string_view, 5> kTypes{"number", "integer", "boolean", "string", "choice"};
+      std::string range;
+      if (row.type == Type::number) range = fmt::format("{}..{}", row.min, row.max);
+      if (row.type == Type::integer) {
+        range = fmt::format("{}..{}", format_integer(row.imin, row.format), format_integer(row.imax, row.format));
+      }
+      if (row.type == Type::choice) {
+        for (std::size_t i = 0; i < row.choices.size(); ++i) range += (i == 0 ? "" : " \\| ") + std::string(row.choices[i]);
+      }
+      out += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", row.key,
+                         kTypes[static_cast<std::size_t>(row.type)], row.unit, range,
+                         row.required ? "required" : format_value(row, row.fallback), row.description);
+    }
+  }
+  return out;
+}
+
+}  // namespace gazestab::app::schema
