@@ -1,5 +1,5 @@
 # ctest labels: unit (pure, fast), pty (over a pseudo-terminal), vcan (real SocketCAN; run inside
-# user-mode Linux by tools/test.sh). gazestab_add_test(<name> LABEL <label> SOURCES ... LIBS ...)
+# tools/vcan.sh by tools/test.sh), vcan_paths (tools/vcan.sh's guests, run from the host). gazestab_add_test(<name> LABEL <label> SOURCES ... LIBS ...)
 function(gazestab_add_test name)
   cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
@@ -11,6 +11,6 @@ function(gazestab_add_test name)
 endfunction()
 
 foreach(dir config kinematics xsens_mt icub_can vcan estimation stabilization sim loop app
-        camera daemon experiments bench)
+        camera daemon experiments bench tools)
   add_subdirectory(${dir})
 endforeach()

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every gazestab test on a fresh Debian 12 machine: installs missing packages, builds into
 # build/ (warnings as errors), runs the unit and pty tests with ctest, then the vcan tests with
-# ctest inside user-mode Linux (tools/vcan-uml.sh), where real SocketCAN and vcan0 exist.
+# ctest inside tools/vcan.sh (the host's vcan, user-mode Linux or QEMU: real SocketCAN, vcan0),
+# then tools/vcan.sh's own tests of each path from the host.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -16,12 +17,21 @@ status=0
 echo "== unit and pty tests"
 ctest --test-dir "$build" -LE vcan -j"$jobs" --output-on-failure || status=1
 
-echo "== vcan tests (real SocketCAN inside user-mode Linux)"
-vcan_count=$(ctest --test-dir "$build" -N -L vcan | sed -n 's/^Total Tests: //p')
+echo "== vcan tests (real SocketCAN, inside tools/vcan.sh)"
+vcan_count=$(ctest --test-dir "$build" -N -L '^vcan$' | sed -n 's/^Total Tests: //p')
 if [ "${vcan_count:-0}" -eq 0 ]; then
   echo "test.sh: no vcan tests were found; refusing to pass without them" >&2
   status=1
 else
-  tools/vcan-uml.sh ctest --test-dir "$build" -L vcan --output-on-failure || status=1
+  vcan_status=0
+  tools/vcan.sh ctest --test-dir "$build" -L '^vcan$' --output-on-failure || vcan_status=$?
+  if [ "$vcan_status" -eq 125 ]; then
+    echo "test.sh: the vcan tests did not run: no way to get vcan0 on this host (reasons above)" >&2
+  fi
+  [ "$vcan_status" -eq 0 ] || status=1
 fi
+
+echo "== tools/vcan.sh forced onto each path (from the host)"
+ctest --test-dir "$build" -L vcan_paths --output-on-failure || status=1
+grep -h '^SKIP:' "$build/Testing/Temporary/LastTest.log" 2>/dev/null | sort -u | sed 's/^/test.sh: /'
 exit "$status"

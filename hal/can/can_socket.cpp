@@ -138,7 +138,7 @@ bool CanSocket::open(std::string_view iface) {
     const int err = errno;
     error_ = describe(iface, "socket(PF_CAN, SOCK_RAW, CAN_RAW)", err);
     if (err == EAFNOSUPPORT) {
-      error_ += " (kernel without CAN support: run through tools/vcan-uml.sh)";
+      error_ += " (kernel without CAN support: run through tools/vcan.sh)";
     }
     return false;
   }

@@ -1,7 +1,7 @@
 // The daemon end to end (GitHub issue 4): `gazestab run` against gazestab-boards on vcan0 and
 // gazestab-mtx on a pty, this process acting as the torso host (VELOCITY_MOVE to torso yaw at
-// 100 Hz) and reading the bus with hal::CanSocket. Label vcan: run inside user-mode Linux,
-//   tools/vcan-uml.sh ctest --test-dir <build> -L vcan -R Daemon --output-on-failure
+// 100 Hz) and reading the bus with hal::CanSocket. Label vcan: run where vcan0 exists,
+//   tools/vcan.sh ctest --test-dir <build> -L "^vcan$" -R Daemon --output-on-failure
 // Without vcan0 these tests FAIL (the bus socket is asserted), they never skip.
 #include <gtest/gtest.h>
 
@@ -304,7 +304,7 @@ class DaemonVcan : public ::testing::Test {
     ::signal(SIGPIPE, SIG_IGN);
     std::string error;
     ASSERT_TRUE(bus_.open(error)) << "no vcan0 (" << error
-                                  << "): run inside user-mode Linux, tools/vcan-uml.sh ctest --test-dir <build> -L vcan";
+                                  << "): run through tools/vcan.sh ctest --test-dir <build> -L '^vcan$'";
     // tmpfs when there is one (the guest's /dev/shm): the CSV log on hostfs is slow.
     const fs::path base = fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
     std::string pattern = (base / "gazestab-daemon-test-XXXXXX").string();

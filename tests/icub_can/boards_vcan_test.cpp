@@ -1,6 +1,6 @@
 // gazestab-boards on vcan0, driven from this process through hal::CanSocket and checked with
-// can-utils (candump -L, cansend) as independent clients. Label vcan: run inside user-mode Linux,
-//   tools/vcan-uml.sh ctest --test-dir <build> -L vcan -R BoardsVcan --output-on-failure
+// can-utils (candump -L, cansend) as independent clients. Label vcan: run where vcan0 exists,
+//   tools/vcan.sh ctest --test-dir <build> -L "^vcan$" -R BoardsVcan --output-on-failure
 // Without vcan0 these tests FAIL (CanSocket::open is asserted), they never skip.
 #include <gtest/gtest.h>
 
@@ -150,7 +150,7 @@ StreamRun stream_and_watch(hal::CanSocket& bus, const JointCan& c, AxisAddress a
 
 TEST(BoardsVcan, VelocityStreamMovesAtCommandedSpeedAndWatchdogStops) {
   hal::CanSocket bus;
-  ASSERT_TRUE(bus.open("vcan0")) << bus.error() << " (run inside tools/vcan-uml.sh)";
+  ASSERT_TRUE(bus.open("vcan0")) << bus.error() << " (run through tools/vcan.sh)";
   enlarge_receive_buffer(bus);
   ChildProcess boards = start_boards();
   ASSERT_TRUE(boards.started());
@@ -204,7 +204,7 @@ TEST(BoardsVcan, VelocityStreamMovesAtCommandedSpeedAndWatchdogStops) {
 
 TEST(BoardsVcan, CanUtilsSeeTheFramesAndCansendIsObeyed) {
   hal::CanSocket bus;
-  ASSERT_TRUE(bus.open("vcan0")) << bus.error() << " (run inside tools/vcan-uml.sh)";
+  ASSERT_TRUE(bus.open("vcan0")) << bus.error() << " (run through tools/vcan.sh)";
   enlarge_receive_buffer(bus);
   // candump writes to tmpfs when there is one: on hostfs it is slow enough to drop frames.
   const auto dir = std::filesystem::is_directory("/dev/shm") ? std::filesystem::path("/dev/shm")

@@ -1,6 +1,6 @@
 // CanSocket on a real SocketCAN stack (vcan0/vcan1), with can-utils' candump/cansend as
 // independent clients. Label vcan: run as
-//   tools/vcan-uml.sh ctest --test-dir <build> -L vcan --output-on-failure
+//   tools/vcan.sh ctest --test-dir <build> -L "^vcan$" --output-on-failure
 // Without vcan0 every test FAILS (never skips) and says so.
 #include <gtest/gtest.h>
 
@@ -81,7 +81,7 @@ class Vcan : public ::testing::Test {
   void SetUp() override {
     if (if_nametoindex("vcan0") == 0 || if_nametoindex("vcan1") == 0) {
       FAIL() << "vcan0/vcan1 not present. These tests need SocketCAN; run them through "
-                "tools/vcan-uml.sh, e.g.\n  tools/vcan-uml.sh ctest --test-dir <build> -L vcan "
+                "tools/vcan.sh, e.g.\n  tools/vcan.sh ctest --test-dir <build> -L '^vcan$' "
                 "--output-on-failure";
     }
   }
