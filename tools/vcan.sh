@@ -316,7 +316,7 @@ set_qemu_command() {
     -kernel "$kernel_dir/vmlinux" -initrd "$run_dir/initramfs.cpio"
     -append "console=ttyS0 panic=-1 tsc=reliable vcan_dir=$run_dir"
     -serial "file:$run_dir/guest.log"
-    -fsdev "$share,id=root,path=/" -device virtio-9p-pci,fsdev=root,mount_tag=root
+    -fsdev "$share,id=root,path=/,multidevs=remap" -device virtio-9p-pci,fsdev=root,mount_tag=root
     -fsdev "$share,id=usr,path=/usr,readonly=on" -device virtio-9p-pci,fsdev=usr,mount_tag=usr)
 }
 

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "../common/child_process.hpp"
+#include "../common/vcan_path.hpp"
 #include "can/can_socket.hpp"
 #include "estimation/kff.hpp"
 #include "icub_can/icub_can_codec.hpp"
@@ -283,6 +284,13 @@ std::optional<std::array<long, 2>> final_cycles(const std::string& out) {
   return v;
 }
 
+// Margins for the path tools/vcan.sh took (tests/common/vcan_path.hpp): the encoder and IMU
+// timeouts the daemon runs with, how late after them the commands may turn zero, and how many
+// zero commands must follow in the second after that.
+const int kSensorTimeoutMs = test::vcan_ms(200);
+const double kLateZeroS = 1.0 * test::vcan_slowdown();
+const double kMinZeroCommands = 50.0 / test::vcan_slowdown();
+
 // ---- the fixture: boards, MTx, settings, daemon ----------------------------------------------------
 
 /// A TOML string (GCC 12 warns falsely, -Wrestrict, on "\"" + s + "\"").
@@ -363,8 +371,8 @@ class DaemonVcan : public ::testing::Test {
         {"imu", "port", toml_string(pty_)},
         {"stabilization", "position_gain", "0.0"},
         // The guest starves every process for tens of ms: the robot's 30 ms / 40 ms would flap.
-        {"can", "encoder_timeout_ms", "200"},
-        {"imu", "timeout_ms", "200"},
+        {"can", "encoder_timeout_ms", std::to_string(kSensorTimeoutMs)},
+        {"imu", "timeout_ms", std::to_string(kSensorTimeoutMs)},
         {"log", "file", toml_string((dir_ / "timing.csv").string())},
     };
     overrides.insert(overrides.end(), extra.begin(), extra.end());
@@ -408,8 +416,9 @@ class DaemonVcan : public ::testing::Test {
   std::string daemon_output() const { return read_file(dir_ / "daemon.out"); }
   bool output_has(const std::string& text) const { return daemon_output().find(text) != std::string::npos; }
 
-  /// Drains the bus until the daemon printed `text` (or it exited, or `timeout_ms`).
+  /// Drains the bus until the daemon printed `text` (or it exited, or `timeout_ms` scaled for the path).
   void wait_for_output(const std::string& text, int timeout_ms) {
+    timeout_ms = test::vcan_ms(timeout_ms);
     const bool seen = bus_.wait_ms(timeout_ms, [&] { return output_has(text) || !daemon_->running(); });
     ASSERT_TRUE(seen && output_has(text)) << "the daemon did not print \"" << text << "\" within " << timeout_ms
                                           << " ms" << (daemon_->running() ? "" : " (it exited)");
@@ -520,7 +529,7 @@ TEST_F(DaemonVcan, KffNeckCancelsTorsoYawAtTheCommandRateAndStopsSafely) {
   for (std::size_t j = 0; j < kNumHeadJoints; ++j) {
     const double rate = move[j].n / window;
     EXPECT_LT(rate, 105.0) << name(kHeadJoints[j]);
-    EXPECT_GT(rate, 15.0) << name(kHeadJoints[j]) << ": the guest is too loaded, or the daemon stalls";
+    EXPECT_GT(rate, 15.0 / test::vcan_slowdown()) << name(kHeadJoints[j]) << ": the guest is too loaded, or the daemon stalls";
     if (bus_.rx_dropped() == 0) {
       EXPECT_EQ(all[j].n, (*cycles)[0] + 1) << name(kHeadJoints[j]) << ": VELOCITY_MOVE frames vs daemon cycles";
     }
@@ -598,12 +607,13 @@ TEST_F(DaemonVcan, SilentBoardsZeroTheCommands) {
   ASSERT_TRUE(t_zero) << "the head commands are not zero after the boards went silent";
   const auto after = stats(cmds, *t_zero, realtime_s());
   std::printf("[ silent ] boards SIGTERM at +0, last POSITION broadcast %+.1f ms, commands all zero from %+.1f ms "
-              "(%.1f ms = %.1f periods after the last broadcast; encoder timeout 200 ms)\n%s",
+              "(%.1f ms = %.1f periods after the last broadcast; encoder timeout %d ms)\n%s",
               (t_last_broadcast - t_kill) * 1e3, (*t_zero - t_kill) * 1e3, (*t_zero - t_last_broadcast) * 1e3,
-              (*t_zero - t_last_broadcast) * 100.0, describe(after, realtime_s() - *t_zero).c_str());
-  EXPECT_LT(*t_zero - t_last_broadcast, 1.0) << "zero commands came late (encoder timeout 200 ms)";
+              (*t_zero - t_last_broadcast) * 100.0, kSensorTimeoutMs, describe(after, realtime_s() - *t_zero).c_str());
+  EXPECT_LT(*t_zero - t_last_broadcast, kLateZeroS)
+      << "zero commands came late (encoder timeout " << kSensorTimeoutMs << " ms)";
   for (std::size_t j = 0; j < kNumHeadJoints; ++j) {
-    EXPECT_GT(after[j].n, 50) << name(kHeadJoints[j]) << ": the daemon must keep sending (zero) commands";
+    EXPECT_GT(after[j].n, kMinZeroCommands) << name(kHeadJoints[j]) << ": the daemon must keep sending (zero) commands";
     EXPECT_EQ(after[j].max, 0.0) << name(kHeadJoints[j]);
     EXPECT_EQ(after[j].min, 0.0) << name(kHeadJoints[j]);
   }
@@ -614,7 +624,8 @@ TEST_F(DaemonVcan, SilentBoardsZeroTheCommands) {
 TEST_F(DaemonVcan, SilentImuMakesFusedFallBackToKff) {
   start_boards();
   // Silent (no bytes, the pty stays open) 10 s after GoToMeasurement: after calibration.
-  ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--stop-after", "10"}));
+  const std::string silent_after_s = std::to_string(test::vcan_ms(10000) / 1000);
+  ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--stop-after", silent_after_s}));
   ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"fused\""},
                                           {"estimation", "imu_fallback", "\"kff\""},
                                           {"estimation", "bias_samples", "100"}}));
@@ -627,7 +638,7 @@ TEST_F(DaemonVcan, SilentImuMakesFusedFallBackToKff) {
   // must stay clear of its limit: 10 deg/s for long drives it into the 5 deg margin), then again.
   const std::string fallback = "gazestab: estimation source kff (configured fused): IMU stale";
   const Span fused = host_loop(bus_, 10.0, 1.5);
-  host_loop(bus_, std::nullopt, 25.0, [&] { return output_has(fallback); });
+  host_loop(bus_, std::nullopt, 25.0 * test::vcan_slowdown(), [&] { return output_has(fallback); });
   ASSERT_TRUE(output_has(fallback)) << "no fall-back line after the MTx went silent";
   const Span kff = host_loop(bus_, 10.0, 2.0);
   ASSERT_EQ(daemon_->stop(), 0);
@@ -642,7 +653,9 @@ TEST_F(DaemonVcan, SilentImuMakesFusedFallBackToKff) {
   std::printf("[ kff    ] after the fall-back (expected neck yaw %.3f):\n%s", expected[kNeckYaw],
               describe(after, kff.end - kff.begin - 0.3).c_str());
   EXPECT_NEAR(after[kNeckYaw].mean, expected[kNeckYaw], 1.5) << "kFF after the fall-back: neck yaw opposes the torso";
-  for (std::size_t j = 0; j < kNumHeadJoints; ++j) EXPECT_GT(after[j].n / (kff.end - kff.begin - 0.3), 15.0);
+  for (std::size_t j = 0; j < kNumHeadJoints; ++j) {
+    EXPECT_GT(after[j].n / (kff.end - kff.begin - 0.3), 15.0 / test::vcan_slowdown());
+  }
   check_safe_stop();
 }
 
@@ -671,7 +684,7 @@ TEST_F(DaemonVcan, UnpluggedImuWithZeroFallbackZeroesIfbCommands) {
   const double t_kill = realtime_s();
   ASSERT_NE(mtx_->stop(), -1);  // the pty master closes: reads fail, the daemon retries once a second
   const std::string stale = "gazestab: estimation source none (configured ifb): IMU stale";
-  host_loop(bus_, std::nullopt, 10.0, [&] { return output_has(stale); });
+  host_loop(bus_, std::nullopt, 10.0 * test::vcan_slowdown(), [&] { return output_has(stale); });
   EXPECT_TRUE(output_has(stale)) << "no zero fall-back line after the MTx went away";
   host_loop(bus_, std::nullopt, 1.0);
 
@@ -679,11 +692,11 @@ TEST_F(DaemonVcan, UnpluggedImuWithZeroFallbackZeroesIfbCommands) {
   const auto t_zero = zero_from(cmds, t_kill);
   ASSERT_TRUE(t_zero) << "the head commands are not zero after the IMU went away";
   const auto after = stats(cmds, *t_zero, realtime_s());
-  std::printf("[ silent ] MTx killed at +0, commands all zero from %+.1f ms (IMU timeout 200 ms)\n%s",
-              (*t_zero - t_kill) * 1e3, describe(after, realtime_s() - *t_zero).c_str());
-  EXPECT_LT(*t_zero - t_kill, 1.0) << "zero commands came late (IMU timeout 200 ms)";
+  std::printf("[ silent ] MTx killed at +0, commands all zero from %+.1f ms (IMU timeout %d ms)\n%s",
+              (*t_zero - t_kill) * 1e3, kSensorTimeoutMs, describe(after, realtime_s() - *t_zero).c_str());
+  EXPECT_LT(*t_zero - t_kill, kLateZeroS) << "zero commands came late (IMU timeout " << kSensorTimeoutMs << " ms)";
   for (std::size_t j = 0; j < kNumHeadJoints; ++j) {
-    EXPECT_GT(after[j].n, 50) << name(kHeadJoints[j]);
+    EXPECT_GT(after[j].n, kMinZeroCommands) << name(kHeadJoints[j]);
     EXPECT_EQ(after[j].max, 0.0) << name(kHeadJoints[j]);
   }
   // This one ends by --duration, not SIGTERM.

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "../common/child_process.hpp"
+#include "../common/vcan_path.hpp"
 #include "can/can_socket.hpp"
 #include "candump_format.hpp"
 #include "icub_can/icub_can_codec.hpp"
@@ -110,7 +111,10 @@ struct StreamRun {
   std::size_t streamed = 0;     ///< samples received while streaming
   double max_send_gap_ms = 0.0;
   std::int64_t last_send_rt_ns = 0;  ///< CLOCK_REALTIME, as the kernel receive timestamps
-  bool disturbed() const { return max_send_gap_ms > 60.0 || streamed < 150; }
+  bool disturbed() const {
+    return max_send_gap_ms > 60.0 * test::vcan_slowdown() ||
+           static_cast<double>(streamed) < 150.0 / test::vcan_slowdown();
+  }
 };
 
 /// Streams VELOCITY_MOVE(v) every 10 ms for 1 s (absolute deadlines) draining the broadcasts,
@@ -197,7 +201,7 @@ TEST(BoardsVcan, VelocityStreamMovesAtCommandedSpeedAndWatchdogStops) {
   const double delay_ms = (t_stop - static_cast<double>(run.last_send_rt_ns) * 1e-9) * 1e3;
   std::printf("[ measured ] stop %.1f ms after the last VELOCITY_MOVE (velocity timeout 100 ms)\n", delay_ms);
   EXPECT_GT(delay_ms, 60.0);
-  EXPECT_LT(delay_ms, 400.0);  // generous: a loaded UML guest delays the boards process
+  EXPECT_LT(delay_ms, 400.0 * test::vcan_slowdown());  // generous: a loaded guest delays the boards process
   EXPECT_GT(samples.back().t - t_stop, 0.3) << "still moving at the end";
   EXPECT_EQ(boards.stop(), 0) << "gazestab-boards did not exit cleanly on SIGTERM";
 }

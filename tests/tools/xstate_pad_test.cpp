@@ -25,7 +25,7 @@ constexpr std::size_t kXmm0 = 160;      // FXSAVE layout: XMM0 at byte 160
 constexpr std::size_t kYmm0High = 576;  // standard XSAVE format: AVX state (YMM_Hi128) at 576
 constexpr std::size_t kShortWrite = 576;
 
-using PtraceFn = long (*)(enum __ptrace_request, pid_t, void*, void*);
+using PtraceFn = long (*)(enum __ptrace_request, ...);  // as glibc declares ptrace
 
 /// A child stopped under ptrace with 0x5a in every byte of YMM0 (both halves).
 class StoppedChild {

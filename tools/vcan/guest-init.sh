@@ -12,10 +12,7 @@ say() { echo "vcan-guest: $*"; }
 
 power_off() {
   sync
-  # reboot(LINUX_REBOOT_MAGIC1, LINUX_REBOOT_MAGIC2, LINUX_REBOOT_CMD_POWER_OFF)
-  perl -e 'syscall(169, 0xfee1dead, 672274793, 0x4321fedc)'
-  echo o >/proc/sysrq-trigger
-  sleep 5
+  busybox poweroff -f
 }
 
 fail() {
@@ -40,18 +37,15 @@ mount_kernel_filesystems() {
   mounted /dev/shm || mount -t tmpfs -o mode=1777 tmpfs /dev/shm || fail "mount /dev/shm"
 }
 
-# One perl for the /dev links devtmpfs lacks and for the modules (finit_module is x86-64
-# syscall 313), because each process start is expensive in a guest.
+# With busybox (static, so cheap to start in a guest): the /dev links devtmpfs lacks, the modules.
 link_dev_and_load_modules() {
-  local modules
-  mapfile -t modules <"$T/modules"
-  perl -e 'my %l = ("/dev/ptmx" => "pts/ptmx", "/dev/fd" => "/proc/self/fd", "/dev/stdin" => "/proc/self/fd/0",
-                   "/dev/stdout" => "/proc/self/fd/1", "/dev/stderr" => "/proc/self/fd/2");
-           for (sort keys %l) { symlink($l{$_}, $_) unless -e $_; }
-           for my $m (@ARGV) {
-             open(my $f, "<", $m) or die "open $m: $!\n"; my $args = "";
-             syscall(313, fileno($f), $args, 0) == 0 or $!{EEXIST} or die "finit_module $m: $!\n"; }' \
-    "${modules[@]}" || fail "loading the CAN modules"
+  local link module
+  for link in fd:/proc/self/fd stdin:/proc/self/fd/0 stdout:/proc/self/fd/1 stderr:/proc/self/fd/2; do
+    [[ -e /dev/${link%%:*} ]] || busybox ln -s "${link#*:}" "/dev/${link%%:*}" || fail "linking /dev/${link%%:*}"
+  done
+  while read -r module; do
+    busybox insmod "$module" || fail "loading $module"
+  done <"$T/modules"
 }
 
 create_vcan() {
