@@ -49,7 +49,6 @@ exec {sleeper}<> <(:) # read -t on this pipe sleeps without starting a process
 note() { echo "$prog: $*" >&2; }
 pause() { read -r -t "$1" -u "$sleeper"; }
 now() { echo "${EPOCHREALTIME/,/.}"; }
-seconds_since() { awk -v a="$(now)" -v b="$1" 'BEGIN { printf "%.1f", a - b }'; }
 timed_out() { [[ $deadline != 0 ]] && (($(printf '%.0f' "$(now)") >= deadline)); }
 
 usage() {
@@ -59,8 +58,7 @@ usage() {
 
 cleanup() {
   stop_vm
-  [[ -n $run_dir ]] || return
-  if [[ ${VCAN_KEEP:-0} == 1 ]]; then note "kept $run_dir"; else rm -rf "$run_dir"; fi
+  [[ -z $run_dir ]] || discard_run
 }
 
 stop_vm() {
@@ -133,7 +131,7 @@ prepare_run() {
 
 discard_run() {
   stop_vm
-  [[ ${VCAN_KEEP:-0} == 1 ]] && note "kept $run_dir" || rm -rf "$run_dir"
+  if [[ ${VCAN_KEEP:-0} == 1 ]]; then note "kept $run_dir"; else rm -rf "$run_dir"; fi
   run_dir=""
 }
 
@@ -276,7 +274,7 @@ fetch_kernel() {
   version=$(apt-cache depends linux-image-amd64 2>/dev/null | sed -n 's/.*Depends: linux-image-//p' | head -n 1)
   [[ -n $version ]] || { reason="apt-cache knows no linux-image-amd64"; return 1; }
   kernel_dir=$cache/linux-$version
-  kernel_version=${version}
+  kernel_version=$version
   [[ -s $kernel_dir/vmlinux ]] && return 0
   note "fetching Debian's kernel linux-image-$version into $kernel_dir (once)"
   local tmp="$kernel_dir.tmp"
@@ -372,17 +370,17 @@ trap cleanup EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
 
-reasons=()
+reasons=""
 last_log=""
 for path in "${paths[@]}"; do
   reason=""
   "try_$path" "$@"
-  reasons+=("$path: $reason")
+  reasons+="${reasons:+; }$path: $reason"
   if [[ -n $run_dir ]]; then
     last_log=$(tail -n 30 "$run_dir/guest.log" 2>/dev/null)
     discard_run
   fi
 done
-(IFS=';' && note "no path gives vcan here: ${reasons[*]/#/ }")
+note "no path gives vcan here: $reasons"
 [[ -n $last_log ]] && { note "tail of the last guest's log:"; echo "$last_log" >&2; }
 exit 125

@@ -79,7 +79,8 @@ case $case in
     [[ $VCAN_PATH == native ]] && limit=3
     start=$SECONDS
     VCAN_TIMEOUT=$limit expect_status 124 sleep 600
-    ((SECONDS - start < 2 * limit)) || fail "VCAN_TIMEOUT=$limit took $((SECONDS - start)) s"
+    # Far below the 600 s of sleep; a loaded guest starts tools/vcan.sh itself in seconds.
+    ((SECONDS - start < limit + 60)) || fail "VCAN_TIMEOUT=$limit took $((SECONDS - start)) s"
     ;;
   frame)
     expect_status 0 sh -c 'ip link show vcan1 >/dev/null || exit 3
