@@ -7,12 +7,15 @@
 
 namespace gazestab::test {
 
-/// 1 on the host's own vcan, KVM and user-mode Linux (the margins were tuned there); 2 under
-/// QEMU's software emulation (GAZESTAB_VCAN_PATH=tcg), where CPU-bound code is 5-7x slower and a
-/// process takes 33-60 ms to start. Scale deadlines and timeouts by it, divide rate floors by it.
+/// 1 on the host's own vcan and under KVM; 2 under QEMU's software emulation (tcg: CPU-bound
+/// code 5-7x slower, a process start 33-60 ms) and user-mode Linux (uml: every guest context
+/// switch is a host ptrace round trip, so a loaded host starves its processes for 100s of ms).
+/// Scale deadlines and timeouts by it, divide rate floors by it.
 inline double vcan_slowdown() {
   const char* path = std::getenv("GAZESTAB_VCAN_PATH");
-  return path != nullptr && std::string_view(path) == "tcg" ? 2.0 : 1.0;
+  if (path == nullptr) return 1.0;
+  const std::string_view p(path);
+  return p == "tcg" || p == "uml" ? 2.0 : 1.0;
 }
 
 /// `ms` scaled for this path.
