@@ -39,9 +39,12 @@ run() {
       *) fail "the $path path must work on every host: $(cat "$tmp/err")" ;;
     esac
   fi
-  # The first line on stderr names the path; the rest is CMD's.
-  first=$(head -n 1 "$tmp/err")
-  tail -n +2 "$tmp/err" >"$tmp/cmd-err"
+  # One line on stderr names the path (after a note on fetching the kernel, the first time);
+  # the rest is CMD's.
+  local at
+  at=$(grep -n -m 1 -E '^vcan: (native|uml|kvm|tcg)' "$tmp/err" | cut -d: -f1)
+  first=$(sed -n "${at:-1}p" "$tmp/err")
+  tail -n +$((${at:-1} + 1)) "$tmp/err" >"$tmp/cmd-err"
   [[ $first == "vcan: $path"* ]] || fail "first stderr line is not 'vcan: $path...': $first"
   echo "$first"
 }
