@@ -1,5 +1,5 @@
 # ctest labels: unit (pure, fast), pty (over a pseudo-terminal), vcan (real SocketCAN; run inside
-# user-mode Linux by tools/test.sh). gazestab_add_test(<name> LABEL <label> SOURCES ... LIBS ...)
+# tools/vcan.sh by tools/test.sh), vcan_paths (tools/vcan.sh's guests, run from the host). gazestab_add_test(<name> LABEL <label> SOURCES ... LIBS ...)
 function(gazestab_add_test name)
   cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})

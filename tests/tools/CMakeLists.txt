@@ -1,3 +1,3 @@
-foreach(dir common can boards kin sim layers)
+foreach(dir common can boards kin sim layers vcan)
   add_subdirectory(${dir})
 endforeach()
