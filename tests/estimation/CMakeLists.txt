@@ -1,3 +1,22 @@
-gazestab_add_test(estimation_test LABEL unit
-  SOURCES estimation_test.cpp
+# One test per unit of src/estimation.
+gazestab_add_test(kff_test LABEL unit
+  SOURCES kff_test.cpp
+  LIBS gazestab_estimation gazestab_kinematics gazestab_config)
+gazestab_add_test(ifb_test LABEL unit
+  SOURCES ifb_test.cpp
+  LIBS gazestab_estimation gazestab_kinematics gazestab_config)
+gazestab_add_test(gyro_bias_test LABEL unit
+  SOURCES gyro_bias_test.cpp
+  LIBS gazestab_estimation gazestab_config)
+gazestab_add_test(velocity_differentiator_test LABEL unit
+  SOURCES velocity_differentiator_test.cpp
+  LIBS gazestab_estimation gazestab_config)
+gazestab_add_test(joint_response_model_test LABEL unit
+  SOURCES joint_response_model_test.cpp
+  LIBS gazestab_estimation)
+gazestab_add_test(internal_model_test LABEL unit
+  SOURCES internal_model_test.cpp
+  LIBS gazestab_estimation gazestab_kinematics gazestab_config)
+gazestab_add_test(estimator_test LABEL unit
+  SOURCES estimator_test.cpp
   LIBS gazestab_estimation gazestab_kinematics gazestab_config)

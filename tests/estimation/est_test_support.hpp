@@ -50,6 +50,18 @@ inline kin::JointVector random_pose(const RobotDescription& r, std::mt19937_64& 
   return q;
 }
 
+/// A joint velocity with only the torso (only the neck) moving, robot-part order.
+inline kin::JointVector torso_only(const Eigen::Vector3d& q_T_dot) {
+  kin::JointVector q_dot = kin::JointVector::Zero();
+  q_dot.head<3>() = q_T_dot;
+  return q_dot;
+}
+inline kin::JointVector neck_only(const Eigen::Vector3d& q_N_dot) {
+  kin::JointVector q_dot = kin::JointVector::Zero();
+  q_dot.segment<3>(3) = q_N_dot;
+  return q_dot;
+}
+
 inline kin::HeadKinematicsData compute_ok(const RobotDescription& r, const kin::JointVector& q) {
   kin::HeadKinematicsData d;
   const kin::KinStatus s = kin::compute(r, q, d);

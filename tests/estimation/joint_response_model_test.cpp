@@ -1,0 +1,87 @@
+// JointResponseModel: the exact discretisation of a delayed joint response against RK4.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "estimation/internal_model.hpp"
+#include "internal_model_reference.hpp"
+
+namespace gazestab::est {
+namespace {
+
+using test::ReferenceJoint;
+using test::command_at;
+
+TEST(JointResponseModel, NeckMatchesTheIdentifiedPlantIncludingTheFractionalDelay) {
+  for (const double dt : {0.01, 0.004, 0.001}) {
+    const double D = 0.037;  // 10 ms sensing + 27 ms dead time: 3.7 cycles at 100 Hz
+    JointResponseModel model = JointResponseModel::second_order(0.978, 0.016, 0.286, D);
+    ReferenceJoint ref = ReferenceJoint::second_order(0.978, 0.016, 0.286, D, dt);
+    double max_err = 0.0, max_y = 0.0;
+    const int cycles = static_cast<int>(std::lround(0.6 / dt));
+    for (int k = 0; k < cycles; ++k) {
+      const Eigen::Vector3d u = command_at(static_cast<int>(k * dt / 0.01));
+      ref.inputs.push_back(u);
+      const Eigen::Vector3d y = model.step(u, dt);  // u starts now, at t_k = k dt
+      const Eigen::Vector3d y_ref = ref.velocity_at(k * dt);
+      max_err = std::max(max_err, (y - y_ref).cwiseAbs().maxCoeff());
+      max_y = std::max(max_y, y_ref.cwiseAbs().maxCoeff());
+      if (k * dt < 0.05 + D - 1e-9) {
+        EXPECT_EQ(y.norm(), 0.0) << "nothing before the delay has passed, k " << k;
+      }
+    }
+    EXPECT_LT(max_err, 1e-7) << "dt " << dt;
+    EXPECT_GT(max_y, 0.3) << "the resonance overshoots the 0.3 rad/s step";
+  }
+}
+
+TEST(JointResponseModel, StepSettlesToTheGainAndAgeShiftsTheDelay) {
+  const double dt = 0.01;
+  JointResponseModel fresh = JointResponseModel::second_order(0.978, 0.016, 0.286, 0.037);
+  JointResponseModel aged = fresh;
+  aged.set_input_age_cycles(1);
+  const Eigen::Vector3d u(0.5, -0.25, 0.1);  // a step at t_0
+  std::vector<Eigen::Vector3d> y_fresh, y_aged;
+  for (int k = 0; k < 100; ++k) {
+    y_fresh.push_back(fresh.step(u, dt));
+    // The same step handed over a cycle late (the previous cycle's command, on the bus since
+    // t_0) gives the same response in time: aged at k+1 == fresh at k+1.
+    y_aged.push_back(aged.step(k == 0 ? Eigen::Vector3d::Zero() : u, dt));
+  }
+  for (std::size_t k = 1; k < y_fresh.size(); ++k) {
+    EXPECT_LT((y_aged[k] - y_fresh[k]).norm(), 1e-9) << k;
+  }
+  EXPECT_LT((fresh.velocity() - 0.978 * u).norm(), 1e-6);  // the identified gain
+  EXPECT_EQ(fresh.delay_cycles(), 3);
+  EXPECT_NEAR(fresh.delay_fraction_s(), 0.007, 1e-12);
+  EXPECT_EQ(aged.delay_cycles(), 2);
+}
+
+TEST(JointResponseModel, FirstOrderTorsoAndGuards) {
+  const double dt = 0.01;
+  JointResponseModel torso = JointResponseModel::first_order(1.0, 0.05, 0.010);
+  ReferenceJoint ref = ReferenceJoint::first_order(0.05, 0.010, dt);
+  double max_err = 0.0;
+  for (int k = 0; k < 80; ++k) {
+    const Eigen::Vector3d u = command_at(k);
+    ref.inputs.push_back(u);
+    max_err = std::max(max_err, (torso.step(u, dt) - ref.velocity_at(k * dt)).norm());
+  }
+  EXPECT_LT(max_err, 1e-7);
+  // Non-finite inputs count as zero; a bad dt changes nothing.
+  const Eigen::Vector3d before = torso.velocity();
+  EXPECT_EQ(torso.step(Eigen::Vector3d::Zero(), 0.0), before);
+  EXPECT_EQ(torso.step(Eigen::Vector3d::Zero(), std::nan("")), before);
+  for (int k = 0; k < 100; ++k) torso.step(Eigen::Vector3d(std::nan(""), 0.0, 0.0), dt);
+  EXPECT_TRUE(torso.velocity().allFinite());
+  EXPECT_LT(torso.velocity().norm(), 1e-6);
+  // The delay is clamped to the input history.
+  JointResponseModel slow = JointResponseModel::second_order(1.0, 0.016, 0.3, 10.0);
+  slow.step(Eigen::Vector3d::Ones(), dt);
+  EXPECT_EQ(slow.delay_cycles(), JointResponseModel::kMaxInputs - 3);
+  EXPECT_EQ(slow.delay_fraction_s(), 0.0);
+}
+
+}  // namespace
+}  // namespace gazestab::est
