@@ -198,14 +198,10 @@ class InternalModelEstimator {
   const Eigen::Vector3d& residual() const noexcept { return w_res_; }
   /// Its rate r', rad/s^2 (0 without latency compensation).
   const Eigen::Vector3d& residual_rate() const noexcept { return w_res_rate_; }
-  /// The rotation the gyro was predicted to see in the last update(), rad/s, root frame.
-  const Eigen::Vector3d& predicted_rotation() const noexcept { return w_predicted_; }
   const JointResponseModel& torso_model() const noexcept { return torso_; }
   const JointResponseModel& neck_model() const noexcept { return neck_; }
   /// The torso's velocity now (no sensing latency), the start of its extrapolation.
   const JointResponseModel& torso_now_model() const noexcept { return torso_now_; }
-  /// The neck's velocity when this cycle's eye commands take effect (delay max(Td - a_E, dt)).
-  const JointResponseModel& neck_at_eyes_model() const noexcept { return neck_at_eyes_; }
   const InternalModelParams& params() const noexcept { return params_; }
 
  private:
@@ -231,6 +227,7 @@ class InternalModelEstimator {
   JointResponseModel torso_;
   JointResponseModel torso_now_;
   JointResponseModel neck_;
+  /// The neck's velocity when this cycle's eye commands take effect (delay max(Td - a_E, dt)).
   JointResponseModel neck_at_eyes_;
   Eigen::Vector3d w_res_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_res_prev_ = Eigen::Vector3d::Zero();
