@@ -1,5 +1,6 @@
-// The estimator the loop runs: one configured source (none | kFF | iFB | fused) behind one call,
-// the gyro bias, the torso encoder differentiator and the stale-IMU fall-back.
+// The estimator the loop runs: the internal model stepped once per cycle, one configured source
+// (none | kFF | iFB | fused) behind one call that reads it or not, the gyro bias, the torso
+// encoder differentiator and the stale-IMU fall-back.
 #pragma once
 
 #include <Eigen/Core>
@@ -98,13 +99,26 @@ class Estimator {
   const Eigen::Vector3d& q_T_dot() const noexcept { return q_T_dot_; }
 
  private:
+  /// The model predicts the torso's motion and kFF reads that prediction (fused; kFF with its
+  /// own-motion model on the torso commands). Otherwise the model sees no torso (iFB has no
+  /// feed-forward) and kFF is the paper's.
+  bool model_feeds_forward() const noexcept;
+  /// The active source's estimate is the internal model's.
+  bool reads_model(Source active) const noexcept;
+  /// q_T_dot_ for this cycle (the commands or the differentiated encoders).
+  void update_torso_velocity(const EstimatorInputs& inputs, double dt) noexcept;
+  /// Bias tracking and dead-band. \param[out] w_S  bias-free gyro (zero unless usable).
+  /// \return the gyro is usable (not stale, bias calibrated, finite).
+  bool update_gyro(const EstimatorInputs& inputs, double dt, Eigen::Vector3d& w_S) noexcept;
+  /// The configured source or its IMU fall-back; updates the status. \return the active source.
+  Source select_source(bool imu_ok) noexcept;
+  /// x_fp_dot_ of a source that does not read the model: eq 13, eq 14 or zero.
+  void write_without_model(Source active, const kin::HeadKinematicsData& data,
+                           kin::KinStatus kin_status, const Eigen::Vector3d& w_S) noexcept;
+
   EstimatorParams params_;
   VelocityDifferentiator<3> torso_diff_;
   GyroBias bias_;
-  /// True when the configured source runs the internal model (fused; kFF and iFB with their
-  /// own-motion model).
-  bool uses_model() const noexcept;
-
   InternalModelEstimator model_;
   FixationVelocity x_fp_dot_{};
   EstimatorStatus status_{};

@@ -109,8 +109,8 @@ void InternalModelEstimator::reset() noexcept {
   torso_now_.reset();
   neck_.reset();
   neck_at_eyes_.reset();
+  q_T_dot_.setZero();
   clear_residual();
-  w_predicted_.setZero();
 }
 
 void InternalModelEstimator::clear_residual() noexcept {
@@ -120,24 +120,24 @@ void InternalModelEstimator::clear_residual() noexcept {
   residual_started_ = false;
 }
 
-void InternalModelEstimator::step_models(const Eigen::Vector3d& q_T_dot,
-                                         const Eigen::Vector3d& q_N_dot_commanded,
-                                         double dt) noexcept {
+void InternalModelEstimator::step(const Eigen::Vector3d& q_T_dot,
+                                  const Eigen::Vector3d& q_N_dot_commanded, double dt) noexcept {
+  q_T_dot_ = q_T_dot;
   torso_.step(q_T_dot, dt);
   torso_now_.step(q_T_dot, dt);
   neck_.step(q_N_dot_commanded, dt);
   neck_at_eyes_.step(q_N_dot_commanded, dt);
 }
 
-void InternalModelEstimator::advance(const Eigen::Vector3d& q_T_dot,
-                                     const Eigen::Vector3d& q_N_dot_commanded, double dt) noexcept {
-  step_models(q_T_dot, q_N_dot_commanded, dt);
-  clear_residual();
-}
-
-void InternalModelEstimator::predict_rotation(const kin::HeadKinematicsData& data) noexcept {
-  w_predicted_.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * torso_.velocity();
-  w_predicted_ += neck_rotation(data, neck_.velocity());
+void InternalModelEstimator::observe(const kin::HeadKinematicsData& data,
+                                     const Eigen::Vector3d& w_S, double dt) noexcept {
+  Eigen::Vector3d w_hat;  // the rotation our commands predict the gyro sees
+  w_hat.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * torso_.velocity();
+  w_hat += neck_rotation(data, neck_.velocity());
+  Eigen::Vector3d raw;
+  raw.noalias() = data.R_root_imu * w_S;
+  raw -= w_hat;
+  filter_residual(raw, dt);
 }
 
 void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double dt) noexcept {
@@ -161,15 +161,14 @@ void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double 
   }
 }
 
-void InternalModelEstimator::torso_at_action(const Eigen::Vector3d& q_T_dot, double latency_s,
-                                             Eigen::Vector3d& y) const noexcept {
+void InternalModelEstimator::torso_at_action(double latency_s, Eigen::Vector3d& y) const noexcept {
   if (!params_.latency_compensation) {
-    y = q_T_dot;  // the command, as plain kFF
+    y = q_T_dot_;  // the command, as plain kFF
     return;
   }
   // The first-order response from its present state, the command held for latency_s.
   const double decay = std::exp(-latency_s / std::max(params_.torso_time_constant_s, 1e-4));
-  y = q_T_dot + decay * (torso_now_.velocity() - q_T_dot);
+  y = q_T_dot_ + decay * (torso_now_.velocity() - q_T_dot_);
 }
 
 void InternalModelEstimator::disturbance_translation(const kin::HeadKinematicsData& data,
@@ -188,14 +187,13 @@ void InternalModelEstimator::disturbance_translation(const kin::HeadKinematicsDa
   v = w.cross(data.x_fp - data.x_imu);  // eq 14: a rotation about the IMU
 }
 
-void InternalModelEstimator::write_estimate(const kin::HeadKinematicsData& data,
-                                            kin::KinStatus kin_status,
-                                            const Eigen::Vector3d& q_T_dot,
-                                            FixationVelocity& x_fp_dot) const noexcept {
+void InternalModelEstimator::estimate(const kin::HeadKinematicsData& data,
+                                      kin::KinStatus kin_status,
+                                      FixationVelocity& x_fp_dot) const noexcept {
   Eigen::Vector3d y_T_neck;
   Eigen::Vector3d y_T_eyes;
-  torso_at_action(q_T_dot, params_.neck_latency_s(), y_T_neck);
-  torso_at_action(q_T_dot, params_.eye_latency_s(), y_T_eyes);
+  torso_at_action(params_.neck_latency_s(), y_T_neck);
+  torso_at_action(params_.eye_latency_s(), y_T_eyes);
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_neck;
   x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * y_T_eyes;
   x_fp_dot.w += w_res_ + params_.neck_horizon_s() * w_res_rate_;
@@ -208,29 +206,6 @@ void InternalModelEstimator::write_estimate(const kin::HeadKinematicsData& data,
   x_fp_dot.includes_own_neck_motion = false;
   x_fp_dot.v_own_neck.noalias() = data.J_TN.topRightCorner<3, 3>() * neck_at_eyes_.velocity();
   x_fp_dot.has_own_neck_translation = true;
-}
-
-void InternalModelEstimator::predict_only(const kin::HeadKinematicsData& data,
-                                          const Eigen::Vector3d& q_T_dot,
-                                          const Eigen::Vector3d& q_N_dot_commanded, double dt,
-                                          FixationVelocity& x_fp_dot) noexcept {
-  advance(q_T_dot, q_N_dot_commanded, dt);
-  predict_rotation(data);
-  write_estimate(data, kin::KinStatus::ok, q_T_dot, x_fp_dot);
-}
-
-void InternalModelEstimator::update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
-                                    const Eigen::Vector3d& q_T_dot,
-                                    const Eigen::Vector3d& q_N_dot_commanded,
-                                    const Eigen::Vector3d& w_S, double dt,
-                                    FixationVelocity& x_fp_dot) noexcept {
-  step_models(q_T_dot, q_N_dot_commanded, dt);
-  predict_rotation(data);
-  Eigen::Vector3d raw;
-  raw.noalias() = data.R_root_imu * w_S;
-  raw -= w_predicted_;
-  filter_residual(raw, dt);
-  write_estimate(data, kin_status, q_T_dot, x_fp_dot);
 }
 
 }  // namespace gazestab::est

@@ -169,32 +169,35 @@ class InternalModelEstimator {
   /// Back to rest: the models' states and input histories and the residual filters are cleared.
   void reset() noexcept;
 
-  /// Steps the internal models one cycle without an estimate (the residual filter is cleared).
-  /// Call it on cycles without update() / predict_only(), which step the models themselves:
-  /// the models must see every cycle's commands exactly once.
-  /// \param[in] q_T_dot            torso velocities commanded this cycle, rad/s, robot-part order.
+  /// The once-per-cycle step of the efference copy: the joint models take this cycle's
+  /// commands. Call it exactly once per cycle, whether or not the estimate is read, so the
+  /// models stay aligned with the commands in flight.
+  /// \param[in] q_T_dot            torso velocities commanded this cycle, rad/s, robot-part order
+  ///                               (zero for a model without feed-forward).
   /// \param[in] q_N_dot_commanded  our neck command of the previous cycle (the one the boards
   ///                               are executing now), rad/s, robot-part order.
-  void advance(const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
-               double dt) noexcept;
+  void step(const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
+            double dt) noexcept;
 
-  /// advance() + the fused estimate.
+  /// After step(): the residual r of this cycle's gyro sample (the rotation our commands do not
+  /// explain) through its filters.
+  /// \param[in] data  kinematics of the current pose.
+  /// \param[in] w_S   bias-free gyro, rad/s, sensor frame.
+  void observe(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w_S, double dt) noexcept;
+
+  /// A cycle without a gyro sample (the IMU stale, a source without the gyro, bad kinematics):
+  /// r, r' and their filters restart, so estimate() is the model's prediction alone.
+  void clear_residual() noexcept;
+
+  /// The estimate from the models' state and the residual.
   /// \param[in]  data        kinematics of the current pose.
   /// \param[in]  kin_status  when not ok, the lever-arm term is dropped (v = v_kff).
-  /// \param[in]  w_S         bias-free gyro, rad/s, sensor frame.
   /// \param[out] x_fp_dot    disturbance [v; w] (extrapolated, see above) and v_own_neck;
   ///                         includes_own_neck_motion = false, has_own_neck_translation = true.
-  void update(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
-              const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
-              const Eigen::Vector3d& w_S, double dt, FixationVelocity& x_fp_dot) noexcept;
+  void estimate(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
+                FixationVelocity& x_fp_dot) const noexcept;
 
-  /// advance() without a gyro sample (IMU stale): the models stay aligned, the residual filter
-  /// is cleared. \param[out] x_fp_dot  the kFF prediction and v_own_neck.
-  void predict_only(const kin::HeadKinematicsData& data, const Eigen::Vector3d& q_T_dot,
-                    const Eigen::Vector3d& q_N_dot_commanded, double dt,
-                    FixationVelocity& x_fp_dot) noexcept;
-
-  /// The (filtered) gyro rotation left unexplained in the last update(), rad/s, root frame.
+  /// The (filtered) gyro rotation left unexplained at the last observe(), rad/s, root frame.
   const Eigen::Vector3d& residual() const noexcept { return w_res_; }
   /// Its rate r', rad/s^2 (0 without latency compensation).
   const Eigen::Vector3d& residual_rate() const noexcept { return w_res_rate_; }
@@ -205,17 +208,10 @@ class InternalModelEstimator {
   const InternalModelParams& params() const noexcept { return params_; }
 
  private:
-  void step_models(const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
-                   double dt) noexcept;
-  void predict_rotation(const kin::HeadKinematicsData& data) noexcept;
   void filter_residual(const Eigen::Vector3d& raw, double dt) noexcept;
-  void clear_residual() noexcept;
-  void write_estimate(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
-                      const Eigen::Vector3d& q_T_dot, FixationVelocity& x_fp_dot) const noexcept;
   /// The torso's modelled velocity latency_s from now (the command itself without latency
   /// compensation), rad/s.
-  void torso_at_action(const Eigen::Vector3d& q_T_dot, double latency_s,
-                       Eigen::Vector3d& y) const noexcept;
+  void torso_at_action(double latency_s, Eigen::Vector3d& y) const noexcept;
   /// T(w) above.
   void disturbance_translation(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w,
                                Eigen::Vector3d& v) const noexcept;
@@ -229,11 +225,11 @@ class InternalModelEstimator {
   JointResponseModel neck_;
   /// The neck's velocity when this cycle's eye commands take effect (delay max(Td - a_E, dt)).
   JointResponseModel neck_at_eyes_;
+  Eigen::Vector3d q_T_dot_ = Eigen::Vector3d::Zero();  ///< the torso command of the last step
   Eigen::Vector3d w_res_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_res_prev_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_res_rate_ = Eigen::Vector3d::Zero();
-  bool residual_started_ = false;  ///< w_res_prev_ holds a residual of the previous update
-  Eigen::Vector3d w_predicted_ = Eigen::Vector3d::Zero();
+  bool residual_started_ = false;  ///< w_res_prev_ holds a residual of the previous observe()
 };
 
 }  // namespace gazestab::est

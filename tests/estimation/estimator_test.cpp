@@ -13,6 +13,7 @@ namespace gazestab::est {
 namespace {
 
 using test::ReferenceJoint;
+using test::command_at;
 using test::kSensingLatency;
 
 TEST(Estimator, FallsBackWhenImuStaleAndCountsChanges) {
@@ -132,6 +133,61 @@ TEST(Estimator, NonFiniteInputsGiveZeroOrFallback) {
   Estimator k(p);
   in.q_T_dot_commanded = Eigen::Vector3d(std::nan(""), 0, 0);
   EXPECT_EQ(k.update(d, kin::KinStatus::ok, in, 0.01).w.norm(), 0.0);
+}
+
+// The internal model steps exactly once per cycle whatever the source, the IMU fall-back or the
+// kinematics, and whether the source reads it: its joint models equal, bit for bit, a model
+// stepped by hand once per cycle (with the torso only where the model feeds kFF forward).
+TEST(Estimator, InternalModelStepsOncePerCycleWhateverTheSource) {
+  const RobotDescription& r = test::robot_v2();
+  const kin::JointVector q = test::q_deg(0, 0, 0, -5, 0, 0, 0, 0, 10);
+  const kin::HeadKinematicsData d = test::compute_ok(r, q);
+  struct Case {
+    Source source;
+    bool kff_own_motion_model, ifb_own_motion_model;
+    TorsoVelocitySource torso_velocity;
+    bool model_sees_torso;
+  };
+  constexpr TorsoVelocitySource kCommanded = TorsoVelocitySource::commanded;
+  const Case cases[] = {
+      {Source::none, true, true, kCommanded, false},
+      {Source::kff, true, true, kCommanded, true},
+      {Source::kff, false, true, kCommanded, false},
+      {Source::kff, true, true, TorsoVelocitySource::encoders, false},
+      {Source::ifb, true, true, kCommanded, false},
+      {Source::ifb, true, false, kCommanded, false},
+      {Source::fused, true, true, kCommanded, true},
+  };
+  const double dt = 0.01;
+  for (const Case& c : cases) {
+    EstimatorParams p;
+    p.source = c.source;
+    p.kff_own_motion_model = c.kff_own_motion_model;
+    p.ifb_own_motion_model = c.ifb_own_motion_model;
+    p.torso_velocity = c.torso_velocity;
+    p.bias.calibration_samples = 0;
+    Estimator e(p);
+    InternalModelEstimator by_hand(p.model);
+    EstimatorInputs in;
+    in.q = q;
+    in.w_S = Eigen::Vector3d(0.01, -0.02, 0.03);
+    for (int k = 0; k < 60; ++k) {
+      in.q_T_dot_commanded = 0.5 * command_at(k);
+      e.set_imu_stale(k >= 20 && k < 30);  // iFB and fused fall back to kFF
+      const kin::KinStatus status =
+          k >= 40 && k < 45 ? kin::KinStatus::non_finite_joints : kin::KinStatus::ok;
+      e.update(d, status, in, dt);
+      const Eigen::Vector3d torso =
+          c.model_sees_torso ? in.q_T_dot_commanded : Eigen::Vector3d(Eigen::Vector3d::Zero());
+      by_hand.step(torso, in.q_N_dot_commanded, dt);
+      in.q_N_dot_commanded = -command_at(k + 3).reverse();  // executed from the next cycle
+      EXPECT_EQ(e.model().neck_model().velocity(), by_hand.neck_model().velocity())
+          << to_string(c.source) << " k " << k;
+      EXPECT_EQ(e.model().torso_model().velocity(), by_hand.torso_model().velocity())
+          << to_string(c.source) << " k " << k;
+    }
+    EXPECT_GT(e.model().neck_model().velocity().norm(), 0.1);  // the neck model really moved
+  }
 }
 
 }  // namespace

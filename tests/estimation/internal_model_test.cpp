@@ -48,6 +48,22 @@ struct InternalModelFixture : ::testing::Test {
     torso = reference_torso();
     neck = reference_neck();
   }
+  /// One cycle of a gyro source through the model, as the Estimator runs it: the model steps on
+  /// this cycle's commands, observes the gyro and gives its estimate.
+  void cycle_with_gyro(InternalModelEstimator& model, const Eigen::Vector3d& q_T_dot,
+                       const Eigen::Vector3d& q_N_dot_prev, const Eigen::Vector3d& w_S,
+                       FixationVelocity& out) const {
+    model.step(q_T_dot, q_N_dot_prev, dt);
+    model.observe(d, w_S, dt);
+    model.estimate(d, kin::KinStatus::ok, out);
+  }
+  /// One cycle without a gyro sample (kFF through the model, or the IMU stale): no residual.
+  void cycle_without_gyro(InternalModelEstimator& model, const Eigen::Vector3d& q_T_dot,
+                          const Eigen::Vector3d& q_N_dot_prev, FixationVelocity& out) const {
+    model.step(q_T_dot, q_N_dot_prev, dt);
+    model.clear_residual();
+    model.estimate(d, kin::KinStatus::ok, out);
+  }
   Eigen::Vector3d head_rotation_at(int k) {
     return d.J_TN.bottomLeftCorner<3, 3>() * torso.velocity_at(k * dt) +
            neck_rotation(d, neck.velocity_at(k * dt));
@@ -69,7 +85,7 @@ TEST_F(InternalModelFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
       const Eigen::Vector3d w_seen = head_rotation_at(k);
       FixationVelocity kff, out;
       kff_velocity(d, c, kff);
-      fused.update(d, kin::KinStatus::ok, c, u_prev, gyro_of(w_seen), dt, out);  // last cycle's
+      cycle_with_gyro(fused, c, u_prev, gyro_of(w_seen), out);  // last cycle's
       u_prev = u;
       max_res = std::max(max_res, fused.residual().norm());
       max_self = std::max(max_self, w_seen.norm());
@@ -97,7 +113,7 @@ TEST_F(InternalModelFixture, ExternalRotationAppearsInTheResidualAtOnce) {
       torso.inputs.push_back(c);
       neck.inputs.push_back(u);
       const Eigen::Vector3d push = k >= k_push ? w_external : Eigen::Vector3d::Zero();
-      fused.update(d, kin::KinStatus::ok, c, u_prev, gyro_of(head_rotation_at(k) + push), dt, out);
+      cycle_with_gyro(fused, c, u_prev, gyro_of(head_rotation_at(k) + push), out);
       u_prev = u;
       if (k < k_push) continue;
       // Not delayed by the sensing latency: the first-order filter's response only.
@@ -127,13 +143,14 @@ TEST_F(InternalModelFixture, PredictOnlyKeepsTheModelsAlignedAndGivesKff) {
     FixationVelocity out, kff;
     kff_velocity(d, c, kff);
     if (k >= 10 && k < 20) {
-      fused.predict_only(d, c, u_prev, dt, out);  // IMU stale
+      cycle_without_gyro(fused, c, u_prev, out);  // IMU stale
       EXPECT_EQ(fused.residual().norm(), 0.0);
     } else if (k >= 20 && k < 25) {
-      fused.advance(c, u_prev, dt);  // a cycle without estimate (e.g. bad kinematics)
+      fused.step(c, u_prev, dt);  // a cycle without estimate (e.g. bad kinematics)
+      fused.clear_residual();
       out = kff;
     } else {
-      fused.update(d, kin::KinStatus::ok, c, u_prev, gyro_of(w_seen), dt, out);
+      cycle_with_gyro(fused, c, u_prev, gyro_of(w_seen), out);
       EXPECT_LT(fused.residual().norm(), 1e-7) << k;
     }
     EXPECT_LT((out.w - kff.w).norm(), 1e-6) << k;
@@ -160,8 +177,7 @@ TEST_F(InternalModelFixture, LatencyCompensationExtrapolatesAnExternalRampOverEa
   FixationVelocity out;
   for (int k = 0; k < 60; ++k) {
     const Eigen::Vector3d w_ext = slope * (k * dt);
-    est.update(d, kin::KinStatus::ok, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
-               gyro_of(w_ext), dt, out);
+    cycle_with_gyro(est, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), gyro_of(w_ext), out);
   }
   // The rate filter settled (0.6 s = 30 time constants) on the ramp's slope.
   EXPECT_LT((est.residual_rate() - slope).norm(), 1e-9);
@@ -181,7 +197,7 @@ TEST_F(InternalModelFixture, TorsoFeedForwardIsTheModelledTorsoWhenEachActuatorA
   const Eigen::Vector3d c(0.35, 0.0, 0.2);
   FixationVelocity out;
   for (int k = 0; k < 100; ++k) {
-    est.predict_only(d, c, Eigen::Vector3d::Zero(), dt, out);
+    cycle_without_gyro(est, c, Eigen::Vector3d::Zero(), out);
     const Eigen::Vector3d y_now = est.torso_now_model().velocity();
     const auto at = [&](double latency) {
       return Eigen::Vector3d(c + std::exp(-latency / p.torso_time_constant_s) * (y_now - c));
@@ -205,8 +221,7 @@ TEST_F(InternalModelFixture, TorsoPivotGivesTheTranslationAPushOnTheTorsoJointsW
   const Eigen::Vector3d q_T_push(0.2, -0.1, 0.15);  // rad/s, unseen on the bus
   const Eigen::Vector3d w_push = d.J_TN.bottomLeftCorner<3, 3>() * q_T_push;
   FixationVelocity out;
-  est.update(d, kin::KinStatus::ok, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
-             gyro_of(w_push), dt, out);
+  cycle_with_gyro(est, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), gyro_of(w_push), out);
   EXPECT_LT((out.w - w_push).norm(), 1e-12);
   EXPECT_LT((out.v - d.J_TN.topLeftCorner<3, 3>() * q_T_push).norm(), 1e-12);
   // Eq 14's lever (a rotation about the IMU) gives a different, smaller translation here.
@@ -224,7 +239,7 @@ TEST_F(InternalModelFixture, OwnNeckTranslationIsTheNeckModelledWhenTheEyesAct) 
   for (int k = 0; k < 40; ++k) {
     const Eigen::Vector3d u = -command_at(k).reverse();
     neck_at_eyes.inputs.push_back(u);
-    est.predict_only(d, Eigen::Vector3d::Zero(), u_prev, dt, out);
+    cycle_without_gyro(est, Eigen::Vector3d::Zero(), u_prev, out);
     u_prev = u;
     const Eigen::Vector3d expected = d.J_TN.topRightCorner<3, 3>() * neck_at_eyes.velocity_at(k * dt);
     EXPECT_LT((out.v_own_neck - expected).norm(), 1e-6) << k;
@@ -246,7 +261,7 @@ TEST_F(InternalModelFixture, MeasuredOwnNeckMotionIsNotFedBackUnlikeIfb) {
     neck.inputs.push_back(u);
     const Eigen::Vector3d gyro = gyro_of(head_rotation_at(k));
     FixationVelocity out, ifb;
-    fused.update(d, kin::KinStatus::ok, Eigen::Vector3d::Zero(), u_prev, gyro, dt, out);
+    cycle_with_gyro(fused, Eigen::Vector3d::Zero(), u_prev, gyro, out);
     ifb_velocity(d, kin::KinStatus::ok, gyro, ifb);
     u_prev = u;
     EXPECT_LT(out.w.norm(), 1e-7) << k;
