@@ -51,9 +51,9 @@ struct InternalModelParams {
   /// boards apply a VELOCITY_MOVE from their next 1 ms cycle) + 0.3 ms MTx processing + 3.7 ms
   /// serial time of a 43-byte frame at 115200 baud: the fixed part of the path. The sample hold
   /// (0..10 ms at 100 Hz) is left out on purpose: an over-estimate makes the model subtract our
-  /// own neck's rotation too late, and that error feeds back through the neck (measured in the
-  /// simulated Exp A: stable from 10 ms under to 5 ms over the plant's latency, losing up to 9
-  /// points of optFl reduction at the ends; oscillating from 6-7 ms over). Sane 0..0.1 s.
+  /// own neck's rotation too late, and that error feeds back through the neck (the margins
+  /// measured: docs/results.md, section "Design measurements behind the defaults").
+  /// Sane 0..0.1 s.
   double sensing_latency_s = 0.005;
   /// Torso response to its velocity commands, first order, time constant, s. Default 0.05
   /// (the simulated torso; identify it on the robot). Sane 0.001..0.5 (values below 0.1 ms are

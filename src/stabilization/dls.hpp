@@ -9,12 +9,10 @@ namespace gazestab::stab {
 struct DlsParams {
   /// Damping starts when the smallest singular value drops below this (units of J: m/rad for
   /// translational rows, rad/rad for rotational; for the mixed J_NE, the smallest of both).
-  /// Measured over 400 random in-limit v1/v2 poses (vergence 5..30 deg): sigma_min(J_Nw) >= 0.86,
-  /// sigma_min(J_E) >= 0.11 m/rad, sigma_min(J_NE) median 0.027, 5 % below 0.004 (the neck and
-  /// the eyes counter-rotating barely move x_fp), 0.031 at the central pose. The default damps
-  /// that counter-rotation in the full law (with 0.02 it was inverted: Exp A's torso pitch drove
-  /// neck pitch and eye tilt into opposite limits, docs/results.md) and leaves the decoupled law
-  /// undamped. Default 0.1; sane 1e-4..0.2.
+  /// The default damps the neck and the eyes counter-rotating (which barely moves x_fp: J_NE's
+  /// smallest singular direction) in the full law and leaves the decoupled law's 3x3 solves
+  /// undamped (the singular values measured: docs/results.md, section "Design measurements
+  /// behind the defaults"). Default 0.1; sane 1e-4..0.2.
   double sigma_threshold = 0.1;
   /// Damping at sigma = 0, lambda^2 = lambda_max^2 (1 - (sigma_min/threshold)^2) below the
   /// threshold (Nakamura & Hanafusa / Chiaverini). Bounds |x| <= |b| / (2 lambda_max).
