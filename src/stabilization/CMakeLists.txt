@@ -4,5 +4,5 @@
 add_library(gazestab_stabilization STATIC dls.cpp laws.cpp limits.cpp stabilizer.cpp)
 gazestab_warnings(gazestab_stabilization)
 target_include_directories(gazestab_stabilization PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(gazestab_stabilization PUBLIC gazestab_estimation gazestab_kinematics
+target_link_libraries(gazestab_stabilization PUBLIC gazestab_fixation_velocity gazestab_kinematics
   gazestab_robot gazestab_eigen)

@@ -8,7 +8,8 @@ gazestab_add_test(app_settings_test LABEL unit SOURCES settings_test.cpp LIBS ga
 # and gazestab-mtx on a pty, the test process acting as the torso host. Label vcan: they fail
 # (not skip) without vcan0 -- run: tools/vcan-uml.sh ctest --test-dir <build> -L vcan -R Daemon
 gazestab_add_test(daemon_vcan_test LABEL vcan SOURCES daemon_vcan_test.cpp
-  LIBS gazestab_stabilization gazestab_icub_can gazestab_robot gazestab_config gazestab_hal_can)
+  LIBS gazestab_stabilization gazestab_estimation gazestab_icub_can gazestab_robot gazestab_config
+  gazestab_hal_can)
 target_compile_definitions(daemon_vcan_test PRIVATE
   GAZESTAB_DAEMON_EXE="$<TARGET_FILE:gazestab>"
   GAZESTAB_BOARDS_EXE="$<TARGET_FILE:gazestab-boards>"
