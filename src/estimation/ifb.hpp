@@ -27,25 +27,25 @@ void ifb_velocity(const kin::HeadKinematicsData& data, kin::KinStatus kin_status
 void apply_deadband(Eigen::Vector3d& w, double threshold) noexcept;
 
 struct GyroBiasParams {
-  /// Samples averaged by the start-up calibration. Original: 300 (3 s at 100 Hz). Sane 50..5000;
+  // The settable ones (bias_*): keys, units, ranges and defaults in the settings schema.
+  /// Samples averaged by the start-up calibration. Original: 300 (3 s at 100 Hz);
   /// 0 disables calibration (bias 0, calibrated at once, e.g. an already filtered source).
   int calibration_samples = 300;
   /// Low-pass time constant of the gyro used by the motion and stillness tests (not for the
-  /// bias itself), s. Removes sensor noise (MTx ~0.7 deg/s rms per axis at 100 Hz). Sane 0.01..0.5.
+  /// bias itself), s. Removes sensor noise (MTx ~0.7 deg/s rms per axis at 100 Hz).
   double motion_filter_time_constant_s = 0.05;
   /// Calibration reports `moving` and restarts when the filtered sample leaves the running mean
-  /// by more than this (norm), rad/s. Default 2 deg/s; sane 0.5..10 deg/s.
+  /// by more than this (norm), rad/s.
   double calibration_motion_threshold_rad_s = 0.034906585039886591;
   /// A calibrated bias above this (norm) is taken as the head turning steadily: `moving`, rad/s.
-  /// MTx bias is well below 1 deg/s. Default 3 deg/s; sane 1..20 deg/s.
+  /// MTx bias is well below 1 deg/s.
   double max_bias_rad_s = 0.052359877559829883;
-  /// Online tracking runs only while |filtered (w_S - b)| stays below this, rad/s. Default
-  /// 1 deg/s; sane 0.2..5 deg/s.
+  /// Online tracking runs only while |filtered (w_S - b)| stays below this, rad/s.
   double stillness_threshold_rad_s = 0.017453292519943295;
-  /// ... for at least this long, with no motion commanded, s. Default 0.5; sane 0.1..10.
+  /// ... for at least this long, with no motion commanded, s.
   double stillness_hold_s = 0.5;
-  /// Time constant of the bias tracking, s; <= 0 disables tracking. Default 20 s (the imuFilter
-  /// gain 0.001 at 20 ms); sane 5..600 s.
+  /// Time constant of the bias tracking, s; <= 0 disables tracking. 20 s is the
+  /// original imuFilter gain 0.001 at 20 ms.
   double tracking_time_constant_s = 20.0;
 };
 

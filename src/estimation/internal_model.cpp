@@ -21,7 +21,7 @@ double finite_or(double x, double fallback) noexcept { return std::isfinite(x) ?
 JointResponseModel JointResponseModel::second_order(double gain, double natural_period_s,
                                                     double damping, double delay_s) noexcept {
   JointResponseModel m;
-  const double Tw = std::max(finite_or(natural_period_s, 0.016), 1e-4);
+  const double Tw = std::max(finite_or(natural_period_s, 1e-4), 1e-4);
   const double zeta = std::max(finite_or(damping, 1.0), 1e-3);
   lti::second_order(finite_or(gain, 1.0), Tw, zeta, m.A_, m.B_);
   m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);

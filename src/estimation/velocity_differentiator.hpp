@@ -9,12 +9,13 @@
 namespace gazestab::est {
 
 struct VelocityDifferentiatorParams {
-  /// Time constant of the first-order low-pass on the raw difference, s. Sane 0.005..0.2;
-  /// 0 disables the filter (raw difference). Default 0.02 s.
+  /// Time constant of the first-order low-pass on the raw difference, s (for the torso:
+  /// [estimation] encoder_filter_time_constant_s in the settings schema).
+  /// 0 disables the filter (raw difference).
   double time_constant_s = 0.02;
   /// A sample repeated for longer than this is taken as a joint at rest (raw velocity 0); a
   /// repeat shorter than it is a broadcast not yet refreshed and keeps the last raw velocity.
-  /// Set to 2-3 broadcast periods; sane 0.004..0.1 s. Default 0.012 s (3 torso broadcasts).
+  /// Set to 2-3 broadcast periods (the torso broadcasts every 4 ms).
   double max_hold_s = 0.012;
 };
 

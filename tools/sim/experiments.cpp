@@ -41,12 +41,7 @@ bool parse_experiment(const std::string& text, Experiment& out) noexcept {
 }
 
 const char* control_name(stab::Law law) noexcept {
-  switch (law) {
-    case stab::Law::eyes_only: return "eyes";
-    case stab::Law::decoupled: return "neck_eyes";
-    case stab::Law::full: return "full";
-  }
-  return "unknown";
+  return stab::kLawSettingNames[static_cast<std::size_t>(law)].data();
 }
 
 std::string condition_name(const Condition& c) {
