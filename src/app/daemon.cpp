@@ -15,10 +15,11 @@ namespace {
 /// The boards drop frames sent back to back (icub-main's SocketCan waits 1 ms per write).
 constexpr std::int64_t kSetupFrameSpacingNs = 2 * hal::kNsPerMs;
 
-void send_paced(loop::Transport& transport, std::span<const hal::CanFrame> frames) {
-  for (const auto& frame : frames) {
+/// The safe stop at exit through the controller's I/O layer (which counts each send's result).
+void shut_down(loop::GazeController& controller, loop::Transport& transport) {
+  for (bool more = true; more;) {
     transport.advance_to(hal::monotonic_ns());
-    transport.can_send(frame);
+    more = controller.shutdown_step(transport);
     hal::sleep_until_ns(hal::monotonic_ns() + kSetupFrameSpacingNs);
   }
 }
@@ -57,9 +58,8 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   hal::RtReport rt;
   hal::lock_process_memory(settings.rt, rt);
 
-  std::array<hal::CanFrame, 4 * kNumHeadJoints> enable{};
-  send_paced(*transport, std::span(enable).first(static_cast<std::size_t>(controller.enable_frames(enable))));
-
+  // The head boards are enabled by the controller's I/O layer from the first cycles, paced
+  // inside the cycle (loop/head_io.hpp).
   const double rate = settings.controller.rate_hz;
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate));
   const std::uint64_t max_cycles =
@@ -79,8 +79,7 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
     loop::run_fixed_rate(period_ns, stop, max_cycles, result.timing, body);
   });
 
-  std::array<hal::CanFrame, 2 * kNumHeadJoints> disable{};
-  send_paced(*transport, std::span(disable).first(static_cast<std::size_t>(controller.disable_frames(disable))));
+  shut_down(controller, *transport);
   log.stop();
   result.counters = controller.counters();
   result.can = transport->can_status();

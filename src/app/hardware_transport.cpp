@@ -45,7 +45,7 @@ hal::IoResult HardwareTransport::can_receive(hal::CanFrame& frame) noexcept {
   return hal::IoResult::ok;
 }
 
-std::ptrdiff_t HardwareTransport::imu_read(std::span<std::uint8_t> out) noexcept {
+std::ptrdiff_t HardwareTransport::imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept {
   if (imu_.disconnected()) {
     // An unplugged USB converter: try to reopen once a second (a syscall, but only while the
     // IMU is already stale and iFB has fallen back).
@@ -55,6 +55,7 @@ std::ptrdiff_t HardwareTransport::imu_read(std::span<std::uint8_t> out) noexcept
     if (!imu_.reopen()) return -1;
   }
   const auto result = imu_.read(out);
+  rx_time_ns = hal::monotonic_ns();
   if (result.error()) return -1;
   return static_cast<std::ptrdiff_t>(result.bytes);
 }

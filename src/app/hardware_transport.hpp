@@ -21,7 +21,9 @@ class HardwareTransport final : public loop::Transport {
   /// Serves frames from a batch read with one recvmmsg, refilled when empty.
   hal::IoResult can_receive(hal::CanFrame& frame) noexcept override;
   const hal::CanBusStatus& can_status() const noexcept override { return can_.status(); }
-  std::ptrdiff_t imu_read(std::span<std::uint8_t> out) noexcept override;
+  /// Stamps the bytes with the time read() returned (CLOCK_MONOTONIC): a tty keeps no
+  /// per-byte time, and the loop drains the port every cycle.
+  std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept override;
   bool imu_write(std::span<const std::uint8_t> bytes) noexcept override;
 
  private:

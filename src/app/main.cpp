@@ -36,10 +36,13 @@ int run(const std::string& config, std::optional<double> duration) {
   const auto result = gazestab::app::run_daemon(settings, options, g_stop);
   fmt::print("gazestab: stopped; velocity references zero, head boards in position mode\n{}\n",
              gazestab::app::describe(result.timing));
-  fmt::print("log records dropped {}, CAN sends refused {}, CAN frames dropped by the kernel {}, "
-             "CAN error frames {}, safe cycles {}\n",
-             result.log_dropped, result.counters.can_tx_refused, result.can.rx_dropped,
+  const auto& io = result.counters.io;
+  fmt::print("log records dropped {}, CAN sends refused (queue full) {}, failed {}, CAN frames "
+             "dropped by the kernel {}, CAN error frames {}, safe cycles {}\n",
+             result.log_dropped, io.can_tx_full, io.can_tx_errors, result.can.rx_dropped,
              result.can.error_frames, result.counters.safe_cycles);
+  fmt::print("head boards: enable retries {}, given up {}, mode queries {}\n", io.board_retries,
+             io.boards_failed, io.mode_queries);
   return 0;
 }
 

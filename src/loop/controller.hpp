@@ -1,5 +1,7 @@
-// One control cycle of the gaze stabilizer and its lifecycle around it (validate at
-// construction, enable the boards, cycle, safe stop). The controller sees only a Transport.
+// One control cycle of the gaze stabilizer: read -> kinematics -> estimate -> stabilize -> write.
+// Devices (the bus, the MTx, the boards' lifecycle, the safe stop at exit) are the head I/O
+// layer's (head_io.hpp); the controller sees a HeadState and hands back a HeadCommand, and the
+// safe state is decided in one function (safe_reason) from what it saw.
 #pragma once
 
 #include <array>
@@ -8,11 +10,8 @@
 
 #include "robot/robot_description.hpp"
 #include "estimation/estimator.hpp"
-#include "icub_can/icub_can_codec.hpp"
-#include "robot/joint_map.hpp"
 #include "kinematics/head_kinematics.hpp"
-#include "loop/imu_input.hpp"
-#include "loop/joint_feedback.hpp"
+#include "loop/head_io.hpp"
 #include "loop/transport.hpp"
 #include "stabilization/stabilizer.hpp"
 #include "xsens_mt/mt_config.hpp"
@@ -32,6 +31,9 @@ struct ControllerParams {
   double kinematics_vergence_min_rad = 0.017453292519943295;
   bool configure_imu = true;         ///< run the MT configuration sequence at start
   xsens::MtConfig imu{};
+  /// The head boards' enable retries and timeouts (not in the settings files yet: defaults).
+  BoardLifecycleParams boards{};
+  int setup_frames_per_cycle = kSetupFramesPerCycle;  ///< enable/query frames per cycle, whole head
   est::EstimatorParams estimation{};
   stab::StabilizerParams stabilization{};
 };
@@ -42,6 +44,7 @@ enum class Phase : std::uint8_t { configuring_imu, waiting_for_sensors, calibrat
 enum class SafeReason : std::uint8_t {
   none, starting, stale_encoders, board_not_in_velocity, board_fault, bus_off, non_finite,
   imu_config_failed,
+  board_failed,  ///< a head board did not reach velocity mode within its retries (terminal)
 };
 
 const char* to_string(Phase phase) noexcept;
@@ -67,77 +70,60 @@ struct CycleReport {
 
 /// Failure counters, one per kind; monotonic.
 struct ControllerCounters {
-  std::uint64_t can_tx_refused = 0;
-  std::uint64_t can_rx_errors = 0;
-  std::uint64_t imu_read_errors = 0;
   std::uint64_t safe_cycles = 0;
+  HeadIoCounters io{};  ///< the bus, the IMU port, the boards' retries
 };
 
 class GazeController {
  public:
-  static constexpr int kMaxFramesPerCycle = 256;
-  static constexpr std::int64_t kModeQueryPeriodNs = 500'000'000;
-
   /// Validates nothing new (settings are validated when loaded); builds every workspace.
   GazeController(const RobotDescription& robot, const ControllerParams& params);
 
-  /// Frames that prepare the head boards, in order: protocol handshake, velocity shift and
-  /// timeout, velocity control mode. The caller paces them (the boards lose frames sent
-  /// back to back). Not real-time safe only in that it is called once.
-  int enable_frames(std::array<hal::CanFrame, 4 * kNumHeadJoints>& out) const;
-  /// Zero velocity, then position mode, for every head joint (the safe state at exit).
-  int disable_frames(std::array<hal::CanFrame, 2 * kNumHeadJoints>& out) const;
-
   /// One cycle at monotonic time `now_ns`. Real-time safe: no heap, no syscalls but the
-  /// transport's non-blocking ones, no logging.
+  /// transport's non-blocking ones, no logging. The head boards are enabled from the first
+  /// cycles on (head_io.hpp), paced inside the cycle.
   const CycleReport& cycle(Transport& transport, std::int64_t now_ns) noexcept;
+  /// The safe state at exit through the I/O layer, one frame per call (see HeadIo::shutdown_step);
+  /// false when done. Not real-time safe in that the caller sleeps between calls.
+  bool shutdown_step(Transport& transport) noexcept { return io_.shutdown_step(transport); }
 
   Phase phase() const noexcept { return phase_; }
   const CycleReport& report() const noexcept { return report_; }
-  const ControllerCounters& counters() const noexcept { return counters_; }
-  const JointFeedback& feedback() const noexcept { return feedback_; }
-  const ImuInput& imu() const noexcept { return imu_; }
+  ControllerCounters counters() const noexcept { return {safe_cycles_, io_.counters()}; }
+  const HeadIo& io() const noexcept { return io_; }
+  const ImuInput& imu() const noexcept { return io_.imu(); }
   const est::Estimator& estimator() const noexcept { return estimator_; }
   const kin::HeadKinematicsData& kinematics() const noexcept { return kin_data_; }
-  const xsens::MtConfigurator& imu_configurator() const noexcept { return imu_config_; }
+  const xsens::MtConfigurator& imu_configurator() const noexcept { return io_.imu_configurator(); }
   const ControllerParams& params() const noexcept { return params_; }
 
  private:
-  void drain(Transport& transport, std::int64_t now_ns) noexcept;
-  void advance_phase(Transport& transport, std::int64_t now_ns) noexcept;
-  SafeReason check_safety(const Transport& transport, std::int64_t now_ns) const noexcept;
-  /// Asks the head boards not known to be in velocity mode for their mode (GET_CONTROL_MODE),
-  /// at most every kModeQueryPeriodNs: a lost STATUS frame then costs 0.5 s, not 5 s.
-  void query_modes(Transport& transport, std::int64_t now_ns) noexcept;
-  void update_kinematics() noexcept;
-  void stabilize(std::int64_t now_ns) noexcept;
-  void send_commands(Transport& transport) noexcept;
-  void fill_report(std::int64_t now_ns) noexcept;
+  void update_kinematics(const HeadState& head) noexcept;
+  void advance_phase(const HeadState& head) noexcept;
+  /// The one place the safe state is decided: the first reason, in order of precedence, why the
+  /// references must be zero this cycle, from what the head reported, the phase, the
+  /// kinematics and (once computed) the command.
+  SafeReason safe_reason(const HeadState& head) const noexcept;
+  void stabilize(const HeadState& head) noexcept;
+  void fill_report(const HeadState& head, bool commands_sent) noexcept;
   /// MTx sampling period: SetPeriod counts 1/115200 s.
   double imu_period_s() const noexcept { return params_.imu.period / 115200.0; }
 
   const RobotDescription& robot_;
   ControllerParams params_;
   double dt_;
-  JointMap map_;
-  JointFeedback feedback_;
-  ImuInput imu_;
-  xsens::MtConfigurator imu_config_;
+  HeadIo io_;
   est::Estimator estimator_;
   stab::Stabilizer stabilizer_;
   kin::HeadKinematicsData kin_data_;
   kin::KinStatus kin_status_ = kin::KinStatus::ok;
   kin::JointVector q_ = kin::JointVector::Zero();
   stab::StabilizerCommand command_{};
-  Eigen::Vector3d sent_q_N_dot_ = Eigen::Vector3d::Zero();  ///< neck references last sent
   Phase phase_ = Phase::configuring_imu;
   SafeReason safe_ = SafeReason::starting;
-  std::int64_t next_mode_query_ns_ = 0;
   std::uint64_t cycle_index_ = 0;
-  std::uint32_t cycle_frames_ = 0;
-  std::uint32_t cycle_imu_samples_ = 0;
+  std::uint64_t safe_cycles_ = 0;
   CycleReport report_{};
-  ControllerCounters counters_{};
 };
 
 }  // namespace gazestab::loop

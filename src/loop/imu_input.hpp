@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <span>
 
-#include "loop/joint_feedback.hpp"
+#include "loop/stamp.hpp"
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_parser.hpp"
 
@@ -16,17 +16,18 @@ class ImuInput {
  public:
   explicit ImuInput(const xsens::MtDataLayout& layout) : decoder_(layout) {}
 
-  /// Feeds received bytes stamped `now_ns`; keeps the newest gyro sample. Messages that are not
+  /// Feeds received bytes that arrived at `rx_ns`; keeps the newest gyro sample, stamped with
+  /// the arrival of the chunk that completed it. Messages that are not
   /// MTData (acks while configuring) are handed to `on_other` (a callable taking MtMessage).
   template <typename OnOther>
-  void feed(std::span<const std::uint8_t> bytes, std::int64_t now_ns, OnOther&& on_other) noexcept {
+  void feed(std::span<const std::uint8_t> bytes, std::int64_t rx_ns, OnOther&& on_other) noexcept {
     parser_.feed(bytes);
     xsens::MtMessage message;
     xsens::MtSample sample;
     while (parser_.next(message)) {
       if (decoder_.decode(message, sample) == xsens::MtDataDecoder::Result::sample) {
         w_S_ = Eigen::Vector3d(sample.gyr[0], sample.gyr[1], sample.gyr[2]);
-        stamp_ns_ = now_ns;
+        stamp_ns_ = rx_ns;
         ++new_samples_;
       } else {
         on_other(message);
@@ -41,6 +42,7 @@ class ImuInput {
     return n;
   }
   const Eigen::Vector3d& w_S() const noexcept { return w_S_; }
+  std::int64_t stamp_ns() const noexcept { return stamp_ns_; }
   bool fresh(std::int64_t now_ns, std::int64_t timeout_ns) const noexcept {
     return now_ns - stamp_ns_ <= timeout_ns;
   }

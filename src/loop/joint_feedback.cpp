@@ -6,18 +6,18 @@ namespace {
 using icub_can::AxisAddress;
 
 void apply_position(const JointMap& map, const icub_can::PositionBroadcast& p,
-                    std::int64_t now_ns, JointFeedback& fb) {
+                    std::int64_t rx_ns, JointFeedback& fb) {
   for (std::uint8_t axis = 0; axis < 2; ++axis) {
     const auto joint = map.joint_at(AxisAddress{p.address, axis});
     if (!joint) continue;
     const auto i = static_cast<std::size_t>(index(*joint));
     fb.q_deg[i] = icub_can::ticks_to_deg(p.ticks[axis], map.can(*joint));
-    fb.q_stamp_ns[i] = now_ns;
+    fb.q_stamp_ns[i] = rx_ns;
   }
   ++fb.counters.positions;
 }
 
-void apply_status(const JointMap& map, const icub_can::StatusBroadcast& s,
+void apply_status(const JointMap& map, const icub_can::StatusBroadcast& s, std::int64_t rx_ns,
                   JointFeedback& fb) {
   for (std::uint8_t axis = 0; axis < 2; ++axis) {
     const auto joint = map.joint_at(AxisAddress{s.address, axis});
@@ -25,19 +25,20 @@ void apply_status(const JointMap& map, const icub_can::StatusBroadcast& s,
     const auto i = static_cast<std::size_t>(index(*joint));
     fb.mode[i] = s.axes[axis].mode;
     fb.fault[i] = s.axes[axis].fault_flags;
+    fb.mode_stamp_ns[i] = rx_ns;
     fb.status_seen[i] = true;
   }
   ++fb.counters.statuses;
 }
 
 bool apply_torso_command(const JointMap& map, const icub_can::PollingMessage& m,
-                         std::int64_t now_ns, JointFeedback& fb) {
+                         std::int64_t rx_ns, JointFeedback& fb) {
   if (!m.is(icub_can::Cmd::VELOCITY_MOVE) || m.nargs < 4) return false;
   const auto joint = map.joint_at(m.target());
   if (!joint || index(*joint) >= kNumTorsoJoints) return false;
   const auto i = static_cast<std::size_t>(index(*joint));
   fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(m.i16(0), map.can(*joint));
-  fb.torso_cmd_stamp_ns[i] = now_ns;
+  fb.torso_cmd_stamp_ns[i] = rx_ns;
   ++fb.counters.torso_commands;
   return true;
 }
@@ -45,12 +46,13 @@ bool apply_torso_command(const JointMap& map, const icub_can::PollingMessage& m,
 /// A board's answer to GET_CONTROL_MODE (class 0, source = the board): the axis' mode, for a
 /// STATUS broadcast that was lost (boards send STATUS only on change and every 5 s).
 bool apply_mode_reply(const JointMap& map, const icub_can::PollingMessage& m,
-                      JointFeedback& fb) {
+                      std::int64_t rx_ns, JointFeedback& fb) {
   if (!m.is(icub_can::Cmd::GET_CONTROL_MODE) || m.source == 0 || m.nargs < 1) return false;
   const auto joint = map.joint_at(icub_can::AxisAddress{m.source, m.axis});
   if (!joint) return false;
   const auto i = static_cast<std::size_t>(index(*joint));
   fb.mode[i] = m.u8(0);
+  fb.mode_stamp_ns[i] = rx_ns;
   fb.status_seen[i] = true;
   ++fb.counters.statuses;
   return true;
@@ -58,14 +60,14 @@ bool apply_mode_reply(const JointMap& map, const icub_can::PollingMessage& m,
 
 }  // namespace
 
-void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
+void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t rx_ns,
                  JointFeedback& fb) noexcept {
   if (const auto p = icub_can::decode_position(frame)) {
-    apply_position(map, *p, now_ns, fb);
+    apply_position(map, *p, rx_ns, fb);
   } else if (const auto s = icub_can::decode_status(frame)) {
-    apply_status(map, *s, fb);
+    apply_status(map, *s, rx_ns, fb);
   } else if (const auto m = icub_can::decode_polling(frame);
-             !(m && (apply_torso_command(map, *m, now_ns, fb) || apply_mode_reply(map, *m, fb)))) {
+             !(m && (apply_torso_command(map, *m, rx_ns, fb) || apply_mode_reply(map, *m, rx_ns, fb)))) {
     ++fb.counters.other;
   }
 }

@@ -9,16 +9,16 @@
 #include "robot/robot_description.hpp"
 #include "icub_can/icub_can_codec.hpp"
 #include "robot/joint_map.hpp"
+#include "loop/stamp.hpp"
 
 namespace gazestab::loop {
-
-inline constexpr std::int64_t kNever = INT64_MIN / 2;
 
 struct JointFeedback {
   std::array<double, kNumJoints> q_deg{};           ///< robot-part order
   std::array<std::int64_t, kNumJoints> q_stamp_ns{};  ///< when each position last arrived
   std::array<std::uint8_t, kNumJoints> mode{};      ///< control-mode byte from STATUS
   std::array<std::uint8_t, kNumJoints> fault{};     ///< fault flags from STATUS
+  std::array<std::int64_t, kNumJoints> mode_stamp_ns{};  ///< when the mode last arrived
   std::array<bool, kNumJoints> status_seen{};
   std::array<double, kNumTorsoJoints> torso_cmd_deg_s{};  ///< commanded by another host
   std::array<std::int64_t, kNumTorsoJoints> torso_cmd_stamp_ns{};
@@ -32,12 +32,13 @@ struct JointFeedback {
 
   JointFeedback() {
     q_stamp_ns.fill(kNever);
+    mode_stamp_ns.fill(kNever);
     torso_cmd_stamp_ns.fill(kNever);
   }
 };
 
-/// Updates `fb` from one received frame, stamped `now_ns` (monotonic).
-void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t now_ns,
+/// Updates `fb` from one received frame that arrived at `rx_ns` (monotonic).
+void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t rx_ns,
                  JointFeedback& fb) noexcept;
 
 /// True when every joint's position is younger than `timeout_ns`.

@@ -16,11 +16,14 @@ class Transport {
   virtual ~Transport() = default;
   /// Real-time safe, non-blocking.
   virtual hal::IoResult can_send(const hal::CanFrame& frame) noexcept = 0;
-  /// Real-time safe, non-blocking: ok with a frame, nothing when drained.
+  /// Real-time safe, non-blocking: ok with a frame, nothing when drained. The frame's
+  /// rx_time_ns is when it arrived, on the loop's clock (CLOCK_MONOTONIC, or simulated time).
   virtual hal::IoResult can_receive(hal::CanFrame& frame) noexcept = 0;
   virtual const hal::CanBusStatus& can_status() const noexcept = 0;
   /// Real-time safe, non-blocking: bytes read into `out` (0 when none), or -1 on a port error.
-  virtual std::ptrdiff_t imu_read(std::span<std::uint8_t> out) noexcept = 0;
+  /// `rx_time_ns` is set to when those bytes had arrived, on the loop's clock (a serial port
+  /// stamps no byte: the hardware gives the time the read returned).
+  virtual std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept = 0;
   /// Non-blocking write of a configuration message to the IMU; false on a port error.
   virtual bool imu_write(std::span<const std::uint8_t> bytes) noexcept = 0;
   /// Simulated transports advance their physics to `t_ns`; hardware ignores it.

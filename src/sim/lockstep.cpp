@@ -12,13 +12,11 @@ LockstepSim::LockstepSim(const RobotDescription& robot, const loop::ControllerPa
     : transport_(robot, sim_params, seed, script),
       controller_(robot, params),
       period_ns_(static_cast<std::int64_t>(std::llround(1e9 / params.rate_hz))),
-      t_ns_(sim_params.start_time_ns) {}
+      t_ns_(sim_params.start_time_ns + kFirstCycleNs) {}
 
-void LockstepSim::enable() {
-  std::array<hal::CanFrame, 4 * kNumHeadJoints> frames{};
-  const int n = controller_.enable_frames(frames);
-  for (int i = 0; i < n; ++i) {
-    transport_.can_send(frames[static_cast<std::size_t>(i)]);
+void LockstepSim::shutdown() {
+  transport_.advance_to(t_ns_);
+  while (controller_.shutdown_step(transport_)) {
     t_ns_ += hal::kNsPerMs;
     transport_.advance_to(t_ns_);
   }

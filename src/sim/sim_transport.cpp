@@ -18,6 +18,7 @@ SimTransport::SimTransport(const RobotDescription& nominal, const SimParams& par
       push_(script.push_seed, script.push_amplitude_deg),
       start_ns_(params.start_time_ns),
       next_torso_ns_(params.start_time_ns),
+      now_ns_(params.start_time_ns),
       torso_q_deg_{params.initial_q_deg[0], params.initial_q_deg[1], params.initial_q_deg[2]} {}
 
 hal::IoResult SimTransport::can_send(const hal::CanFrame& frame) noexcept {
@@ -35,7 +36,8 @@ hal::IoResult SimTransport::can_receive(hal::CanFrame& frame) noexcept {
   return head_.can_receive(frame) ? hal::IoResult::ok : hal::IoResult::nothing;
 }
 
-std::ptrdiff_t SimTransport::imu_read(std::span<std::uint8_t> out) noexcept {
+std::ptrdiff_t SimTransport::imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept {
+  rx_time_ns = now_ns_;
   return static_cast<std::ptrdiff_t>(head_.imu_read(out));
 }
 
@@ -50,9 +52,11 @@ void SimTransport::advance_to(std::int64_t t_ns) noexcept {
     next_torso_ns_ += kTorsoPeriodNs;
   }
   head_.step_to(t_ns);
+  if (t_ns > now_ns_) now_ns_ = t_ns;
 }
 
-void SimTransport::host_send(const hal::CanFrame& frame) noexcept {
+void SimTransport::host_send(hal::CanFrame frame, std::int64_t t_ns) noexcept {
+  frame.rx_time_ns = t_ns;
   head_.can_send(frame);
   if (host_count_ == host_frames_.size()) {
     ++status_.rx_dropped;
@@ -73,7 +77,8 @@ void SimTransport::torso_host_cycle(std::int64_t t_ns) noexcept {
   if (!torso_enabled_) {
     for (int i = 0; i < kNumTorsoJoints; ++i) {
       host_send(icub_can::encode_set_control_mode(map_.address_of(static_cast<Joint>(i)),
-                                                  icub_can::ControlMode::velocity));
+                                                  icub_can::ControlMode::velocity),
+                t_ns);
     }
     torso_enabled_ = true;
   }
@@ -82,7 +87,7 @@ void SimTransport::torso_host_cycle(std::int64_t t_ns) noexcept {
   const auto v = torso_.command(t, torso_q_deg_);
   for (std::size_t i = 0; i < v.size(); ++i) {
     torso_q_deg_[i] += v[i] * static_cast<double>(kTorsoPeriodNs) * 1e-9;
-    host_send(icub_can::velocity_move(map_.can(static_cast<Joint>(i)), v[i], kTorsoAccelDegS2));
+    host_send(icub_can::velocity_move(map_.can(static_cast<Joint>(i)), v[i], kTorsoAccelDegS2), t_ns);
   }
 }
 

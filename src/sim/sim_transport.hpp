@@ -38,7 +38,8 @@ class SimTransport final : public loop::Transport {
   hal::IoResult can_send(const hal::CanFrame& frame) noexcept override;
   hal::IoResult can_receive(hal::CanFrame& frame) noexcept override;
   const hal::CanBusStatus& can_status() const noexcept override { return status_; }
-  std::ptrdiff_t imu_read(std::span<std::uint8_t> out) noexcept override;
+  /// The bytes that arrived by the latest advance_to() time, stamped with that time.
+  std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept override;
   bool imu_write(std::span<const std::uint8_t> bytes) noexcept override;
   void advance_to(std::int64_t t_ns) noexcept override;
 
@@ -47,7 +48,8 @@ class SimTransport final : public loop::Transport {
 
  private:
   void torso_host_cycle(std::int64_t t_ns) noexcept;
-  void host_send(const hal::CanFrame& frame) noexcept;
+  /// The torso host's frame, sent at `t_ns` (its receive time for the controller).
+  void host_send(hal::CanFrame frame, std::int64_t t_ns) noexcept;
 
   SimHead head_;
   JointMap map_;
@@ -56,6 +58,7 @@ class SimTransport final : public loop::Transport {
   motion::RandomPush push_;
   std::int64_t start_ns_;
   std::int64_t next_torso_ns_;
+  std::int64_t now_ns_;  ///< the latest advance_to() time
   motion::TorsoDeg torso_q_deg_{};  ///< the torso host's own integrated position
   bool torso_enabled_ = false;
   hal::CanBusStatus status_{};

@@ -1,0 +1,179 @@
+#include "loop/head_io.hpp"
+
+#include <numbers>
+
+namespace gazestab::loop {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Joint head_joint(int i) { return static_cast<Joint>(kNumTorsoJoints + i); }
+std::size_t joint_index(int head_i) { return static_cast<std::size_t>(index(head_joint(head_i))); }
+
+}  // namespace
+
+bool HeadState::all_boards_streaming() const noexcept {
+  for (const auto b : boards) {
+    if (b != BoardLifecycle::State::streaming) return false;
+  }
+  return true;
+}
+
+bool HeadState::any_board_failed() const noexcept {
+  for (const auto b : boards) {
+    if (b == BoardLifecycle::State::failed) return true;
+  }
+  return false;
+}
+
+HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
+    : params_(params),
+      map_(robot),
+      imu_(xsens::mtdata_layout(params.imu.output_mode, params.imu.output_settings)),
+      imu_config_(params.imu) {
+  boards_.fill(BoardLifecycle(params.boards));
+  if (params_.configure_imu) imu_config_.start();
+}
+
+const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcept {
+  state_.t_ns = now_ns;
+  drain_can(transport, now_ns);
+  drain_imu(transport, now_ns);
+  state_.encoders_fresh = positions_fresh(state_.joints, now_ns, params_.encoder_timeout_ns);
+  state_.bus_off = transport.can_status().bus_off;
+  update_boards(now_ns);
+  return state_;
+}
+
+void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
+  state_.can_frames = 0;
+  hal::CanFrame frame;
+  for (int i = 0; i < kMaxFramesPerCycle; ++i) {
+    const auto result = transport.can_receive(frame);
+    if (result == hal::IoResult::error) ++counters_.can_rx_errors;
+    if (result != hal::IoResult::ok) break;
+    // A frame stamped 0 (a transport that does not stamp) or later than now (another clock)
+    // would make an encoder look fresh for ever or never: use the read time, and count it.
+    std::int64_t stamp = frame.rx_time_ns;
+    if ((stamp <= 0 || stamp > now_ns) && stamp != now_ns) {
+      stamp = now_ns;
+      ++counters_.can_rx_unstamped;
+    }
+    apply_frame(map_, frame, stamp, state_.joints);
+    ++state_.can_frames;
+  }
+}
+
+void HeadIo::drain_imu(Transport& transport, std::int64_t now_ns) noexcept {
+  std::array<std::uint8_t, kImuReadChunk> bytes{};
+  auto to_configurator = [this](const xsens::MtMessage& m) {
+    if (imu_config_.in_progress()) imu_config_.on_message(m);
+  };
+  for (int i = 0; i < kMaxImuReadsPerCycle; ++i) {
+    std::int64_t rx_ns = now_ns;
+    const std::ptrdiff_t n = transport.imu_read(bytes, rx_ns);
+    if (n < 0) ++counters_.imu_read_errors;
+    if (n <= 0) break;
+    // A sample is stamped with the read of the chunk that completed it: its last byte's arrival.
+    imu_.feed(std::span(bytes.data(), static_cast<std::size_t>(n)), rx_ns > now_ns ? now_ns : rx_ns,
+              to_configurator);
+  }
+  state_.new_gyro_samples = imu_.take_new_samples();
+  state_.w_S = imu_.w_S();
+  state_.w_S_stamp_ns = imu_.stamp_ns();
+  state_.imu_fresh = imu_.fresh(now_ns, params_.imu_timeout_ns);
+  state_.imu_configured = !params_.configure_imu || imu_config_.done();
+  state_.imu_config_failed = imu_config_.failed();
+}
+
+void HeadIo::update_boards(std::int64_t now_ns) noexcept {
+  const auto& fb = state_.joints;
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto j = joint_index(i);
+    AxisObservation obs;
+    obs.mode = fb.mode[j];
+    obs.mode_stamp_ns = fb.status_seen[j] ? fb.mode_stamp_ns[j] : kNever;
+    obs.heard_ns = std::max(fb.q_stamp_ns[j], obs.mode_stamp_ns);
+    auto& board = boards_[static_cast<std::size_t>(i)];
+    const auto retries = board.retries();
+    const bool was_failed = board.failed();
+    board.update(obs, now_ns);
+    counters_.board_retries += board.retries() - retries;
+    if (!was_failed && board.failed()) ++counters_.boards_failed;
+    state_.boards[static_cast<std::size_t>(i)] = board.state();
+  }
+}
+
+bool HeadIo::write(Transport& transport, const HeadCommand& command, std::int64_t now_ns) noexcept {
+  const bool due = write_index_++ % static_cast<std::uint64_t>(params_.command_divider) == 0;
+  if (due) send_references(transport, command);
+  send_setup_frames(transport, now_ns);
+  if (imu_config_.in_progress()) {
+    const auto request = imu_config_.poll(now_ns);
+    if (!request.empty() && !transport.imu_write(request)) ++counters_.imu_write_errors;
+  }
+  return due;
+}
+
+void HeadIo::send_references(Transport& transport, const HeadCommand& command) noexcept {
+  state_.neck_sent_rad_s = command.q_N_dot;
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const double rad_s = i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3);
+    send(transport, icub_can::velocity_move(map_.can(head_joint(i)), rad_s / kDeg,
+                                            params_.command_accel_deg_s2));
+  }
+}
+
+void HeadIo::send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept {
+  int budget = params_.setup_frames_per_cycle;
+  for (int k = 0; k < kNumHeadJoints && budget > 0; ++k) {
+    const int i = (next_setup_joint_ + k) % kNumHeadJoints;
+    auto& board = boards_[static_cast<std::size_t>(i)];
+    const auto frame = board.pending(now_ns);
+    if (frame == BoardLifecycle::Frame::none) continue;
+    --budget;  // a refused frame uses its slot too: the bus is busy, try again next cycle
+    next_setup_joint_ = (i + 1) % kNumHeadJoints;
+    if (!send(transport, setup_frame(i, frame))) continue;
+    board.sent(frame, now_ns);
+    if (frame == BoardLifecycle::Frame::get_control_mode) ++counters_.mode_queries;
+  }
+}
+
+hal::CanFrame HeadIo::setup_frame(int i, BoardLifecycle::Frame frame) const noexcept {
+  const auto& can = map_.can(head_joint(i));
+  const auto axis = icub_can::axis_address(can);
+  using F = BoardLifecycle::Frame;
+  switch (frame) {
+    case F::firmware_version: return icub_can::encode_get_firmware_version(axis);
+    case F::vel_shift: return icub_can::encode_set_vel_shift(axis, can.vel_shift);
+    case F::vel_timeout:
+      return icub_can::encode_set_vel_timeout(
+          axis, static_cast<std::int16_t>(params_.board_velocity_timeout_ms));
+    case F::control_mode_velocity:
+      return icub_can::encode_set_control_mode(axis, icub_can::ControlMode::velocity);
+    case F::get_control_mode: return icub_can::encode_get_control_mode(axis);
+    case F::none: break;
+  }
+  return {};
+}
+
+bool HeadIo::shutdown_step(Transport& transport) noexcept {
+  if (shutdown_next_ >= 2 * kNumHeadJoints) return false;
+  const int i = shutdown_next_ / 2;
+  const auto& can = map_.can(head_joint(i));
+  send(transport, shutdown_next_ % 2 == 0
+                      ? icub_can::velocity_move(can, 0.0)
+                      : icub_can::encode_set_control_mode(icub_can::axis_address(can),
+                                                          icub_can::ControlMode::position));
+  ++shutdown_next_;
+  return shutdown_next_ < 2 * kNumHeadJoints;
+}
+
+bool HeadIo::send(Transport& transport, const hal::CanFrame& frame) noexcept {
+  const auto result = transport.can_send(frame);
+  if (result == hal::IoResult::nothing) ++counters_.can_tx_full;
+  if (result == hal::IoResult::error) ++counters_.can_tx_errors;
+  return result == hal::IoResult::ok;
+}
+
+}  // namespace gazestab::loop

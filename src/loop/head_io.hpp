@@ -1,0 +1,134 @@
+// The head as the controller sees it, in the ros2_control shape: read(now) -> HeadState,
+// write(command). Everything about devices lives here and only here: draining the bus and the
+// IMU byte stream (with each frame's and each gyro sample's own receive time), the MTx
+// configuration state machine, the lifecycle of every head axis (enable -> velocity mode
+// confirmed -> streaming, re-enabled with bounded retries; board_lifecycle.hpp), the pacing of
+// the setup frames inside the cycle, the disable sequence at exit, and a counter per kind of
+// failure. The transport is passed to each call (the lockstep tests wrap it to inject faults).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+
+#include "icub_can/icub_can_codec.hpp"
+#include "loop/board_lifecycle.hpp"
+#include "loop/imu_input.hpp"
+#include "loop/joint_feedback.hpp"
+#include "loop/transport.hpp"
+#include "robot/joint_map.hpp"
+#include "robot/robot_description.hpp"
+#include "xsens_mt/mt_config.hpp"
+
+namespace gazestab::loop {
+
+/// Setup frames (enable sequences, mode queries) per cycle over the whole head. The boards
+/// lose frames sent back to back (icub-main's SocketCan waits 1 ms per write, the firmware
+/// docs say 1-2 ms): one per cycle keeps them a full period (10 ms at 100 Hz) apart; the six
+/// axes' 4-frame sequences then take 24 cycles at start-up.
+inline constexpr int kSetupFramesPerCycle = 1;
+
+struct HeadIoParams {
+  int command_divider = 1;             ///< VELOCITY_MOVE frames every N cycles
+  double command_accel_deg_s2 = 0;     ///< VELOCITY_MOVE acceleration field (0: the boards' 1)
+  int board_velocity_timeout_ms = 100;  ///< SET_VEL_TIMEOUT: the boards' watchdog
+  std::int64_t encoder_timeout_ns = 50'000'000;
+  std::int64_t imu_timeout_ns = 40'000'000;
+  bool configure_imu = true;           ///< run the MT configuration sequence at start
+  xsens::MtConfig imu{};
+  BoardLifecycleParams boards{};
+  int setup_frames_per_cycle = kSetupFramesPerCycle;
+};
+
+/// What read() saw. Times are receive times on the loop's clock.
+struct HeadState {
+  std::int64_t t_ns = 0;   ///< the read time
+  JointFeedback joints;    ///< positions and their receive times, board modes and faults, torso commands
+  std::array<BoardLifecycle::State, kNumHeadJoints> boards{};  ///< head joint order
+  bool encoders_fresh = false;  ///< every joint's position younger than the encoder timeout
+  Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< latest gyro sample, sensor frame, rad/s
+  std::int64_t w_S_stamp_ns = kNever;  ///< when its last byte arrived
+  std::uint32_t new_gyro_samples = 0;  ///< complete samples since the previous read
+  bool imu_fresh = false;              ///< the latest sample is younger than the IMU timeout
+  bool imu_configured = false;         ///< MT configuration done (or not run)
+  bool imu_config_failed = false;
+  bool bus_off = false;
+  Eigen::Vector3d neck_sent_rad_s = Eigen::Vector3d::Zero();  ///< what the neck boards execute now
+  std::uint32_t can_frames = 0;        ///< frames read this cycle
+
+  bool all_boards_streaming() const noexcept;
+  bool any_board_failed() const noexcept;
+};
+
+/// The head's velocity references, rad/s (neck pitch, roll, yaw; eyes tilt, version, vergence).
+struct HeadCommand {
+  Eigen::Vector3d q_N_dot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d q_E_dot = Eigen::Vector3d::Zero();
+};
+
+/// Failures and retries, one counter per kind; monotonic.
+struct HeadIoCounters {
+  std::uint64_t can_tx_full = 0;        ///< sends refused: TX queue full (retried or dropped)
+  std::uint64_t can_tx_errors = 0;      ///< sends failed (interface down, invalid frame, ...)
+  std::uint64_t can_rx_errors = 0;      ///< receive failed
+  std::uint64_t can_rx_unstamped = 0;   ///< frames with no usable receive time: the read time is used
+  std::uint64_t imu_read_errors = 0;
+  std::uint64_t imu_write_errors = 0;   ///< MT configuration requests the port refused
+  std::uint64_t board_retries = 0;      ///< enable sequences re-sent, every head axis
+  std::uint64_t boards_failed = 0;      ///< head axes that used up their retries
+  std::uint64_t mode_queries = 0;       ///< GET_CONTROL_MODE sent (a STATUS report was missing)
+};
+
+class HeadIo {
+ public:
+  static constexpr int kMaxFramesPerCycle = 256;
+  static constexpr int kImuReadChunk = 256;
+  static constexpr int kMaxImuReadsPerCycle = 16;
+
+  /// Builds the workspaces. Not real-time safe (construction).
+  HeadIo(const RobotDescription& robot, const HeadIoParams& params);
+
+  /// Drains the bus and the IMU stream, feeds the MT configurator its replies and runs each
+  /// head axis' lifecycle on what the bus said. Real-time safe: no heap, only the transport's
+  /// non-blocking calls.
+  const HeadState& read(Transport& transport, std::int64_t now_ns) noexcept;
+  /// The velocity references (when the command divider says so; returns whether they went
+  /// out), then at most setup_frames_per_cycle setup frames and the MT configuration's next
+  /// request. Every send's result is counted; a refused setup frame stays pending. Real-time safe.
+  bool write(Transport& transport, const HeadCommand& command, std::int64_t now_ns) noexcept;
+  /// The safe state at exit, one frame per call: VELOCITY_MOVE 0 then SET_CONTROL_MODE position
+  /// for every head joint. Returns false when all are out; the caller paces the calls (1-2 ms
+  /// apart). Not real-time: called once, after the loop.
+  bool shutdown_step(Transport& transport) noexcept;
+
+  const HeadState& state() const noexcept { return state_; }
+  const HeadIoCounters& counters() const noexcept { return counters_; }
+  const BoardLifecycle& board(int head_joint) const noexcept {
+    return boards_[static_cast<std::size_t>(head_joint)];
+  }
+  const ImuInput& imu() const noexcept { return imu_; }
+  const xsens::MtConfigurator& imu_configurator() const noexcept { return imu_config_; }
+
+ private:
+  void drain_can(Transport& transport, std::int64_t now_ns) noexcept;
+  void drain_imu(Transport& transport, std::int64_t now_ns) noexcept;
+  void update_boards(std::int64_t now_ns) noexcept;
+  void send_references(Transport& transport, const HeadCommand& command) noexcept;
+  void send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept;
+  hal::CanFrame setup_frame(int head_joint, BoardLifecycle::Frame frame) const noexcept;
+  /// Sends one frame and counts a refusal or a failure; true if it went out.
+  bool send(Transport& transport, const hal::CanFrame& frame) noexcept;
+
+  HeadIoParams params_;
+  JointMap map_;
+  ImuInput imu_;
+  xsens::MtConfigurator imu_config_;
+  std::array<BoardLifecycle, kNumHeadJoints> boards_;
+  HeadState state_{};
+  HeadIoCounters counters_{};
+  std::uint64_t write_index_ = 0;
+  int next_setup_joint_ = 0;  ///< round-robin start of the setup slots
+  int shutdown_next_ = 0;
+};
+
+}  // namespace gazestab::loop
