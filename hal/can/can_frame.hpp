@@ -13,7 +13,10 @@ struct CanFrame {
   std::uint32_t id = 0;             ///< 11-bit standard identifier
   std::uint8_t dlc = 0;             ///< 0..8
   std::array<std::uint8_t, 8> data{};
-  std::int64_t rx_time_ns = 0;      ///< kernel receive timestamp, CLOCK_REALTIME ns (0 on send)
+  /// When the frame arrived, CLOCK_MONOTONIC ns: the kernel's receive stamp shifted from
+  /// CLOCK_REALTIME (can_socket.cpp); simulated time in the sim; a wall-clock time when parsed
+  /// from a candump log (tools/common). 0 on send.
+  std::int64_t rx_time_ns = 0;
 };
 
 /// Bus state seen through CAN error frames (CAN_ERR_FLAG).

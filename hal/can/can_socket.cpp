@@ -247,11 +247,34 @@ struct RxSlot {
   }
 };
 
+std::int64_t clock_ns(clockid_t clock) {
+  timespec ts{};
+  ::clock_gettime(clock, &ts);  // vDSO: no system call
+  return to_ns(ts.tv_sec, ts.tv_nsec);
+}
+
+/// Receive times on CLOCK_MONOTONIC, the loop's clock. The kernel stamps a frame when the
+/// driver hands it over (SO_TIMESTAMPNS), on CLOCK_REALTIME only; SO_TIMESTAMPING gives no
+/// monotonic software stamp either. So the stamp is kept and shifted by (realtime - monotonic)
+/// sampled at each receive call, next to the read: NTP slews that offset by ppm (nothing over
+/// the milliseconds a frame waits), and a clock step between a frame's arrival and its read
+/// misplaces only the frames of that one read, clamped to the read time. Without a kernel stamp
+/// the read time itself is used.
+struct MonotonicStamper {
+  std::int64_t mono_now = clock_ns(CLOCK_MONOTONIC);
+  std::int64_t realtime_minus_mono = clock_ns(CLOCK_REALTIME) - mono_now;
+
+  std::int64_t operator()(std::int64_t realtime_stamp_ns) const {
+    if (realtime_stamp_ns == 0) return mono_now;
+    return std::min(realtime_stamp_ns - realtime_minus_mono, mono_now);
+  }
+};
+
 /// One received message of `n` bytes: its timestamp and the kernel's drop count from the
 /// control data, then the frame. Returns true for a data frame (written to `out`); an error
 /// frame updates `status`, anything else is counted as ignored.
-bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, CanBusStatus& status,
-                    CanFrame& out) {
+bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, const MonotonicStamper& stamper,
+                    CanBusStatus& status, CanFrame& out) {
   std::int64_t stamp_ns = 0;
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
     if (c->cmsg_level != SOL_SOCKET) continue;
@@ -287,7 +310,7 @@ bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, CanBusStatus& st
   out.dlc = k.len > 8U ? std::uint8_t{8} : k.len;
   out.data = {};
   std::memcpy(out.data.data(), k.data, out.dlc);
-  out.rx_time_ns = stamp_ns;
+  out.rx_time_ns = stamper(stamp_ns);
   return true;
 }
 
@@ -311,7 +334,7 @@ IoResult CanSocket::receive(CanFrame& frame) {
       ++status_.receive_errors;
       return IoResult::error;
     }
-    if (decode_message(msg, n, slot.k, status_, frame)) return IoResult::ok;
+    if (decode_message(msg, n, slot.k, MonotonicStamper{}, status_, frame)) return IoResult::ok;
   }
   return IoResult::nothing;
 }
@@ -337,10 +360,11 @@ std::size_t CanSocket::receive_many(std::span<CanFrame> out) {
       }
       return frames;
     }
+    const MonotonicStamper stamper;
     for (int i = 0; i < got; ++i) {
       const auto k = static_cast<std::size_t>(i);
       if (decode_message(msgs[k].msg_hdr, static_cast<ssize_t>(msgs[k].msg_len), slots[k].k,
-                         status_, out[frames])) {
+                         stamper, status_, out[frames])) {
         ++frames;
       }
     }

@@ -66,8 +66,8 @@ std::int64_t now_ns(clockid_t clock) {
   clock_gettime(clock, &t);
   return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
-/// CLOCK_REALTIME seconds: the clock of the kernel's receive timestamps.
-double realtime_s() { return static_cast<double>(now_ns(CLOCK_REALTIME)) * 1e-9; }
+/// CLOCK_MONOTONIC seconds: the clock of CanFrame::rx_time_ns.
+double monotonic_s() { return static_cast<double>(now_ns(CLOCK_MONOTONIC)) * 1e-9; }
 
 std::string read_file(const fs::path& file) {
   std::ifstream in(file);
@@ -85,7 +85,7 @@ using test::ChildProcess;
 
 struct Rx {
   hal::CanFrame f;
-  double t;  ///< kernel receive time, CLOCK_REALTIME s
+  double t;  ///< kernel receive time, CLOCK_MONOTONIC s
 };
 
 /// A head joint command of the daemon: VELOCITY_MOVE (deg/s) or SET_CONTROL_MODE (mode).
@@ -172,7 +172,7 @@ class Bus {
 };
 
 struct Span {
-  double begin = 0.0;  ///< realtime s of the first / last torso command of a stream
+  double begin = 0.0;  ///< monotonic s of the first / last torso command of a stream
   double end = 0.0;
 };
 
@@ -180,14 +180,14 @@ struct Span {
 /// draining the bus, for `seconds` or until `done()` (checked every 100 ms).
 Span host_loop(Bus& bus, std::optional<double> deg_s, double seconds, const std::function<bool()>& done = {}) {
   const auto move = icub_can::velocity_move(robot().joint(Joint::torso_yaw).can, deg_s.value_or(0.0), 1e6);
-  Span span{realtime_s(), realtime_s()};
+  Span span{monotonic_s(), monotonic_s()};
   timespec next{};
   clock_gettime(CLOCK_MONOTONIC, &next);
   const auto ticks = static_cast<int>(std::lround(seconds * 100.0));
   for (int i = 0; i < ticks; ++i) {
     if (deg_s) {
       bus.send(move);
-      span.end = realtime_s();
+      span.end = monotonic_s();
     }
     next.tv_nsec += 10'000'000;
     if (next.tv_nsec >= 1'000'000'000) next.tv_nsec -= 1'000'000'000, ++next.tv_sec;
@@ -195,7 +195,7 @@ Span host_loop(Bus& bus, std::optional<double> deg_s, double seconds, const std:
     bus.drain();
     if (done && i % 10 == 9 && done()) break;
   }
-  if (!deg_s) span.end = realtime_s();
+  if (!deg_s) span.end = monotonic_s();
   return span;
 }
 
@@ -586,7 +586,7 @@ TEST_F(DaemonVcan, SilentBoardsZeroTheCommands) {
   ASSERT_GT(before[kNeckYaw].mean * neck_yaw_sign_for_positive_torso_yaw(), 5.0)
       << "the neck does not compensate: nothing to see stop";
 
-  const double t_kill = realtime_s();
+  const double t_kill = monotonic_s();
   ASSERT_EQ(boards_->stop(), 0) << "gazestab-boards did not exit on SIGTERM";
   host_loop(bus_, 10.0, 1.5);  // the torso host keeps commanding
   ASSERT_NO_FATAL_FAILURE(wait_for_output("every velocity reference zero: stale encoders", 10000));
@@ -598,11 +598,11 @@ TEST_F(DaemonVcan, SilentBoardsZeroTheCommands) {
   const auto cmds = bus_.head_commands();
   const auto t_zero = zero_from(cmds, t_last_broadcast);
   ASSERT_TRUE(t_zero) << "the head commands are not zero after the boards went silent";
-  const auto after = stats(cmds, *t_zero, realtime_s());
+  const auto after = stats(cmds, *t_zero, monotonic_s());
   std::printf("[ silent ] boards SIGTERM at +0, last POSITION broadcast %+.1f ms, commands all zero from %+.1f ms "
               "(%.1f ms = %.1f periods after the last broadcast; encoder timeout 200 ms)\n%s",
               (t_last_broadcast - t_kill) * 1e3, (*t_zero - t_kill) * 1e3, (*t_zero - t_last_broadcast) * 1e3,
-              (*t_zero - t_last_broadcast) * 100.0, describe(after, realtime_s() - *t_zero).c_str());
+              (*t_zero - t_last_broadcast) * 100.0, describe(after, monotonic_s() - *t_zero).c_str());
   EXPECT_LT(*t_zero - t_last_broadcast, 1.0) << "zero commands came late (encoder timeout 200 ms)";
   for (std::size_t j = 0; j < kNumHeadJoints; ++j) {
     EXPECT_GT(after[j].n, 50) << name(kHeadJoints[j]) << ": the daemon must keep sending (zero) commands";
@@ -656,7 +656,7 @@ TEST_F(DaemonVcan, UnpluggedImuWithZeroFallbackZeroesIfbCommands) {
                                           {"estimation", "imu_fallback", "\"zero\""},
                                           {"estimation", "bias_samples", "100"}}));
   const double duration = 20.0;
-  const double t_start = realtime_s();
+  const double t_start = monotonic_s();
   ASSERT_NO_FATAL_FAILURE(start_daemon(duration));
   ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (ifb)", 30000));
 
@@ -670,7 +670,7 @@ TEST_F(DaemonVcan, UnpluggedImuWithZeroFallbackZeroesIfbCommands) {
   for (const auto& s : during) largest = std::max({largest, std::fabs(s.min), std::fabs(s.max)});
   ASSERT_GT(largest, 0.5) << "iFB does not command anything for a turning head";
 
-  const double t_kill = realtime_s();
+  const double t_kill = monotonic_s();
   ASSERT_NE(mtx_->stop(), -1);  // the pty master closes: reads fail, the daemon retries once a second
   const std::string stale = "gazestab: estimation source none (configured ifb): IMU stale";
   host_loop(bus_, std::nullopt, 10.0, [&] { return output_has(stale); });
@@ -680,9 +680,9 @@ TEST_F(DaemonVcan, UnpluggedImuWithZeroFallbackZeroesIfbCommands) {
   const auto cmds = bus_.head_commands();
   const auto t_zero = zero_from(cmds, t_kill);
   ASSERT_TRUE(t_zero) << "the head commands are not zero after the IMU went away";
-  const auto after = stats(cmds, *t_zero, realtime_s());
+  const auto after = stats(cmds, *t_zero, monotonic_s());
   std::printf("[ silent ] MTx killed at +0, commands all zero from %+.1f ms (IMU timeout 200 ms)\n%s",
-              (*t_zero - t_kill) * 1e3, describe(after, realtime_s() - *t_zero).c_str());
+              (*t_zero - t_kill) * 1e3, describe(after, monotonic_s() - *t_zero).c_str());
   EXPECT_LT(*t_zero - t_kill, 1.0) << "zero commands came late (IMU timeout 200 ms)";
   for (std::size_t j = 0; j < kNumHeadJoints; ++j) {
     EXPECT_GT(after[j].n, 50) << name(kHeadJoints[j]);
@@ -690,7 +690,7 @@ TEST_F(DaemonVcan, UnpluggedImuWithZeroFallbackZeroesIfbCommands) {
   }
   // This one ends by --duration, not SIGTERM.
   bus_.wait_ms(45000, [&] { return !daemon_->running(); });
-  const double ran = realtime_s() - t_start;
+  const double ran = monotonic_s() - t_start;
   EXPECT_EQ(daemon_->wait_exit(1000), 0) << "gazestab did not end after --duration";
   // --duration is time: the periods run plus the periods missed (a starved guest misses many).
   const auto cycles = final_cycles(daemon_output());

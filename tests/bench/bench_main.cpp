@@ -63,7 +63,6 @@ void BM_Cycle_ControllerAndPlant(benchmark::State& state) {
   sim::TorsoScript script;
   script.self_motion = true;
   sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 1, script);
-  sim.enable();
   sim.run_until(4.5);
   for (auto _ : state) benchmark::DoNotOptimize(sim.step());
   state.counters["controller_bytes"] = sizeof(loop::GazeController);
@@ -80,11 +79,12 @@ void BM_Cycle_PlantOnly(benchmark::State& state) {
   std::int64_t t = 0;
   hal::CanFrame frame;
   std::array<std::uint8_t, 256> bytes{};
+  std::int64_t rx_ns = 0;
   for (auto _ : state) {
     t += period;
     transport.advance_to(t);
     while (transport.can_receive(frame) == hal::IoResult::ok) benchmark::DoNotOptimize(frame);
-    benchmark::DoNotOptimize(transport.imu_read(bytes));
+    benchmark::DoNotOptimize(transport.imu_read(bytes, rx_ns));
   }
 }
 BENCHMARK(BM_Cycle_PlantOnly);

@@ -19,7 +19,6 @@ TEST_P(Allocation, TenThousandCyclesAllocateNothing) {
   script.self_motion = true;
   script.push_amplitude_deg = 5.0;
   sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 4, script);
-  sim.enable();
   sim.run_until(4.2);  // IMU configured, bias calibrated, the torso starting to move
   ASSERT_EQ(sim.controller().phase(), loop::Phase::running);
 

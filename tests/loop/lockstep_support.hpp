@@ -31,7 +31,6 @@ struct SlipStats {
 inline SlipStats measure_slip(const app::Settings& s, const sim::TorsoScript& script, double t0,
                               double t1, std::uint64_t seed = 7) {
   sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), seed, script);
-  sim.enable();
   sim.run_until(t0);
   SlipStats stats;
   Eigen::Matrix4d prev = sim.head().true_left_camera_pose();
@@ -59,9 +58,17 @@ class FaultyTransport final : public loop::Transport {
   std::int64_t drop_imu_from_ns = -1;
   std::int64_t bus_off_from_ns = -1;
   std::function<void(const hal::CanFrame&)> on_send;
+  /// True: the frame is lost on the bus (the send reports ok, the boards never see it).
+  std::function<bool(const hal::CanFrame&)> lose_send;
+  /// Anything but ok: the send is refused with that result (nothing = TX queue full).
+  std::function<hal::IoResult(const hal::CanFrame&)> send_result;
 
   hal::IoResult can_send(const hal::CanFrame& f) noexcept override {
+    if (send_result) {
+      if (const auto r = send_result(f); r != hal::IoResult::ok) return r;
+    }
     if (on_send) on_send(f);
+    if (lose_send && lose_send(f)) return hal::IoResult::ok;
     return inner_.can_send(f);
   }
   hal::IoResult can_receive(hal::CanFrame& f) noexcept override {
@@ -80,8 +87,8 @@ class FaultyTransport final : public loop::Transport {
     status_.bus_off = active(bus_off_from_ns);
     return status_;
   }
-  std::ptrdiff_t imu_read(std::span<std::uint8_t> out) noexcept override {
-    const auto n = inner_.imu_read(out);
+  std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept override {
+    const auto n = inner_.imu_read(out, rx_time_ns);
     return active(drop_imu_from_ns) ? 0 : n;
   }
   bool imu_write(std::span<const std::uint8_t> b) noexcept override { return inner_.imu_write(b); }

@@ -31,7 +31,6 @@ app::Settings with(Source source, Law law) {
 TEST(Lockstep, ReachesRunningAfterImuConfigurationAndCalibration) {
   const auto s = with(Source::fused, Law::decoupled);
   sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 3, self_motion());
-  sim.enable();
   sim.run_until(4.0);
   EXPECT_TRUE(sim.controller().imu_configurator().done());
   EXPECT_EQ(sim.controller().phase(), loop::Phase::running);
@@ -98,7 +97,6 @@ TEST(Lockstep, DecoupledAndFullAgreeDuringTorsoYaw) {
     auto sp = app::to_sim_params(s, 0);
     sp.ideal = true;
     sim::LockstepSim sim(s.robot, s.controller, sp, 1, self_motion());
-    sim.enable();
     sim.run_until(kMotionStart + 0.3);
     return sim.step().cmd_deg_s;
   };
@@ -148,7 +146,6 @@ struct FaultRun {
 FaultRun run_with_fault(app::Settings s, const std::function<void(FaultyTransport&, std::int64_t)>& arm) {
   sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
   FaultyTransport faulty(sim.transport());
-  sim.enable();
   sim.run_until(kMotionStart + 0.5);
   EXPECT_EQ(sim.controller().report().safe, loop::SafeReason::none);
   const std::int64_t t_fault = sim.time_ns();
@@ -187,7 +184,6 @@ TEST(Safety, LostStatusFramesAreRecoveredByAskingTheBoards) {
   faulty.drop_status_from_ns = 0;
   int mode_queries = 0;
   faulty.on_send = [&](const hal::CanFrame& f) { mode_queries += (f.data[0] & 0x7F) == 7; };
-  sim.enable();
   while (sim.time_s() < kMotionStart + 0.5) sim.step(faulty);
   EXPECT_EQ(sim.controller().report().safe, loop::SafeReason::none);
   EXPECT_GT(mode_queries, 0);
@@ -199,7 +195,6 @@ TEST(Safety, KffStartsWithoutAnImu) {
   sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
   FaultyTransport faulty(sim.transport());
   faulty.drop_imu_from_ns = 0;
-  sim.enable();
   while (sim.time_s() < kMotionStart + 0.5) sim.step(faulty);
   EXPECT_EQ(sim.controller().report().safe, loop::SafeReason::none);
   EXPECT_EQ(sim.controller().report().source, Source::kff);
@@ -210,7 +205,6 @@ TEST(Safety, FusedWaitsForTheImuConfiguration) {
   sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 2, self_motion());
   FaultyTransport faulty(sim.transport());
   faulty.drop_imu_from_ns = 0;
-  sim.enable();
   while (sim.time_s() < kMotionStart + 0.5) sim.step(faulty);
   EXPECT_NE(sim.controller().report().safe, loop::SafeReason::none);
   for (const float v : sim.controller().report().cmd_deg_s) EXPECT_EQ(v, 0.0f);

@@ -40,9 +40,10 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-std::int64_t realtime_ns() {
+/// CLOCK_MONOTONIC: the clock of rx_time_ns (the kernel's stamp, shifted from CLOCK_REALTIME).
+std::int64_t monotonic_ns() {
   timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
+  clock_gettime(CLOCK_MONOTONIC, &ts);
   return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
 }
 
@@ -100,7 +101,7 @@ TEST_F(Vcan, RoundTripBetweenTwoSockets) {
   open_ok(tx, "vcan0");
   open_ok(rx, "vcan0");
   only(rx, 0x003);
-  const std::int64_t before = realtime_ns();
+  const std::int64_t before = monotonic_ns();
   const CanFrame out = make(0x003, {0x1C, 0xB0, 0x05, 0x01, 0x00});
   ASSERT_EQ(tx.send(out), IoResult::ok) << std::strerror(tx.last_errno());
   CanFrame in{};
@@ -109,7 +110,7 @@ TEST_F(Vcan, RoundTripBetweenTwoSockets) {
   EXPECT_EQ(in.dlc, 5U);
   EXPECT_EQ(in.data, (std::array<std::uint8_t, 8>{0x1C, 0xB0, 0x05, 0x01, 0x00, 0, 0, 0}));
   EXPECT_GE(in.rx_time_ns, before);
-  EXPECT_LE(in.rx_time_ns, realtime_ns());
+  EXPECT_LE(in.rx_time_ns, monotonic_ns());
   // Nothing more queued; the sender does not receive its own frame.
   EXPECT_EQ(rx.receive(in), IoResult::nothing);
   EXPECT_EQ(tx.receive(in), IoResult::nothing);
@@ -193,7 +194,7 @@ TEST_F(Vcan, KernelTimestampsNonZeroAndMonotonic) {
   open_ok(tx, "vcan0");
   open_ok(rx, "vcan0");
   only(rx, 0x042);
-  const std::int64_t before = realtime_ns();
+  const std::int64_t before = monotonic_ns();
   constexpr int kFrames = 50;
   for (int i = 0; i < kFrames; ++i) {
     ASSERT_EQ(tx.send(make(0x042, {static_cast<std::uint8_t>(i)})), IoResult::ok);
@@ -211,8 +212,34 @@ TEST_F(Vcan, KernelTimestampsNonZeroAndMonotonic) {
     EXPECT_GE(f.rx_time_ns, before);
     last = f.rx_time_ns;
   }
-  EXPECT_LE(last, realtime_ns());
+  EXPECT_LE(last, monotonic_ns());
   EXPECT_GE(last - before, 1'000'000) << "the 1 ms sleeps should show in the stamps";
+}
+
+// The stamp is the kernel's arrival time, not the read time: a frame that waited 30 ms in the
+// socket queue says so, on the monotonic clock (both through receive and receive_many).
+TEST_F(Vcan, StampIsTheArrivalNotTheRead) {
+  CanSocket tx;
+  CanSocket rx;
+  open_ok(tx, "vcan0");
+  open_ok(rx, "vcan0");
+  only(rx, 0x044);
+  const std::int64_t before = monotonic_ns();
+  ASSERT_EQ(tx.send(make(0x044, {1})), IoResult::ok);
+  ASSERT_EQ(tx.send(make(0x044, {2})), IoResult::ok);
+  const std::int64_t sent = monotonic_ns();
+  std::this_thread::sleep_for(30ms);
+  const std::int64_t read = monotonic_ns();
+  CanFrame f{};
+  ASSERT_EQ(rx.receive(f), IoResult::ok);
+  EXPECT_GE(f.rx_time_ns, before - 1'000'000);  // the offset is sampled, not exact: 1 ms slack
+  EXPECT_LE(f.rx_time_ns, sent + 1'000'000);
+  EXPECT_LT(f.rx_time_ns, read - 20'000'000);
+  std::array<CanFrame, 4> batch{};
+  ASSERT_EQ(rx.receive_many(batch), 1U);
+  EXPECT_EQ(batch[0].data[0], 2);
+  EXPECT_LE(batch[0].rx_time_ns, sent + 1'000'000);
+  EXPECT_LT(batch[0].rx_time_ns, read - 20'000'000);
 }
 
 TEST_F(Vcan, CandumpPrintsWhatWeSend) {

@@ -111,7 +111,7 @@ struct StreamRun {
   std::vector<Sample> samples;  ///< POSITION broadcasts of the joint's address
   std::size_t streamed = 0;     ///< samples received while streaming
   double max_send_gap_ms = 0.0;
-  std::int64_t last_send_rt_ns = 0;  ///< CLOCK_REALTIME, as the kernel receive timestamps
+  std::int64_t last_send_ns = 0;  ///< CLOCK_MONOTONIC, as CanFrame::rx_time_ns
   bool disturbed() const { return max_send_gap_ms > 60.0 || streamed < 150; }
 };
 
@@ -135,7 +135,7 @@ StreamRun stream_and_watch(hal::CanSocket& bus, const JointCan& c, AxisAddress a
     const std::int64_t mono = now_ns(CLOCK_MONOTONIC);
     if (last_send_mono != 0) r.max_send_gap_ms = std::max(r.max_send_gap_ms, static_cast<double>(mono - last_send_mono) * 1e-6);
     last_send_mono = mono;
-    r.last_send_rt_ns = now_ns(CLOCK_REALTIME);
+    r.last_send_ns = now_ns(CLOCK_MONOTONIC);
     next.tv_nsec += 10'000'000;
     if (next.tv_nsec >= 1'000'000'000) next.tv_nsec -= 1'000'000'000, ++next.tv_sec;
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
@@ -196,7 +196,7 @@ TEST(BoardsVcan, VelocityStreamMovesAtCommandedSpeedAndWatchdogStops) {
   for (std::size_t i = 1; i < samples.size(); ++i) {
     if (samples[i].deg != samples[i - 1].deg) t_stop = samples[i].t;
   }
-  const double delay_ms = (t_stop - static_cast<double>(run.last_send_rt_ns) * 1e-9) * 1e3;
+  const double delay_ms = (t_stop - static_cast<double>(run.last_send_ns) * 1e-9) * 1e3;
   std::printf("[ measured ] stop %.1f ms after the last VELOCITY_MOVE (velocity timeout 100 ms)\n", delay_ms);
   EXPECT_GT(delay_ms, 60.0);
   EXPECT_LT(delay_ms, 400.0);  // generous: a loaded UML guest delays the boards process

@@ -1,0 +1,210 @@
+// The head I/O layer in lockstep with the simulated head: the boards are enabled from the loop's
+// first cycles, a lost frame is recovered, a board that never answers is given up after bounded
+// retries, a board switched away mid-run is zeroed and re-enabled, and failed sends are counted.
+#include <gtest/gtest.h>
+
+#include "lockstep_support.hpp"
+
+namespace gazestab::test {
+namespace {
+
+using loop::BoardLifecycle;
+using State = BoardLifecycle::State;
+
+constexpr std::uint8_t kVelocityMove = 28;
+constexpr std::uint8_t kSetControlMode = 9;
+
+std::uint8_t command_of(const hal::CanFrame& f) { return f.data[0] & 0x7F; }
+std::uint8_t dest_of(const hal::CanFrame& f) { return f.id & 0x0F; }
+std::uint8_t axis_of(const hal::CanFrame& f) { return f.data[0] >> 7; }
+std::int16_t speed_of(const hal::CanFrame& f) { return static_cast<std::int16_t>(f.data[1] | f.data[2] << 8); }
+
+bool is_to(const hal::CanFrame& f, const icub_can::AxisAddress& at) {
+  return (f.id & 0x700) == 0 && dest_of(f) == at.address && axis_of(f) == at.axis;
+}
+bool is_set_velocity_mode(const hal::CanFrame& f) {
+  return command_of(f) == kSetControlMode && f.dlc == 2 &&
+         f.data[1] == static_cast<std::uint8_t>(icub_can::ControlMode::velocity);
+}
+
+/// kFF (no IMU phases) with the torso starting to move early, so the head has work to do soon.
+struct Rig {
+  app::Settings s = [] {
+    auto settings = sim_settings();
+    settings.controller.estimation.source = est::Source::kff;
+    return settings;
+  }();
+  sim::TorsoScript script = [] {
+    sim::TorsoScript t;
+    t.self_motion = true;
+    t.start_delay_s = 0.3;
+    return t;
+  }();
+  sim::LockstepSim sim{s.robot, s.controller, app::to_sim_params(s, 0), 2, script};
+  FaultyTransport faulty{sim.transport()};
+  JointMap map{s.robot};
+
+  std::int64_t period_ns() const { return sim.period_ns(); }
+  const loop::GazeController& controller() { return sim.controller(); }
+  icub_can::AxisAddress address(Joint j) const { return map.address_of(j); }
+  /// Cycles for one pass of every head axis' enable sequence at the paced rate.
+  int sequence_cycles() const {
+    return kNumHeadJoints * static_cast<int>(BoardLifecycle::kEnableSequence.size()) /
+           s.controller.setup_frames_per_cycle;
+  }
+  bool streaming() { return controller().report().safe == loop::SafeReason::none; }
+};
+
+constexpr int kNeckYaw = 2;  // head joint index
+
+TEST(HeadIo, EnablesTheBoardsFromTheFirstCyclesPaced) {
+  Rig rig;
+  int setup_frames = 0;
+  int max_per_cycle = 0;
+  int this_cycle = 0;
+  rig.faulty.on_send = [&](const hal::CanFrame& f) { this_cycle += command_of(f) != kVelocityMove; };
+  int cycles = 0;
+  while (!rig.streaming()) {
+    this_cycle = 0;
+    rig.sim.step(rig.faulty);
+    setup_frames += this_cycle;
+    max_per_cycle = std::max(max_per_cycle, this_cycle);
+    ASSERT_LT(++cycles, 100) << "not streaming after 1 s";
+  }
+  EXPECT_LE(max_per_cycle, rig.s.controller.setup_frames_per_cycle);
+  EXPECT_EQ(setup_frames, kNumHeadJoints * 4);  // no retry, no query: every STATUS arrived
+  // One sequence pass plus the last board's STATUS and one cycle to see it.
+  EXPECT_LE(cycles, rig.sequence_cycles() + 2);
+  std::printf("[ start-up ] streaming after %d cycles (%.0f ms)\n", cycles,
+              cycles * static_cast<double>(rig.period_ns()) * 1e-6);
+  EXPECT_EQ(rig.controller().counters().io.board_retries, 0U);
+}
+
+TEST(HeadIo, ALostSetControlModeIsRecovered) {
+  Rig rig;
+  const auto neck_yaw = rig.address(Joint::neck_yaw);
+  int lost = 0;
+  rig.faulty.lose_send = [&](const hal::CanFrame& f) {
+    if (lost == 0 && is_to(f, neck_yaw) && is_set_velocity_mode(f)) return ++lost == 1;
+    return false;
+  };
+  std::vector<std::int16_t> neck_yaw_speeds;
+  rig.faulty.on_send = [&](const hal::CanFrame& f) {
+    if (is_to(f, neck_yaw) && command_of(f) == kVelocityMove) neck_yaw_speeds.push_back(speed_of(f));
+  };
+  // The bound from the retry period: the first pass of every sequence, the confirmation
+  // timeout after the lost SET_CONTROL_MODE, a second pass (at worst behind every other axis'
+  // pending frames) and a few cycles for the STATUS broadcast and its cycle.
+  const auto& boards = rig.s.controller.boards;
+  const std::int64_t bound_ns =
+      (2 * rig.sequence_cycles() + 4) * rig.period_ns() + boards.confirm_timeout_ns;
+  const std::int64_t start = rig.sim.time_ns();
+  while (rig.sim.time_ns() - start < bound_ns && !rig.streaming()) rig.sim.step(rig.faulty);
+  ASSERT_EQ(lost, 1);
+  ASSERT_TRUE(rig.streaming()) << "not streaming within " << bound_ns / 1'000'000 << " ms: "
+                               << loop::to_string(rig.controller().report().safe);
+  std::printf("[ recovered ] streaming %.0f ms after start (bound %.0f ms)\n",
+              static_cast<double>(rig.sim.time_ns() - start) * 1e-6, static_cast<double>(bound_ns) * 1e-6);
+  EXPECT_EQ(rig.controller().phase(), loop::Phase::running);
+  for (int i = 0; i < kNumHeadJoints; ++i) EXPECT_EQ(rig.controller().io().board(i).state(), State::streaming);
+  EXPECT_EQ(rig.controller().counters().io.board_retries, 1U);
+  EXPECT_EQ(rig.controller().io().board(kNeckYaw).retries(), 1U);
+  EXPECT_EQ(rig.sim.head().boards().mode(Joint::neck_yaw), icub_can::ControlMode::velocity);
+  // The torso is turning: the neck yaw references that go out are not zero.
+  neck_yaw_speeds.clear();
+  for (int i = 0; i < 20; ++i) rig.sim.step(rig.faulty);
+  ASSERT_FALSE(neck_yaw_speeds.empty());
+  EXPECT_NE(neck_yaw_speeds.back(), 0);
+  EXPECT_EQ(rig.controller().report().safe, loop::SafeReason::none);
+}
+
+TEST(HeadIo, ABoardThatNeverAnswersIsGivenUpAfterBoundedRetries) {
+  Rig rig;
+  const auto version = rig.address(Joint::eyes_version);  // board 3: eyes version and vergence
+  int set_modes_to_board = 0;
+  rig.faulty.lose_send = [&](const hal::CanFrame& f) { return (f.id & 0x700) == 0 && dest_of(f) == version.address; };
+  std::vector<std::int16_t> speeds;
+  rig.faulty.on_send = [&](const hal::CanFrame& f) {
+    if (command_of(f) == kVelocityMove) speeds.push_back(speed_of(f));
+    if ((f.id & 0x700) == 0 && dest_of(f) == version.address && is_set_velocity_mode(f)) ++set_modes_to_board;
+  };
+  const int max_retries = rig.s.controller.boards.max_retries;
+  while (rig.sim.time_s() < 6.0) {
+    const auto& r = rig.sim.step(rig.faulty);
+    for (const float v : r.cmd_deg_s) ASSERT_EQ(v, 0.0f) << "t " << rig.sim.time_s();
+  }
+  const auto& io = rig.controller().counters().io;
+  EXPECT_EQ(io.board_retries, 2U * static_cast<unsigned>(max_retries));  // two axes on the board
+  EXPECT_EQ(io.boards_failed, 2U);
+  EXPECT_EQ(set_modes_to_board, 2 * (1 + max_retries));
+  EXPECT_EQ(rig.controller().io().board(4).state(), State::failed);
+  EXPECT_EQ(rig.controller().io().board(5).state(), State::failed);
+  EXPECT_EQ(rig.controller().io().board(0).state(), State::streaming);
+  EXPECT_EQ(rig.controller().report().safe, loop::SafeReason::board_failed);
+  for (const auto v : speeds) ASSERT_EQ(v, 0);
+  // Given up means given up: no more attempts later.
+  for (int i = 0; i < 200; ++i) rig.sim.step(rig.faulty);
+  EXPECT_EQ(set_modes_to_board, 2 * (1 + max_retries));
+}
+
+TEST(HeadIo, ABoardSwitchedAwayMidRunIsZeroedAndReEnabled) {
+  Rig rig;
+  rig.sim.run_until(1.5);
+  ASSERT_TRUE(rig.streaming());
+  ASSERT_NE(rig.controller().report().cmd_deg_s[kNeckYaw], 0.0f);  // the torso is turning
+  // Another host puts neck yaw into position mode.
+  rig.sim.transport().can_send(
+      icub_can::encode_set_control_mode(rig.address(Joint::neck_yaw), icub_can::ControlMode::position));
+  const auto& first = rig.sim.step(rig.faulty);
+  EXPECT_EQ(first.safe, loop::SafeReason::board_not_in_velocity);
+  for (const float v : first.cmd_deg_s) EXPECT_EQ(v, 0.0f);
+  EXPECT_EQ(rig.controller().io().board(kNeckYaw).state(), State::enabling);
+  // Re-enabled: one sequence for one axis, its STATUS, one cycle.
+  const int limit = static_cast<int>(BoardLifecycle::kEnableSequence.size()) + 3;
+  int cycles = 1;
+  while (!rig.streaming() && cycles < limit) {
+    rig.sim.step(rig.faulty);
+    ++cycles;
+  }
+  EXPECT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
+  EXPECT_LE(cycles, limit);
+  EXPECT_EQ(rig.controller().counters().io.board_retries, 1U);
+  EXPECT_EQ(rig.sim.head().boards().mode(Joint::neck_yaw), icub_can::ControlMode::velocity);
+  rig.sim.step(rig.faulty);
+  EXPECT_NE(rig.controller().report().cmd_deg_s[kNeckYaw], 0.0f);
+}
+
+TEST(HeadIo, SendFailuresAreCountedByKind) {
+  Rig rig;
+  // The first three setup frames find the TX queue full, then two VELOCITY_MOVE frames fail.
+  int full = 0;
+  int errors = 0;
+  rig.faulty.send_result = [&](const hal::CanFrame& f) {
+    if (command_of(f) != kVelocityMove && full < 3) return ++full, hal::IoResult::nothing;
+    if (command_of(f) == kVelocityMove && rig.sim.time_s() > 0.5 && errors < 2) return ++errors, hal::IoResult::error;
+    return hal::IoResult::ok;
+  };
+  while (rig.sim.time_s() < 1.0) rig.sim.step(rig.faulty);
+  const auto& io = rig.controller().counters().io;
+  EXPECT_EQ(io.can_tx_full, 3U);
+  EXPECT_EQ(io.can_tx_errors, 2U);
+  EXPECT_EQ(io.board_retries, 0U);  // a refused setup frame waits for the next slot, no retry
+  EXPECT_TRUE(rig.streaming());
+}
+
+TEST(HeadIo, FramesAreStampedWithTheirOwnReceiveTime) {
+  Rig rig;
+  rig.sim.run_until(0.5);
+  const auto& head = rig.controller().io().state();
+  // POSITION broadcasts come every 5 ms (board 1..3) and 4 ms (torso): each joint's stamp is
+  // its last broadcast's board cycle, at or before the read and not older than one period.
+  for (int j = 0; j < kNumJoints; ++j) {
+    const auto stamp = head.joints.q_stamp_ns[static_cast<std::size_t>(j)];
+    EXPECT_LE(stamp, head.t_ns) << j;
+    EXPECT_GE(stamp, head.t_ns - 5'000'000) << j;
+  }
+  EXPECT_EQ(rig.controller().counters().io.can_rx_unstamped, 0U);
+}
+
+}  // namespace
+}  // namespace gazestab::test
