@@ -150,7 +150,6 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
                            options.supersample);
 
   sim::LockstepSim sim(s.robot, s.controller, sp, options.seed, spec.script);
-  sim.enable();
 
   const auto frame_ns = static_cast<std::int64_t>(std::llround(1e9 / options.frame_rate_hz));
   const auto start_ns = static_cast<std::int64_t>(std::llround(spec.window_start_s * 1e9));

@@ -43,7 +43,6 @@ SlipResult run_condition_slip(const ExperimentSpec& spec, const Condition& condi
   sim::SimParams sp = app::to_sim_params(s, 0);
   sp.ideal = options.ideal;
   sim::LockstepSim sim(s.robot, s.controller, sp, options.seed, spec.script);
-  sim.enable();
   const camera::Intrinsics k{};
   const double wall_x = camera::DefaultSceneConfig{}.wall_x_root;
   const double frame_s = 1.0 / options.frame_rate_hz;
