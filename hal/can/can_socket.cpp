@@ -38,6 +38,31 @@ namespace {
 
 constexpr int kMaxErrorFramesPerReceive = 8;
 
+std::int64_t clock_ns(clockid_t clock) {
+  timespec ts{};
+  ::clock_gettime(clock, &ts);  // vDSO on x86-64/aarch64: no system call
+  return to_ns(ts.tv_sec, ts.tv_nsec);
+}
+
+constexpr std::int64_t kClockOffsetRefreshNs = 1'000'000'000;
+
+/// CLOCK_REALTIME - CLOCK_MONOTONIC from the tightest of three monotonic/realtime/monotonic
+/// brackets (a preemption inside one bracket, common in a loaded VM, would skew it by ms).
+std::int64_t sample_realtime_minus_mono() {
+  std::int64_t best_width = INT64_MAX;
+  std::int64_t offset = 0;
+  for (int i = 0; i < 3; ++i) {
+    const std::int64_t m0 = clock_ns(CLOCK_MONOTONIC);
+    const std::int64_t rt = clock_ns(CLOCK_REALTIME);
+    const std::int64_t m1 = clock_ns(CLOCK_MONOTONIC);
+    if (m1 - m0 < best_width) {
+      best_width = m1 - m0;
+      offset = rt - (m0 + (m1 - m0) / 2);
+    }
+  }
+  return offset;
+}
+
 // "<iface>: <what>: <strerror>" or, without `what`, "<iface>: <strerror>" (perror style).
 std::string describe(std::string_view iface, const char* what, int err) {
   std::string s(iface);
@@ -86,6 +111,8 @@ bool apply_error_frame(std::uint32_t can_id, const std::array<std::uint8_t, 8>& 
 
 CanSocket::CanSocket(CanSocket&& other) noexcept
     : fd_(std::exchange(other.fd_, -1)),
+      realtime_minus_mono_ns_(other.realtime_minus_mono_ns_),
+      offset_sampled_ns_(other.offset_sampled_ns_),
       last_errno_(other.last_errno_),
       status_(other.status_),
       error_(std::move(other.error_)) {}
@@ -94,6 +121,8 @@ CanSocket& CanSocket::operator=(CanSocket&& other) noexcept {
   if (this != &other) {
     close();
     fd_ = std::exchange(other.fd_, -1);
+    realtime_minus_mono_ns_ = other.realtime_minus_mono_ns_;
+    offset_sampled_ns_ = other.offset_sampled_ns_;
     last_errno_ = other.last_errno_;
     status_ = other.status_;
     error_ = std::move(other.error_);
@@ -169,6 +198,8 @@ bool CanSocket::open(std::string_view iface) {
     return fail("bind");
   }
   fd_ = fd;
+  realtime_minus_mono_ns_ = sample_realtime_minus_mono();
+  offset_sampled_ns_ = clock_ns(CLOCK_MONOTONIC);
   return true;
 }
 
@@ -247,22 +278,15 @@ struct RxSlot {
   }
 };
 
-std::int64_t clock_ns(clockid_t clock) {
-  timespec ts{};
-  ::clock_gettime(clock, &ts);  // vDSO: no system call
-  return to_ns(ts.tv_sec, ts.tv_nsec);
-}
-
 /// Receive times on CLOCK_MONOTONIC, the loop's clock. The kernel stamps a frame when the
-/// driver hands it over (SO_TIMESTAMPNS), on CLOCK_REALTIME only; SO_TIMESTAMPING gives no
-/// monotonic software stamp either. So the stamp is kept and shifted by (realtime - monotonic)
-/// sampled at each receive call, next to the read: NTP slews that offset by ppm (nothing over
-/// the milliseconds a frame waits), and a clock step between a frame's arrival and its read
-/// misplaces only the frames of that one read, clamped to the read time. Without a kernel stamp
-/// the read time itself is used.
+/// driver hands it over (SO_TIMESTAMPNS), on CLOCK_REALTIME only (SO_TIMESTAMPING has no
+/// monotonic software stamp either). So the stamp is kept and shifted by (realtime - monotonic),
+/// sampled at open and refreshed every second: NTP slews that offset by ppm (nothing over a
+/// second); a clock step misplaces the frames of at most one second, clamped to the read time.
+/// Without a kernel stamp the read time itself is used.
 struct MonotonicStamper {
-  std::int64_t mono_now = clock_ns(CLOCK_MONOTONIC);
-  std::int64_t realtime_minus_mono = clock_ns(CLOCK_REALTIME) - mono_now;
+  std::int64_t mono_now;
+  std::int64_t realtime_minus_mono;
 
   std::int64_t operator()(std::int64_t realtime_stamp_ns) const {
     if (realtime_stamp_ns == 0) return mono_now;
@@ -316,6 +340,15 @@ bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, const MonotonicS
 
 }  // namespace
 
+std::int64_t CanSocket::mono_for_stamps() {
+  const std::int64_t now = clock_ns(CLOCK_MONOTONIC);
+  if (now - offset_sampled_ns_ >= kClockOffsetRefreshNs) {
+    realtime_minus_mono_ns_ = sample_realtime_minus_mono();
+    offset_sampled_ns_ = now;
+  }
+  return now;
+}
+
 IoResult CanSocket::receive(CanFrame& frame) {
   if (fd_ < 0) {
     last_errno_ = EBADF;
@@ -334,7 +367,8 @@ IoResult CanSocket::receive(CanFrame& frame) {
       ++status_.receive_errors;
       return IoResult::error;
     }
-    if (decode_message(msg, n, slot.k, MonotonicStamper{}, status_, frame)) return IoResult::ok;
+    const MonotonicStamper stamper{mono_for_stamps(), realtime_minus_mono_ns_};
+    if (decode_message(msg, n, slot.k, stamper, status_, frame)) return IoResult::ok;
   }
   return IoResult::nothing;
 }
@@ -360,7 +394,7 @@ std::size_t CanSocket::receive_many(std::span<CanFrame> out) {
       }
       return frames;
     }
-    const MonotonicStamper stamper;
+    const MonotonicStamper stamper{mono_for_stamps(), realtime_minus_mono_ns_};
     for (int i = 0; i < got; ++i) {
       const auto k = static_cast<std::size_t>(i);
       if (decode_message(msgs[k].msg_hdr, static_cast<ssize_t>(msgs[k].msg_len), slots[k].k,

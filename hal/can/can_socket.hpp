@@ -60,6 +60,11 @@ class CanSocket {
 
  private:
   int fd_ = -1;
+  /// CLOCK_REALTIME - CLOCK_MONOTONIC, to put the kernel's receive stamps on the monotonic
+  /// clock (can_socket.cpp); sampled at open and refreshed every kClockOffsetRefreshNs.
+  std::int64_t realtime_minus_mono_ns_ = 0;
+  std::int64_t offset_sampled_ns_ = 0;
+  std::int64_t mono_for_stamps(); ///< CLOCK_MONOTONIC now, refreshing the offset when due
   int last_errno_ = 0;
   CanBusStatus status_{};
   std::string error_;

@@ -46,7 +46,7 @@ void BoardLifecycle::update(const AxisObservation& obs, std::int64_t now_ns) noe
           break;
         }
       }
-      if (now_ns - obs.heard_ns > params_.silent_timeout_ns) retry();
+      if (obs.head_heard_ns - obs.heard_ns > params_.silent_timeout_ns) retry();
       break;
   }
 }

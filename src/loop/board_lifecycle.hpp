@@ -4,6 +4,7 @@
 //      ^                                              │ no velocity report within           │
 //      │                                              │ confirm_timeout_ns                  │ another mode reported
 //      └──────────── retry (bounded) <────────────────┴─────────────────────────────────────┘ or silent
+//                                                                                             while the others talk
 //   retry with max_retries already spent in this episode ──> failed (terminal: the head stays safe)
 //
 // enabling sends the sequence GET_FIRMWARE_VERSION (the protocol handshake a rebooted board
@@ -28,6 +29,7 @@ struct AxisObservation {
   std::uint8_t mode = 0;               ///< latest control-mode byte (STATUS or GET_CONTROL_MODE reply)
   std::int64_t mode_stamp_ns = kNever;  ///< when that report arrived
   std::int64_t heard_ns = kNever;       ///< when any frame of the axis last arrived (position or mode)
+  std::int64_t head_heard_ns = kNever;  ///< when any frame of any head axis last arrived
 };
 
 struct BoardLifecycleParams {
@@ -41,8 +43,10 @@ struct BoardLifecycleParams {
   /// No velocity report this long after SET_CONTROL_MODE: the frame (or the board) was lost;
   /// re-send. Leaves room for the query and its answer (a few cycles).
   std::int64_t confirm_timeout_ns = 250'000'000;
-  /// A streaming axis with no frame for this long (POSITION comes every 5 ms) is re-enabled:
-  /// a board that rebooted comes back idle and without the protocol handshake.
+  /// A streaming axis is re-enabled when the other head boards were heard this long after its
+  /// last frame (POSITION comes every 5 ms). Measured against the other boards, not the loop's
+  /// clock: a stalled loop or an unplugged bus silences every board at once, and re-enabling
+  /// cannot help there (the encoders are stale, the head is safe anyway).
   std::int64_t silent_timeout_ns = 250'000'000;
 };
 

@@ -88,12 +88,19 @@ void HeadIo::drain_imu(Transport& transport, std::int64_t now_ns) noexcept {
 
 void HeadIo::update_boards(std::int64_t now_ns) noexcept {
   const auto& fb = state_.joints;
+  std::array<AxisObservation, kNumHeadJoints> observed{};
+  std::int64_t head_heard_ns = kNever;
   for (int i = 0; i < kNumHeadJoints; ++i) {
     const auto j = joint_index(i);
-    AxisObservation obs;
+    auto& obs = observed[static_cast<std::size_t>(i)];
     obs.mode = fb.mode[j];
     obs.mode_stamp_ns = fb.status_seen[j] ? fb.mode_stamp_ns[j] : kNever;
     obs.heard_ns = std::max(fb.q_stamp_ns[j], obs.mode_stamp_ns);
+    head_heard_ns = std::max(head_heard_ns, obs.heard_ns);
+  }
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    auto& obs = observed[static_cast<std::size_t>(i)];
+    obs.head_heard_ns = head_heard_ns;
     auto& board = boards_[static_cast<std::size_t>(i)];
     const auto retries = board.retries();
     const bool was_failed = board.failed();

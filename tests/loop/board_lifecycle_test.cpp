@@ -27,7 +27,7 @@ std::int64_t send_sequence(BoardLifecycle& b, std::int64_t t) {
   return t - kMs;
 }
 
-AxisObservation report(std::uint8_t mode, std::int64_t t) { return {mode, t, t}; }
+AxisObservation report(std::uint8_t mode, std::int64_t t) { return {mode, t, t, t}; }
 
 TEST(BoardLifecycle, EnablesConfirmsAndStreams) {
   BoardLifecycle b;
@@ -121,10 +121,17 @@ TEST(BoardLifecycle, ASilentStreamingAxisIsReEnabled) {
   const std::int64_t set = send_sequence(b, 0);
   b.update(report(kVelocity, set + kMs), set + 2 * kMs);
   AxisObservation obs = report(kVelocity, set + kMs);
-  obs.heard_ns = set + 100 * kMs;  // positions keep coming
-  b.update(obs, obs.heard_ns + p.silent_timeout_ns);
+  obs.heard_ns = set + 100 * kMs;  // its last POSITION
+  // The whole head silent (a stalled loop, an unplugged bus): nobody is re-enabled.
+  obs.head_heard_ns = obs.heard_ns;
+  b.update(obs, obs.heard_ns + 10 * p.silent_timeout_ns);
   EXPECT_TRUE(b.streaming());
-  b.update(obs, obs.heard_ns + p.silent_timeout_ns + 1);
+  // The other boards keep talking: this one is silent.
+  obs.head_heard_ns = obs.heard_ns + p.silent_timeout_ns;
+  b.update(obs, obs.head_heard_ns + kMs);
+  EXPECT_TRUE(b.streaming());
+  obs.head_heard_ns = obs.heard_ns + p.silent_timeout_ns + 1;
+  b.update(obs, obs.head_heard_ns + kMs);
   EXPECT_EQ(b.state(), State::enabling);
   EXPECT_EQ(b.retries(), 1U);
 }

@@ -147,6 +147,27 @@ TEST(HeadIo, ABoardThatNeverAnswersIsGivenUpAfterBoundedRetries) {
   EXPECT_EQ(set_modes_to_board, 2 * (1 + max_retries));
 }
 
+TEST(HeadIo, ABoardThatGoesSilentMidRunIsRetriedThenGivenUp) {
+  Rig rig;
+  rig.sim.run_until(1.5);
+  ASSERT_TRUE(rig.streaming());
+  // Board 3 (eyes version, vergence) goes quiet; boards 1 and 2 keep talking.
+  rig.faulty.lose_receive = [](const hal::CanFrame& f) { return ((f.id >> 4) & 0x0F) == 3; };
+  const int max_retries = rig.s.controller.boards.max_retries;
+  while (rig.sim.time_s() < 6.0) {
+    const auto& r = rig.sim.step(rig.faulty);
+    if (rig.sim.time_s() > 1.5 + 0.1) {
+      for (const float v : r.cmd_deg_s) ASSERT_EQ(v, 0.0f) << "t " << rig.sim.time_s();
+    }
+  }
+  const auto& io = rig.controller().counters().io;
+  EXPECT_EQ(io.board_retries, 2U * static_cast<unsigned>(max_retries));  // the silence, then each timeout
+  EXPECT_EQ(io.boards_failed, 2U);
+  EXPECT_EQ(rig.controller().io().board(4).state(), State::failed);
+  EXPECT_EQ(rig.controller().io().board(2).state(), State::streaming);
+  EXPECT_NE(rig.controller().report().safe, loop::SafeReason::none);
+}
+
 TEST(HeadIo, ABoardSwitchedAwayMidRunIsZeroedAndReEnabled) {
   Rig rig;
   rig.sim.run_until(1.5);

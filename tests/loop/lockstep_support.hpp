@@ -62,6 +62,8 @@ class FaultyTransport final : public loop::Transport {
   std::function<bool(const hal::CanFrame&)> lose_send;
   /// Anything but ok: the send is refused with that result (nothing = TX queue full).
   std::function<hal::IoResult(const hal::CanFrame&)> send_result;
+  /// True: the received frame is lost before the controller sees it.
+  std::function<bool(const hal::CanFrame&)> lose_receive;
 
   hal::IoResult can_send(const hal::CanFrame& f) noexcept override {
     if (send_result) {
@@ -77,6 +79,7 @@ class FaultyTransport final : public loop::Transport {
       if (r != hal::IoResult::ok) return r;
       const bool position = (f.id & 0x70F) == 0x101;
       const bool status = (f.id & 0x70F) == 0x103;
+      if (lose_receive && lose_receive(f)) continue;
       if (!(position && active(drop_positions_from_ns)) && !(status && active(drop_status_from_ns))) {
         return r;
       }
