@@ -13,9 +13,9 @@ struct CanFrame {
   std::uint32_t id = 0;             ///< 11-bit standard identifier
   std::uint8_t dlc = 0;             ///< 0..8
   std::array<std::uint8_t, 8> data{};
-  /// When the frame arrived, CLOCK_MONOTONIC ns: the kernel's receive stamp shifted from
-  /// CLOCK_REALTIME (can_socket.cpp); simulated time in the sim; a wall-clock time when parsed
-  /// from a candump log (tools/common). 0 on send.
+  /// When the frame arrived, CLOCK_MONOTONIC ns: the time the socket read returned it
+  /// (can_socket.cpp says why not the kernel's CLOCK_REALTIME stamp); simulated time in the sim;
+  /// a wall-clock time when parsed from a candump log (tools/common). 0 on send.
   std::int64_t rx_time_ns = 0;
 };
 

@@ -1,5 +1,5 @@
 // SocketCAN raw socket (see can_socket.hpp). Modelled on can-utils' candump.c/cansend.c:
-// bounded interface-name copy, kernel timestamps and drop counts from recvmsg() control
+// bounded interface-name copy, drop counts from recvmsg() control
 // messages, perror-style error text, one counter per failure kind.
 #include "can/can_socket.hpp"
 
@@ -38,29 +38,16 @@ namespace {
 
 constexpr int kMaxErrorFramesPerReceive = 8;
 
-std::int64_t clock_ns(clockid_t clock) {
+/// Receive times are the read's CLOCK_MONOTONIC time, taken when recvmsg/recvmmsg returns. The
+/// kernel's stamp (SO_TIMESTAMPNS, SO_TIMESTAMPING software) exists on CLOCK_REALTIME only, and
+/// shifting it needs the realtime-monotonic offset, which NTP steps move and which in the
+/// user-mode-Linux test guest jitters by milliseconds (measured: stamps out of order, encoders
+/// "stale"). The loop drains the socket every cycle, so the read time is late by at most the
+/// queueing since the previous cycle, and never on another clock.
+std::int64_t monotonic_now_ns() {
   timespec ts{};
-  ::clock_gettime(clock, &ts);  // vDSO on x86-64/aarch64: no system call
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);  // vDSO on x86-64/aarch64: no system call
   return to_ns(ts.tv_sec, ts.tv_nsec);
-}
-
-constexpr std::int64_t kClockOffsetRefreshNs = 1'000'000'000;
-
-/// CLOCK_REALTIME - CLOCK_MONOTONIC from the tightest of three monotonic/realtime/monotonic
-/// brackets (a preemption inside one bracket, common in a loaded VM, would skew it by ms).
-std::int64_t sample_realtime_minus_mono() {
-  std::int64_t best_width = INT64_MAX;
-  std::int64_t offset = 0;
-  for (int i = 0; i < 3; ++i) {
-    const std::int64_t m0 = clock_ns(CLOCK_MONOTONIC);
-    const std::int64_t rt = clock_ns(CLOCK_REALTIME);
-    const std::int64_t m1 = clock_ns(CLOCK_MONOTONIC);
-    if (m1 - m0 < best_width) {
-      best_width = m1 - m0;
-      offset = rt - (m0 + (m1 - m0) / 2);
-    }
-  }
-  return offset;
 }
 
 // "<iface>: <what>: <strerror>" or, without `what`, "<iface>: <strerror>" (perror style).
@@ -111,8 +98,6 @@ bool apply_error_frame(std::uint32_t can_id, const std::array<std::uint8_t, 8>& 
 
 CanSocket::CanSocket(CanSocket&& other) noexcept
     : fd_(std::exchange(other.fd_, -1)),
-      realtime_minus_mono_ns_(other.realtime_minus_mono_ns_),
-      offset_sampled_ns_(other.offset_sampled_ns_),
       last_errno_(other.last_errno_),
       status_(other.status_),
       error_(std::move(other.error_)) {}
@@ -121,8 +106,6 @@ CanSocket& CanSocket::operator=(CanSocket&& other) noexcept {
   if (this != &other) {
     close();
     fd_ = std::exchange(other.fd_, -1);
-    realtime_minus_mono_ns_ = other.realtime_minus_mono_ns_;
-    offset_sampled_ns_ = other.offset_sampled_ns_;
     last_errno_ = other.last_errno_;
     status_ = other.status_;
     error_ = std::move(other.error_);
@@ -182,10 +165,6 @@ bool CanSocket::open(std::string_view iface) {
     return fail("setsockopt(CAN_RAW_ERR_FILTER)");
   }
   const int one = 1;
-  if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one)) < 0 &&
-      ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof(one)) < 0) {
-    return fail("setsockopt(SO_TIMESTAMPNS)");
-  }
   if (::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof(one)) < 0) {
     return fail("setsockopt(SO_RXQ_OVFL)");
   }
@@ -198,8 +177,6 @@ bool CanSocket::open(std::string_view iface) {
     return fail("bind");
   }
   fd_ = fd;
-  realtime_minus_mono_ns_ = sample_realtime_minus_mono();
-  offset_sampled_ns_ = clock_ns(CLOCK_MONOTONIC);
   return true;
 }
 
@@ -258,11 +235,9 @@ IoResult CanSocket::send(const CanFrame& frame) {
 
 namespace {
 
-constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(timeval)) +
-                                      CMSG_SPACE(sizeof(std::uint32_t));
+constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(std::uint32_t));
 
-/// Buffers of one message: the frame and room for SCM_TIMESTAMPNS (or SCM_TIMESTAMP) and
-/// SO_RXQ_OVFL. Lives on the caller's stack.
+/// Buffers of one message: the frame and room for SO_RXQ_OVFL. Lives on the caller's stack.
 struct RxSlot {
   can_frame k{};
   iovec iov{};
@@ -278,39 +253,14 @@ struct RxSlot {
   }
 };
 
-/// Receive times on CLOCK_MONOTONIC, the loop's clock. The kernel stamps a frame when the
-/// driver hands it over (SO_TIMESTAMPNS), on CLOCK_REALTIME only (SO_TIMESTAMPING has no
-/// monotonic software stamp either). So the stamp is kept and shifted by (realtime - monotonic),
-/// sampled at open and refreshed every second: NTP slews that offset by ppm (nothing over a
-/// second); a clock step misplaces the frames of at most one second, clamped to the read time.
-/// Without a kernel stamp the read time itself is used.
-struct MonotonicStamper {
-  std::int64_t mono_now;
-  std::int64_t realtime_minus_mono;
-
-  std::int64_t operator()(std::int64_t realtime_stamp_ns) const {
-    if (realtime_stamp_ns == 0) return mono_now;
-    return std::min(realtime_stamp_ns - realtime_minus_mono, mono_now);
-  }
-};
-
-/// One received message of `n` bytes: its timestamp and the kernel's drop count from the
+/// One received message of `n` bytes: the kernel's drop count from the
 /// control data, then the frame. Returns true for a data frame (written to `out`); an error
 /// frame updates `status`, anything else is counted as ignored.
-bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, const MonotonicStamper& stamper,
+bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, std::int64_t read_ns,
                     CanBusStatus& status, CanFrame& out) {
-  std::int64_t stamp_ns = 0;
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
     if (c->cmsg_level != SOL_SOCKET) continue;
-    if (c->cmsg_type == SCM_TIMESTAMPNS) {
-      timespec ts{};
-      std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-      stamp_ns = to_ns(ts.tv_sec, ts.tv_nsec);
-    } else if (c->cmsg_type == SCM_TIMESTAMP) {
-      timeval tv{};
-      std::memcpy(&tv, CMSG_DATA(c), sizeof(tv));
-      stamp_ns = to_ns(tv.tv_sec, static_cast<std::int64_t>(tv.tv_usec) * 1000);
-    } else if (c->cmsg_type == SO_RXQ_OVFL) {
+    if (c->cmsg_type == SO_RXQ_OVFL) {
       std::uint32_t dropped = 0;  // the kernel's running total for this socket
       std::memcpy(&dropped, CMSG_DATA(c), sizeof(dropped));
       status.rx_dropped = dropped;
@@ -334,20 +284,11 @@ bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, const MonotonicS
   out.dlc = k.len > 8U ? std::uint8_t{8} : k.len;
   out.data = {};
   std::memcpy(out.data.data(), k.data, out.dlc);
-  out.rx_time_ns = stamper(stamp_ns);
+  out.rx_time_ns = read_ns;
   return true;
 }
 
 }  // namespace
-
-std::int64_t CanSocket::mono_for_stamps() {
-  const std::int64_t now = clock_ns(CLOCK_MONOTONIC);
-  if (now - offset_sampled_ns_ >= kClockOffsetRefreshNs) {
-    realtime_minus_mono_ns_ = sample_realtime_minus_mono();
-    offset_sampled_ns_ = now;
-  }
-  return now;
-}
 
 IoResult CanSocket::receive(CanFrame& frame) {
   if (fd_ < 0) {
@@ -367,8 +308,7 @@ IoResult CanSocket::receive(CanFrame& frame) {
       ++status_.receive_errors;
       return IoResult::error;
     }
-    const MonotonicStamper stamper{mono_for_stamps(), realtime_minus_mono_ns_};
-    if (decode_message(msg, n, slot.k, stamper, status_, frame)) return IoResult::ok;
+    if (decode_message(msg, n, slot.k, monotonic_now_ns(), status_, frame)) return IoResult::ok;
   }
   return IoResult::nothing;
 }
@@ -394,11 +334,11 @@ std::size_t CanSocket::receive_many(std::span<CanFrame> out) {
       }
       return frames;
     }
-    const MonotonicStamper stamper{mono_for_stamps(), realtime_minus_mono_ns_};
+    const std::int64_t read_ns = monotonic_now_ns();
     for (int i = 0; i < got; ++i) {
       const auto k = static_cast<std::size_t>(i);
       if (decode_message(msgs[k].msg_hdr, static_cast<ssize_t>(msgs[k].msg_len), slots[k].k,
-                         stamper, status_, out[frames])) {
+                         read_ns, status_, out[frames])) {
         ++frames;
       }
     }

@@ -28,9 +28,10 @@ class CanSocket {
   CanSocket& operator=(CanSocket&& other) noexcept;
   ~CanSocket();
 
-  /// Opens a raw socket bound to `iface` (e.g. "vcan0", "can0"), non-blocking, with kernel
-  /// timestamps, error frames and drop counting enabled. On failure returns false and
-  /// error() names the interface and the errno text. Not real-time safe.
+  /// Opens a raw socket bound to `iface` (e.g. "vcan0", "can0"), non-blocking, with error
+  /// frames and drop counting enabled; frames are stamped with the CLOCK_MONOTONIC read time.
+  /// On failure returns false and error() names the interface and the errno text. Not
+  /// real-time safe.
   bool open(std::string_view iface);
   /// Replaces the receive filters (an empty span accepts every frame). Not real-time safe.
   bool set_filters(std::span<const CanFilter> filters);
@@ -60,11 +61,6 @@ class CanSocket {
 
  private:
   int fd_ = -1;
-  /// CLOCK_REALTIME - CLOCK_MONOTONIC, to put the kernel's receive stamps on the monotonic
-  /// clock (can_socket.cpp); sampled at open and refreshed every kClockOffsetRefreshNs.
-  std::int64_t realtime_minus_mono_ns_ = 0;
-  std::int64_t offset_sampled_ns_ = 0;
-  std::int64_t mono_for_stamps(); ///< CLOCK_MONOTONIC now, refreshing the offset when due
   int last_errno_ = 0;
   CanBusStatus status_{};
   std::string error_;

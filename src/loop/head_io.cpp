@@ -1,11 +1,14 @@
 #include "loop/head_io.hpp"
 
+#include <algorithm>
 #include <numbers>
 
 namespace gazestab::loop {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+/// A receive time this far after the cycle's time is on another clock (a read takes microseconds).
+constexpr std::int64_t kMaxStampLeadNs = 100'000'000;
 
 Joint head_joint(int i) { return static_cast<Joint>(kNumTorsoJoints + i); }
 std::size_t joint_index(int head_i) { return static_cast<std::size_t>(index(head_joint(head_i))); }
@@ -52,13 +55,15 @@ void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
     const auto result = transport.can_receive(frame);
     if (result == hal::IoResult::error) ++counters_.can_rx_errors;
     if (result != hal::IoResult::ok) break;
-    // A frame stamped 0 (a transport that does not stamp) or later than now (another clock)
-    // would make an encoder look fresh for ever or never: use the read time, and count it.
+    // The hardware stamps with its read, a little after the cycle's `now`: clamp to now. A
+    // frame stamped 0 (a transport that does not stamp) or far ahead (another clock) would make
+    // an encoder look fresh for ever or never: use now, and count it.
     std::int64_t stamp = frame.rx_time_ns;
-    if ((stamp <= 0 || stamp > now_ns) && stamp != now_ns) {
-      stamp = now_ns;
+    if ((stamp <= 0 && stamp != now_ns) || stamp > now_ns + kMaxStampLeadNs) {
       ++counters_.can_rx_unstamped;
+      stamp = now_ns;
     }
+    stamp = std::min(stamp, now_ns);
     apply_frame(map_, frame, stamp, state_.joints);
     ++state_.can_frames;
   }

@@ -40,7 +40,7 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-/// CLOCK_MONOTONIC: the clock of rx_time_ns (the kernel's stamp, shifted from CLOCK_REALTIME).
+/// CLOCK_MONOTONIC: the clock of rx_time_ns (the read time).
 std::int64_t monotonic_ns() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -188,7 +188,7 @@ TEST_F(Vcan, InterfacesAreSeparate) {
   EXPECT_EQ(receive_within(rx0, f, 200ms), IoResult::nothing);
 }
 
-TEST_F(Vcan, KernelTimestampsNonZeroAndMonotonic) {
+TEST_F(Vcan, TimestampsNonZeroAndMonotonic) {
   CanSocket tx;
   CanSocket rx;
   open_ok(tx, "vcan0");
@@ -216,30 +216,29 @@ TEST_F(Vcan, KernelTimestampsNonZeroAndMonotonic) {
   EXPECT_GE(last - before, 1'000'000) << "the 1 ms sleeps should show in the stamps";
 }
 
-// The stamp is the kernel's arrival time, not the read time: a frame that waited 30 ms in the
-// socket queue says so, on the monotonic clock (both through receive and receive_many).
-TEST_F(Vcan, StampIsTheArrivalNotTheRead) {
+// The stamp is the read's CLOCK_MONOTONIC time (can_socket.cpp says why not the kernel's
+// CLOCK_REALTIME stamp): between the times just before and after the read, through receive and
+// receive_many.
+TEST_F(Vcan, StampIsTheMonotonicReadTime) {
   CanSocket tx;
   CanSocket rx;
   open_ok(tx, "vcan0");
   open_ok(rx, "vcan0");
   only(rx, 0x044);
-  const std::int64_t before = monotonic_ns();
   ASSERT_EQ(tx.send(make(0x044, {1})), IoResult::ok);
   ASSERT_EQ(tx.send(make(0x044, {2})), IoResult::ok);
-  const std::int64_t sent = monotonic_ns();
   std::this_thread::sleep_for(30ms);
-  const std::int64_t read = monotonic_ns();
+  const std::int64_t before = monotonic_ns();
   CanFrame f{};
   ASSERT_EQ(rx.receive(f), IoResult::ok);
-  EXPECT_GE(f.rx_time_ns, before - 1'000'000);  // the offset is sampled, not exact: 1 ms slack
-  EXPECT_LE(f.rx_time_ns, sent + 1'000'000);
-  EXPECT_LT(f.rx_time_ns, read - 20'000'000);
+  const std::int64_t between = monotonic_ns();
+  EXPECT_GE(f.rx_time_ns, before);
+  EXPECT_LE(f.rx_time_ns, between);
   std::array<CanFrame, 4> batch{};
   ASSERT_EQ(rx.receive_many(batch), 1U);
   EXPECT_EQ(batch[0].data[0], 2);
-  EXPECT_LE(batch[0].rx_time_ns, sent + 1'000'000);
-  EXPECT_LT(batch[0].rx_time_ns, read - 20'000'000);
+  EXPECT_GE(batch[0].rx_time_ns, between);
+  EXPECT_LE(batch[0].rx_time_ns, monotonic_ns());
 }
 
 TEST_F(Vcan, CandumpPrintsWhatWeSend) {
