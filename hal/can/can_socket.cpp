@@ -1,5 +1,5 @@
 // SocketCAN raw socket (see can_socket.hpp). Modelled on can-utils' candump.c/cansend.c:
-// bounded interface-name copy, kernel timestamps and drop counts from recvmsg() control
+// bounded interface-name copy, drop counts from recvmsg() control
 // messages, perror-style error text, one counter per failure kind.
 #include "can/can_socket.hpp"
 
@@ -37,6 +37,18 @@ static_assert(sizeof(can_frame) == 16, "classic CAN frame layout");
 namespace {
 
 constexpr int kMaxErrorFramesPerReceive = 8;
+
+/// Receive times are the read's CLOCK_MONOTONIC time, taken when recvmsg/recvmmsg returns. The
+/// kernel's stamp (SO_TIMESTAMPNS, SO_TIMESTAMPING software) exists on CLOCK_REALTIME only, and
+/// shifting it needs the realtime-monotonic offset, which NTP steps move and which in the
+/// user-mode-Linux test guest jitters by milliseconds (measured: stamps out of order, encoders
+/// "stale"). The loop drains the socket every cycle, so the read time is late by at most the
+/// queueing since the previous cycle, and never on another clock.
+std::int64_t monotonic_now_ns() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);  // vDSO on x86-64/aarch64: no system call
+  return to_ns(ts.tv_sec, ts.tv_nsec);
+}
 
 // "<iface>: <what>: <strerror>" or, without `what`, "<iface>: <strerror>" (perror style).
 std::string describe(std::string_view iface, const char* what, int err) {
@@ -153,10 +165,6 @@ bool CanSocket::open(std::string_view iface) {
     return fail("setsockopt(CAN_RAW_ERR_FILTER)");
   }
   const int one = 1;
-  if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one)) < 0 &&
-      ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof(one)) < 0) {
-    return fail("setsockopt(SO_TIMESTAMPNS)");
-  }
   if (::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof(one)) < 0) {
     return fail("setsockopt(SO_RXQ_OVFL)");
   }
@@ -227,11 +235,9 @@ IoResult CanSocket::send(const CanFrame& frame) {
 
 namespace {
 
-constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(timeval)) +
-                                      CMSG_SPACE(sizeof(std::uint32_t));
+constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(std::uint32_t));
 
-/// Buffers of one message: the frame and room for SCM_TIMESTAMPNS (or SCM_TIMESTAMP) and
-/// SO_RXQ_OVFL. Lives on the caller's stack.
+/// Buffers of one message: the frame and room for SO_RXQ_OVFL. Lives on the caller's stack.
 struct RxSlot {
   can_frame k{};
   iovec iov{};
@@ -247,23 +253,14 @@ struct RxSlot {
   }
 };
 
-/// One received message of `n` bytes: its timestamp and the kernel's drop count from the
+/// One received message of `n` bytes: the kernel's drop count from the
 /// control data, then the frame. Returns true for a data frame (written to `out`); an error
 /// frame updates `status`, anything else is counted as ignored.
-bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, CanBusStatus& status,
-                    CanFrame& out) {
-  std::int64_t stamp_ns = 0;
+bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, std::int64_t read_ns,
+                    CanBusStatus& status, CanFrame& out) {
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
     if (c->cmsg_level != SOL_SOCKET) continue;
-    if (c->cmsg_type == SCM_TIMESTAMPNS) {
-      timespec ts{};
-      std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-      stamp_ns = to_ns(ts.tv_sec, ts.tv_nsec);
-    } else if (c->cmsg_type == SCM_TIMESTAMP) {
-      timeval tv{};
-      std::memcpy(&tv, CMSG_DATA(c), sizeof(tv));
-      stamp_ns = to_ns(tv.tv_sec, static_cast<std::int64_t>(tv.tv_usec) * 1000);
-    } else if (c->cmsg_type == SO_RXQ_OVFL) {
+    if (c->cmsg_type == SO_RXQ_OVFL) {
       std::uint32_t dropped = 0;  // the kernel's running total for this socket
       std::memcpy(&dropped, CMSG_DATA(c), sizeof(dropped));
       status.rx_dropped = dropped;
@@ -287,7 +284,7 @@ bool decode_message(msghdr& msg, ssize_t n, const can_frame& k, CanBusStatus& st
   out.dlc = k.len > 8U ? std::uint8_t{8} : k.len;
   out.data = {};
   std::memcpy(out.data.data(), k.data, out.dlc);
-  out.rx_time_ns = stamp_ns;
+  out.rx_time_ns = read_ns;
   return true;
 }
 
@@ -311,7 +308,7 @@ IoResult CanSocket::receive(CanFrame& frame) {
       ++status_.receive_errors;
       return IoResult::error;
     }
-    if (decode_message(msg, n, slot.k, status_, frame)) return IoResult::ok;
+    if (decode_message(msg, n, slot.k, monotonic_now_ns(), status_, frame)) return IoResult::ok;
   }
   return IoResult::nothing;
 }
@@ -337,10 +334,11 @@ std::size_t CanSocket::receive_many(std::span<CanFrame> out) {
       }
       return frames;
     }
+    const std::int64_t read_ns = monotonic_now_ns();
     for (int i = 0; i < got; ++i) {
       const auto k = static_cast<std::size_t>(i);
       if (decode_message(msgs[k].msg_hdr, static_cast<ssize_t>(msgs[k].msg_len), slots[k].k,
-                         status_, out[frames])) {
+                         read_ns, status_, out[frames])) {
         ++frames;
       }
     }

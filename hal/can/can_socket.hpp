@@ -28,9 +28,10 @@ class CanSocket {
   CanSocket& operator=(CanSocket&& other) noexcept;
   ~CanSocket();
 
-  /// Opens a raw socket bound to `iface` (e.g. "vcan0", "can0"), non-blocking, with kernel
-  /// timestamps, error frames and drop counting enabled. On failure returns false and
-  /// error() names the interface and the errno text. Not real-time safe.
+  /// Opens a raw socket bound to `iface` (e.g. "vcan0", "can0"), non-blocking, with error
+  /// frames and drop counting enabled; frames are stamped with the CLOCK_MONOTONIC read time.
+  /// On failure returns false and error() names the interface and the errno text. Not
+  /// real-time safe.
   bool open(std::string_view iface);
   /// Replaces the receive filters (an empty span accepts every frame). Not real-time safe.
   bool set_filters(std::span<const CanFilter> filters);

@@ -40,9 +40,10 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-std::int64_t realtime_ns() {
+/// CLOCK_MONOTONIC: the clock of rx_time_ns (the read time).
+std::int64_t monotonic_ns() {
   timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
+  clock_gettime(CLOCK_MONOTONIC, &ts);
   return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
 }
 
@@ -100,7 +101,7 @@ TEST_F(Vcan, RoundTripBetweenTwoSockets) {
   open_ok(tx, "vcan0");
   open_ok(rx, "vcan0");
   only(rx, 0x003);
-  const std::int64_t before = realtime_ns();
+  const std::int64_t before = monotonic_ns();
   const CanFrame out = make(0x003, {0x1C, 0xB0, 0x05, 0x01, 0x00});
   ASSERT_EQ(tx.send(out), IoResult::ok) << std::strerror(tx.last_errno());
   CanFrame in{};
@@ -109,7 +110,7 @@ TEST_F(Vcan, RoundTripBetweenTwoSockets) {
   EXPECT_EQ(in.dlc, 5U);
   EXPECT_EQ(in.data, (std::array<std::uint8_t, 8>{0x1C, 0xB0, 0x05, 0x01, 0x00, 0, 0, 0}));
   EXPECT_GE(in.rx_time_ns, before);
-  EXPECT_LE(in.rx_time_ns, realtime_ns());
+  EXPECT_LE(in.rx_time_ns, monotonic_ns());
   // Nothing more queued; the sender does not receive its own frame.
   EXPECT_EQ(rx.receive(in), IoResult::nothing);
   EXPECT_EQ(tx.receive(in), IoResult::nothing);
@@ -187,13 +188,13 @@ TEST_F(Vcan, InterfacesAreSeparate) {
   EXPECT_EQ(receive_within(rx0, f, 200ms), IoResult::nothing);
 }
 
-TEST_F(Vcan, KernelTimestampsNonZeroAndMonotonic) {
+TEST_F(Vcan, TimestampsNonZeroAndMonotonic) {
   CanSocket tx;
   CanSocket rx;
   open_ok(tx, "vcan0");
   open_ok(rx, "vcan0");
   only(rx, 0x042);
-  const std::int64_t before = realtime_ns();
+  const std::int64_t before = monotonic_ns();
   constexpr int kFrames = 50;
   for (int i = 0; i < kFrames; ++i) {
     ASSERT_EQ(tx.send(make(0x042, {static_cast<std::uint8_t>(i)})), IoResult::ok);
@@ -211,8 +212,33 @@ TEST_F(Vcan, KernelTimestampsNonZeroAndMonotonic) {
     EXPECT_GE(f.rx_time_ns, before);
     last = f.rx_time_ns;
   }
-  EXPECT_LE(last, realtime_ns());
+  EXPECT_LE(last, monotonic_ns());
   EXPECT_GE(last - before, 1'000'000) << "the 1 ms sleeps should show in the stamps";
+}
+
+// The stamp is the read's CLOCK_MONOTONIC time (can_socket.cpp says why not the kernel's
+// CLOCK_REALTIME stamp): between the times just before and after the read, through receive and
+// receive_many.
+TEST_F(Vcan, StampIsTheMonotonicReadTime) {
+  CanSocket tx;
+  CanSocket rx;
+  open_ok(tx, "vcan0");
+  open_ok(rx, "vcan0");
+  only(rx, 0x044);
+  ASSERT_EQ(tx.send(make(0x044, {1})), IoResult::ok);
+  ASSERT_EQ(tx.send(make(0x044, {2})), IoResult::ok);
+  std::this_thread::sleep_for(30ms);
+  const std::int64_t before = monotonic_ns();
+  CanFrame f{};
+  ASSERT_EQ(rx.receive(f), IoResult::ok);
+  const std::int64_t between = monotonic_ns();
+  EXPECT_GE(f.rx_time_ns, before);
+  EXPECT_LE(f.rx_time_ns, between);
+  std::array<CanFrame, 4> batch{};
+  ASSERT_EQ(rx.receive_many(batch), 1U);
+  EXPECT_EQ(batch[0].data[0], 2);
+  EXPECT_GE(batch[0].rx_time_ns, between);
+  EXPECT_LE(batch[0].rx_time_ns, monotonic_ns());
 }
 
 TEST_F(Vcan, CandumpPrintsWhatWeSend) {
