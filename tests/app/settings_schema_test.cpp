@@ -9,18 +9,14 @@
 #include <sstream>
 
 #include "app/settings_schema.hpp"
+#include "common/read_text.hpp"
 
 namespace gazestab::app::schema {
 namespace {
 
 const std::filesystem::path kConfig = std::filesystem::path(GAZESTAB_SOURCE_DIR) / "config";
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::read_text;
 
 /// The first differing line of two texts, for a readable failure.
 std::string first_difference(const std::string& a, const std::string& b) {

@@ -8,18 +8,14 @@
 #include "app/settings.hpp"
 #include "config/config_error.hpp"
 #include "loop/bus_load.hpp"
+#include "common/read_text.hpp"
 
 namespace gazestab::app {
 namespace {
 
 const std::filesystem::path kConfig = std::filesystem::path(GAZESTAB_SOURCE_DIR) / "config";
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::read_text;
 
 /// 1-based line of the first occurrence of `text` in config/`name`.
 int line_of(const std::string& name, const std::string& text) {

@@ -7,18 +7,14 @@
 
 #include "config/config_error.hpp"
 #include "config/robot_loader.hpp"
+#include "common/read_text.hpp"
 
 namespace gazestab {
 namespace {
 
 const std::filesystem::path kRobots = std::filesystem::path(GAZESTAB_SOURCE_DIR) / "config/robots";
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::read_text;
 
 /// Writes the v2 description with `from` replaced by `to` (which must occur) and loads it.
 ConfigError refusal(const std::string& from, const std::string& to) {
