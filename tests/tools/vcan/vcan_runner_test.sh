@@ -12,7 +12,7 @@
 # or a guest path asked for inside a guest (run the vcan_paths label on the host).
 set -u -o pipefail
 [[ $# -eq 2 ]] || { echo "usage: $0 PATH CASE" >&2; exit 2; }
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 path=$1
 case=$2
 vcan=("$root/tools/vcan.sh")
