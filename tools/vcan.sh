@@ -127,6 +127,8 @@ prepare_run() {
   printf '%s' "$PWD" >"$run_dir/cwd"
   printf '%s' "$1" >"$run_dir/path"
   cp "$here/vcan/guest-init.sh" "$run_dir/init"
+  : >"$run_dir/stdout"
+  : >"$run_dir/stderr"
 }
 
 discard_run() {
@@ -175,7 +177,8 @@ give_up_on_timeout() {
 declare -A copied
 copy_new() {
   local size
-  size=$(stat -c %s "$run_dir/$1")
+  # Never a word of our own on FD: it carries the command's bytes, which must arrive exactly.
+  size=$(stat -c %s "$run_dir/$1" 2>/dev/null) || return 0
   ((size > ${copied[$1]:-0})) || return 0
   dd if="$run_dir/$1" iflag=skip_bytes,count_bytes skip="${copied[$1]:-0}" \
     count=$((size - ${copied[$1]:-0})) bs=1M status=none >&"$2"
