@@ -18,61 +18,50 @@ constexpr std::int64_t kMs = 1'000'000;
 
 // ---- Row builders (required unless wrapped in optional()) -------------------------------------
 
-Row number(std::string_view key, std::string_view unit, double min, double max,
-           std::string_view description, Setter set) {
+/// What every row has: its key, its type, its line of description and what it sets.
+Row row(std::string_view key, Type type, std::string_view description, Setter set) {
   Row r;
   r.key = key;
-  r.type = Type::number;
+  r.type = type;
+  r.description = description;
+  r.set = set;
+  return r;
+}
+
+Row number(std::string_view key, std::string_view unit, double min, double max,
+           std::string_view description, Setter set) {
+  Row r = row(key, Type::number, description, set);
   r.unit = unit;
   r.min = min;
   r.max = max;
-  r.description = description;
-  r.set = set;
   return r;
 }
 
 Row integer(std::string_view key, std::string_view unit, std::int64_t min, std::int64_t max,
             std::string_view description, Setter set, Format format = Format::decimal) {
-  Row r;
-  r.key = key;
-  r.type = Type::integer;
+  Row r = row(key, Type::integer, description, set);
   r.unit = unit;
   r.imin = min;
   r.imax = max;
-  r.description = description;
-  r.set = set;
   r.format = format;
   return r;
 }
 
 Row boolean(std::string_view key, bool fallback, std::string_view description, Setter set) {
-  Row r;
-  r.key = key;
-  r.type = Type::boolean;
+  Row r = row(key, Type::boolean, description, set);
   r.required = false;
   r.fallback.boolean = fallback;
-  r.description = description;
-  r.set = set;
   return r;
 }
 
 Row text(std::string_view key, std::string_view description, Setter set) {
-  Row r;
-  r.key = key;
-  r.type = Type::string;
-  r.description = description;
-  r.set = set;
-  return r;
+  return row(key, Type::string, description, set);
 }
 
 Row choice(std::string_view key, std::span<const std::string_view> names,
            std::string_view description, Setter set) {
-  Row r;
-  r.key = key;
-  r.type = Type::choice;
+  Row r = row(key, Type::choice, description, set);
   r.choices = names;
-  r.description = description;
-  r.set = set;
   return r;
 }
 
