@@ -14,9 +14,21 @@ namespace {
 
 using config::TableReader;
 
+/// "sim" of "sim.plant"; "" for a top-level section.
+std::string_view parent_of(std::string_view name) {
+  const auto dot = name.rfind('.');
+  return dot == std::string_view::npos ? std::string_view{} : name.substr(0, dot);
+}
+
+std::string_view leaf_of(std::string_view name) { return name.substr(name.rfind('.') + 1); }
+
+/// The keys a section's table may hold: its rows and its child sections.
 std::vector<std::string_view> keys_of(const schema::Section& section) {
   std::vector<std::string_view> keys;
   for (const auto& row : section.rows) keys.push_back(row.key);
+  for (const auto& child : schema::sections()) {
+    if (!child.name.empty() && parent_of(child.name) == section.name) keys.push_back(leaf_of(child.name));
+  }
   return keys;
 }
 
@@ -31,7 +43,14 @@ void read_rows(const schema::Section& section, TableReader& t, Settings& s) {
     } else {
       v.origin = t.source_file(row.key);
       switch (row.type) {
-        case schema::Type::number: v.number = t.number(row.key, row.min, row.max); break;
+        case schema::Type::number:
+          if (!row.choices.empty() && t.is_string(row.key)) {
+            const std::vector<std::string> words(row.choices.begin(), row.choices.end());
+            v.text = t.choice(row.key, words);
+          } else {
+            v.number = t.number(row.key, row.min, row.max);
+          }
+          break;
         case schema::Type::integer: v.integer = t.integer(row.key, row.imin, row.imax); break;
         case schema::Type::boolean: v.boolean = t.boolean_or(row.key, row.fallback.boolean); break;
         case schema::Type::string: v.text = t.string(row.key); break;
@@ -92,6 +111,26 @@ void check_bus_load(const TableReader& loop, const Settings& s) {
   }
 }
 
+void check_sim_plant(const TableReader& t, const Settings& s) {
+  const auto& phase = s.sim.plant.imu_sample_phase_s;
+  const double period_s = s.controller.imu.period / static_cast<double>(xsens::PERIOD_CLOCK_HZ);
+  if (phase && *phase >= period_s) {
+    t.fail("imu_sample_phase", fmt::format("must be below one MT sample period ({:.2f} ms)", period_s * 1e3));
+  }
+}
+
+/// The reader of a section: a top-level table (required), or a child section's table inside its
+/// parent's (optional: every row of a child has a default, so an absent table reads as empty).
+TableReader section_reader(TableReader& root, std::map<std::string_view, TableReader>& readers,
+                           std::string_view name) {
+  const std::string_view parent = parent_of(name);
+  if (parent.empty()) return root.table(name);
+  TableReader& up = readers.at(parent);
+  if (up.has(leaf_of(name))) return up.table(leaf_of(name));
+  static const toml::table kEmpty;
+  return TableReader(kEmpty, up.file(), std::string(name));
+}
+
 }  // namespace
 
 Settings load_settings(const std::filesystem::path& file) {
@@ -100,15 +139,12 @@ Settings load_settings(const std::filesystem::path& file) {
   TableReader root(table, file.string(), "");
 
   // Unknown keys first, everywhere: a typo is named as itself, not as the key it hides, missing.
-  std::vector<std::string_view> top = keys_of(sections.front());
+  root.refuse_unknown(keys_of(sections.front()));
   for (const auto& section : sections) {
-    if (!section.name.empty()) top.push_back(section.name);
-  }
-  root.refuse_unknown(top);
-  for (const auto& section : sections) {
-    if (section.name.empty() || !root.has(section.name)) continue;
-    TableReader probe = root;
-    if (table[section.name].is_table()) probe.table(section.name).refuse_unknown(keys_of(section));
+    if (section.name.empty()) continue;
+    if (const toml::table* sub = schema::find_section(table, section.name)) {
+      TableReader(*sub, file.string(), std::string(section.name)).refuse_unknown(keys_of(section));
+    }
   }
 
   Settings s;
@@ -126,11 +162,12 @@ Settings load_settings(const std::filesystem::path& file) {
       if (root.has(section.name)) root.fail(section.name, "only allowed with transport = \"sim\"");
       continue;
     }
-    TableReader t = root.table(section.name);
+    TableReader t = section_reader(root, readers, section.name);
     read_rows(section, t, s);
     if (section.name == "can") check_can(t, s);
     if (section.name == "imu") check_imu(t, s);
     if (section.name == "estimation") check_estimation(t, s);
+    if (section.name == "sim.plant") check_sim_plant(t, s);
     readers.emplace(section.name, std::move(t));
   }
   check_bus_load(readers.at("loop"), s);
@@ -147,6 +184,11 @@ sim::SimParams to_sim_params(const Settings& s, std::int64_t start_ns) {
   p.mt_output_settings = s.controller.imu.output_settings;
   p.serial_baud = static_cast<std::uint32_t>(s.imu_port.baud);
   p.serial_bits_per_byte = s.imu_port.stop_bits == 2 ? 11u : 10u;
+  p.neck = s.sim.plant.neck;
+  p.eyes = s.sim.plant.eyes;
+  p.torso = s.sim.plant.torso;
+  p.imu_extra_latency_s = s.sim.plant.imu_extra_latency_s;
+  p.imu_sample_phase_s = s.sim.plant.imu_sample_phase_s;
   return p;
 }
 

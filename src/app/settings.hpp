@@ -6,6 +6,7 @@
 
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -33,10 +34,20 @@ struct LogSettings {
   double summary_period_s = 1.0;
 };
 
+/// The simulated plant ([sim.plant]); the controller's model stays [estimation] model_*.
+struct SimPlantSettings {
+  sim::JointDynamics neck = sim::kNeckDynamics;
+  sim::JointDynamics eyes = sim::kEyeDynamics;
+  sim::JointDynamics torso = sim::kTorsoDynamics;
+  double imu_extra_latency_s = 0.0;
+  std::optional<double> imu_sample_phase_s{};  ///< empty: random per seed
+};
+
 struct SimSettings {
   std::uint64_t seed = 1;
   bool ideal = false;
   std::string torso_motion = "exp_a";  ///< none | exp_a: the Exp A torso waypoints, looped
+  SimPlantSettings plant{};
 };
 
 struct Settings {

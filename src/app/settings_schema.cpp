@@ -65,6 +65,21 @@ Row choice(std::string_view key, std::span<const std::string_view> names,
   return r;
 }
 
+/// An optional number row: `fallback` when the file leaves it out.
+Row with_default(Row r, double fallback) {
+  r.required = false;
+  r.fallback.number = fallback;
+  return r;
+}
+
+/// A number row that also takes one of `words` (its default the first of them).
+Row or_words(Row r, std::span<const std::string_view> words) {
+  r.choices = words;
+  r.required = false;
+  r.fallback.text = std::string(words.front());
+  return r;
+}
+
 Row with_note(Row r, std::string_view note) {
   r.note = note;
   return r;
@@ -73,6 +88,57 @@ Row with_note(Row r, std::string_view note) {
 template <typename E>
 E as(const Value& v) {
   return static_cast<E>(v.choice);
+}
+
+constexpr std::array<std::string_view, 1> kRandomWord{"random"};
+
+/// The four rows of a second-order joint of the simulated plant ([sim.plant] neck_*, eye_*):
+/// `keys` = gain, natural period, damping, dead time; defaults the head's documented response.
+template <sim::JointDynamics SimPlantSettings::*J>
+void add_joint_plant_rows(std::vector<Row>& rows, const std::array<std::string_view, 4>& keys,
+                          const SecondOrderResponse& nominal) {
+  rows.push_back(with_default(
+      number(keys[0], "", 0.2, 3.0, "K e^{-Td s}/(Tw^2 s^2 + 2 zeta Tw s + 1): K",
+             [](Settings& s, const Value& v) { (s.sim.plant.*J).gain = v.number; }),
+      nominal.gain));
+  rows.push_back(with_default(
+      number(keys[1], "ms", 1.0, 100.0, "... Tw",
+             [](Settings& s, const Value& v) { (s.sim.plant.*J).Tw_s = v.number / 1000.0; }),
+      nominal.natural_period_s * 1000.0));
+  rows.push_back(with_default(
+      number(keys[2], "", 0.05, 3.0, "... zeta",
+             [](Settings& s, const Value& v) { (s.sim.plant.*J).zeta = v.number; }),
+      nominal.damping));
+  rows.push_back(with_default(
+      number(keys[3], "ms", 0.0, 64.0, "... Td",
+             [](Settings& s, const Value& v) { (s.sim.plant.*J).dead_time_s = v.number / 1000.0; }),
+      nominal.dead_time_s * 1000.0));
+}
+
+std::vector<Row> sim_plant_rows() {
+  std::vector<Row> rows;
+  add_joint_plant_rows<&SimPlantSettings::neck>(
+      rows, {"neck_gain", "neck_natural_period_ms", "neck_damping", "neck_dead_time_ms"}, kNeckResponse);
+  add_joint_plant_rows<&SimPlantSettings::eyes>(
+      rows, {"eye_gain", "eye_natural_period_ms", "eye_damping", "eye_dead_time_ms"}, kEyeResponse);
+  rows.push_back(with_default(
+      number("torso_time_constant_ms", "ms", 1.0, 500.0, "torso velocity response, first order",
+             [](Settings& s, const Value& v) { s.sim.plant.torso.tau_s = v.number / 1000.0; }),
+      kTorsoResponseTimeConstantS * 1000.0));
+  rows.push_back(with_default(
+      number("imu_extra_latency_ms", "ms", 0.0, 100.0,
+             "transport delay after the MTx (a USB-serial converter's latency timer, FTDI's default 16)",
+             [](Settings& s, const Value& v) { s.sim.plant.imu_extra_latency_s = v.number / 1000.0; }),
+      0.0));
+  rows.push_back(or_words(
+      number("imu_sample_phase", "ms", 0.0, 10.0,
+             "the MTx's sample grid after GoToMeasurement: random per seed, or this offset (below one sample period)",
+             [](Settings& s, const Value& v) {
+               s.sim.plant.imu_sample_phase_s.reset();
+               if (v.text.empty()) s.sim.plant.imu_sample_phase_s = v.number / 1000.0;
+             }),
+      kRandomWord));
+  return rows;
 }
 
 // ---- The tables -------------------------------------------------------------------------------
@@ -247,6 +313,10 @@ std::vector<Section> make_sections() {
       choice("torso_motion", kTorsoMotionNames, "exp_a: Exp A's torso waypoints at 20 deg/s, looped",
              [](Settings& s, const Value& v) { s.sim.torso_motion = std::string(kTorsoMotionNames[v.choice]); }),
   }, true});
+  out.push_back(Section{"sim.plant",
+                        "The simulated plant, when it differs from the head the controller's model describes ([estimation]\n"
+                        "model_*): the defaults are the documented head (robot/head_dynamics.hpp).",
+                        sim_plant_rows(), true});
   return out;
 }
 
@@ -278,7 +348,7 @@ std::string toml_string(std::string_view text) {
 
 std::string format_value(const Row& row, const Value& v) {
   switch (row.type) {
-    case Type::number: return format_number(v.number);
+    case Type::number: return v.text.empty() ? format_number(v.number) : toml_string(v.text);
     case Type::integer: return format_integer(v.integer, row.format);
     case Type::boolean: return v.boolean ? "true" : "false";
     case Type::string: return toml_string(v.text);
@@ -309,6 +379,16 @@ void comment_lines(std::string& out, std::string_view text) {
 
 }  // namespace
 
+const toml::table* find_section(const toml::table& root, std::string_view name) {
+  const toml::table* t = &root;
+  while (!name.empty() && t != nullptr) {
+    const auto dot = name.find('.');
+    t = t->get_as<toml::table>(name.substr(0, dot));
+    name = dot == std::string_view::npos ? std::string_view{} : name.substr(dot + 1);
+  }
+  return t;
+}
+
 const std::vector<Section>& sections() {
   static const std::vector<Section> kSections = make_sections();
   return kSections;
@@ -318,7 +398,8 @@ std::string row_summary(const Row& row) {
   std::string s;
   switch (row.type) {
     case Type::number:
-      s = fmt::format("{}{}..{}", row.unit.empty() ? "" : fmt::format("{}, ", row.unit), row.min, row.max);
+      for (const std::string_view word : row.choices) s += fmt::format("\"{}\" or ", word);
+      s += fmt::format("{}{}..{}", row.unit.empty() ? "" : fmt::format("{}, ", row.unit), row.min, row.max);
       break;
     case Type::integer:
       s = fmt::format("{}{}..{}", row.unit.empty() ? "" : fmt::format("{}, ", row.unit),
@@ -348,7 +429,7 @@ std::string render_settings_file(const std::filesystem::path& file) {
     while (std::getline(in, line) && line.starts_with("#")) out += line + "\n";
   }
   for (const Section& section : sections()) {
-    const toml::table* sub = section.name.empty() ? &table : table[section.name].as_table();
+    const toml::table* sub = find_section(table, section.name);
     if (sub == nullptr && section.sim_only) continue;
     std::vector<std::pair<std::string, std::string>> lines;  // "key = value", comment
     for (const Row& row : section.rows) {
@@ -394,7 +475,10 @@ std::string render_reference() {
     for (const Row& row : section.rows) {
       static constexpr std::array<std::string_view, 5> kTypes{"number", "integer", "boolean", "string", "choice"};
       std::string range;
-      if (row.type == Type::number) range = fmt::format("{}..{}", row.min, row.max);
+      if (row.type == Type::number) {
+        for (const std::string_view word : row.choices) range += fmt::format("\"{}\" or ", word);
+        range += fmt::format("{}..{}", row.min, row.max);
+      }
       if (row.type == Type::integer) {
         range = fmt::format("{}..{}", format_integer(row.imin, row.format), format_integer(row.imax, row.format));
       }

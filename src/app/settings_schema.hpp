@@ -20,6 +20,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <toml++/toml.h>
 #include <vector>
 
 #include "app/settings.hpp"
@@ -35,7 +36,7 @@ struct Value {
   double number = 0.0;
   std::int64_t integer = 0;
   bool boolean = false;
-  std::string text;
+  std::string text;                  ///< string; the word of a number row that took one
   std::size_t choice = 0;            ///< index into Row::choices
   std::filesystem::path origin;      ///< the file the value was written in ("" for a default)
 };
@@ -48,6 +49,7 @@ struct Row {
   std::string_view unit;             ///< "" = dimensionless (or not a quantity)
   double min = 0.0, max = 0.0;       ///< number range, inclusive
   std::int64_t imin = 0, imax = 0;   ///< integer range, inclusive
+  /// choice: the names; number: words accepted instead of a number (Value::text holds the word)
   std::span<const std::string_view> choices{};
   bool required = true;
   Value fallback{};                  ///< the default of an optional row
@@ -58,15 +60,20 @@ struct Row {
 };
 
 struct Section {
-  std::string_view name;             ///< "" = the root of the file
+  std::string_view name;             ///< "" = the root of the file; "sim.plant" = [plant] in [sim]
   std::string_view description;      ///< comment line(s) printed above the section
   std::vector<Row> rows;
   /// Only with transport = "sim" ([sim]); refused otherwise.
   bool sim_only = false;
 };
 
-/// Every section in file order: root, loop, can, imu, estimation, stabilization, log, sim.
+/// Every section in file order: root, loop, can, imu, estimation, stabilization, log, sim,
+/// sim.plant.
 const std::vector<Section>& sections();
+
+/// The table of section `name` in `root` ("" = root itself, "sim.plant" = root.sim.plant), or
+/// nullptr when the file has none.
+const toml::table* find_section(const toml::table& root, std::string_view name);
 
 /// "Hz, 10..2000", "none | kff | ifb | fused", "optional, default true", ...: the bracket of a
 /// row's reference comment.

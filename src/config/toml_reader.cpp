@@ -127,6 +127,11 @@ std::filesystem::path TableReader::source_file(std::string_view key) const {
 
 bool TableReader::has(std::string_view key) const { return table_->contains(key); }
 
+bool TableReader::is_string(std::string_view key) const {
+  const toml::node* node = table_->get(key);
+  return node != nullptr && node->is_string();
+}
+
 const toml::node* TableReader::find(std::string_view key) {
   const toml::node* node = table_->get(key);
   if (node != nullptr) read_.emplace(key);

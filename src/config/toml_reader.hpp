@@ -52,6 +52,8 @@ class TableReader {
   Eigen::Matrix4d transform(std::string_view key);
   TableReader table(std::string_view key);
   bool has(std::string_view key) const;
+  /// `key` is present and a string (a key that takes a number or a word).
+  bool is_string(std::string_view key) const;
   /// An array of exactly `count` tables (count 0 = any number >= 1).
   std::vector<TableReader> tables(std::string_view key, std::size_t count);
 

@@ -41,6 +41,7 @@ ImuSim::ImuSim(const SimParams& params, std::mt19937_64& rng)
       period_(params.mt_period),
       period_s_(static_cast<double>(params.mt_period) / xsens::PERIOD_CLOCK_HZ),
       proc_ns_(params.ideal ? 0 : std::llround(params.mt_processing_latency_s * 1e9)),
+      extra_ns_(params.ideal ? 0 : std::llround(params.imu_extra_latency_s * 1e9)),
       serial_delay_(!params.ideal),
       bits_per_byte_(params.serial_bits_per_byte),
       baud_(params.serial_baud),
@@ -57,6 +58,7 @@ ImuSim::ImuSim(const SimParams& params, std::mt19937_64& rng)
     for (int k = 0; k < 3; ++k) bias0_(k) = bias(rng);
     std::uniform_int_distribution<std::int64_t> phase(0, sample_offset_ns(1, period_) - 1);
     phase_ns_ = phase(rng);
+    if (params.imu_sample_phase_s) phase_ns_ = std::llround(*params.imu_sample_phase_s * 1e9);
     std::uniform_int_distribution<unsigned> counter(0, 0xFFFF);
     counter_ = static_cast<std::uint16_t>(counter(rng));
   }
@@ -71,7 +73,7 @@ std::int64_t ImuSim::byte_time_ns(std::size_t bytes) const noexcept {
 }
 
 std::int64_t ImuSim::byte_arrival_ns(const Frame& f, std::size_t j) const noexcept {
-  return f.tx_start_ns + byte_time_ns(j + 1);
+  return f.tx_start_ns + byte_time_ns(j + 1) + extra_ns_;
 }
 
 void ImuSim::sample(const ImuTruth& truth, std::mt19937_64& rng) noexcept {
@@ -171,10 +173,11 @@ bool ImuSim::reconfigure(std::uint16_t mode, std::uint32_t settings, std::uint16
   // Per-sample noise and walk scale with the rate.
   sigma_ *= std::sqrt(old_period_s / period_s_);
   walk_sigma_ *= std::sqrt(period_s_ / old_period_s);
+  // The MTx's clock keeps its phase against ours: the grid restarts at t_ns + the phase.
   start_ns_ = t_ns;
-  phase_ns_ = 0;
+  phase_ns_ %= sample_offset_ns(1, period_);
   n_ = 0;
-  next_sample_ns_ = t_ns;
+  next_sample_ns_ = t_ns + phase_ns_;
   counter_ = 0;
   return true;
 }

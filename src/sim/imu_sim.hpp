@@ -49,7 +49,7 @@ class ImuSim {
   /// Skips the samples due before `t_ns` without generating them (device in Config state).
   void skip_samples_before(std::int64_t t_ns) noexcept;
   /// Restarts sampling with a new output mode, settings and period (GoToMeasurement): first
-  /// sample at t_ns, sample counter from 0. False (nothing changed) if the layout is not
+  /// sample at t_ns plus the sample phase, sample counter from 0. False (nothing changed) if the layout is not
   /// supported or carries no gyro data, or the period is out of range. Real-time safe.
   bool reconfigure(std::uint16_t mode, std::uint32_t settings, std::uint16_t period,
                    std::int64_t t_ns) noexcept;
@@ -102,6 +102,7 @@ class ImuSim {
   std::uint16_t period_ = 1152;
   double period_s_ = 0.01;
   std::int64_t proc_ns_ = 0;
+  std::int64_t extra_ns_ = 0;  ///< SimParams::imu_extra_latency_s
   bool serial_delay_ = true;
   std::uint32_t bits_per_byte_ = 10;
   std::uint32_t baud_ = 115200;

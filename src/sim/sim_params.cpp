@@ -1,6 +1,8 @@
 #include "sim/sim_params.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_frame.hpp"
@@ -52,7 +54,31 @@ std::string_view validate(const SimParams& p) {
   if (!(p.calib_length_error_m >= 0.0) || !(p.calib_offset_error_deg >= 0.0)) {
     return "calibration error bounds must be >= 0";
   }
+  if (!(p.imu_extra_latency_s >= 0.0 && p.imu_extra_latency_s <= 1.0)) {
+    return "imu_extra_latency_s must be in [0, 1] s";
+  }
+  if (p.imu_sample_phase_s && !(*p.imu_sample_phase_s >= 0.0 && *p.imu_sample_phase_s < period_s)) {
+    return "imu_sample_phase_s must be in [0, one MT sample period)";
+  }
   return {};
+}
+
+SimParams draw_plant(SimParams p, double spread, std::uint64_t seed) {
+  if (!(spread > 0.0)) return p;
+  std::mt19937_64 rng(seed ^ 0x9E3779B97F4A7C15ULL);  // apart from the seed's other draws
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const auto relative = [&](double& x) { x *= 1.0 + spread * unit(rng); };
+  const auto dead_time = [&](double& x) { x = std::max(0.0, x + spread * kSpreadDeadTimeS * unit(rng)); };
+  for (JointDynamics* d : {&p.neck, &p.eyes}) {
+    relative(d->gain);
+    relative(d->Tw_s);
+    relative(d->zeta);
+    dead_time(d->dead_time_s);
+  }
+  relative(p.torso.tau_s);
+  dead_time(p.torso.dead_time_s);
+  p.imu_extra_latency_s = std::uniform_real_distribution<double>(0.0, kSpreadImuLatencyMaxS)(rng);
+  return p;
 }
 
 }  // namespace gazestab::sim

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string_view>
 
 #include "robot/head_dynamics.hpp"
@@ -80,7 +81,25 @@ struct SimParams {
   double gyro_bias_walk_dps_rts = 0.01;      ///< bias random walk, deg/s/sqrt(s) (assumed)
   double gyro_range_dps = 1200.0;            ///< output saturates here, deg/s
   double mag_inclination_deg = 60.0;         ///< earth-field dip (field points down and toward -x_root)
+  /// Transport delay after the MTx (a USB-serial converter's latency timer: FTDI's default is
+  /// 16 ms), s: every byte reaches the reader this much later.
+  double imu_extra_latency_s = 0.0;
+  /// Where the MTx's sample grid sits after power-up and after each GoToMeasurement, s from that
+  /// instant; empty: drawn per seed in [0, one sample period) (a real MTx's clock is not the
+  /// host's, so any phase against the loop occurs). Both are 0 in ideal mode.
+  std::optional<double> imu_sample_phase_s{};
 };
+
+/// Bounds of draw_plant's spread: a dead time varies by +-spread x this, s (0.3 -> +-11 ms), and
+/// the extra IMU latency is drawn in [0, kSpreadImuLatencyMaxS] whenever spread > 0.
+inline constexpr double kSpreadDeadTimeS = 0.037;
+inline constexpr double kSpreadImuLatencyMaxS = 0.020;
+
+/// `p` with a plant drawn from `seed`: each gain, natural period, damping and time constant of
+/// the neck, the eyes and the torso uniformly within +-spread of its value in `p`, each dead time
+/// within +-spread x kSpreadDeadTimeS (not below 0), the extra IMU latency in
+/// [0, kSpreadImuLatencyMaxS]. spread 0 returns `p` unchanged. Not real-time.
+SimParams draw_plant(SimParams p, double spread, std::uint64_t seed);
 
 /// Why `p` cannot be simulated, or an empty view when it is valid.
 std::string_view validate(const SimParams& p);

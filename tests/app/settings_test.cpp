@@ -248,6 +248,51 @@ TEST(Overlay, RefusesMissingBasesAndCycles) {
   EXPECT_NE(c.reason().find("include cycle"), std::string::npos) << c.reason();
 }
 
+TEST(SimPlant, DefaultsAreTheDocumentedHeadAndKeysReachTheSimulatedPlantOnly) {
+  const auto nominal = load_settings(kConfig / "sim.toml");
+  const auto p0 = to_sim_params(nominal, 0);
+  EXPECT_EQ(p0.neck.Tw_s, kNeckResponse.natural_period_s);
+  EXPECT_EQ(p0.eyes.dead_time_s, kEyeResponse.dead_time_s);
+  EXPECT_EQ(p0.imu_extra_latency_s, 0.0);
+  EXPECT_FALSE(p0.imu_sample_phase_s.has_value());  // random per seed
+  const TempConfig f("plant.toml",
+                     "include = \"sim.toml\"\n[sim.plant]\nneck_gain = 0.9\nneck_natural_period_ms = 20.8\n"
+                     "neck_damping = 0.35\nneck_dead_time_ms = 37\neye_natural_period_ms = 10\n"
+                     "torso_time_constant_ms = 65\nimu_extra_latency_ms = 16\nimu_sample_phase = 2.5\n");
+  const auto s = load_settings(f.path);
+  const auto p = to_sim_params(s, 0);
+  EXPECT_EQ(p.neck.gain, 0.9);
+  EXPECT_DOUBLE_EQ(p.neck.Tw_s, 0.0208);
+  EXPECT_EQ(p.neck.zeta, 0.35);
+  EXPECT_DOUBLE_EQ(p.neck.dead_time_s, 0.037);
+  EXPECT_DOUBLE_EQ(p.eyes.Tw_s, 0.010);
+  EXPECT_EQ(p.eyes.zeta, kEyeResponse.damping);
+  EXPECT_DOUBLE_EQ(p.torso.tau_s, 0.065);
+  EXPECT_DOUBLE_EQ(p.imu_extra_latency_s, 0.016);
+  ASSERT_TRUE(p.imu_sample_phase_s.has_value());
+  EXPECT_DOUBLE_EQ(*p.imu_sample_phase_s, 0.0025);
+  // The controller's model does not follow the plant.
+  EXPECT_EQ(s.controller.estimation.model.neck_natural_period_s,
+            nominal.controller.estimation.model.neck_natural_period_s);
+}
+
+TEST(SimPlant, RefusesUnknownKeysWordsAndPhasesBeyondASamplePeriod) {
+  const TempConfig typo("typo.toml", "include = \"sim.toml\"\n[sim.plant]\nneck_gian = 0.9\n");
+  const auto t = refusal_of(typo.path);
+  EXPECT_EQ(t.key(), "sim.plant.neck_gian");
+  EXPECT_NE(t.reason().find("neck_gain"), std::string::npos) << t.reason();
+  const TempConfig word("word.toml", "include = \"sim.toml\"\n[sim.plant]\nimu_sample_phase = \"randm\"\n");
+  EXPECT_EQ(refusal_of(word.path).key(), "sim.plant.imu_sample_phase");
+  // 512 Hz: a sample period of 1.95 ms.
+  const TempConfig fast("fast.toml",
+                        "include = \"sim.toml\"\n[imu]\nperiod = 225\n[sim.plant]\nimu_sample_phase = 3.0\n");
+  const auto e = refusal_of(fast.path);
+  EXPECT_EQ(e.key(), "sim.plant.imu_sample_phase");
+  EXPECT_NE(e.reason().find("1.95 ms"), std::string::npos) << e.reason();
+  const TempConfig hw("hw-plant.toml", "include = \"gazestab.toml\"\n[sim.plant]\nneck_gain = 0.9\n");
+  EXPECT_EQ(refusal_of(hw.path).key(), "sim");
+}
+
 // --- enum names: one array per enum -----------------------------------------------------------
 
 TEST(EnumNames, ToStringAndTheSettingsChoicesComeFromTheArrays) {

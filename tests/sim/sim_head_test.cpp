@@ -273,6 +273,67 @@ TEST(SimImu, BytesArriveAtSampleTimePlusProcessingPlusSerialTime) {
   EXPECT_EQ(imu.read(last + 100 * kMs, buf), 0U);
 }
 
+TEST(SimImu, ExtraLatencyDelaysEveryByteAndThePhaseSurvivesGoToMeasurement) {
+  SimParams p;
+  p.imu_sample_phase_s = 0.004;
+  std::mt19937_64 rng(3);
+  ImuSim plain(p, rng);
+  p.imu_extra_latency_s = 0.016;
+  std::mt19937_64 rng2(3);
+  ImuSim late(p, rng2);
+  EXPECT_EQ(plain.next_sample_ns(), 4 * kMs);
+  ImuTruth truth;
+  plain.sample(truth, rng);
+  late.sample(truth, rng2);
+  EXPECT_EQ(late.next_byte_ns() - plain.next_byte_ns(), 16 * kMs);
+  // GoToMeasurement at 100 ms: the grid restarts at 100 ms + the phase, not at 100 ms.
+  ASSERT_TRUE(plain.reconfigure(plain.output_mode(), plain.output_settings(), 1152, 100 * kMs));
+  EXPECT_EQ(plain.next_sample_ns(), 104 * kMs);
+}
+
+TEST(SimImu, TheRandomSamplePhaseCoversTheWholePeriod) {
+  SimParams p;
+  std::int64_t lo = INT64_MAX;
+  std::int64_t hi = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    std::mt19937_64 rng(seed);
+    ImuSim imu(p, rng);
+    ASSERT_TRUE(imu.reconfigure(imu.output_mode(), imu.output_settings(), 1152, 0));
+    lo = std::min(lo, imu.next_sample_ns());
+    hi = std::max(hi, imu.next_sample_ns());
+  }
+  EXPECT_LT(lo, kMs);
+  EXPECT_GT(hi, 9 * kMs);
+  EXPECT_LT(hi, 10 * kMs);
+}
+
+TEST(SimPlantDraw, EachParameterStaysWithinTheSpreadAndSeedsDiffer) {
+  const SimParams nominal;
+  EXPECT_EQ(draw_plant(nominal, 0.0, 5).neck.Tw_s, nominal.neck.Tw_s);
+  double tw_lo = 1.0, tw_hi = 0.0, lat_hi = 0.0;
+  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+    const SimParams p = draw_plant(nominal, 0.3, seed);
+    for (const auto& [d, n] : {std::pair{p.neck, nominal.neck}, std::pair{p.eyes, nominal.eyes}}) {
+      EXPECT_LE(std::abs(d.gain / n.gain - 1.0), 0.3);
+      EXPECT_LE(std::abs(d.Tw_s / n.Tw_s - 1.0), 0.3);
+      EXPECT_LE(std::abs(d.zeta / n.zeta - 1.0), 0.3);
+      EXPECT_LE(std::abs(d.dead_time_s - n.dead_time_s), 0.3 * kSpreadDeadTimeS + 1e-12);
+      EXPECT_GE(d.dead_time_s, 0.0);
+    }
+    EXPECT_LE(std::abs(p.torso.tau_s / nominal.torso.tau_s - 1.0), 0.3);
+    EXPECT_TRUE(validate(p).empty()) << validate(p);
+    tw_lo = std::min(tw_lo, p.neck.Tw_s / nominal.neck.Tw_s);
+    tw_hi = std::max(tw_hi, p.neck.Tw_s / nominal.neck.Tw_s);
+    lat_hi = std::max(lat_hi, p.imu_extra_latency_s);
+    EXPECT_GE(p.imu_extra_latency_s, 0.0);
+    EXPECT_LE(p.imu_extra_latency_s, kSpreadImuLatencyMaxS);
+  }
+  EXPECT_LT(tw_lo, 0.75);  // the draws reach toward both ends
+  EXPECT_GT(tw_hi, 1.25);
+  EXPECT_GT(lat_hi, 0.018);
+  EXPECT_NE(draw_plant(nominal, 0.3, 1).neck.gain, draw_plant(nominal, 0.3, 2).neck.gain);
+}
+
 TEST(SimImu, IdealModeHasNoLatencyNoiseOrBias) {
   std::mt19937_64 rng(3);
   ImuSim imu(test::ideal_params(), rng);
