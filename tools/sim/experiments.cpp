@@ -11,7 +11,10 @@
 #include <limits>
 #include <mutex>
 #include <stdexcept>
+#include <string_view>
 #include <thread>
+
+#include <fmt/format.h>
 
 #include "sim/lockstep.hpp"
 #include "camera/camera.hpp"
@@ -130,14 +133,90 @@ app::Settings condition_settings(const RunOptions& options, const Condition& con
   return s;
 }
 
+sim::SimParams plant_params(const RunOptions& options) {
+  sim::SimParams sp = sim::draw_plant(app::to_sim_params(options.settings, 0), options.plant_spread,
+                                      options.seed);
+  sp.ideal = options.ideal;
+  return sp;
+}
+
+std::string describe_plant(const sim::SimParams& p) {
+  const auto joint = [](const sim::JointDynamics& d) {
+    return fmt::format("K {:.3f} Tw {:.1f} ms zeta {:.3f} Td {:.1f} ms", d.gain, d.Tw_s * 1e3, d.zeta,
+                       d.dead_time_s * 1e3);
+  };
+  return fmt::format("neck {}; eyes {}; torso tau {:.1f} ms; imu +{:.1f} ms, phase {}", joint(p.neck),
+                     joint(p.eyes), p.torso.tau_s * 1e3, p.imu_extra_latency_s * 1e3,
+                     p.imu_sample_phase_s ? fmt::format("{:.2f} ms", *p.imu_sample_phase_s * 1e3)
+                                          : std::string("random"));
+}
+
+std::string plant_json(const sim::SimParams& p) {
+  const auto joint = [](const sim::JointDynamics& d) {
+    return fmt::format("{{\"gain\": {:.4f}, \"natural_period_ms\": {:.3f}, \"damping\": {:.4f}, "
+                       "\"dead_time_ms\": {:.3f}}}",
+                       d.gain, d.Tw_s * 1e3, d.zeta, d.dead_time_s * 1e3);
+  };
+  return fmt::format("{{\"neck\": {}, \"eyes\": {}, \"torso_time_constant_ms\": {:.3f}, "
+                     "\"imu_extra_latency_ms\": {:.3f}, \"imu_sample_phase_ms\": {}}}",
+                     joint(p.neck), joint(p.eyes), p.torso.tau_s * 1e3, p.imu_extra_latency_s * 1e3,
+                     p.imu_sample_phase_s ? fmt::format("{:.3f}", *p.imu_sample_phase_s * 1e3)
+                                          : std::string("\"random\""));
+}
+
+std::optional<std::vector<std::uint64_t>> parse_seeds(const std::string& text) {
+  const auto number = [](std::string_view digits, std::uint64_t& out) {
+    if (digits.empty() || digits.size() > 18) return false;
+    out = 0;
+    for (const char c : digits) {
+      if (c < '0' || c > '9') return false;
+      out = out * 10 + static_cast<std::uint64_t>(c - '0');
+    }
+    return true;
+  };
+  std::vector<std::uint64_t> seeds;
+  std::string_view rest = text;
+  while (true) {
+    const auto comma = rest.find(',');
+    const std::string_view item = rest.substr(0, comma);
+    const auto dash = item.find('-');
+    std::uint64_t first = 0;
+    std::uint64_t last = 0;
+    if (!number(item.substr(0, dash), first)) return std::nullopt;
+    last = first;
+    if (dash != std::string_view::npos && (!number(item.substr(dash + 1), last) || last < first)) {
+      return std::nullopt;
+    }
+    if (last - first >= 100000) return std::nullopt;
+    for (std::uint64_t seed = first; seed <= last; ++seed) seeds.push_back(seed);
+    if (comma == std::string_view::npos) return seeds;
+    rest.remove_prefix(comma + 1);
+  }
+}
+
+std::string ignored_setting(const app::Settings& s, const app::Settings& reference) {
+  if (s.transport != app::TransportKind::sim) return "transport must be \"sim\" (the experiments simulate the head)";
+  if (s.sim.seed != reference.sim.seed) return "[sim] seed is ignored: the seed comes from the command line";
+  if (s.sim.ideal != reference.sim.ideal) return "[sim] ideal is ignored: use --ideal";
+  if (s.sim.torso_motion != reference.sim.torso_motion) {
+    return "[sim] torso_motion is ignored: each experiment has its own torso motion";
+  }
+  if (s.controller.estimation.source != reference.controller.estimation.source) {
+    return "[estimation] source is ignored: each condition sets its own";
+  }
+  if (s.controller.stabilization.law != reference.controller.stabilization.law) {
+    return "[stabilization] control is ignored: each condition sets its own";
+  }
+  if (s.log.file != reference.log.file) return "[log] file is ignored: the experiments write no timing log";
+  return {};
+}
+
 ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condition,
                               const RunOptions& options, const std::function<void()>& frame_done) {
   ConditionResult out;
   out.condition = condition;
-
   const app::Settings s = condition_settings(options, condition);
-  sim::SimParams sp = app::to_sim_params(s, 0);
-  sp.ideal = options.ideal;
+  const sim::SimParams sp = plant_params(options);
 
   camera::DefaultSceneConfig scene_config;
   scene_config.seed = options.seed;
@@ -156,7 +235,7 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
   auto advance_to = [&](std::int64_t t_ns) {
     while (sim.head().now_ns() < t_ns) {
       const auto& r = sim.step();
-      if (sim.head().now_ns() > start_ns && r.safe != loop::SafeReason::none) out.ever_safe = true;
+      if (sim.head().now_ns() > start_ns && r.safe != loop::SafeReason::none) ++out.safe_cycles;
     }
   };
   // The same noise for every condition at a given frame: seeded by (seed, frame index).

@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,9 @@ struct RunOptions {
   app::Settings settings;       ///< e.g. app::load_settings("config/sim.toml"); source/law overridden
   std::uint64_t seed = 1;       ///< plant (calibration error, IMU bias/noise), scene, sensor noise
   bool ideal = false;           ///< SimParams::ideal: every plant imperfection off
+  /// > 0: the plant of settings' [sim.plant] spread per seed (sim::draw_plant); the controller's
+  /// model stays [estimation] model_*.
+  double plant_spread = 0.0;
   int supersample = 2;          ///< camera rays per pixel side
   double frame_rate_hz = 50.0;  ///< the evaluator's rate
   double sensor_noise = 1.0;    ///< grey levels (sigma) added to every frame; 0 = none
@@ -85,7 +89,7 @@ struct ConditionResult {
   double reduction_authors_pct = 0.0;  ///< the same with the authors' metric
   cv::Mat sample_prev, sample_next;    ///< the frame pair at spec.sample_time_s (CV_8UC1)
   double sample_t_s = 0.0;             ///< its end, s since the motion started
-  bool ever_safe = false;              ///< the controller zeroed its commands at some point in the window
+  std::uint64_t safe_cycles = 0;       ///< cycles in the window the controller zeroed its commands
 };
 
 struct ExperimentResult {
@@ -100,6 +104,25 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, const RunOptions& op
 /// options.settings with the condition's source and law (and, for the baseline, no hold).
 app::Settings condition_settings(const RunOptions& options, const Condition& condition);
 
+/// The simulated head of a run: the settings' plant, drawn per seed when options.plant_spread
+/// > 0 (the same plant for every condition of a seed), ideal when options.ideal.
+sim::SimParams plant_params(const RunOptions& options);
+
+/// The plant's numbers in one line: "neck K 0.978 Tw 16.0 ms zeta 0.286 Td 27.0 ms; eyes ...;
+/// torso tau 50.0 ms; imu +0.0 ms, phase random".
+std::string describe_plant(const sim::SimParams& p);
+/// The same as a JSON object.
+std::string plant_json(const sim::SimParams& p);
+
+/// "1-20", "1,3,5", "7", "1-3,9": the seeds in order; empty when `text` is anything else
+/// (a range backwards, a sign, a space, an empty item).
+std::optional<std::vector<std::uint64_t>> parse_seeds(const std::string& text);
+
+/// Why `settings` set something the experiments would ignore (they take the seed, the ideal flag,
+/// the torso's motion, the source and the control from their own options), compared with the
+/// experiments' default settings `reference`; empty when nothing is ignored.
+std::string ignored_setting(const app::Settings& settings, const app::Settings& reference);
+
 /// One condition alone (what each worker runs).
 ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condition,
                               const RunOptions& options,
@@ -112,6 +135,7 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
 /// tracks eq 17 on this scene within about a point of reduction (docs/results.md).
 struct SlipResult {
   Condition condition;
+  std::uint64_t safe_cycles = 0;  ///< cycles in the window the controller zeroed its commands
   double wall_flow_px = 0.0;      ///< mean over frame pairs, px/frame
   double camera_speed_deg_s = 0.0;
   double reduction_pct = 0.0;     ///< of wall_flow_px against the baseline's

@@ -196,10 +196,12 @@ bool write_csv(const ExperimentResult& result, const std::filesystem::path& file
   return static_cast<bool>(out);
 }
 
-std::string to_json(const ExperimentResult& result, std::uint64_t seed, bool ideal) {
+std::string to_json(const ExperimentResult& result, const RunOptions& options) {
   std::string s;
   s += fmt::format("{{\n  \"experiment\": \"{}\",\n  \"seed\": {},\n  \"ideal\": {},\n",
-                   to_string(result.spec.id), seed, ideal ? "true" : "false");
+                   to_string(result.spec.id), options.seed, options.ideal ? "true" : "false");
+  s += fmt::format("  \"plant_spread\": {},\n  \"plant\": {},\n", json_number(options.plant_spread, 3),
+                   plant_json(plant_params(options)));
   s += fmt::format("  \"window_s\": [{}, {}],\n  \"frames_per_condition\": {},\n",
                    json_number(result.spec.window_start_s - result.spec.script.start_delay_s, 2),
                    json_number(result.spec.window_end_s - result.spec.script.start_delay_s, 2),
@@ -209,10 +211,10 @@ std::string to_json(const ExperimentResult& result, std::uint64_t seed, bool ide
     const auto& c = result.conditions[i];
     s += fmt::format(
         "    {{\"source\": \"{}\", \"control\": \"{}\", \"optfl_mean\": {}, \"optfl_authors_mean\": {}, "
-        "\"reduction_pct\": {}, \"reduction_authors_pct\": {}, \"controller_went_safe\": {}}}{}\n",
+        "\"reduction_pct\": {}, \"reduction_authors_pct\": {}, \"safe_cycles\": {}}}{}\n",
         est::to_string(c.condition.source), c.condition.baseline() ? "none" : control_name(c.condition.law),
         json_number(c.optfl_mean), json_number(c.optfl_authors_mean), json_number(c.reduction_pct, 2),
-        json_number(c.reduction_authors_pct, 2), c.ever_safe ? "true" : "false",
+        json_number(c.reduction_authors_pct, 2), c.safe_cycles,
         i + 1 < result.conditions.size() ? "," : "");
   }
   s += "  ],\n";

@@ -18,8 +18,9 @@ bool write_csv(const ExperimentResult& result, const std::filesystem::path& file
 
 /// The format: {"experiment", "seed", "conditions": [{"source", "control",
 /// "optfl_mean", "optfl_authors_mean", "reduction_pct", ...}], ...} plus the run's settings and
-/// the paper's comparisons. Baselines have control "none".
-std::string to_json(const ExperimentResult& result, std::uint64_t seed, bool ideal);
+/// the paper's comparisons, and the simulated plant (plant_json) the run used. Baselines have
+/// control "none".
+std::string to_json(const ExperimentResult& result, const RunOptions& options);
 
 /// The optFl(t) curves, one panel per control (eyes only, neck+eyes, full; Exp B: one panel),
 /// baseline dashed blue, kFF green, iFB red, fused magenta, as the paper's figures.

@@ -1,5 +1,5 @@
 // gazestab-sim: the paper's experiments in simulation (tools/sim/experiments.hpp).
-//   gazestab-sim --exp A --seed 1 --out results/a1 --json results/a1.json [--ideal]
+//   gazestab-sim --exp A --seed 1 --out results/a1 --json results/a1.json [--ideal] [--plant-spread F]
 // Writes DIR/optflow.csv, DIR/optflow.png (eq 17), DIR/optflow_authors.png (the authors'
 // metric), DIR/sample_<condition>_{pair,flow}.png for the baseline and the best condition, and
 // the JSON summary; a progress line on stderr. Exit 1 on a bad argument or a write error.
@@ -33,11 +33,15 @@ int main(int argc, char** argv) {
   int threads = 2;
   int supersample = 2;
   double noise = 1.0;
+  double plant_spread = 0.0;
   app.add_option("--exp", exp_name, "experiment: A | B | C")->required();
   app.add_option("--seed", seed, "plant, scene and push seed");
   app.add_option("--out", out_dir, "output directory (created)")->required();
   app.add_option("--json", json_file, "summary JSON file")->required();
   app.add_flag("--ideal", ideal, "turn every plant imperfection off");
+  app.add_option("--plant-spread", plant_spread,
+                 "draw each plant parameter from the seed within +-F of [sim.plant] (as gazestab-slip)")
+      ->check(CLI::Range(0.0, 0.9));
   app.add_option("--config", config, "runtime settings (the simulated robot and controller)");
   app.add_option("--threads", threads, "conditions run in parallel")->check(CLI::Range(1, 64));
   app.add_option("--supersample", supersample, "camera rays per pixel side")->check(CLI::Range(1, 8));
@@ -52,8 +56,15 @@ int main(int argc, char** argv) {
   try {
     ex::RunOptions options;
     options.settings = gazestab::app::load_settings(config);
+    if (const std::string why = ex::ignored_setting(
+            options.settings, gazestab::app::load_settings(GAZESTAB_DEFAULT_CONFIG));
+        !why.empty()) {
+      std::fprintf(stderr, "gazestab-sim: %s: %s\n", config.c_str(), why.c_str());
+      return 1;
+    }
     options.seed = seed;
     options.ideal = ideal;
+    options.plant_spread = plant_spread;
     options.threads = threads;
     options.supersample = supersample;
     options.sensor_noise = noise;
@@ -81,7 +92,7 @@ int main(int argc, char** argv) {
     const std::filesystem::path json_path(json_file);
     if (json_path.has_parent_path()) std::filesystem::create_directories(json_path.parent_path());
     std::ofstream json(json_path);
-    json << ex::to_json(result, seed, ideal);
+    json << ex::to_json(result, options);
     json.close();
     ok = static_cast<bool>(json) && ok;
     if (!ok) {
@@ -89,13 +100,13 @@ int main(int argc, char** argv) {
                    json_file.c_str());
       return 1;
     }
-    fmt::print("Exp {} seed {}{}: {:.0f} s\n", ex::to_string(id), seed, ideal ? " (ideal)" : "",
-               result.wall_time_s);
+    fmt::print("Exp {} seed {}{}: {:.0f} s\nplant: {}\n", ex::to_string(id), seed, ideal ? " (ideal)" : "",
+               result.wall_time_s, ex::describe_plant(ex::plant_params(options)));
     fmt::print("{:<20} {:>10} {:>10} {:>9} {:>9}\n", "condition", "optFl", "authors", "red %", "red_a %");
     for (const auto& c : result.conditions) {
       fmt::print("{:<20} {:>10.4f} {:>10.4f} {:>9.1f} {:>9.1f}{}\n", ex::condition_name(c.condition),
                  c.optfl_mean, c.optfl_authors_mean, c.reduction_pct, c.reduction_authors_pct,
-                 c.ever_safe ? "  (controller went safe)" : "");
+                 c.safe_cycles > 0 ? fmt::format("  (controller safe for {} cycles)", c.safe_cycles) : "");
     }
     const ex::Comparisons p = ex::compare(result);
     fmt::print("mean reduction {:.1f} %, kFF over iFB {:.1f} points, neck+eyes over eyes {:.1f} points\n",

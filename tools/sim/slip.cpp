@@ -40,19 +40,27 @@ double wall_flow(const Eigen::Matrix4d& before, const Eigen::Matrix4d& after,
 SlipResult run_condition_slip(const ExperimentSpec& spec, const Condition& condition,
                               const RunOptions& options) {
   const app::Settings s = condition_settings(options, condition);
-  sim::SimParams sp = app::to_sim_params(s, 0);
-  sp.ideal = options.ideal;
-  sim::LockstepSim sim(s.robot, s.controller, sp, options.seed, spec.script);
+  sim::LockstepSim sim(s.robot, s.controller, plant_params(options), options.seed, spec.script);
+  SlipResult r;
+  r.condition = condition;
+  const auto start_ns = static_cast<std::int64_t>(std::llround(spec.window_start_s * 1e9));
+  const auto run_until = [&](double t_s) {
+    const auto t_ns = static_cast<std::int64_t>(std::llround(t_s * 1e9));
+    while (sim.head().now_ns() < t_ns) {
+      const auto& c = sim.step();
+      if (sim.head().now_ns() > start_ns && c.safe != loop::SafeReason::none) ++r.safe_cycles;
+    }
+  };
   const camera::Intrinsics k{};
   const double wall_x = camera::DefaultSceneConfig{}.wall_x_root;
   const double frame_s = 1.0 / options.frame_rate_hz;
-  sim.run_until(spec.window_start_s - frame_s);
+  run_until(spec.window_start_s - frame_s);
   Eigen::Matrix4d prev = sim.head().true_left_camera_pose();
   double flow = 0.0;
   double turned = 0.0;
   int frames = 0;
   for (double t = spec.window_start_s; t < spec.window_end_s - 1e-9; t += frame_s) {
-    sim.run_until(t);
+    run_until(t);
     const Eigen::Matrix4d now = sim.head().true_left_camera_pose();
     flow += wall_flow(prev, now, k, wall_x);
     const Eigen::Matrix3d dR = prev.topLeftCorner<3, 3>().transpose() * now.topLeftCorner<3, 3>();
@@ -60,8 +68,6 @@ SlipResult run_condition_slip(const ExperimentSpec& spec, const Condition& condi
     prev = now;
     ++frames;
   }
-  SlipResult r;
-  r.condition = condition;
   if (frames > 0) {
     r.wall_flow_px = flow / frames;
     r.camera_speed_deg_s = turned / frames / frame_s * 180.0 / std::numbers::pi;

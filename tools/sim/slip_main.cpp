@@ -1,59 +1,98 @@
 // gazestab-slip: the experiments' conditions without the camera, for sweeps over seeds.
-//   gazestab-slip --exp B --seeds 1-10 [--ideal] [--config FILE]
-// One line per seed and condition: seed, condition, mean wall-point image motion (px/frame),
-// its reduction against the baseline (%), the true camera's angular speed (deg/s).
+//   gazestab-slip --exp B --seeds 1-10 [--plant-spread 0.3] [--ideal] [--config FILE] [--json FILE]
+// One line per seed and condition, flushed as it is measured: seed, condition, mean wall-point
+// image motion (px/frame), its reduction against the baseline (%), the true camera's angular
+// speed (deg/s), the cycles the controller spent safe (commands zero) in the window. With
+// --plant-spread a "# plant" line per seed gives the plant drawn for it.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include <cstdio>
 #include <exception>
+#include <fstream>
 #include <string>
 
 #include "experiments.hpp"
 
+namespace ex = gazestab::experiments;
+
+namespace {
+
+int refuse(const std::string& why) {
+  std::fprintf(stderr, "gazestab-slip: %s\n", why.c_str());
+  return 1;
+}
+
+std::string seed_json(std::uint64_t seed, const ex::RunOptions& options,
+                      const std::vector<ex::SlipResult>& results) {
+  std::string s = fmt::format("    {{\"seed\": {}, \"plant\": {}, \"conditions\": [", seed,
+                              ex::plant_json(ex::plant_params(options)));
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const auto& r = results[i];
+    s += fmt::format("{}\n      {{\"condition\": \"{}\", \"wall_flow_px\": {:.4f}, \"reduction_pct\": {:.2f}, "
+                     "\"camera_deg_s\": {:.3f}, \"safe_cycles\": {}}}",
+                     i == 0 ? "" : ",", ex::condition_name(r.condition), r.wall_flow_px, r.reduction_pct,
+                     r.camera_speed_deg_s, r.safe_cycles);
+  }
+  return s + "]}";
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  namespace ex = gazestab::experiments;
   CLI::App app{"Experiments A, B, C without the camera: image motion of wall points per condition."};
   std::string exp_name;
-  std::string seeds = "1";
+  std::string seeds_text = "1";
   bool ideal = false;
+  double plant_spread = 0.0;
   std::string config = GAZESTAB_DEFAULT_CONFIG;
+  std::string json_file;
   app.add_option("--exp", exp_name, "experiment: A | B | C")->required();
-  app.add_option("--seeds", seeds, "a seed N or a range N-M");
+  app.add_option("--seeds", seeds_text, "seeds: N, N-M, or a comma list of them (1,3,5 or 1-10,20)");
+  app.add_option("--plant-spread", plant_spread,
+                 "draw each plant parameter per seed within +-F of [sim.plant] (dead times +-F x 37 ms, "
+                 "extra IMU latency 0..20 ms)")
+      ->check(CLI::Range(0.0, 0.9));
   app.add_flag("--ideal", ideal, "turn every plant imperfection off");
   app.add_option("--config", config, "runtime settings (the simulated robot and controller)");
+  app.add_option("--json", json_file, "also write every result and drawn plant here");
   CLI11_PARSE(app, argc, argv);
 
   ex::Experiment exp{};
-  if (!ex::parse_experiment(exp_name, exp)) {
-    std::fprintf(stderr, "gazestab-slip: --exp must be A, B or C, not '%s'\n", exp_name.c_str());
-    return 1;
-  }
-  std::uint64_t first = 0;
-  std::uint64_t last = 0;
-  try {
-    const auto dash = seeds.find('-');
-    first = std::stoull(seeds.substr(0, dash));
-    last = dash == std::string::npos ? first : std::stoull(seeds.substr(dash + 1));
-  } catch (const std::exception&) {
-    std::fprintf(stderr, "gazestab-slip: --seeds must be N or N-M, not '%s'\n", seeds.c_str());
-    return 1;
-  }
+  if (!ex::parse_experiment(exp_name, exp)) return refuse("--exp must be A, B or C, not '" + exp_name + "'");
+  const auto seeds = ex::parse_seeds(seeds_text);
+  if (!seeds) return refuse("--seeds must be N, N-M or a comma list of them (1-20, 1,3,5), not '" + seeds_text + "'");
   try {
     ex::RunOptions options;
     options.settings = gazestab::app::load_settings(config);
+    if (const std::string why = ex::ignored_setting(
+            options.settings, gazestab::app::load_settings(GAZESTAB_DEFAULT_CONFIG));
+        !why.empty()) {
+      return refuse(config + ": " + why);
+    }
     options.ideal = ideal;
-    fmt::print("seed condition wall_flow_px reduction_pct camera_deg_s\n");
-    for (std::uint64_t seed = first; seed <= last; ++seed) {
-      options.seed = seed;
-      for (const auto& r : ex::run_slip(ex::make_experiment(exp, seed), options)) {
-        fmt::print("{} {} {:.3f} {:.1f} {:.2f}\n", seed, ex::condition_name(r.condition),
-                   r.wall_flow_px, r.reduction_pct, r.camera_speed_deg_s);
+    options.plant_spread = plant_spread;
+    std::string json = fmt::format("{{\n  \"experiment\": \"{}\",\n  \"plant_spread\": {},\n  \"ideal\": {},\n  \"seeds\": [\n",
+                                   ex::to_string(exp), plant_spread, ideal ? "true" : "false");
+    fmt::print("seed condition wall_flow_px reduction_pct camera_deg_s safe_cycles\n");
+    for (std::size_t i = 0; i < seeds->size(); ++i) {
+      options.seed = (*seeds)[i];
+      if (plant_spread > 0.0) fmt::print("# plant seed {}: {}\n", options.seed, ex::describe_plant(ex::plant_params(options)));
+      const auto results = ex::run_slip(ex::make_experiment(exp, options.seed), options);
+      for (const auto& r : results) {
+        fmt::print("{} {} {:.3f} {:.1f} {:.2f} {}\n", options.seed, ex::condition_name(r.condition),
+                   r.wall_flow_px, r.reduction_pct, r.camera_speed_deg_s, r.safe_cycles);
       }
+      std::fflush(stdout);
+      json += seed_json(options.seed, options, results) + (i + 1 < seeds->size() ? ",\n" : "\n");
+    }
+    if (!json_file.empty()) {
+      std::ofstream out(json_file);
+      out << json << "  ]\n}\n";
+      if (!out) return refuse("cannot write " + json_file);
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "gazestab-slip: %s\n", e.what());
-    return 1;
+    return refuse(e.what());
   }
   return 0;
 }

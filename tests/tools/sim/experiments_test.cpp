@@ -149,14 +149,56 @@ TEST(Experiments, DeterministicWhateverTheThreadCountAndReports) {
     EXPECT_EQ(one.conditions[i].optfl, two.conditions[i].optfl);
     EXPECT_EQ(one.conditions[i].optfl_authors, two.conditions[i].optfl_authors);
   }
-  const std::string json = to_json(two, 3, false);
+  const std::string json = to_json(two, o);
   EXPECT_NE(json.find("\"experiment\": \"A\""), std::string::npos);
   EXPECT_NE(json.find("\"seed\": 3"), std::string::npos);
   EXPECT_NE(json.find("{\"source\": \"kff\", \"control\": \"neck_eyes\", \"optfl_mean\": "), std::string::npos);
   EXPECT_NE(json.find("\"reduction_pct\""), std::string::npos);
+  EXPECT_NE(json.find("\"plant\": {\"neck\": {\"gain\": 0.9780, \"natural_period_ms\": 16.000"), std::string::npos) << json;
   const cv::Mat img = plot(two);
   EXPECT_EQ(img.type(), CV_8UC3);
   EXPECT_GT(img.rows, 100);
+}
+
+TEST(SlipOptions, SeedsAreARangeOrACommaListAndNothingElse) {
+  EXPECT_EQ(parse_seeds("7"), std::vector<std::uint64_t>({7}));
+  EXPECT_EQ(parse_seeds("1-3"), std::vector<std::uint64_t>({1, 2, 3}));
+  EXPECT_EQ(parse_seeds("1,3,5"), std::vector<std::uint64_t>({1, 3, 5}));
+  EXPECT_EQ(parse_seeds("1-2,9"), std::vector<std::uint64_t>({1, 2, 9}));
+  for (const char* bad : {"", "x", "1-", "-3", "3-1", "1,,2", "1,", " 1", "1 ", "1-2-3", "+4", "1.5", "1e3"}) {
+    EXPECT_FALSE(parse_seeds(bad).has_value()) << "'" << bad << "'";
+  }
+}
+
+TEST(SlipOptions, SettingsTheExperimentsWouldIgnoreAreNamed) {
+  const app::Settings reference = short_options().settings;
+  EXPECT_EQ(ignored_setting(reference, reference), "");
+  app::Settings s = reference;
+  s.sim.seed = 9;
+  EXPECT_NE(ignored_setting(s, reference).find("[sim] seed"), std::string::npos);
+  s = reference;
+  s.controller.estimation.source = Source::kff;
+  EXPECT_NE(ignored_setting(s, reference).find("[estimation] source"), std::string::npos);
+  s = reference;
+  s.transport = app::TransportKind::hardware;
+  EXPECT_NE(ignored_setting(s, reference).find("transport"), std::string::npos);
+  s = reference;
+  s.sim.plant.neck.Tw_s = 0.02;  // the plant is what the experiments are for: used, not ignored
+  s.controller.estimation.model.neck_gain = 0.9;
+  EXPECT_EQ(ignored_setting(s, reference), "");
+}
+
+TEST(SlipOptions, APlantSpreadDrawsOnePlantPerSeedForEveryCondition) {
+  RunOptions o = short_options(4);
+  EXPECT_EQ(describe_plant(plant_params(o)),
+            "neck K 0.978 Tw 16.0 ms zeta 0.286 Td 27.0 ms; eyes K 1.000 Tw 8.0 ms zeta 0.700 Td 10.0 ms; "
+            "torso tau 50.0 ms; imu +0.0 ms, phase random");
+  o.plant_spread = 0.3;
+  const sim::SimParams drawn = plant_params(o);
+  EXPECT_EQ(drawn.neck.Tw_s, plant_params(o).neck.Tw_s);  // deterministic per seed
+  EXPECT_NE(drawn.neck.Tw_s, kNeckResponse.natural_period_s);
+  o.seed = 5;
+  EXPECT_NE(plant_params(o).neck.Tw_s, drawn.neck.Tw_s);
 }
 
 }  // namespace
