@@ -88,9 +88,23 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
     fmt::print("gazestab: estimation source {} (configured {}){}\n", est::to_string(r.source),
                est::to_string(configured_), r.source != configured_ ? ": IMU stale" : "");
   }
+  report_guard(r.guard);
   first_ = false;
   last_ = r;
   std::fflush(stdout);
+}
+
+void CycleLog::report_guard(const est::GuardStatus& g) const {
+  if (g.trips != last_.guard.trips) {
+    fmt::print("gazestab: stability guard: the neck is in a limit cycle (trip {}): {}\n", g.trips,
+               g.state == est::GuardState::locked
+                   ? "latency compensation off for good (its retries tripped too)"
+                   : "latency compensation off until the retry");
+  }
+  if (g.retries != last_.guard.retries) {
+    fmt::print("gazestab: stability guard: retry {} with the latency horizon x{:.2f}\n", g.retries,
+               g.horizon_scale);
+  }
 }
 
 void CycleLog::summarize(const LogRecord& r) {
@@ -103,12 +117,13 @@ void CycleLog::summarize(const LogRecord& r) {
     fmt::print(
         "t {:6.1f} s  cycles {:5}  overruns {}  wake max {:6.1f} us  compute max {:5.1f} us  "
         "{} / {}  x_fp ({:.3f} {:.3f} {:.3f})  cmd neck ({:.1f} {:.1f} {:.1f}) eyes ({:.1f} "
-        "{:.1f} {:.1f}) deg/s  log dropped {}\n",
+        "{:.1f} {:.1f}) deg/s  guard {} (trips {}, retries {})  log dropped {}\n",
         static_cast<double>(c.t_ns - first_t_ns_) * 1e-9, window_cycles_, r.overruns,
         window_max_wake_ns_ / 1e3, window_max_compute_ns_ / 1e3, loop::to_string(c.phase),
         c.safe == loop::SafeReason::none ? est::to_string(c.source) : loop::to_string(c.safe),
         c.x_fp[0], c.x_fp[1], c.x_fp[2], c.cmd_deg_s[0], c.cmd_deg_s[1], c.cmd_deg_s[2],
-        c.cmd_deg_s[3], c.cmd_deg_s[4], c.cmd_deg_s[5], ring_->dropped());
+        c.cmd_deg_s[3], c.cmd_deg_s[4], c.cmd_deg_s[5], est::to_string(c.guard.state),
+        c.guard.trips, c.guard.retries, ring_->dropped());
     std::fflush(stdout);
   }
   next_summary_ns_ += static_cast<std::int64_t>(summary_period_s_ * 1e9);

@@ -43,6 +43,8 @@ class CycleLog {
   void drain_loop();
   void write(const LogRecord& r);
   void report_changes(const loop::CycleReport& r);
+  /// One line when the stability guard trips, one when it retries (against last_).
+  void report_guard(const est::GuardStatus& g) const;
   void summarize(const LogRecord& r);
 
   std::unique_ptr<Ring> ring_;

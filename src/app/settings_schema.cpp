@@ -193,6 +193,25 @@ std::vector<Section> make_sections() {
       choice("model_disturbance_pivot", est::kDisturbancePivotNames,
              "the unexplained rotation happens at: the torso (an agent pushing the body) or the IMU (eq 14)",
              [](Settings& s, const Value& v) { s.controller.estimation.model.disturbance_pivot = as<est::DisturbancePivot>(v); }),
+      with_note(boolean("guard", true,
+                        "stability guard (iFB with its own-motion model, fused): a limit cycle of the neck turns the "
+                        "latency compensation off, retried later with a shorter horizon",
+                        [](Settings& s, const Value& v) { s.controller.estimation.guard.enabled = v.boolean; }),
+                "The stability guard (src/estimation/stability_guard.hpp): a reversal is a neck joint's command turning\n"
+                "back by at least the swing from its extreme since the previous one; that many reversals of one joint\n"
+                "within the window are a limit cycle: the model's latency horizon goes to 0 (robust mode), retried\n"
+                "after the retry time at x0.25, then x0.0625, ...; a trip after the last retry keeps the robust mode."),
+      number("guard_swing_deg_s", "deg/s", 5.0, 200.0, "a reversal of the neck command swings at least this",
+             [](Settings& s, const Value& v) { s.controller.estimation.guard.swing_rad_s = v.number * kDeg; }),
+      integer("guard_reversals", "", 2, est::StabilityGuard::kMaxReversals,
+              "this many reversals of one neck joint within the window are a limit cycle",
+              [](Settings& s, const Value& v) { s.controller.estimation.guard.reversals = static_cast<int>(v.integer); }),
+      number("guard_window_s", "s", 0.1, 2.0, "... the window",
+             [](Settings& s, const Value& v) { s.controller.estimation.guard.window_s = v.number; }),
+      number("guard_retry_s", "s", 0.5, 3600.0, "robust mode this long after a trip before a retry with a shorter horizon",
+             [](Settings& s, const Value& v) { s.controller.estimation.guard.retry_after_s = v.number; }),
+      integer("guard_retries", "", 0, 8, "retries before the robust mode stays",
+              [](Settings& s, const Value& v) { s.controller.estimation.guard.max_retries = static_cast<int>(v.integer); }),
       number("gyro_deadband_deg_s", "deg/s", 0.0, 5.0, "the original's dead-band (1.1 deg/s); 0 = off",
              [](Settings& s, const Value& v) { s.controller.estimation.gyro_deadband_rad_s = v.number * kDeg; }),
       integer("bias_samples", "", 0, 5000, "gyro samples averaged at rest at start (the original's 300); 0 = no calibration",

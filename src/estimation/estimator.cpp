@@ -6,6 +6,14 @@ namespace {
 
 bool reads_gyro(Source source) noexcept { return source == Source::ifb || source == Source::fused; }
 
+/// The guard is off where no residual is ever fed back (kFF, the paper's iFB on the raw gyro).
+StabilityGuardParams guard_params(const EstimatorParams& p) noexcept {
+  StabilityGuardParams g = p.guard;
+  g.enabled = g.enabled && (p.source == Source::fused ||
+                            (p.source == Source::ifb && p.ifb_own_motion_model));
+  return g;
+}
+
 }  // namespace
 
 const char* to_string(Source source) noexcept {
@@ -17,17 +25,21 @@ Estimator::Estimator(const EstimatorParams& params) noexcept
     : params_(params),
       torso_diff_(params.torso_differentiator),
       bias_(params.bias),
-      model_(params.model) {
+      model_(params.model),
+      guard_(guard_params(params)) {
   reset();
 }
 
 void Estimator::reset() noexcept {
   reset_motion();
   bias_.reset();
+  guard_.reset();
+  model_.set_horizon_scale(guard_.status().horizon_scale);
   status_ = EstimatorStatus{};
   status_.configured = params_.source;
   status_.active = params_.source;
   status_.bias = bias_.status();
+  status_.guard = guard_.status();
 }
 
 void Estimator::reset_motion() noexcept {
@@ -131,6 +143,9 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
   const bool from_model = kinematics_ok && reads_model(active);
   if (from_model && reads_gyro(active)) {
     model_.observe(data, w_S, dt);
+    // The residual is fed back: the only path a wrong model can turn into a limit cycle.
+    model_.set_horizon_scale(guard_.update(inputs.q_N_dot_commanded, dt));
+    status_.guard = guard_.status();
   } else {
     model_.clear_residual();
   }

@@ -12,6 +12,7 @@
 #include "estimation/ifb.hpp"
 #include "estimation/internal_model.hpp"
 #include "estimation/kff.hpp"
+#include "estimation/stability_guard.hpp"
 #include "estimation/velocity_differentiator.hpp"
 #include "kinematics/head_kinematics.hpp"
 
@@ -51,6 +52,9 @@ struct EstimatorParams {
   /// J_TN at once (the paper's kFF, false). Only with TorsoVelocitySource::commanded.
   bool kff_own_motion_model = true;
   InternalModelParams model{};
+  /// Watches the neck command while the model's residual is fed back (iFB with its own-motion
+  /// model, fused) and shortens the model's latency horizon on a limit cycle.
+  StabilityGuardParams guard{};
 };
 
 /// Everything the loop hands over each cycle.
@@ -73,6 +77,7 @@ struct EstimatorStatus {
   bool fallback = false;             ///< active != configured because of the IMU
   std::uint32_t fallback_changes = 0;  ///< counts fall-back entries and exits
   BiasStatus bias = BiasStatus::calibrating;
+  GuardStatus guard{};  ///< the stability guard: state, trips, retries, horizon factor
 };
 
 class Estimator {
@@ -127,6 +132,7 @@ class Estimator {
   VelocityDifferentiator<3> torso_diff_;
   GyroBias bias_;
   InternalModelEstimator model_;
+  StabilityGuard guard_;
   FixationVelocity x_fp_dot_{};
   EstimatorStatus status_{};
   Eigen::Vector3d q_T_dot_ = Eigen::Vector3d::Zero();

@@ -120,6 +120,10 @@ void InternalModelEstimator::clear_residual() noexcept {
   residual_started_ = false;
 }
 
+void InternalModelEstimator::set_horizon_scale(double scale) noexcept {
+  horizon_scale_ = std::isfinite(scale) ? std::clamp(scale, 0.0, 1.0) : 0.0;
+}
+
 void InternalModelEstimator::step(const Eigen::Vector3d& q_T_dot,
                                   const Eigen::Vector3d& q_N_dot_commanded, double dt) noexcept {
   q_T_dot_ = q_T_dot;
@@ -196,9 +200,9 @@ void InternalModelEstimator::estimate(const kin::HeadKinematicsData& data,
   torso_at_action(params_.eye_latency_s(), y_T_eyes);
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_neck;
   x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * y_T_eyes;
-  x_fp_dot.w += w_res_ + params_.neck_horizon_s() * w_res_rate_;
+  x_fp_dot.w += w_res_ + horizon_scale_ * params_.neck_horizon_s() * w_res_rate_;
   if (kin_status == kin::KinStatus::ok) {
-    const Eigen::Vector3d r_eyes = w_res_ + params_.eye_horizon_s() * w_res_rate_;
+    const Eigen::Vector3d r_eyes = w_res_ + horizon_scale_ * params_.eye_horizon_s() * w_res_rate_;
     Eigen::Vector3d v_res;
     disturbance_translation(data, r_eyes, v_res);
     x_fp_dot.v += v_res;

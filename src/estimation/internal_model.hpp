@@ -208,6 +208,13 @@ class InternalModelEstimator {
   const JointResponseModel& torso_now_model() const noexcept { return torso_now_; }
   const InternalModelParams& params() const noexcept { return params_; }
 
+  /// Scales the latency horizons h_N, h_E of the residual's extrapolation from the next
+  /// estimate() on (the stability guard's run-time switch: 0 = no latency compensation of the
+  /// residual, 1 = the configured horizons; clamped to [0, 1], non-finite = 0). The torso's
+  /// feed-forward and the rate filter keep running; reset() keeps the scale.
+  void set_horizon_scale(double scale) noexcept;
+  double horizon_scale() const noexcept { return horizon_scale_; }
+
  private:
   void filter_residual(const Eigen::Vector3d& raw, double dt) noexcept;
   /// The torso's modelled velocity latency_s from now (the command itself without latency
@@ -231,6 +238,7 @@ class InternalModelEstimator {
   Eigen::Vector3d w_res_prev_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_res_rate_ = Eigen::Vector3d::Zero();
   bool residual_started_ = false;  ///< w_res_prev_ holds a residual of the previous observe()
+  double horizon_scale_ = 1.0;
 };
 
 }  // namespace gazestab::est

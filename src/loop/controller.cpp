@@ -179,6 +179,7 @@ void GazeController::fill_report(const HeadState& head, bool commands_sent) noex
   }
   report_.can_frames = head.can_frames;
   report_.imu_samples = head.new_gyro_samples;
+  report_.guard = estimator_.status().guard;
 }
 
 }  // namespace gazestab::loop

@@ -67,6 +67,7 @@ struct CycleReport {
   std::array<float, kNumJoints> q_deg{};
   std::uint32_t can_frames = 0;
   std::uint32_t imu_samples = 0;
+  est::GuardStatus guard{};  ///< the stability guard after this cycle's estimate
 };
 
 /// Failure counters, one per kind; monotonic.

@@ -20,3 +20,6 @@ gazestab_add_test(internal_model_test LABEL unit
 gazestab_add_test(estimator_test LABEL unit
   SOURCES estimator_test.cpp
   LIBS gazestab_estimation gazestab_kinematics gazestab_config)
+gazestab_add_test(stability_guard_test LABEL unit
+  SOURCES stability_guard_test.cpp
+  LIBS gazestab_estimation)
