@@ -266,7 +266,8 @@ std::vector<Section> make_sections() {
                 "The stability guard (src/estimation/stability_guard.hpp): a reversal is a neck joint's command turning\n"
                 "back by at least the swing from its extreme since the previous one; that many reversals of one joint\n"
                 "within the window are a limit cycle: the model's latency horizon goes to 0 (robust mode), retried\n"
-                "after the retry time at x0.25, then x0.0625, ...; a trip after the last retry keeps the robust mode."),
+                "after the retry time at x0.25, then x0.0625, ..., watched with half the swing; a trip after the last retry\n"
+                "keeps the robust mode."),
       number("guard_swing_deg_s", "deg/s", 5.0, 200.0, "a reversal of the neck command swings at least this",
              [](Settings& s, const Value& v) { s.controller.estimation.guard.swing_rad_s = v.number * kDeg; }),
       integer("guard_reversals", "", 2, est::StabilityGuard::kMaxReversals,

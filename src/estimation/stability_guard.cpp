@@ -52,6 +52,10 @@ double StabilityGuard::update(const Eigen::Vector3d& u, double dt) noexcept {
   return status_.horizon_scale;
 }
 
+double StabilityGuard::swing_rad_s() const noexcept {
+  return status_.retries > 0 ? kProbationSwingFactor * params_.swing_rad_s : params_.swing_rad_s;
+}
+
 bool StabilityGuard::reversed(int i, double u) noexcept {
   const auto k = static_cast<std::size_t>(i);
   if (!started_[k]) {
@@ -64,10 +68,11 @@ bool StabilityGuard::reversed(int i, double u) noexcept {
   // A turn of at least the swing from the extreme of the current direction; the first turn only
   // sets the direction (a ramp that stops is not a reversal).
   const std::int8_t before = direction_[k];
-  if (before >= 0 && high_(i) - u >= params_.swing_rad_s) {
+  const double swing = swing_rad_s();
+  if (before >= 0 && high_(i) - u >= swing) {
     direction_[k] = -1;
     low_(i) = u;
-  } else if (before <= 0 && u - low_(i) >= params_.swing_rad_s) {
+  } else if (before <= 0 && u - low_(i) >= swing) {
     direction_[k] = 1;
     high_(i) = u;
   } else {

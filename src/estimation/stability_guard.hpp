@@ -12,8 +12,8 @@
 // horizons h_N, h_E are scaled to 0 (robust mode: the residual fed back as it is, without its
 // extrapolation; stable for each model error above, whose limit cycles die out within 0.3 s).
 // After retry_after_s in robust mode it retries with the horizon scaled by
-// kRetryHorizonFactor^retries (0.25, 0.0625, ...), never back to one that tripped; a trip after
-// max_retries retries keeps the robust mode for good.
+// kRetryHorizonFactor^retries (0.25, 0.0625, ...), never back to one that tripped, and watched
+// with half the swing; a trip after max_retries retries keeps the robust mode for good.
 //
 // Fixed size, no heap, noexcept.
 #pragma once
@@ -63,6 +63,10 @@ class StabilityGuard {
  public:
   /// Reversal times kept per joint: the most R can be.
   static constexpr int kMaxReversals = 16;
+  /// A retry is on probation: the swing that makes a reversal is this fraction of S. The model
+  /// is known to be wrong, and a marginal horizon grows its limit cycle slowly (a model Tw 30 %
+  /// long at x0.25 with the MTx's sample phase of seed 1: over 7 s before it reaches S).
+  static constexpr double kProbationSwingFactor = 0.5;
   /// Horizon factor per retry: the k-th retry runs at kRetryHorizonFactor^k. 0.25 rather than
   /// 0.5: with a model Tw 30 % long, x0.5 grows a new limit cycle within 3.5 s and x0.25 does not
   /// (Exp A iFB neck+eyes 69 % against 63 % with 0.5, mean of seeds 1-5).
@@ -90,6 +94,8 @@ class StabilityGuard {
   void retry() noexcept;
   /// Forgets the zig-zags and the reversal times (a new horizon starts from nothing).
   void clear_history() noexcept;
+  /// S now, rad/s (smaller on probation).
+  double swing_rad_s() const noexcept;
 
   StabilityGuardParams params_;
   GuardStatus status_{};

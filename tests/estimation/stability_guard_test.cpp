@@ -104,6 +104,21 @@ TEST(StabilityGuard, RetriesWithAShorterHorizonThenStaysRobust) {
   EXPECT_EQ(guard.status().horizon_scale, 1.0);
 }
 
+TEST(StabilityGuard, ARetryIsWatchedWithHalfTheSwing) {
+  StabilityGuardParams p;
+  p.retry_after_s = 1.0;
+  StabilityGuard guard(p);
+  // 14 deg/s peak to peak at 8 Hz: below the swing S, above S / 2.
+  const auto small = [](double time) { return triangle(7 * kDeg, 8.0, time); };
+  EXPECT_LT(first_trip(guard, small, 5.0), 0.0);
+  const double t = first_trip(guard, [](double time) { return triangle(50 * kDeg, 8.0, time); }, 5.0);
+  ASSERT_GE(t, 0.0);
+  for (int i = 0; i < 101; ++i) guard.update(Eigen::Vector3d::Zero(), kDt);
+  ASSERT_EQ(guard.status().retries, 1u);
+  EXPECT_GE(first_trip(guard, small, 5.0, t + 1.01), 0.0);
+  EXPECT_EQ(guard.status().trips, 2u);
+}
+
 TEST(StabilityGuard, DisabledNeverTrips) {
   StabilityGuardParams p;
   p.enabled = false;

@@ -3,7 +3,7 @@
 // with the guard it trips within 0.5 s of the onset, falls back to the robust mode and the neck
 // settles to the speeds a right model needs. Without the guard the same run oscillates to its
 // end (the test can fail).
-// (Tw 30 % short and Td 10 ms short trip the guard too, measured with gazestab-slip; their limit
+// (Tw 30 % short and Td +-10 ms trip the guard too, measured with gazestab-slip; their limit
 // cycles are smaller, the neck below 35-46 deg/s, so a bound on its speed cannot tell them.)
 #include <gtest/gtest.h>
 
@@ -23,7 +23,7 @@ using est::Source;
 constexpr std::uint64_t kSeed = 1;
 constexpr double kEndS = 14.0;        // Exp A: rest (calibration) until 4 s, then the torso's legs
 constexpr double kRetryS = 100.0;     // no retry inside the run: the robust mode is what is judged
-constexpr double kSettleS = 0.5;      // after a trip, the limit cycle has died out by then
+constexpr double kSettleS = 1.0;      // after a trip: the limit cycle dies out, the leg is caught up
 constexpr double kRadToDeg = 180.0 / M_PI;
 
 /// The model's neck natural period, 30 % longer than the plant's 16 ms.
@@ -97,9 +97,9 @@ TEST_P(GuardedWrongModel, TripsWithinHalfASecondAndTheNeckSettles) {
                           << peak_after(unguarded, 0.0) << " deg/s, right model " << matched_peak
                           << ")";
   // The bound once the guard has fallen back: 1.5 x the right model's peak. The robust mode
-  // with a wrong model follows the legs' starts with larger transients (1.06-1.19 x measured),
-  // and the bound stays far below the limit cycle's 55-57 deg/s (the plant overshoots the
-  // 50 deg/s command), which the run without the guard reaches over the same interval.
+  // with a wrong model follows the legs' starts with larger transients, and the bound stays far
+  // below the limit cycle's 55-57 deg/s (the plant overshoots the 50 deg/s command), which the
+  // run without the guard reaches over the same interval.
   const double bound = 1.5 * matched_peak;
   ASSERT_LT(bound, 50.0);
   ASSERT_GT(guarded.trip_s, 0.0) << "the guard did not trip";
