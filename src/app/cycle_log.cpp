@@ -9,6 +9,23 @@
 namespace gazestab::app {
 namespace {
 
+const char* fallback_reason(const loop::CycleReport& r, est::Source configured) {
+  if (r.source == configured) return "";
+  return r.guard.state == est::GuardState::open_loop ? ": stability guard" : ": IMU stale";
+}
+
+const char* guard_action(est::GuardState state) {
+  switch (state) {
+    case est::GuardState::fallen_back: return "latency compensation off until the retry";
+    case est::GuardState::locked: return "latency compensation off for good (its retries tripped too)";
+    case est::GuardState::open_loop:
+      return "the residual is no longer fed back, for good (the robust mode shook too)";
+    case est::GuardState::off:
+    case est::GuardState::watching: break;
+  }
+  return "?";
+}
+
 constexpr const char* kCsvHeader =
     "cycle,t_s,wake_latency_us,compute_us,overruns,phase,safe,source,"
     "x_fp_x,x_fp_y,x_fp_z,v_fp_x,v_fp_y,v_fp_z,w_fp_x,w_fp_y,w_fp_z,"
@@ -86,7 +103,7 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
   }
   if (!first_ && r.source != last_.source && r.safe == loop::SafeReason::none) {
     fmt::print("gazestab: estimation source {} (configured {}){}\n", est::to_string(r.source),
-               est::to_string(configured_), r.source != configured_ ? ": IMU stale" : "");
+               est::to_string(configured_), fallback_reason(r, configured_));
   }
   report_guard(r.guard);
   first_ = false;
@@ -97,9 +114,7 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
 void CycleLog::report_guard(const est::GuardStatus& g) const {
   if (g.trips != last_.guard.trips) {
     fmt::print("gazestab: stability guard: the neck is in a limit cycle (trip {}): {}\n", g.trips,
-               g.state == est::GuardState::locked
-                   ? "latency compensation off for good (its retries tripped too)"
-                   : "latency compensation off until the retry");
+               guard_action(g.state));
   }
   if (g.retries != last_.guard.retries) {
     fmt::print("gazestab: stability guard: retry {} with the latency horizon x{:.2f}\n", g.retries,

@@ -131,7 +131,9 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
                                           const EstimatorInputs& inputs, double dt) noexcept {
   update_torso_velocity(inputs, dt);
   Eigen::Vector3d w_S;
-  const Source active = select_source(update_gyro(inputs, dt, w_S));
+  const bool gyro_ok = update_gyro(inputs, dt, w_S);
+  // The guard's last resort takes the gyro sources out as a stale IMU would.
+  const Source active = select_source(gyro_ok && status_.guard.state != GuardState::open_loop);
 
   // The internal model steps once per cycle whatever the source and whether it is read, so it
   // stays aligned with the commands in flight; the sources below read its estimate. Without

@@ -74,7 +74,7 @@ struct EstimatorStatus {
   Source configured = Source::kff;
   Source active = Source::kff;       ///< what produced the last output (after fall-back)
   bool imu_stale = false;
-  bool fallback = false;             ///< active != configured because of the IMU
+  bool fallback = false;             ///< active != configured: the IMU, or the guard's open loop
   std::uint32_t fallback_changes = 0;  ///< counts fall-back entries and exits
   BiasStatus bias = BiasStatus::calibrating;
   GuardStatus guard{};  ///< the stability guard: state, trips, retries, horizon factor

@@ -35,25 +35,34 @@ double StabilityGuard::update(const Eigen::Vector3d& u, double dt) noexcept {
   t_s_ += dt;
   switch (status_.state) {
     case GuardState::watching:
-      for (int i = 0; i < 3; ++i) {
-        if (std::isfinite(u(i)) && reversed(i, u(i)) && limit_cycle(i)) {
-          trip();
-          break;
-        }
-      }
+      if (detects_limit_cycle(u)) trip();
       break;
     case GuardState::fallen_back:
-      if (t_s_ - fallen_back_at_s_ >= params_.retry_after_s) retry();
+      if (t_s_ - fallen_back_at_s_ >= params_.retry_after_s) {
+        retry();
+        break;
+      }
+      [[fallthrough]];
+    case GuardState::locked:
+      if (t_s_ - fallen_back_at_s_ >= params_.window_s && detects_limit_cycle(u)) open_loop();
       break;
     case GuardState::off:
-    case GuardState::locked:
+    case GuardState::open_loop:
       break;
   }
   return status_.horizon_scale;
 }
 
+bool StabilityGuard::detects_limit_cycle(const Eigen::Vector3d& u) noexcept {
+  for (int i = 0; i < 3; ++i) {
+    if (std::isfinite(u(i)) && reversed(i, u(i)) && limit_cycle(i)) return true;
+  }
+  return false;
+}
+
 double StabilityGuard::swing_rad_s() const noexcept {
-  return status_.retries > 0 ? kProbationSwingFactor * params_.swing_rad_s : params_.swing_rad_s;
+  const bool probation = status_.state == GuardState::watching && status_.retries > 0;
+  return probation ? kProbationSwingFactor * params_.swing_rad_s : params_.swing_rad_s;
 }
 
 bool StabilityGuard::reversed(int i, double u) noexcept {
@@ -99,6 +108,12 @@ void StabilityGuard::trip() noexcept {
   const bool retries_left = static_cast<int>(status_.retries) < params_.max_retries;
   status_.state = retries_left ? GuardState::fallen_back : GuardState::locked;
   fallen_back_at_s_ = t_s_;
+  clear_history();
+}
+
+void StabilityGuard::open_loop() noexcept {
+  ++status_.trips;
+  status_.state = GuardState::open_loop;
   clear_history();
 }
 

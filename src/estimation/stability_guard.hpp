@@ -13,7 +13,11 @@
 // extrapolation; stable for each model error above, whose limit cycles die out within 0.3 s).
 // After retry_after_s in robust mode it retries with the horizon scaled by
 // kRetryHorizonFactor^retries (0.25, 0.0625, ...), never back to one that tripped, and watched
-// with half the swing; a trip after max_retries retries keeps the robust mode for good.
+// with half the swing; a trip after max_retries retries keeps the robust mode for good. The
+// robust mode is watched too (from a window after the trip, when the tripped limit cycle has
+// died out): a plant far enough from the model (e.g. 20 ms more IMU latency and its neck 25 %
+// slower) shakes the head even without extrapolation, and a trip there opens the loop for good
+// (the estimator then runs its IMU fall-back source: kFF, or nothing).
 //
 // Fixed size, no heap, noexcept.
 #pragma once
@@ -45,10 +49,11 @@ enum class GuardState : std::uint8_t {
   watching,     ///< the horizon at horizon_scale, the monitor armed
   fallen_back,  ///< robust mode (horizon 0) until the retry
   locked,       ///< robust mode for good: the retries tripped too
+  open_loop,    ///< the robust mode tripped too: the residual is no longer fed back, for good
 };
 /// Names of GuardState, by value (log lines).
-inline constexpr std::array<std::string_view, 4> kGuardStateNames{"off", "watching", "fallen back",
-                                                                  "locked"};
+inline constexpr std::array<std::string_view, 5> kGuardStateNames{"off", "watching", "fallen back",
+                                                                  "locked", "open loop"};
 const char* to_string(GuardState state) noexcept;
 
 /// What the loop logs (trivially copyable; counters monotonic until reset()).
@@ -90,11 +95,14 @@ class StabilityGuard {
   bool reversed(int i, double u) noexcept;
   /// Records joint i's reversal now. \return R of them within the window.
   bool limit_cycle(int i) noexcept;
+  /// Any joint's command \p u completes a limit cycle at this sample.
+  bool detects_limit_cycle(const Eigen::Vector3d& u) noexcept;
   void trip() noexcept;
+  void open_loop() noexcept;
   void retry() noexcept;
   /// Forgets the zig-zags and the reversal times (a new horizon starts from nothing).
   void clear_history() noexcept;
-  /// S now, rad/s (smaller on probation).
+  /// S now, rad/s (smaller on probation, i.e. while watching a retry).
   double swing_rad_s() const noexcept;
 
   StabilityGuardParams params_;

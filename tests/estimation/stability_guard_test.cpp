@@ -1,6 +1,6 @@
 // The stability guard's monitor on synthetic neck commands: a limit cycle at the velocity limit
 // trips it, large smooth commands and small fast noise do not; the retries shorten the horizon
-// and end in the robust mode.
+// and end in the robust mode; a limit cycle the robust mode keeps opens the loop.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -117,6 +117,21 @@ TEST(StabilityGuard, ARetryIsWatchedWithHalfTheSwing) {
   ASSERT_EQ(guard.status().retries, 1u);
   EXPECT_GE(first_trip(guard, small, 5.0, t + 1.01), 0.0);
   EXPECT_EQ(guard.status().trips, 2u);
+}
+
+TEST(StabilityGuard, ALimitCycleThatOutlivesTheRobustModeOpensTheLoop) {
+  StabilityGuard guard;
+  const auto limit_cycle = [](double time) { return triangle(50 * kDeg, 8.0, time); };
+  const double t = first_trip(guard, limit_cycle, 5.0);
+  ASSERT_GE(t, 0.0);
+  ASSERT_EQ(guard.status().state, GuardState::fallen_back);
+  // Not within the window after the trip (the tripped cycle dies out then), within 0.5 s after.
+  const double opened = first_trip(guard, limit_cycle, 5.0, t + kDt);
+  EXPECT_GT(opened, t + guard.params().window_s);
+  EXPECT_LE(opened, t + guard.params().window_s + 0.5);
+  EXPECT_EQ(guard.status().trips, 2u);
+  EXPECT_EQ(guard.status().state, GuardState::open_loop);
+  EXPECT_EQ(guard.status().horizon_scale, 0.0);
 }
 
 TEST(StabilityGuard, DisabledNeverTrips) {
