@@ -33,7 +33,9 @@ struct Trace {
   std::vector<double> t_s;
   std::vector<double> neck_speed_deg_s;  ///< the plant's fastest neck joint, true velocity
   double trip_s = -1.0;                  ///< the first trip, simulated s; < 0: none
+  double open_loop_s = -1.0;             ///< when the guard opened the loop; < 0: never
   est::GuardStatus guard{};
+  Source source = Source::none;          ///< the active source at the end
 };
 
 app::Settings settings(Source source, bool wrong_model, bool guard) {
@@ -58,7 +60,11 @@ Trace run(const app::Settings& s) {
     const double neck_speed = sim.head().qdot().segment<3>(kNumTorsoJoints).cwiseAbs().maxCoeff();
     out.neck_speed_deg_s.push_back(neck_speed * kRadToDeg);
     if (out.trip_s < 0.0 && report.guard.trips > 0) out.trip_s = sim.time_s();
+    if (out.open_loop_s < 0.0 && report.guard.state == est::GuardState::open_loop) {
+      out.open_loop_s = sim.time_s();
+    }
     out.guard = report.guard;
+    out.source = report.source;
   }
   return out;
 }
@@ -116,6 +122,30 @@ TEST_P(GuardedWrongModel, TripsWithinHalfASecondAndTheNeckSettles) {
 INSTANTIATE_TEST_SUITE_P(TwThirtyPercentLong, GuardedWrongModel,
                          ::testing::Values(Source::ifb, Source::fused),
                          [](const auto& param_info) { return std::string(est::to_string(param_info.param)); });
+
+// A plant the robust mode cannot hold either (drawn by --plant-spread 0.3: the neck 17 % stronger
+// and 26 % slower, the gyro 19.5 ms later): the limit cycle outlives the fall-back and the guard
+// opens the loop (kFF, the IMU fall-back source), after which the neck stays below the bound.
+TEST(GuardedFarPlant, ALimitCycleInTheRobustModeOpensTheLoop) {
+  auto far_plant = [](bool guard) {
+    auto s = settings(Source::ifb, false, guard);
+    s.sim.plant.neck.gain = 1.172;
+    s.sim.plant.neck.Tw_s = 0.0201;
+    s.sim.plant.neck.zeta = 0.292;
+    s.sim.plant.neck.dead_time_s = 0.0304;
+    s.sim.plant.imu_extra_latency_s = 0.0195;
+    return s;
+  };
+  const double bound = 1.5 * peak_after(run(settings(Source::ifb, false, true)), 0.0);
+  const Trace unguarded = run(far_plant(false));
+  const Trace guarded = run(far_plant(true));
+  ASSERT_GT(guarded.open_loop_s, 0.0) << "trips " << guarded.guard.trips;
+  EXPECT_EQ(guarded.guard.trips, 2u);
+  EXPECT_EQ(guarded.source, Source::kff);
+  const double settled_s = guarded.open_loop_s + kSettleS;
+  EXPECT_LE(peak_after(guarded, settled_s), bound) << "opened at " << guarded.open_loop_s << " s";
+  EXPECT_GT(peak_after(unguarded, settled_s), bound);
+}
 
 }  // namespace
 }  // namespace gazestab::test
