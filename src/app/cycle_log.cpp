@@ -9,6 +9,23 @@
 namespace gazestab::app {
 namespace {
 
+const char* fallback_reason(const loop::CycleReport& r, est::Source configured) {
+  if (r.source == configured) return "";
+  return r.guard.state == est::GuardState::open_loop ? ": stability guard" : ": IMU stale";
+}
+
+const char* guard_action(est::GuardState state) {
+  switch (state) {
+    case est::GuardState::fallen_back: return "latency compensation off until the retry";
+    case est::GuardState::locked: return "latency compensation off for good (its retries tripped too)";
+    case est::GuardState::open_loop:
+      return "the residual is no longer fed back, for good (the robust mode shook too)";
+    case est::GuardState::off:
+    case est::GuardState::watching: break;
+  }
+  return "?";
+}
+
 constexpr const char* kCsvHeader =
     "cycle,t_s,wake_latency_us,compute_us,overruns,phase,safe,source,"
     "x_fp_x,x_fp_y,x_fp_z,v_fp_x,v_fp_y,v_fp_z,w_fp_x,w_fp_y,w_fp_z,"
@@ -86,11 +103,23 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
   }
   if (!first_ && r.source != last_.source && r.safe == loop::SafeReason::none) {
     fmt::print("gazestab: estimation source {} (configured {}){}\n", est::to_string(r.source),
-               est::to_string(configured_), r.source != configured_ ? ": IMU stale" : "");
+               est::to_string(configured_), fallback_reason(r, configured_));
   }
+  report_guard(r.guard);
   first_ = false;
   last_ = r;
   std::fflush(stdout);
+}
+
+void CycleLog::report_guard(const est::GuardStatus& g) const {
+  if (g.trips != last_.guard.trips) {
+    fmt::print("gazestab: stability guard: the neck is in a limit cycle (trip {}): {}\n", g.trips,
+               guard_action(g.state));
+  }
+  if (g.retries != last_.guard.retries) {
+    fmt::print("gazestab: stability guard: retry {} with the latency horizon x{:.2f}\n", g.retries,
+               g.horizon_scale);
+  }
 }
 
 void CycleLog::summarize(const LogRecord& r) {
@@ -103,12 +132,13 @@ void CycleLog::summarize(const LogRecord& r) {
     fmt::print(
         "t {:6.1f} s  cycles {:5}  overruns {}  wake max {:6.1f} us  compute max {:5.1f} us  "
         "{} / {}  x_fp ({:.3f} {:.3f} {:.3f})  cmd neck ({:.1f} {:.1f} {:.1f}) eyes ({:.1f} "
-        "{:.1f} {:.1f}) deg/s  log dropped {}\n",
+        "{:.1f} {:.1f}) deg/s  guard {} (trips {}, retries {})  log dropped {}\n",
         static_cast<double>(c.t_ns - first_t_ns_) * 1e-9, window_cycles_, r.overruns,
         window_max_wake_ns_ / 1e3, window_max_compute_ns_ / 1e3, loop::to_string(c.phase),
         c.safe == loop::SafeReason::none ? est::to_string(c.source) : loop::to_string(c.safe),
         c.x_fp[0], c.x_fp[1], c.x_fp[2], c.cmd_deg_s[0], c.cmd_deg_s[1], c.cmd_deg_s[2],
-        c.cmd_deg_s[3], c.cmd_deg_s[4], c.cmd_deg_s[5], ring_->dropped());
+        c.cmd_deg_s[3], c.cmd_deg_s[4], c.cmd_deg_s[5], est::to_string(c.guard.state),
+        c.guard.trips, c.guard.retries, ring_->dropped());
     std::fflush(stdout);
   }
   next_summary_ns_ += static_cast<std::int64_t>(summary_period_s_ * 1e9);
