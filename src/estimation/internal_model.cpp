@@ -21,10 +21,7 @@ double finite_or(double x, double fallback) noexcept { return std::isfinite(x) ?
 JointResponseModel JointResponseModel::second_order(double gain, double natural_period_s,
                                                     double damping, double delay_s) noexcept {
   JointResponseModel m;
-  const double Tw = std::max(finite_or(natural_period_s, 1e-4), 1e-4);
-  const double zeta = std::max(finite_or(damping, 1.0), 1e-3);
-  lti::second_order(finite_or(gain, 1.0), Tw, zeta, m.A_, m.B_);
-  m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
+  m.set_second_order(gain, natural_period_s, damping, delay_s);
   m.reset();
   return m;
 }
@@ -34,9 +31,20 @@ JointResponseModel JointResponseModel::first_order(double gain, double time_cons
   JointResponseModel m;
   const double tau = std::max(finite_or(time_constant_s, 0.0), 1e-4);
   lti::first_order(finite_or(gain, 1.0), tau, m.A_, m.B_);
+  m.A_inv_ = m.A_.inverse();
   m.delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
   m.reset();
   return m;
+}
+
+void JointResponseModel::set_second_order(double gain, double natural_period_s, double damping,
+                                          double delay_s) noexcept {
+  const double Tw = std::max(finite_or(natural_period_s, 1e-4), 1e-4);
+  const double zeta = std::max(finite_or(damping, 1.0), 1e-3);
+  lti::second_order(finite_or(gain, 1.0), Tw, zeta, A_, B_);
+  A_inv_ = A_.inverse();  // det = 1/Tw^2 > 0
+  delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
+  dt_ = 0.0;  // rediscretise at the next step
 }
 
 void JointResponseModel::set_input_age_cycles(int cycles) noexcept {
@@ -47,6 +55,7 @@ void JointResponseModel::set_input_age_cycles(int cycles) noexcept {
 void JointResponseModel::reset() noexcept {
   x_.setZero();
   y_.setZero();
+  displacement_.setZero();
   for (Eigen::Vector3d& u : u_) u.setZero();
   head_ = 0;
 }
@@ -80,8 +89,12 @@ const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double
   const auto lag = [this](int j) -> const Eigen::Vector3d& {
     return u_[static_cast<std::size_t>((head_ - j + kMaxInputs) % kMaxInputs)];
   };
+  const Eigen::Matrix<double, 2, 3> x_prev = x_;
   x_ = (Phi_ * x_ + Gamma1_ * lag(n_ + 2).transpose() + Gamma0_ * lag(n_ + 1).transpose()).eval();
   y_ = x_.row(0).transpose();
+  // The delayed input over the step: u_{k-n-2} for its first f, u_{k-n-1} for the rest.
+  const Eigen::Vector3d u_integral = f_ * lag(n_ + 2) + (dt - f_) * lag(n_ + 1);
+  displacement_ = (A_inv_.row(0) * (x_ - x_prev - B_ * u_integral.transpose())).transpose();
   return y_;
 }
 
@@ -91,17 +104,24 @@ InternalModelEstimator::InternalModelEstimator(const InternalModelParams& params
     : params_(params),
       torso_(JointResponseModel::first_order(1.0, params.torso_time_constant_s,
                                              params.sensing_latency_s)),
-      torso_now_(JointResponseModel::first_order(1.0, params.torso_time_constant_s, 0.0)),
-      neck_(JointResponseModel::second_order(params.neck_gain, params.neck_natural_period_s,
-                                             params.neck_damping,
-                                             params.sensing_latency_s + params.neck_dead_time_s)),
-      neck_at_eyes_(JointResponseModel::second_order(
-          params.neck_gain, params.neck_natural_period_s, params.neck_damping,
-          std::max(params.neck_dead_time_s - params.eye_latency_s(), 0.0))) {
+      torso_now_(JointResponseModel::first_order(1.0, params.torso_time_constant_s, 0.0)) {
+  set_neck_response({params.neck_gain, params.neck_natural_period_s, params.neck_damping,
+                     params.neck_dead_time_s});
   // The neck command the loop hands over is the previous cycle's: already a cycle on the bus.
   neck_.set_input_age_cycles(1);
   neck_at_eyes_.set_input_age_cycles(1);
   reset();
+}
+
+void InternalModelEstimator::set_neck_response(const SecondOrderResponse& neck) noexcept {
+  params_.neck_gain = neck.gain;
+  params_.neck_natural_period_s = neck.natural_period_s;
+  params_.neck_damping = neck.damping;
+  params_.neck_dead_time_s = neck.dead_time_s;
+  neck_.set_second_order(neck.gain, neck.natural_period_s, neck.damping,
+                         params_.sensing_latency_s + neck.dead_time_s);
+  neck_at_eyes_.set_second_order(neck.gain, neck.natural_period_s, neck.damping,
+                                 std::max(neck.dead_time_s - params_.eye_latency_s(), 0.0));
 }
 
 void InternalModelEstimator::reset() noexcept {

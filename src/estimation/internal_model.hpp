@@ -128,6 +128,11 @@ class JointResponseModel {
   static JointResponseModel first_order(double gain, double time_constant_s,
                                         double delay_s) noexcept;
 
+  /// Re-parametrizes a second-order model at run time (bounded work, no heap): state and input
+  /// history are kept, the new response applies from the next step().
+  void set_second_order(double gain, double natural_period_s, double damping,
+                        double delay_s) noexcept;
+
   /// The input handed to step() started this many cycles before the call (0: it starts now; 1:
   /// it is the previous cycle's command, already on the bus for a cycle). The delay used is
   /// then max(0, delay - age dt).
@@ -140,6 +145,9 @@ class JointResponseModel {
   const Eigen::Vector3d& step(const Eigen::Vector3d& u, double dt) noexcept;
   /// The modelled velocities at the last step, rad/s.
   const Eigen::Vector3d& velocity() const noexcept { return y_; }
+  /// The integral of the modelled velocities over the last step (exact: from x' = A x + B u,
+  /// int x = A^-1 (x_k - x_{k-1} - B int u)), rad.
+  const Eigen::Vector3d& displacement() const noexcept { return displacement_; }
   /// Whole cycles n of the delay used for the last dt, and the fraction f, s.
   int delay_cycles() const noexcept { return n_; }
   double delay_fraction_s() const noexcept { return f_; }
@@ -149,6 +157,7 @@ class JointResponseModel {
 
   Eigen::Matrix2d A_ = Eigen::Matrix2d::Zero();
   Eigen::Vector2d B_ = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d A_inv_ = Eigen::Matrix2d::Zero();
   double delay_s_ = 0.0;
   int input_age_cycles_ = 0;
   double dt_ = 0.0;  ///< the discretisation's dt (0: not discretised yet)
@@ -159,6 +168,7 @@ class JointResponseModel {
   double f_ = 0.0;
   Eigen::Matrix<double, 2, 3> x_ = Eigen::Matrix<double, 2, 3>::Zero();  ///< column per joint
   Eigen::Vector3d y_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d displacement_ = Eigen::Vector3d::Zero();
   std::array<Eigen::Vector3d, kMaxInputs> u_{};  ///< ring, u_[head_] the newest
   int head_ = 0;
 };
@@ -185,6 +195,10 @@ class InternalModelEstimator {
   /// \param[in] data  kinematics of the current pose.
   /// \param[in] w_S   bias-free gyro, rad/s, sensor frame.
   void observe(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w_S, double dt) noexcept;
+
+  /// Re-parametrizes the neck's plant at run time (model adaptation): the neck's models keep
+  /// their state and input history, the latencies and horizons follow. Bounded work, no heap.
+  void set_neck_response(const SecondOrderResponse& neck) noexcept;
 
   /// A cycle without a gyro sample (the IMU stale, a source without the gyro, bad kinematics):
   /// r, r' and their filters restart, so estimate() is the model's prediction alone.
