@@ -193,6 +193,16 @@ std::vector<Section> make_sections() {
       choice("model_disturbance_pivot", est::kDisturbancePivotNames,
              "the unexplained rotation happens at: the torso (an agent pushing the body) or the IMU (eq 14)",
              [](Settings& s, const Value& v) { s.controller.estimation.model.disturbance_pivot = as<est::DisturbancePivot>(v); }),
+      with_note(boolean("model_adaptation", false,
+                        "adapt the model's neck K, Tw, zeta, Td online from our neck commands and the neck encoders (blind to pushes)",
+                        [](Settings& s, const Value& v) { s.controller.estimation.adaptation.enabled = v.boolean; }),
+                "Model adaptation (src/estimation/neck_adaptation.hpp): recursive prediction-error least squares of the\n"
+                "neck plant on the encoder increments our own neck commands predict; updates only on informative\n"
+                "samples, the model re-parametrized at most every 0.1 s, every parameter bounded around the model above."),
+      number("model_adaptation_memory_s", "s", 1.0, 100.0, "forgetting time constant of the adaptation (over informative samples)",
+             [](Settings& s, const Value& v) { s.controller.estimation.adaptation.memory_s = v.number; }),
+      number("model_adaptation_bound", "", 0.05, 0.9, "each adapted parameter within (1 +- this) x the model's (Td: +- this x max(Td, 10 ms))",
+             [](Settings& s, const Value& v) { s.controller.estimation.adaptation.bound = v.number; }),
       number("gyro_deadband_deg_s", "deg/s", 0.0, 5.0, "the original's dead-band (1.1 deg/s); 0 = off",
              [](Settings& s, const Value& v) { s.controller.estimation.gyro_deadband_rad_s = v.number * kDeg; }),
       integer("bias_samples", "", 0, 5000, "gyro samples averaged at rest at start (the original's 300); 0 = no calibration",

@@ -17,11 +17,15 @@ Estimator::Estimator(const EstimatorParams& params) noexcept
     : params_(params),
       torso_diff_(params.torso_differentiator),
       bias_(params.bias),
-      model_(params.model) {
+      model_(params.model),
+      adaptation_(params.adaptation, {params.model.neck_gain, params.model.neck_natural_period_s,
+                                      params.model.neck_damping, params.model.neck_dead_time_s}) {
   reset();
 }
 
 void Estimator::reset() noexcept {
+  adaptation_.restart();
+  model_.set_neck_response(adaptation_.response());
   reset_motion();
   bias_.reset();
   status_ = EstimatorStatus{};
@@ -33,6 +37,7 @@ void Estimator::reset() noexcept {
 void Estimator::reset_motion() noexcept {
   torso_diff_.reset();
   model_.reset();
+  adaptation_.reset();
   x_fp_dot_.set_zero();
   q_T_dot_.setZero();
 }
@@ -127,6 +132,11 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
   Eigen::Vector3d model_torso = Eigen::Vector3d::Zero();
   if (model_feeds_forward()) model_torso = q_T_dot_;
   model_.step(model_torso, inputs.q_N_dot_commanded, dt);
+  if (params_.adaptation.enabled &&
+      adaptation_.update(inputs.q.segment<3>(index(Joint::neck_pitch)), inputs.q_N_age_s,
+                         inputs.q_N_dot_commanded, dt)) {
+    model_.set_neck_response(adaptation_.response());
+  }
   const bool kinematics_ok = kin_status != kin::KinStatus::non_finite_joints;
   const bool from_model = kinematics_ok && reads_model(active);
   if (from_model && reads_gyro(active)) {

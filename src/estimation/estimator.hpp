@@ -12,6 +12,7 @@
 #include "estimation/ifb.hpp"
 #include "estimation/internal_model.hpp"
 #include "estimation/kff.hpp"
+#include "estimation/neck_adaptation.hpp"
 #include "estimation/velocity_differentiator.hpp"
 #include "kinematics/head_kinematics.hpp"
 
@@ -51,6 +52,8 @@ struct EstimatorParams {
   /// J_TN at once (the paper's kFF, false). Only with TorsoVelocitySource::commanded.
   bool kff_own_motion_model = true;
   InternalModelParams model{};
+  /// The model's neck plant adapted online from our neck commands and the neck encoders.
+  NeckAdaptationParams adaptation{};
 };
 
 /// Everything the loop hands over each cycle.
@@ -60,6 +63,9 @@ struct EstimatorInputs {
   /// Our own neck command of the previous cycle (the one the boards are executing now), rad/s,
   /// robot-part order: the internal model predicts our own head rotation from it.
   Eigen::Vector3d q_N_dot_commanded = Eigen::Vector3d::Zero();
+  /// Age of the neck's positions in q (the oldest of the three), s: the model adaptation uses a
+  /// sample when it is younger than a cycle.
+  double q_N_age_s = 0.0;
   Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< raw gyro, rad/s, IMU sensor frame
   bool gyro_new = true;           ///< w_S is a new sample (the bias tracker uses only those)
   bool commanded_motion = false;  ///< we or the torso are being commanded (freezes bias tracking)
@@ -79,7 +85,8 @@ class Estimator {
  public:
   explicit Estimator(const EstimatorParams& params = {}) noexcept;
 
-  /// Back to start: differentiator, internal model, bias (re-calibration needed) and status.
+  /// Back to start: differentiator, internal model (the configured neck plant again), bias
+  /// (re-calibration needed) and status.
   void reset() noexcept;
   /// Clears the motion history (differentiator, internal model) but keeps the calibrated bias.
   void reset_motion() noexcept;
@@ -101,6 +108,7 @@ class Estimator {
   const EstimatorStatus& status() const noexcept { return status_; }
   const GyroBias& bias() const noexcept { return bias_; }
   const InternalModelEstimator& model() const noexcept { return model_; }
+  const NeckAdaptation& adaptation() const noexcept { return adaptation_; }
   const EstimatorParams& params() const noexcept { return params_; }
   /// q_T_dot used by kFF in the last update, rad/s.
   const Eigen::Vector3d& q_T_dot() const noexcept { return q_T_dot_; }
@@ -127,6 +135,7 @@ class Estimator {
   VelocityDifferentiator<3> torso_diff_;
   GyroBias bias_;
   InternalModelEstimator model_;
+  NeckAdaptation adaptation_;
   FixationVelocity x_fp_dot_{};
   EstimatorStatus status_{};
   Eigen::Vector3d q_T_dot_ = Eigen::Vector3d::Zero();

@@ -147,6 +147,11 @@ void GazeController::stabilize(const HeadState& head) noexcept {
     in.q_T_dot_commanded(i) = fresh ? head.joints.torso_cmd_deg_s[k] * kDeg : 0.0;
   }
   in.q_N_dot_commanded = head.neck_sent_rad_s;  // what the boards execute now (fused internal model)
+  std::int64_t q_N_stamp_ns = head.t_ns;
+  for (int i = index(Joint::neck_pitch); i <= index(Joint::neck_yaw); ++i) {
+    q_N_stamp_ns = std::min(q_N_stamp_ns, head.joints.q_stamp_ns[static_cast<std::size_t>(i)]);
+  }
+  in.q_N_age_s = static_cast<double>(head.t_ns - q_N_stamp_ns) * 1e-9;
   in.w_S = head.w_S;
   in.gyro_new = head.new_gyro_samples > 0;
   in.commanded_motion = !in.q_T_dot_commanded.isZero() || !command_.q_N_dot.isZero() ||

@@ -20,3 +20,6 @@ gazestab_add_test(internal_model_test LABEL unit
 gazestab_add_test(estimator_test LABEL unit
   SOURCES estimator_test.cpp
   LIBS gazestab_estimation gazestab_kinematics gazestab_config)
+gazestab_add_test(neck_adaptation_test LABEL unit
+  SOURCES neck_adaptation_test.cpp
+  LIBS gazestab_estimation gazestab_sim)
