@@ -259,7 +259,7 @@ std::vector<Section> make_sections() {
       choice("model_disturbance_pivot", est::kDisturbancePivotNames,
              "the unexplained rotation happens at: the torso (an agent pushing the body) or the IMU (eq 14)",
              [](Settings& s, const Value& v) { s.controller.estimation.model.disturbance_pivot = as<est::DisturbancePivot>(v); }),
-      with_note(boolean("model_adaptation", false,
+      with_note(boolean("model_adaptation", true,
                         "adapt the model's neck K, Tw, zeta, Td online from our neck commands and the neck encoders (blind to pushes)",
                         [](Settings& s, const Value& v) { s.controller.estimation.adaptation.enabled = v.boolean; }),
                 "Model adaptation (src/estimation/neck_adaptation.hpp): recursive prediction-error least squares of the\n"

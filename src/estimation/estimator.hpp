@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string_view>
 
 #include "estimation/fixation_velocity.hpp"
@@ -64,8 +65,8 @@ struct EstimatorInputs {
   /// robot-part order: the internal model predicts our own head rotation from it.
   Eigen::Vector3d q_N_dot_commanded = Eigen::Vector3d::Zero();
   /// Age of the neck's positions in q (the oldest of the three), s: the model adaptation uses a
-  /// sample when it is younger than a cycle.
-  double q_N_age_s = 0.0;
+  /// sample when it is younger than a cycle (by default never: a caller must say it is new).
+  double q_N_age_s = std::numeric_limits<double>::infinity();
   Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< raw gyro, rad/s, IMU sensor frame
   bool gyro_new = true;           ///< w_S is a new sample (the bias tracker uses only those)
   bool commanded_motion = false;  ///< we or the torso are being commanded (freezes bias tracking)

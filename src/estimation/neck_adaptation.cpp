@@ -7,6 +7,8 @@ namespace gazestab::est {
 namespace {
 
 constexpr double kAgeSmoothing = 0.02;  // per sample: about a second at 100 Hz
+constexpr double kIncrementVariance =
+    NeckAdaptation::kIncrementNoiseRad * NeckAdaptation::kIncrementNoiseRad;  // R
 
 }  // namespace
 
@@ -55,11 +57,10 @@ void NeckAdaptation::discretize_models() noexcept {
 
 void NeckAdaptation::correct(const Eigen::Vector3d& e,
                              const Eigen::Matrix<double, 3, kParams>& psi) noexcept {
-  constexpr double R = kIncrementNoiseRad * kIncrementNoiseRad;
   for (int axis = 0; axis < 3; ++axis) {
     const Eigen::Matrix<double, 1, kParams> phi = psi.row(axis);
     const Vector P_phi = P_ * phi.transpose();
-    const double S = phi.dot(P_phi) + R;
+    const double S = phi.dot(P_phi) + kIncrementVariance;
     const double innovation = e(axis) - phi.dot(theta_ - theta_lin_);
     if (innovation * innovation > kOutlierSigmas * kOutlierSigmas * S) continue;
     const Vector gain = P_phi / S;
@@ -108,8 +109,7 @@ void NeckAdaptation::sample(const Eigen::Vector3d& dq, double dt) noexcept {
   for (int i = 1; i < kParams; ++i) {
     psi.col(i) = (displacement_.col(i) - displacement_.col(0)) / kSensitivityStep;
   }
-  constexpr double R = kIncrementNoiseRad * kIncrementNoiseRad;
-  if (!(psi.squaredNorm() > kMinExcitation * R) || !psi.allFinite()) return;
+  if (!(psi.squaredNorm() > kMinExcitation * kIncrementVariance) || !psi.allFinite()) return;
   P_ /= std::exp(-dt / std::max(params_.memory_s, dt));  // forgetting, only while informed
   correct(dq - displacement_.col(0), psi);
 }

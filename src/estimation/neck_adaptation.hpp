@@ -31,7 +31,7 @@ namespace gazestab::est {
 
 struct NeckAdaptationParams {
   // Settings keys, units, ranges and defaults: settings schema, [estimation] model_adaptation*.
-  bool enabled = false;
+  bool enabled = true;
   /// Forgetting time constant: lambda = exp(-dt / memory_s) on each informative sample, s.
   double memory_s = 10.0;
   /// Each parameter stays within (1 +- bound) of the configured one (Td: +- bound x

@@ -83,5 +83,60 @@ TEST(JointResponseModel, FirstOrderTorsoAndGuards) {
   EXPECT_EQ(slow.delay_fraction_s(), 0.0);
 }
 
+TEST(JointResponseModel, DisplacementIsTheExactIntegralOfTheVelocity) {
+  const double dt = 0.01;
+  const double D = 0.037;
+  JointResponseModel model = JointResponseModel::second_order(0.978, 0.016, 0.286, D);
+  model.set_input_age_cycles(1);  // as the neck's models run: the delay used is 27 ms
+  ReferenceJoint ref = ReferenceJoint::second_order(0.978, 0.016, 0.286, D - dt, dt);
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Vector3d ref_position = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_prev = Eigen::Vector3d::Zero();
+  double max_err = 0.0;
+  for (int k = 0; k < 80; ++k) {
+    const Eigen::Vector3d u = command_at(k);
+    ref.inputs.push_back(u);
+    model.step(u, dt);
+    position += model.displacement();
+    // The reference's velocity integrated (trapezoid at its 0.1 ms step) over [t_{k-1}, t_k].
+    for (int j = 1; k > 0 && j <= 100; ++j) {
+      const Eigen::Vector3d v = ref.velocity_at((k - 1) * dt + j * ReferenceJoint::kH);
+      ref_position += 0.5 * (v_prev + v) * ReferenceJoint::kH;
+      v_prev = v;
+    }
+    max_err = std::max(max_err, (position - ref_position).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(max_err, 1e-7);
+  EXPECT_GT(ref_position.cwiseAbs().maxCoeff(), 0.05);
+}
+
+TEST(JointResponseModel, ReparametrizedItKeepsItsStateAndInputHistory) {
+  const double dt = 0.01;
+  JointResponseModel untouched = JointResponseModel::second_order(0.978, 0.016, 0.286, 0.037);
+  JointResponseModel same = untouched;
+  JointResponseModel adapted = JointResponseModel::second_order(1.27, 0.0208, 0.286, 0.047);
+  JointResponseModel restarted = adapted;
+  double max_same = 0.0, max_late = 0.0, first_after = 0.0;
+  for (int k = 0; k < 100; ++k) {
+    const Eigen::Vector3d u = command_at(k);
+    if (k == 30) {
+      same.set_second_order(0.978, 0.016, 0.286, 0.037);  // the same response: nothing changes
+      adapted.set_second_order(0.978, 0.016, 0.286, 0.037);
+      restarted = JointResponseModel::second_order(0.978, 0.016, 0.286, 0.037);
+    }
+    const Eigen::Vector3d y = untouched.step(u, dt);
+    max_same = std::max(max_same, (same.step(u, dt) - y).cwiseAbs().maxCoeff());
+    const Eigen::Vector3d y_adapted = adapted.step(u, dt);
+    const Eigen::Vector3d y_restarted = restarted.step(u, dt);
+    if (k == 30) first_after = (y_adapted - y_restarted).cwiseAbs().maxCoeff();
+    if (k >= 70) max_late = std::max(max_late, (y_adapted - y).cwiseAbs().maxCoeff());
+  }
+  EXPECT_EQ(max_same, 0.0);
+  // The commands in flight stay: a model rebuilt from scratch has lost them.
+  EXPECT_GT(first_after, 0.05);
+  // The old state decays with the new response (time constant Tw / zeta = 56 ms).
+  EXPECT_LT(max_late, 1e-3);
+}
+
 }  // namespace
 }  // namespace gazestab::est
