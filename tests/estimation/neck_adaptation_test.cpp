@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "common/allocation_counter.hpp"
 #include "estimation/neck_adaptation.hpp"
@@ -116,7 +117,13 @@ TEST_P(FromAnOffModel, ConvergesToThePlantWithin20s) {
 
 INSTANTIATE_TEST_SUITE_P(NeckAdaptation, FromAnOffModel,
                          ::testing::Values(Start{1.3, 1.3, 0.010}, Start{0.7, 0.7, -0.010},
-                                           Start{1.3, 0.7, 0.010}, Start{0.7, 1.3, -0.010}));
+                                           Start{1.3, 0.7, 0.010}, Start{0.7, 1.3, -0.010}),
+                         [](const ::testing::TestParamInfo<Start>& p) {
+                           const Start& s = p.param;
+                           return std::string(s.gain_factor > 1.0 ? "KPlus" : "KMinus") +
+                                  (s.period_factor > 1.0 ? "TwPlus" : "TwMinus") +
+                                  (s.dead_time_offset_s > 0.0 ? "TdPlus" : "TdMinus");
+                         });
 
 TEST(NeckAdaptation, AStillNeckMovesNothing) {
   NeckAdaptation adaptation({true, 10.0, 0.5}, off_model(1.3, 1.3, 0.010));

@@ -4,6 +4,9 @@
 // bus) leaves a matched model where it is.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "lockstep_support.hpp"
 
 namespace gazestab::test {
@@ -62,7 +65,10 @@ TEST_P(FromAnOffModel, ReachesThePlantAndTheMatchedModelsSlipWithin20sOfExpA) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Adaptation, FromAnOffModel,
-                         ::testing::Values(Offset{1.3, 1.3, 0.010}, Offset{0.7, 0.7, -0.010}));
+                         ::testing::Values(Offset{1.3, 1.3, 0.010}, Offset{0.7, 0.7, -0.010}),
+                         [](const ::testing::TestParamInfo<Offset>& p) {
+                           return p.param.gain_factor > 1.0 ? "KTwPlus30TdPlus10" : "KTwMinus30TdMinus10";
+                         });
 
 TEST(Adaptation, APushDoesNotMoveAMatchedModel) {
   const app::Settings s = ifb_neck_eyes({1.0, 1.0, 0.0}, true);
@@ -71,13 +77,22 @@ TEST(Adaptation, APushDoesNotMoveAMatchedModel) {
   push.push_seed = 1;
   push.start_delay_s = kStartS;
   sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 1, push);
-  sim.run_until(kStartS + kAdaptS);
+  // The first seconds move the estimate by the start covariance's noise (with or without a
+  // push: up to 8 % in K, 15 % in Tw, 4 ms in Td in 0.3 s); after them the push moves nothing.
+  sim.run_until(kStartS + 5.0);
   const auto& adaptation = sim.controller().estimator().adaptation();
-  EXPECT_GT(adaptation.updates(), 100u);  // the neck moved under our commands, the push's
-  const SecondOrderResponse r = adaptation.response();
-  EXPECT_NEAR(r.gain / kNeckResponse.gain, 1.0, 0.05);
-  EXPECT_NEAR(r.natural_period_s / kNeckResponse.natural_period_s, 1.0, 0.10);
-  EXPECT_NEAR(r.dead_time_s, kNeckResponse.dead_time_s, 0.003);
+  double max_gain = 0.0, max_period = 0.0, max_dead_time = 0.0;
+  while (sim.time_s() < kStartS + kAdaptS) {
+    sim.step();
+    const SecondOrderResponse r = adaptation.response();
+    max_gain = std::max(max_gain, std::abs(r.gain / kNeckResponse.gain - 1.0));
+    max_period = std::max(max_period, std::abs(r.natural_period_s / kNeckResponse.natural_period_s - 1.0));
+    max_dead_time = std::max(max_dead_time, std::abs(r.dead_time_s - kNeckResponse.dead_time_s));
+  }
+  EXPECT_GT(adaptation.updates(), 1000u);  // the neck moved under our commands, against the push
+  EXPECT_LT(max_gain, 0.03);
+  EXPECT_LT(max_period, 0.10);
+  EXPECT_LT(max_dead_time, 0.002);
 }
 
 }  // namespace
