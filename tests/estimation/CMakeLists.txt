@@ -23,3 +23,6 @@ gazestab_add_test(estimator_test LABEL unit
 gazestab_add_test(stability_guard_test LABEL unit
   SOURCES stability_guard_test.cpp
   LIBS gazestab_estimation)
+gazestab_add_test(neck_adaptation_test LABEL unit
+  SOURCES neck_adaptation_test.cpp
+  LIBS gazestab_estimation gazestab_sim)
