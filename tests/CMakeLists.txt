@@ -11,6 +11,6 @@ function(gazestab_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 30)
 endfunction()
 
-foreach(dir hal drivers config kinematics estimation stabilization sim loop app tools bench)
+foreach(dir hal drivers config kinematics estimation stabilization sim identification loop app tools bench)
   add_subdirectory(${dir})
 endforeach()

@@ -3,6 +3,7 @@
 //   gazestab check-config FILE
 //   gazestab config-reference [FILE]
 //   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT
+//   gazestab identify --config FILE --out MODEL.toml
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -12,6 +13,7 @@
 #include <fstream>
 
 #include "app/daemon.hpp"
+#include "app/identify.hpp"
 #include "app/settings.hpp"
 #include "app/settings_schema.hpp"
 #include "config/config_error.hpp"
@@ -66,6 +68,25 @@ int bench_loop(const std::string& config, double rate_hz, double duration, const
   return 0;
 }
 
+/// Exit 0 with MODEL.toml written; 3 when the run stopped or a fit is not trusted (no file).
+int identify(const std::string& config, const std::string& out) {
+  const auto settings = gazestab::app::load_settings(config);
+  install_signal_handlers();
+  try {
+    const auto report = gazestab::app::identify_to_file(settings, out, g_stop);
+    fmt::print("{}", gazestab::app::describe(report));
+    if (report.distrust.empty()) {
+      fmt::print("wrote {}\n", out);
+      return 0;
+    }
+    for (const auto& why : report.distrust) fmt::print(stderr, "gazestab identify: not trusted: {}\n", why);
+    fmt::print(stderr, "gazestab identify: refused: {} not written\n", out);
+  } catch (const gazestab::app::IdentifyRefused& e) {
+    fmt::print(stderr, "gazestab identify: refused: {}; {} not written\n", e.what(), out);
+  }
+  return 3;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -97,9 +118,16 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--duration", bench_duration, "seconds")->required()->check(CLI::PositiveNumber);
   bench_cmd->add_option("--json", bench_json, "output file")->required();
 
+  std::string identify_config, identify_out;
+  auto* identify_cmd = app.add_subcommand(
+      "identify", "measure the head's joint responses and the gyro's latency; write the model keys");
+  identify_cmd->add_option("--config", identify_config, "runtime settings (TOML)")->required()->check(CLI::ExistingFile);
+  identify_cmd->add_option("--out", identify_out, "the model file to write (TOML)")->required();
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run_cmd) return run(run_config, duration);
+    if (*identify_cmd) return identify(identify_config, identify_out);
     if (*bench_cmd) return bench_loop(bench_config, bench_rate, bench_duration, bench_json);
     if (*reference_cmd) {
       fmt::print("{}", reference_file.empty()

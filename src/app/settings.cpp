@@ -104,6 +104,8 @@ Settings load_settings(const std::filesystem::path& file) {
   for (const auto& section : sections) {
     if (!section.name.empty()) top.push_back(section.name);
   }
+  // The record of the fits `gazestab identify` writes beside the model keys: never read.
+  top.push_back("identification");
   root.refuse_unknown(top);
   for (const auto& section : sections) {
     if (section.name.empty() || !root.has(section.name)) continue;

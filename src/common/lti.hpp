@@ -24,28 +24,32 @@ inline void first_order(double gain, double time_constant_s, Eigen::Matrix2d& A,
 }
 
 /// Phi = e^{A T}, Gamma = int_0^T e^{A s} ds B, from exp([A B; 0 0] T) by scaling and squaring
-/// of a Taylor series (scaled norm < 1/2, order 18: error << 1e-16).
-inline void zoh_discretize(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, double T,
-                           Eigen::Matrix2d& Phi, Eigen::Vector2d& Gamma) noexcept {
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-  M.topLeftCorner<2, 2>() = A * T;
-  M.topRightCorner<2, 1>() = B * T;
+/// of a Taylor series (scaled norm < 1/2, order 18: error << 1e-16). N states (2 for the joint
+/// responses; 3 when the identification integrates the velocity to a position).
+template <int N>
+inline void zoh_discretize(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, N, 1>& B,
+                           double T, Eigen::Matrix<double, N, N>& Phi,
+                           Eigen::Matrix<double, N, 1>& Gamma) noexcept {
+  using Augmented = Eigen::Matrix<double, N + 1, N + 1>;
+  Augmented M = Augmented::Zero();
+  M.template topLeftCorner<N, N>() = A * T;
+  M.template topRightCorner<N, 1>() = B * T;
   int squarings = 0;
   double norm = M.cwiseAbs().rowwise().sum().maxCoeff();
   while (norm > 0.5 && squarings < 60) {
     norm *= 0.5;
     ++squarings;
   }
-  const Eigen::Matrix3d Ms = M * std::ldexp(1.0, -squarings);
-  Eigen::Matrix3d E = Eigen::Matrix3d::Identity();
-  Eigen::Matrix3d term = Eigen::Matrix3d::Identity();
+  const Augmented Ms = M * std::ldexp(1.0, -squarings);
+  Augmented E = Augmented::Identity();
+  Augmented term = Augmented::Identity();
   for (int k = 1; k <= 18; ++k) {
     term = (term * Ms) / static_cast<double>(k);
     E += term;
   }
   for (int s = 0; s < squarings; ++s) E = (E * E).eval();
-  Phi = E.topLeftCorner<2, 2>();
-  Gamma = E.topRightCorner<2, 1>();
+  Phi = E.template topLeftCorner<N, N>();
+  Gamma = E.template topRightCorner<N, 1>();
 }
 
 }  // namespace gazestab::lti

@@ -15,6 +15,8 @@ bool needs_imu(est::Source source) {
 
 Joint head_joint(int i) { return static_cast<Joint>(kNumTorsoJoints + i); }
 
+}  // namespace
+
 HeadIoParams head_io_params(const ControllerParams& p) {
   HeadIoParams io;
   io.command_divider = p.command_divider;
@@ -29,8 +31,6 @@ HeadIoParams head_io_params(const ControllerParams& p) {
   io.setup_frames_per_cycle = p.setup_frames_per_cycle;
   return io;
 }
-
-}  // namespace
 
 const char* to_string(Phase phase) noexcept {
   switch (phase) {

@@ -39,6 +39,10 @@ struct ControllerParams {
   stab::StabilizerParams stabilization{};
 };
 
+/// The head I/O layer's parameters for these settings (the IMU configured only for a source
+/// that reads it).
+HeadIoParams head_io_params(const ControllerParams& p);
+
 enum class Phase : std::uint8_t { configuring_imu, waiting_for_sensors, calibrating, running };
 
 /// Why the references are zero this cycle (none = stabilizing).

@@ -15,3 +15,4 @@ target_compile_definitions(daemon_vcan_test PRIVATE
   GAZESTAB_BOARDS_EXE="$<TARGET_FILE:gazestab-boards>"
   GAZESTAB_MTX_EXE="$<TARGET_FILE:gazestab-mtx>")
 add_dependencies(daemon_vcan_test gazestab gazestab-boards gazestab-mtx)
+gazestab_add_test(app_identify_test LABEL unit SOURCES identify_test.cpp LIBS gazestab_app)

@@ -1,0 +1,462 @@
+#include "app/identify.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+
+#include "app/daemon.hpp"
+#include "identification/excitation.hpp"
+#include "kinematics/head_kinematics.hpp"
+#include "loop/controller.hpp"
+#include "loop/head_io.hpp"
+#include "os/clock.hpp"
+
+namespace gazestab::app {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kExcursionRad = 5.0 * kDeg;     ///< +-5 deg per joint at most
+constexpr double kMinWindowRad = 2.0 * kDeg;     ///< a pose with less room is refused
+constexpr double kLimitMarginRad = 2.0 * kDeg;   ///< the excitation keeps this far from a limit
+constexpr double kWindowSlackRad = 1.0 * kDeg;   ///< beyond its window: the run stops
+constexpr double kHeldSlackRad = 1.0 * kDeg;     ///< a held head joint drifting this far: stop
+constexpr double kTorsoStillRad = 0.5 * kDeg;    ///< the torso moving this far: stop
+constexpr double kStartTimeoutS = 10.0;
+constexpr double kStillS = 1.0;
+constexpr std::int64_t kShutdownSpacingNs = 2'000'000;  ///< the boards drop back-to-back frames
+constexpr std::array<std::string_view, kNumHeadJoints> kHeadJointNames{
+    "neck_pitch", "neck_roll", "neck_yaw", "eyes_tilt", "eyes_version", "eyes_vergence"};
+
+std::size_t part_index(int head_joint) { return static_cast<std::size_t>(kNumTorsoJoints + head_joint); }
+
+/// Simulated time (steps of the period, no sleeping) or the monotonic clock.
+class Clock {
+ public:
+  explicit Clock(bool simulated)
+      : simulated_(simulated), next_ns_(simulated ? 0 : hal::monotonic_ns()), now_ns_(next_ns_) {}
+  std::int64_t tick(std::int64_t period_ns) {
+    next_ns_ += period_ns;
+    if (!simulated_) hal::sleep_until_ns(next_ns_);
+    now_ns_ = simulated_ ? next_ns_ : hal::monotonic_ns();
+    return now_ns_;
+  }
+  std::int64_t now_ns() const { return now_ns_; }
+
+ private:
+  bool simulated_;
+  std::int64_t next_ns_;
+  std::int64_t now_ns_;
+};
+
+loop::HeadIoParams io_params(const Settings& s) {
+  loop::HeadIoParams p = loop::head_io_params(s.controller);
+  p.command_divider = kIdentifyCommandDivider;
+  p.configure_imu = s.controller.configure_imu;  // the gyro is needed whatever the source
+  return p;
+}
+
+/// The head I/O of the run: one cycle per tick, every fault a safe stop and a refusal.
+class Run {
+ public:
+  Run(const Settings& s, loop::Transport& transport, bool simulated, std::atomic<bool>& stop)
+      : settings_(s), transport_(transport), io_(s.robot, io_params(s)), clock_(simulated),
+        start_ns_(clock_.now_ns()), stop_(stop) {}
+
+  double time_s() const { return static_cast<double>(clock_.now_ns() - start_ns_) * 1e-9; }
+  double stamp_s(std::int64_t ns) const { return static_cast<double>(ns - start_ns_) * 1e-9; }
+
+  /// One cycle: read, then the command (sent when the divider says so: `sent`).
+  const loop::HeadState& cycle(const loop::HeadCommand& command, bool& sent) {
+    const std::int64_t t = clock_.tick(static_cast<std::int64_t>(std::llround(1e9 / kIdentifyRateHz)));
+    transport_.advance_to(t);
+    const auto& head = io_.read(transport_, t);
+    sent = io_.write(transport_, command, t);
+    if (!stopping_ && stop_.load()) fail("stopped by a signal");
+    return head;
+  }
+  const loop::HeadState& hold() {
+    bool sent = false;
+    return cycle({}, sent);
+  }
+
+  /// Boards in velocity mode, encoders and the gyro streaming.
+  void start_up() {
+    while (time_s() < kStartTimeoutS) {
+      const auto& h = hold();
+      if (h.imu_config_failed) {
+        fail("the IMU's configuration failed (no answer or an error reply: is the MTx connected?)");
+      }
+      if (h.any_board_failed()) fail("a head board did not enter velocity mode (retries used up)");
+      if (h.all_boards_streaming() && h.encoders_fresh && h.imu_configured && h.imu_fresh) return;
+    }
+    const auto& h = io_.state();
+    if (!h.imu_configured || !h.imu_fresh) {
+      fail(fmt::format("no gyro sample from the IMU within {:.0f} s (is the MTx connected?)", kStartTimeoutS));
+    }
+    fail(fmt::format("the head boards or encoders did not come up within {:.0f} s", kStartTimeoutS));
+  }
+
+  /// Every safety condition of a cycle of the excitation of head joint `moving`.
+  void check(const loop::HeadState& h, int moving, const std::array<double, kNumJoints>& q0,
+             double lo, double hi) {
+    if (h.bus_off) fail("CAN bus-off");
+    if (!h.encoders_fresh) fail("stale encoders");
+    if (!h.imu_fresh) fail("the IMU went stale");
+    if (!h.all_boards_streaming()) fail("a head board left velocity mode");
+    for (int i = 0; i < kNumJoints; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (h.joints.fault[k] != 0) fail(fmt::format("board fault on joint {}", i));
+      const double d = h.joints.q_deg[k] * kDeg - q0[k];
+      const int head = i - kNumTorsoJoints;
+      if (head < 0 && std::abs(d) > kTorsoStillRad) fail("the torso moved: identify needs it still");
+      if (head >= 0 && head != moving && std::abs(d) > kHeldSlackRad) {
+        fail(fmt::format("{} drifted {:.1f} deg while held", kHeadJointNames[static_cast<std::size_t>(head)], d / kDeg));
+      }
+      if (head == moving && (d < lo - kWindowSlackRad || d > hi + kWindowSlackRad)) {
+        fail(fmt::format("{} left its window ({:.1f} deg from the start)", kHeadJointNames[static_cast<std::size_t>(head)], d / kDeg));
+      }
+    }
+  }
+
+  /// Zero references, then VELOCITY_MOVE 0 and position mode for every head joint.
+  void safe_stop() {
+    bool sent = false;
+    for (int i = 0; i < 3 * kIdentifyCommandDivider; ++i) cycle({}, sent);
+    for (bool more = true; more;) {
+      transport_.advance_to(clock_.tick(kShutdownSpacingNs));
+      more = io_.shutdown_step(transport_);
+    }
+  }
+
+  [[noreturn]] void fail(const std::string& why) {
+    if (!stopping_) {
+      stopping_ = true;
+      safe_stop();
+    }
+    throw IdentifyRefused(why + "; velocity references zero, head boards in position mode");
+  }
+
+  const Settings& settings() const { return settings_; }
+
+ private:
+  const Settings& settings_;
+  loop::Transport& transport_;
+  loop::HeadIo io_;
+  Clock clock_;
+  std::int64_t start_ns_;
+  std::atomic<bool>& stop_;
+  bool stopping_ = false;
+};
+
+struct Pose {
+  std::array<double, kNumJoints> q{};                    ///< rad, robot-part order
+  std::array<Eigen::Vector3d, 3> neck_axis_S{};          ///< unit neck axes in the gyro's frame
+};
+
+/// Still for kStillS; the pose and the neck's axes in the sensor frame (constant while one neck
+/// joint moves: the IMU rides after it).
+Pose hold_still(Run& run) {
+  Pose pose;
+  const auto& first = run.hold();
+  for (int i = 0; i < kNumJoints; ++i) pose.q[static_cast<std::size_t>(i)] = first.joints.q_deg[static_cast<std::size_t>(i)] * kDeg;
+  const double until = run.time_s() + kStillS;
+  while (run.time_s() < until) run.check(run.hold(), -1, pose.q, 0.0, 0.0);
+  kin::JointVector q;
+  for (int i = 0; i < kNumJoints; ++i) q(i) = pose.q[static_cast<std::size_t>(i)];
+  kin::HeadKinematicsData data;
+  kin::compute(run.settings().robot, q, data);
+  for (int j = 0; j < 3; ++j) {
+    pose.neck_axis_S[static_cast<std::size_t>(j)] =
+        data.R_root_imu.transpose() * data.J_TN.block<3, 1>(3, kNumTorsoJoints + j).normalized();
+  }
+  return pose;
+}
+
+/// The room head joint i has around the pose: +-5 deg inside its limits less kLimitMarginRad
+/// (vergence above the stabilizer's floor).
+std::pair<double, double> window(const Settings& s, const Pose& pose, int i) {
+  const auto& joint = s.robot.joint(static_cast<Joint>(part_index(i)));
+  const double q0 = pose.q[part_index(i)];
+  double lo_abs = joint.min_deg * kDeg + kLimitMarginRad;
+  if (static_cast<Joint>(part_index(i)) == Joint::eyes_vergence) {
+    lo_abs = std::max(lo_abs, s.controller.stabilization.limits.vergence_min);
+  }
+  const double hi_abs = joint.max_deg * kDeg - kLimitMarginRad;
+  const double lo = std::max(-kExcursionRad, lo_abs - q0);
+  const double hi = std::min(kExcursionRad, hi_abs - q0);
+  if (lo > 0.0 || hi < 0.0 || hi - lo < kMinWindowRad) {
+    throw IdentifyRefused(fmt::format(
+        "the head is not in a safe pose: {} at {:.1f} deg needs {:.0f} deg of room inside "
+        "[{:.1f}, {:.1f}] deg (its limits less {:.0f} deg)", kHeadJointNames[static_cast<std::size_t>(i)],
+        q0 / kDeg, kMinWindowRad / kDeg, lo_abs / kDeg, hi_abs / kDeg, kLimitMarginRad / kDeg));
+  }
+  return {lo, hi};
+}
+
+/// Head joint i excited, everything recorded.
+ident::JointRecord excite(Run& run, const Pose& pose, int i, double lo, double hi) {
+  const auto& lim = run.settings().controller.stabilization.limits;
+  const double speed = i < 3 ? lim.neck_max_velocity(i) : lim.eye_max_velocity(i - 3);
+  const auto plan = ident::design_excitation(
+      {speed, lo, hi, kIdentifyCommandDivider / kIdentifyRateHz});
+  ident::JointRecord r;
+  const double t0 = run.time_s();
+  r.t_begin_s = t0;
+  r.t_end_s = t0 + plan.duration_s;
+  const std::size_t part = part_index(i);
+  std::int64_t last_stamp = loop::kNever;
+  std::vector<std::pair<double, Eigen::Vector3d>> gyro;
+  r.command.reserve(static_cast<std::size_t>(plan.duration_s * kIdentifyRateHz));
+  r.position.reserve(r.command.capacity());
+  gyro.reserve(r.command.capacity());
+  while (run.time_s() < r.t_end_s) {
+    loop::HeadCommand command;
+    // The command of the cycle about to run (time_s() is the previous cycle's).
+    const double v = plan.velocity_at(run.time_s() + 1.0 / kIdentifyRateHz - t0);
+    (i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3)) = v;
+    bool sent = false;
+    const auto& h = run.cycle(command, sent);
+    run.check(h, i, pose.q, lo, hi);
+    if (sent) r.command.push_back({run.time_s(), v});
+    if (h.joints.q_stamp_ns[part] != last_stamp) {
+      last_stamp = h.joints.q_stamp_ns[part];
+      r.position.push_back({run.stamp_s(last_stamp), h.joints.q_deg[part] * kDeg});
+    }
+    if (h.new_gyro_samples > 0) gyro.emplace_back(run.stamp_s(h.w_S_stamp_ns), h.w_S);
+  }
+  if (i >= 3) return r;
+  // The gyro along the joint's axis, less its mean during the lead rest (the bias).
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const auto& [t, w] : gyro) {
+    if (t < t0 + ident::kLeadRestS) {
+      bias += w;
+      ++n;
+    }
+  }
+  if (n > 0) bias /= n;
+  const Eigen::Vector3d& axis = pose.neck_axis_S[static_cast<std::size_t>(i)];
+  for (const auto& [t, w] : gyro) r.gyro_rate.push_back({t, axis.dot(w - bias)});
+  return r;
+}
+
+ident::Estimate combine_axes(const IdentifyReport& r, int first, ident::Estimate ident::JointIdentification::*member) {
+  std::vector<ident::Estimate> e;
+  for (int i = first; i < first + 3; ++i) e.push_back(r.joints[static_cast<std::size_t>(i)].*member);
+  return ident::combine(e);
+}
+
+/// Where the three axes' values spread more than 10 % (1 ms for the delay) and more than their
+/// confidence: the controller's one model per group is then a compromise.
+void find_differing_axes(IdentifyReport& r) {
+  struct Check {
+    const char* name;
+    ident::Estimate ident::JointIdentification::*member;
+    bool absolute;
+  };
+  static constexpr std::array<Check, 4> kChecks{{{"gain", &ident::JointIdentification::gain, false},
+                                                 {"natural period", &ident::JointIdentification::natural_period_s, false},
+                                                 {"damping", &ident::JointIdentification::damping, false},
+                                                 {"dead time", &ident::JointIdentification::dead_time_s, true}}};
+  for (int group = 0; group < 2; ++group) {
+    for (const auto& c : kChecks) {
+      double lo = INFINITY, hi = -INFINITY, hw = 0.0;
+      for (int i = 3 * group; i < 3 * group + 3; ++i) {
+        const auto& e = r.joints[static_cast<std::size_t>(i)].*c.member;
+        lo = std::min(lo, e.value);
+        hi = std::max(hi, e.value);
+        hw = std::max(hw, e.half_width_95);
+      }
+      const double tolerance = c.absolute ? 0.001 : 0.1 * std::abs(0.5 * (lo + hi));
+      if (hi - lo > std::max(tolerance, 2.0 * hw)) {
+        r.axes_differ.push_back(fmt::format("{} {}", group == 0 ? "neck" : "eyes", c.name));
+      }
+    }
+  }
+}
+
+void assemble_model(IdentifyReport& r) {
+  using J = ident::JointIdentification;
+  r.neck_gain = combine_axes(r, 0, &J::gain);
+  r.neck_natural_period_s = combine_axes(r, 0, &J::natural_period_s);
+  r.neck_damping = combine_axes(r, 0, &J::damping);
+  r.neck_dead_time_s = combine_axes(r, 0, &J::dead_time_s);
+  r.neck_dead_time_s.value -= kBoardCycleS;
+  r.eye_gain = combine_axes(r, 3, &J::gain);
+  r.eye_natural_period_s = combine_axes(r, 3, &J::natural_period_s);
+  r.eye_damping = combine_axes(r, 3, &J::damping);
+  r.eye_dead_time_s = combine_axes(r, 3, &J::dead_time_s);
+  r.eye_dead_time_s.value -= kBoardCycleS;
+  std::vector<ident::Estimate> lags;
+  for (int i = 0; i < 3; ++i) {
+    const auto& l = *r.joints[static_cast<std::size_t>(i)].latency;
+    lags.push_back({l.lag_s, l.half_width_95_s});
+  }
+  // The gyro's stamps are the loop's reads, on average half a period after the bytes arrived.
+  r.sensing_latency_s = ident::combine(lags);
+  r.sensing_latency_s.value += kBoardCycleS - 0.5 / kIdentifyRateHz;
+}
+
+std::string fit_table(const ident::ResponseFit& f) {
+  const auto& p = f.params;
+  const auto& h = f.half_width_95;
+  return fmt::format(
+      "{{ gain = {:.4f}, gain_95 = {:.4f}, natural_period_ms = {:.3f}, natural_period_ms_95 = {:.3f}, "
+      "damping = {:.4f}, damping_95 = {:.4f}, delay_ms = {:.3f}, delay_ms_95 = {:.3f}, "
+      "relative_residual = {:.4f}, samples = {} }}",
+      p.gain, h.gain, 1e3 * p.natural_period_s, 1e3 * h.natural_period_s, p.damping, h.damping,
+      1e3 * p.dead_time_s, 1e3 * h.dead_time_s, f.relative_residual(), f.samples);
+}
+
+std::string toml_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+IdentifyReport identify(const Settings& settings, loop::Transport& transport, bool simulated_time,
+                        std::atomic<bool>& stop) {
+  Run run(settings, transport, simulated_time, stop);
+  run.start_up();
+  const Pose pose = hold_still(run);
+  std::array<std::pair<double, double>, kNumHeadJoints> windows{};
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    try {
+      windows[static_cast<std::size_t>(i)] = window(settings, pose, i);
+    } catch (const IdentifyRefused& e) {
+      run.fail(e.what());
+    }
+  }
+  std::array<ident::JointRecord, kNumHeadJoints> records;
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto [lo, hi] = windows[static_cast<std::size_t>(i)];
+    records[static_cast<std::size_t>(i)] = excite(run, pose, i, lo, hi);
+  }
+  run.safe_stop();
+
+  const auto& m = settings.controller.estimation.model;
+  const ident::ResponseParams neck{m.neck_gain, m.neck_natural_period_s, m.neck_damping,
+                                   m.neck_dead_time_s + kBoardCycleS};
+  const ident::ResponseParams eyes{1.0, m.eye_natural_period_s, m.eye_damping, m.eye_dead_time_s + kBoardCycleS};
+  IdentifyReport report;
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    report.joints[k] = ident::identify_joint(records[k], i < 3 ? neck : eyes);
+    for (auto& why : ident::distrust(std::string(kHeadJointNames[k]), report.joints[k], {})) {
+      report.distrust.push_back(std::move(why));
+    }
+  }
+  assemble_model(report);
+  find_differing_axes(report);
+  return report;
+}
+
+IdentifyReport identify_to_file(const Settings& settings, const std::filesystem::path& out,
+                                std::atomic<bool>& stop) {
+  Settings s = settings;
+  s.sim.torso_motion = "none";  // identify needs the torso still
+  const bool sim = s.transport == TransportKind::sim;
+  const auto transport = make_transport(s, sim ? 0 : hal::monotonic_ns());
+  IdentifyReport report = identify(s, *transport, sim, stop);
+  if (report.distrust.empty()) {
+    std::ofstream file(out);
+    file << model_toml(settings, report, out);
+    if (!file) throw IdentifyRefused(fmt::format("cannot write {}", out.string()));
+  }
+  return report;
+}
+
+std::string model_toml(const Settings& settings, const IdentifyReport& r, const std::filesystem::path& out) {
+  const auto base = std::filesystem::absolute(settings.file).lexically_normal();
+  const auto dir = std::filesystem::absolute(out).parent_path();
+  // Relative when the settings file is beside or below the output, else absolute.
+  const std::string relative = base.lexically_relative(dir).string();
+  const std::string include = relative.empty() || relative.starts_with("..") ? base.string() : relative;
+  std::string s = fmt::format(
+      "# Written by `gazestab identify --config {}`: the head's joint responses and the gyro's\n"
+      "# sensing latency as measured. The [estimation] keys are the settings' own (paste them into a\n"
+      "# settings file, or run with this file: it includes the one it was measured with);\n"
+      "# [identification] is the record of the fits (95 % half-widths, residuals, each axis), which\n"
+      "# the settings loader skips.\n"
+      "include = {}\n\n[estimation]\n",
+      settings.file.string(), toml_string(include));
+  auto key = [&](const char* name, double v) { s += fmt::format("{} = {:.4f}\n", name, v); };
+  key("model_neck_gain", r.neck_gain.value);
+  key("model_neck_natural_period_ms", 1e3 * r.neck_natural_period_s.value);
+  key("model_neck_damping", r.neck_damping.value);
+  key("model_neck_dead_time_ms", 1e3 * r.neck_dead_time_s.value);
+  key("model_eye_natural_period_ms", 1e3 * r.eye_natural_period_s.value);
+  key("model_eye_damping", r.eye_damping.value);
+  key("model_eye_dead_time_ms", 1e3 * r.eye_dead_time_s.value);
+  key("model_sensing_latency_ms", 1e3 * r.sensing_latency_s.value);
+  s += "\n[identification]\n";
+  key("model_neck_gain_95", r.neck_gain.half_width_95);
+  key("model_neck_natural_period_ms_95", 1e3 * r.neck_natural_period_s.half_width_95);
+  key("model_neck_damping_95", r.neck_damping.half_width_95);
+  key("model_neck_dead_time_ms_95", 1e3 * r.neck_dead_time_s.half_width_95);
+  key("eye_gain", r.eye_gain.value);
+  key("eye_gain_95", r.eye_gain.half_width_95);
+  key("model_eye_natural_period_ms_95", 1e3 * r.eye_natural_period_s.half_width_95);
+  key("model_eye_damping_95", r.eye_damping.half_width_95);
+  key("model_eye_dead_time_ms_95", 1e3 * r.eye_dead_time_s.half_width_95);
+  key("model_sensing_latency_ms_95", 1e3 * r.sensing_latency_s.half_width_95);
+  s += "axes_differ = [";
+  for (std::size_t i = 0; i < r.axes_differ.size(); ++i) s += (i ? ", " : "") + toml_string(r.axes_differ[i]);
+  s += "]\n";
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto& j = r.joints[static_cast<std::size_t>(i)];
+    s += fmt::format("\n[identification.{}]\n", kHeadJointNames[static_cast<std::size_t>(i)]);
+    s += fmt::format("# delays: from the command's send time (board cycle included), to the encoders / the gyro\n");
+    s += fmt::format("encoders = {}\n", fit_table(j.encoders));
+    if (j.gyro) s += fmt::format("gyro = {}\n", fit_table(*j.gyro));
+    if (j.latency) {
+      s += fmt::format("gyro_latency_ms = {:.3f}\ngyro_latency_ms_95 = {:.3f}\n", 1e3 * j.latency->lag_s,
+                       1e3 * j.latency->half_width_95_s);
+    }
+    s += fmt::format("travel_ratio = {:.4f}\n", j.measured_travel / j.commanded_travel);
+  }
+  return s;
+}
+
+std::string describe(const IdentifyReport& r) {
+  std::string s = "joint          fit       K        Tw ms    zeta     delay ms  residual\n";
+  auto line = [&](std::string_view name, const char* what, const ident::ResponseFit& f) {
+    s += fmt::format("{:<14} {:<8} {:7.4f}  {:7.2f}  {:7.4f}  {:7.2f}   {:5.1f} %\n", name, what, f.params.gain,
+                     1e3 * f.params.natural_period_s, f.params.damping, 1e3 * f.params.dead_time_s,
+                     100 * f.relative_residual());
+  };
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto& j = r.joints[static_cast<std::size_t>(i)];
+    const auto name = kHeadJointNames[static_cast<std::size_t>(i)];
+    line(name, "encoders", j.encoders);
+    if (j.gyro) line(name, "gyro", *j.gyro);
+    if (j.latency) {
+      s += fmt::format("{:<14} gyro latency {:.2f} +- {:.2f} ms (correlation {:.3f})\n", name,
+                       1e3 * j.latency->lag_s, 1e3 * j.latency->half_width_95_s, j.latency->correlation);
+    }
+  }
+  auto est = [&](const char* key, const ident::Estimate& e, double scale) {
+    s += fmt::format("{:<30} {:9.4f} +- {:.4f}\n", key, scale * e.value, scale * e.half_width_95);
+  };
+  est("model_neck_gain", r.neck_gain, 1);
+  est("model_neck_natural_period_ms", r.neck_natural_period_s, 1e3);
+  est("model_neck_damping", r.neck_damping, 1);
+  est("model_neck_dead_time_ms", r.neck_dead_time_s, 1e3);
+  est("eye gain (no settings key)", r.eye_gain, 1);
+  est("model_eye_natural_period_ms", r.eye_natural_period_s, 1e3);
+  est("model_eye_damping", r.eye_damping, 1);
+  est("model_eye_dead_time_ms", r.eye_dead_time_s, 1e3);
+  est("model_sensing_latency_ms", r.sensing_latency_s, 1e3);
+  for (const auto& a : r.axes_differ) s += fmt::format("warning: the axes differ in {} (one model per group)\n", a);
+  return s;
+}
+
+}  // namespace gazestab::app

@@ -1,0 +1,221 @@
+#include "identification/response_fit.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "common/lti.hpp"
+
+namespace gazestab::ident {
+namespace {
+
+constexpr int kMaxParams = ResponseParams::kCount + 1;  // + the position offset
+using Normal = Eigen::Matrix<double, kMaxParams, kMaxParams>;
+using Vector = Eigen::Matrix<double, kMaxParams, 1>;
+
+/// The command's integral U(t) = int_{-inf}^t u, for increasing t (a moving index).
+class CommandIntegral {
+ public:
+  explicit CommandIntegral(const std::vector<TimedValue>& command) : command_(command) {
+    prefix_.resize(command.size() + 1, 0.0);
+    for (std::size_t i = 1; i < command.size(); ++i) {
+      prefix_[i] = prefix_[i - 1] + command[i - 1].value * (command[i].t_s - command[i - 1].t_s);
+    }
+  }
+  double at(double t) {
+    while (next_ < command_.size() && command_[next_].t_s <= t) ++next_;
+    if (next_ == 0) return 0.0;
+    const std::size_t i = next_ - 1;
+    return prefix_[i] + command_[i].value * (t - command_[i].t_s);
+  }
+
+ private:
+  const std::vector<TimedValue>& command_;
+  std::vector<double> prefix_;
+  std::size_t next_ = 0;
+};
+
+/// Position (or velocity) on the grid t_begin + k h, from rest at t_begin.
+std::vector<double> grid_response(const ResponseData& data, const ResponseParams& p) {
+  const double wn = 1.0 / p.natural_period_s;
+  Eigen::Matrix3d A;
+  A << 0, 1, 0, 0, 0, 1, 0, -wn * wn, -2.0 * p.damping * wn;
+  const Eigen::Vector3d B(0, 0, p.gain * wn * wn);
+  Eigen::Matrix3d Phi;
+  Eigen::Vector3d Gamma;
+  lti::zoh_discretize<3>(A, B, kGridStepS, Phi, Gamma);
+
+  const auto steps = static_cast<std::size_t>(std::ceil((data.t_end_s - data.t_begin_s) / kGridStepS)) + 2;
+  std::vector<double> out(steps);
+  const int row = data.kind == Measured::position ? 0 : 1;
+  CommandIntegral U(data.command);
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();
+  double U_prev = U.at(data.t_begin_s - p.dead_time_s);
+  for (std::size_t k = 0; k < steps; ++k) {
+    out[k] = x(row);
+    const double t_next = data.t_begin_s + static_cast<double>(k + 1) * kGridStepS;
+    const double U_next = U.at(t_next - p.dead_time_s);
+    x = (Phi * x + Gamma * ((U_next - U_prev) / kGridStepS)).eval();
+    U_prev = U_next;
+  }
+  return out;
+}
+
+double lag1_correlation(const std::vector<double>& r) {
+  double num = 0.0, den = 0.0;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    den += r[i] * r[i];
+    if (i > 0) num += r[i] * r[i - 1];
+  }
+  return den > 0.0 ? num / den : 0.0;
+}
+
+struct Evaluation {
+  std::vector<double> model;  ///< without the offset
+  double offset = 0.0;        ///< best offset for position data (the mean misfit), else 0
+  double cost = 0.0;          ///< sum of squared residuals
+};
+
+Evaluation evaluate(const ResponseData& data, const ResponseParams& p, const double* offset) {
+  Evaluation e;
+  e.model = simulate_response(data, p, 0.0);
+  if (data.kind == Measured::position) {
+    if (offset != nullptr) {
+      e.offset = *offset;
+    } else {
+      for (std::size_t i = 0; i < e.model.size(); ++i) e.offset += data.measured[i].value - e.model[i];
+      e.offset /= static_cast<double>(e.model.size());
+    }
+  }
+  for (std::size_t i = 0; i < e.model.size(); ++i) {
+    const double r = data.measured[i].value - e.model[i] - e.offset;
+    e.cost += r * r;
+  }
+  return e;
+}
+
+Eigen::Vector4d clamp(const Eigen::Vector4d& a, const ResponseBounds& b) {
+  return a.cwiseMax(b.min.as_vector()).cwiseMin(b.max.as_vector());
+}
+
+/// The dead time that fits best with the other parameters at `start` (a scan: the cost has
+/// local minima a command period apart in Td that gradient steps do not leave).
+double scan_dead_time(const ResponseData& data, ResponseParams p, const ResponseBounds& b) {
+  constexpr double kStepS = 0.001;
+  double best = p.dead_time_s, best_cost = INFINITY;
+  for (double td = b.min.dead_time_s; td <= b.max.dead_time_s + 1e-12; td += kStepS) {
+    p.dead_time_s = td;
+    const double c = evaluate(data, p, nullptr).cost;
+    if (c < best_cost) {
+      best_cost = c;
+      best = td;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+std::vector<double> simulate_response(const ResponseData& data, const ResponseParams& p, double offset) {
+  const std::vector<double> grid = grid_response(data, p);
+  std::vector<double> out;
+  out.reserve(data.measured.size());
+  for (const auto& m : data.measured) {
+    const double s = std::max(0.0, (m.t_s - data.t_begin_s) / kGridStepS);
+    const auto k = std::min(static_cast<std::size_t>(s), grid.size() - 2);
+    const double f = s - static_cast<double>(k);
+    out.push_back(offset + grid[k] + f * (grid[k + 1] - grid[k]));
+  }
+  return out;
+}
+
+ResponseFit fit_response(const ResponseData& data, const ResponseParams& start, const ResponseBounds& bounds) {
+  const bool position = data.kind == Measured::position;
+  const int n_params = ResponseParams::kCount + (position ? 1 : 0);
+  if (data.t_end_s <= data.t_begin_s || data.measured.size() < static_cast<std::size_t>(3 * n_params)) {
+    throw std::invalid_argument("too few samples to fit a joint response");
+  }
+  const std::size_t N = data.measured.size();
+  const Eigen::Vector4d kJacobianStep(1e-4, 2e-6, 1e-4, 2e-5);
+
+  ResponseParams p = start;
+  p.dead_time_s = scan_dead_time(data, start, bounds);
+  Evaluation current = evaluate(data, p, nullptr);
+  double offset = current.offset;
+  current = evaluate(data, p, &offset);
+
+  ResponseFit fit;
+  double lambda = 1e-3;
+  std::vector<Vector> J(N, Vector::Zero());
+  Normal JtJ;
+  for (fit.iterations = 0; fit.iterations < 100; ++fit.iterations) {
+    // Jacobian of the model output (offset included: d/dp0 = 1).
+    const Eigen::Vector4d a = p.as_vector();
+    for (int j = 0; j < ResponseParams::kCount; ++j) {
+      Eigen::Vector4d up = a, down = a;
+      up(j) += kJacobianStep(j);
+      down(j) -= kJacobianStep(j);
+      const auto m_up = simulate_response(data, ResponseParams::from_vector(up), 0.0);
+      const auto m_down = simulate_response(data, ResponseParams::from_vector(down), 0.0);
+      for (std::size_t i = 0; i < N; ++i) J[i](j) = (m_up[i] - m_down[i]) / (2.0 * kJacobianStep(j));
+    }
+    JtJ.setZero();
+    Vector Jtr = Vector::Zero();
+    for (std::size_t i = 0; i < N; ++i) {
+      if (position) J[i](ResponseParams::kCount) = 1.0;
+      const double r = data.measured[i].value - current.model[i] - offset;
+      Jtr += J[i] * r;
+      JtJ += J[i] * J[i].transpose();
+    }
+    bool improved = false;
+    double step_size = 0.0;
+    for (int attempt = 0; attempt < 12 && !improved; ++attempt) {
+      Normal M = JtJ;
+      for (int u = 0; u < n_params; ++u) M(u, u) *= 1.0 + lambda;
+      Vector delta = Vector::Zero();
+      delta.head(n_params) = M.topLeftCorner(n_params, n_params).ldlt().solve(Jtr.head(n_params));
+      const ResponseParams q = ResponseParams::from_vector(clamp(a + delta.head<ResponseParams::kCount>(), bounds));
+      const double q_offset = position ? offset + delta(ResponseParams::kCount) : 0.0;
+      Evaluation e = evaluate(data, q, &q_offset);
+      if (e.cost < current.cost) {
+        step_size = (delta.head<ResponseParams::kCount>().cwiseAbs().cwiseQuotient(kJacobianStep)).maxCoeff();
+        const double gain = (current.cost - e.cost) / current.cost;
+        p = q;
+        offset = q_offset;
+        current = std::move(e);
+        lambda = std::max(lambda / 3.0, 1e-9);
+        improved = true;
+        if (gain < 1e-8 || step_size < 1e-2) fit.converged = true;
+      } else {
+        lambda *= 4.0;
+      }
+    }
+    if (!improved) fit.converged = true;  // no step lowers the cost: a minimum
+    if (fit.converged) break;
+  }
+
+  fit.params = p;
+  fit.offset = offset;
+  fit.samples = N;
+  std::vector<double> residual(N);
+  double signal = 0.0;
+  for (std::size_t i = 0; i < N; ++i) {
+    residual[i] = data.measured[i].value - current.model[i] - offset;
+    const double s = data.measured[i].value - offset;
+    signal += s * s;
+  }
+  fit.residual_rms = std::sqrt(current.cost / static_cast<double>(N));
+  fit.signal_rms = std::sqrt(signal / static_cast<double>(N));
+  fit.residual_correlation = lag1_correlation(residual);
+  const double rho = std::clamp(fit.residual_correlation, 0.0, 0.98);
+  const double sigma2 = current.cost / static_cast<double>(N - static_cast<std::size_t>(n_params));
+  const Eigen::MatrixXd cov = JtJ.topLeftCorner(n_params, n_params).inverse() * sigma2 * ((1.0 + rho) / (1.0 - rho));
+  fit.half_width_95 = ResponseParams::from_vector(
+      1.96 * cov.diagonal().head<ResponseParams::kCount>().cwiseMax(0.0).cwiseSqrt());
+  return fit;
+}
+
+}  // namespace gazestab::ident

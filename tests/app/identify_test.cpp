@@ -1,0 +1,135 @@
+// gazestab identify on the simulated head: a plant the model was not tuned to is recovered within
+// the tolerances (10 %, dead times 3 ms), and runs that cannot be trusted are refused.
+#include "app/identify.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <toml++/toml.h>
+
+#include "app/settings.hpp"
+#include "sim/sim_transport.hpp"
+
+namespace gazestab::app {
+namespace {
+
+Settings sim_settings() { return load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml"); }
+
+/// The plant of the acceptance test: nothing like the model's defaults.
+sim::SimParams untuned_plant(const Settings& s) {
+  sim::SimParams p = to_sim_params(s, 0);
+  p.neck.gain = 0.9;
+  p.neck.Tw_s = 0.019;
+  p.neck.zeta = 0.35;
+  p.neck.dead_time_s = 0.033;
+  p.eyes.Tw_s = 0.010;
+  p.eyes.zeta = 0.55;
+  p.eyes.dead_time_s = 0.013;
+  p.mt_processing_latency_s += 0.012;  // an extra 12 ms after the MTx (a USB converter's timer)
+  return p;
+}
+
+IdentifyReport run(const Settings& s, const sim::SimParams& p, loop::Transport* via = nullptr) {
+  sim::SimTransport transport(s.robot, p, 3, sim::TorsoScript{});
+  std::atomic<bool> stop{false};
+  return identify(s, via != nullptr ? *via : transport, true, stop);
+}
+
+void expect_within(const ident::Estimate& e, double truth, double tolerance, const char* what) {
+  EXPECT_NEAR(e.value, truth, tolerance) << what;
+}
+
+TEST(Identify, RecoversAPlantItWasNotTunedTo) {
+  const Settings s = sim_settings();
+  const sim::SimParams p = untuned_plant(s);
+  const IdentifyReport r = run(s, p);
+  EXPECT_TRUE(r.distrust.empty()) << r.distrust.front();
+  expect_within(r.neck_gain, 0.9, 0.09, "neck K");
+  expect_within(r.neck_natural_period_s, 0.019, 0.0019, "neck Tw");
+  expect_within(r.neck_damping, 0.35, 0.035, "neck zeta");
+  expect_within(r.neck_dead_time_s, 0.033, 0.003, "neck Td");
+  expect_within(r.eye_gain, 1.0, 0.1, "eye K");
+  expect_within(r.eye_natural_period_s, 0.010, 0.001, "eye Tw");
+  expect_within(r.eye_damping, 0.55, 0.055, "eye zeta");
+  expect_within(r.eye_dead_time_s, 0.013, 0.003, "eye Td");
+  // The model's sensing latency: the board cycle + the MTx's processing and serial time + 12 ms.
+  expect_within(r.sensing_latency_s, 0.005 + 0.012, 0.003, "sensing latency");
+  // Each axis alone too (the model keys combine them).
+  for (int i = 0; i < 3; ++i) {
+    const auto& j = r.joints[static_cast<std::size_t>(i)];
+    EXPECT_NEAR(j.natural_period_s.value, 0.019, 0.0019) << i;
+    EXPECT_NEAR(j.gyro->params.natural_period_s, 0.019, 0.0019) << "gyro " << i;
+    EXPECT_NEAR(j.encoders.params.natural_period_s, 0.019, 0.0019) << "encoders " << i;
+  }
+  EXPECT_TRUE(r.axes_differ.empty());
+}
+
+TEST(Identify, TheModelFileIsASettingsFileWithTheIdentifiedKeys) {
+  const Settings s = sim_settings();
+  const IdentifyReport r = run(s, untuned_plant(s));
+  const auto out = std::filesystem::temp_directory_path() / ("identify-" + std::to_string(::getpid()) + ".toml");
+  std::ofstream(out) << model_toml(s, r, out);
+  const Settings loaded = load_settings(out);  // includes config/sim.toml; [identification] skipped
+  const auto& m = loaded.controller.estimation.model;
+  EXPECT_NEAR(m.neck_natural_period_s, r.neck_natural_period_s.value, 1e-6);
+  EXPECT_NEAR(m.neck_dead_time_s, r.neck_dead_time_s.value, 1e-6);
+  EXPECT_NEAR(m.eye_damping, r.eye_damping.value, 1e-4);
+  EXPECT_NEAR(m.sensing_latency_s, r.sensing_latency_s.value, 1e-6);
+  const auto table = toml::parse_file(out.string());
+  EXPECT_GT(table["identification"]["model_neck_natural_period_ms_95"].value_or(0.0), 0.0);
+  EXPECT_GT(table["identification"]["neck_yaw"]["gyro"]["samples"].value_or(0), 100);
+  std::filesystem::remove(out);
+}
+
+/// The simulated head without its IMU's bytes.
+class NoImu final : public loop::Transport {
+ public:
+  explicit NoImu(loop::Transport& t) : t_(t) {}
+  hal::IoResult can_send(const hal::CanFrame& f) noexcept override { return t_.can_send(f); }
+  hal::IoResult can_receive(hal::CanFrame& f) noexcept override { return t_.can_receive(f); }
+  const hal::CanBusStatus& can_status() const noexcept override { return t_.can_status(); }
+  std::ptrdiff_t imu_read(std::span<std::uint8_t>, std::int64_t&) noexcept override { return 0; }
+  bool imu_write(std::span<const std::uint8_t>) noexcept override { return true; }
+  void advance_to(std::int64_t t) noexcept override { t_.advance_to(t); }
+
+ private:
+  loop::Transport& t_;
+};
+
+TEST(Identify, RefusesWithoutTheImu) {
+  const Settings s = sim_settings();
+  sim::SimTransport transport(s.robot, to_sim_params(s, 0), 1, sim::TorsoScript{});
+  NoImu no_imu(transport);
+  std::atomic<bool> stop{false};
+  try {
+    identify(s, no_imu, true, stop);
+    FAIL() << "identify ran without an IMU";
+  } catch (const IdentifyRefused& e) {
+    EXPECT_NE(std::string(e.what()).find("IMU"), std::string::npos) << e.what();
+  }
+  // The safe stop: every head board back in position mode.
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    EXPECT_EQ(transport.head().boards().mode(static_cast<Joint>(kNumTorsoJoints + i)),
+              icub_can::ControlMode::position);
+  }
+}
+
+TEST(Identify, DistrustsANeckThatDoesNotMove) {
+  const Settings s = sim_settings();
+  sim::SimParams p = to_sim_params(s, 0);
+  p.neck.gain = 0.02;
+  const IdentifyReport r = run(s, p);
+  ASSERT_FALSE(r.distrust.empty());
+  EXPECT_NE(r.distrust.front().find("moved"), std::string::npos) << r.distrust.front();
+}
+
+TEST(Identify, RefusesAPoseWithoutRoom) {
+  const Settings s = sim_settings();
+  sim::SimParams p = to_sim_params(s, 0);
+  p.initial_q_deg[index(Joint::neck_roll)] = 19.0;  // 1 deg from its limit
+  EXPECT_THROW(run(s, p), IdentifyRefused);
+}
+
+}  // namespace
+}  // namespace gazestab::app
