@@ -26,7 +26,7 @@ sim::SimParams untuned_plant(const Settings& s) {
   p.eyes.Tw_s = 0.010;
   p.eyes.zeta = 0.55;
   p.eyes.dead_time_s = 0.013;
-  p.mt_processing_latency_s += 0.012;  // an extra 12 ms after the MTx (a USB converter's timer)
+  p.imu_extra_latency_s = 0.012;  // after the MTx (a USB converter's timer)
   return p;
 }
 
