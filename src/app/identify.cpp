@@ -74,6 +74,7 @@ class Run {
     transport_.advance_to(t);
     const auto& head = io_.read(transport_, t);
     sent = io_.write(transport_, command, t);
+    ++cycles_;
     if (!stopping_ && stop_.load()) fail("stopped by a signal");
     return head;
   }
@@ -139,6 +140,8 @@ class Run {
     throw IdentifyRefused(why + "; velocity references zero, head boards in position mode");
   }
 
+  /// Whether the next cycle's command goes out (HeadIo sends every kIdentifyCommandDivider-th).
+  bool next_cycle_sends() const { return cycles_ % kIdentifyCommandDivider == 0; }
   const Settings& settings() const { return settings_; }
 
  private:
@@ -148,6 +151,7 @@ class Run {
   Clock clock_;
   std::int64_t start_ns_;
   std::atomic<bool>& stop_;
+  std::uint64_t cycles_ = 0;
   bool stopping_ = false;
 };
 
@@ -200,33 +204,41 @@ std::pair<double, double> window(const Settings& s, const Pose& pose, int i) {
 ident::JointRecord excite(Run& run, const Pose& pose, int i, double lo, double hi) {
   const auto& lim = run.settings().controller.stabilization.limits;
   const double speed = i < 3 ? lim.neck_max_velocity(i) : lim.eye_max_velocity(i - 3);
-  const auto plan = ident::design_excitation(
-      {speed, lo, hi, kIdentifyCommandDivider / kIdentifyRateHz});
+  const double period_s = kIdentifyCommandDivider / kIdentifyRateHz;
+  const auto plan = ident::design_excitation({speed, lo, hi, period_s});
+  while (!run.next_cycle_sends()) run.check(run.hold(), i, pose.q, lo, hi);
   ident::JointRecord r;
-  const double t0 = run.time_s();
-  r.t_begin_s = t0;
-  r.t_end_s = t0 + plan.duration_s;
   const std::size_t part = part_index(i);
   std::int64_t last_stamp = loop::kNever;
   std::vector<std::pair<double, Eigen::Vector3d>> gyro;
-  r.command.reserve(static_cast<std::size_t>(plan.duration_s * kIdentifyRateHz));
-  r.position.reserve(r.command.capacity());
-  gyro.reserve(r.command.capacity());
-  while (run.time_s() < r.t_end_s) {
-    loop::HeadCommand command;
-    // The command of the cycle about to run (time_s() is the previous cycle's).
-    const double v = plan.velocity_at(run.time_s() + 1.0 / kIdentifyRateHz - t0);
-    (i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3)) = v;
+  const auto sends = static_cast<std::size_t>(std::ceil(plan.duration_s / period_s));
+  r.command.reserve(sends);
+  r.position.reserve(sends + 1);
+  gyro.reserve(sends);
+  loop::HeadCommand command;
+  double& v = i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3);
+  for (std::size_t k = 0; k < sends;) {
+    // The plan's value in the middle of the k-th command period: the sends follow the plan's
+    // grid whatever the jitter of their times.
+    if (run.next_cycle_sends()) v = plan.velocity_at((static_cast<double>(k) + 0.5) * period_s);
     bool sent = false;
     const auto& h = run.cycle(command, sent);
     run.check(h, i, pose.q, lo, hi);
-    if (sent) r.command.push_back({run.time_s(), v});
+    if (sent) {
+      if (k == 0) r.t_begin_s = run.time_s();
+      r.command.push_back({run.time_s(), v});
+      ++k;
+    }
     if (h.joints.q_stamp_ns[part] != last_stamp) {
       last_stamp = h.joints.q_stamp_ns[part];
       r.position.push_back({run.stamp_s(last_stamp), h.joints.q_deg[part] * kDeg});
     }
     if (h.new_gyro_samples > 0) gyro.emplace_back(run.stamp_s(h.w_S_stamp_ns), h.w_S);
   }
+  const double t0 = r.t_begin_s;
+  r.t_end_s = run.time_s();
+  // The record starts at the first command (the joint at rest since the previous one's tail).
+  std::erase_if(r.position, [&](const ident::TimedValue& p) { return p.t_s < t0; });
   if (i >= 3) return r;
   // The gyro along the joint's axis, less its mean during the lead rest (the bias).
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
@@ -239,7 +251,9 @@ ident::JointRecord excite(Run& run, const Pose& pose, int i, double lo, double h
   }
   if (n > 0) bias /= n;
   const Eigen::Vector3d& axis = pose.neck_axis_S[static_cast<std::size_t>(i)];
-  for (const auto& [t, w] : gyro) r.gyro_rate.push_back({t, axis.dot(w - bias)});
+  for (const auto& [t, w] : gyro) {
+    if (t >= t0) r.gyro_rate.push_back({t, axis.dot(w - bias)});
+  }
   return r;
 }
 
@@ -274,6 +288,31 @@ void find_differing_axes(IdentifyReport& r) {
       if (hi - lo > std::max(tolerance, 2.0 * hw)) {
         r.axes_differ.push_back(fmt::format("{} {}", group == 0 ? "neck" : "eyes", c.name));
       }
+    }
+  }
+}
+
+/// The written model must be known far better than the 10 % its use needs.
+void check_model(IdentifyReport& r) {
+  constexpr double kMaxRelative = 0.05;
+  constexpr double kMaxDelayS = 0.0015;
+  const std::array<std::pair<const char*, const ident::Estimate*>, 6> relative{{
+      {"model_neck_gain", &r.neck_gain}, {"model_neck_natural_period_ms", &r.neck_natural_period_s},
+      {"model_neck_damping", &r.neck_damping}, {"eye gain", &r.eye_gain},
+      {"model_eye_natural_period_ms", &r.eye_natural_period_s}, {"model_eye_damping", &r.eye_damping}}};
+  for (const auto& [key, e] : relative) {
+    if (e->half_width_95 > kMaxRelative * std::abs(e->value)) {
+      r.distrust.push_back(fmt::format("{} is not known to {:.0f} % (+- {:.1f} %)", key, 100 * kMaxRelative,
+                                       100 * e->half_width_95 / std::abs(e->value)));
+    }
+  }
+  const std::array<std::pair<const char*, const ident::Estimate*>, 3> delays{{
+      {"model_neck_dead_time_ms", &r.neck_dead_time_s}, {"model_eye_dead_time_ms", &r.eye_dead_time_s},
+      {"model_sensing_latency_ms", &r.sensing_latency_s}}};
+  for (const auto& [key, e] : delays) {
+    if (e->half_width_95 > kMaxDelayS) {
+      r.distrust.push_back(fmt::format("{} is not known to {:.1f} ms (+- {:.1f} ms)", key, 1e3 * kMaxDelayS,
+                                       1e3 * e->half_width_95));
     }
   }
 }
@@ -355,6 +394,7 @@ IdentifyReport identify(const Settings& settings, loop::Transport& transport, bo
     }
   }
   assemble_model(report);
+  check_model(report);
   find_differing_axes(report);
   return report;
 }

@@ -49,11 +49,13 @@ JointIdentification identify_joint(const JointRecord& record, const ResponsePara
 
 struct TrustLimits {
   double max_relative_residual = 0.15;     ///< residual rms over the motion's rms, each fit
-  double max_relative_half_width = 0.05;   ///< K, Tw, zeta (combined)
-  double max_dead_time_half_width_s = 0.0015;
-  double max_latency_half_width_s = 0.0015;
-  double min_travel_ratio = 0.5;           ///< the joint moved at least this much of what was commanded
-  double max_travel_ratio = 2.0;
+  double max_relative_half_width = 0.1;    ///< K, Tw, zeta (this joint's, both fits combined)
+  double max_dead_time_half_width_s = 0.003;
+  double max_latency_half_width_s = 0.003;
+  /// The encoders' travel (sum of |steps|) over the commanded one: a joint that does not follow
+  /// is below; above, more than a lightly damped joint's ringing explains.
+  double min_travel_ratio = 0.5;
+  double max_travel_ratio = 5.0;
   double max_gyro_delay_mismatch_s = 0.003;  ///< gyro delay - (encoder delay + latency)
 };
 

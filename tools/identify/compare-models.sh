@@ -1,0 +1,16 @@
+#!/bin/sh
+# Exp A/B/C with the identified model against the matched model, per drawn plant:
+#   tools/identify/compare-models.sh BUILD DIR SEEDS...
+# DIR holds gazestab-identify-sweep --out-dir's plant-N-identified.toml / plant-N-matched.toml.
+# Prints: seed experiment condition reduction(identified) reduction(matched) difference.
+set -eu
+build=$1; dir=$2; shift 2
+echo "seed exp condition identified_pct matched_pct diff"
+for seed in "$@"; do
+  for exp in A B C; do
+    "$build/bin/gazestab-slip" --exp "$exp" --seeds "$seed" --config "$dir/plant-$seed-identified.toml" | tail -n +2 > "$dir/.id"
+    "$build/bin/gazestab-slip" --exp "$exp" --seeds "$seed" --config "$dir/plant-$seed-matched.toml" | tail -n +2 > "$dir/.mt"
+    paste -d' ' "$dir/.id" "$dir/.mt" | awk -v e="$exp" '{printf "%s %s %s %.1f %.1f %+.1f\n", $1, e, $2, $4, $9, $4 - $9}'
+  done
+done
+rm -f "$dir/.id" "$dir/.mt"
