@@ -22,7 +22,7 @@ import sys
 kLayers = ("hal", "drivers", "src")
 kRank = {"hal": 0, "drivers": 1, "src": 2, "tools": 3, "tests": 3}
 kControlPath = {"common", "robot", "kinematics", "estimation", "stabilization", "loop"}
-kOffControlPath = {"sim", "app", "config"}
+kOffControlPath = {"sim", "identification", "app", "config"}
 kAboveCore = {"src/config", "src/app"}  # may link the TOML loader
 kTomlTargets = {"tomlplusplus::tomlplusplus", "gazestab_config"}
 kSources = (".hpp", ".cpp", ".h", ".c")

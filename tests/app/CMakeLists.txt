@@ -16,3 +16,5 @@ target_compile_definitions(daemon_vcan_test PRIVATE
   GAZESTAB_MTX_EXE="$<TARGET_FILE:gazestab-mtx>")
 add_dependencies(daemon_vcan_test gazestab gazestab-boards gazestab-mtx)
 gazestab_add_test(app_identify_test LABEL unit SOURCES identify_test.cpp LIBS gazestab_app)
+target_compile_definitions(app_identify_test PRIVATE GAZESTAB_EXE="$<TARGET_FILE:gazestab>")
+add_dependencies(app_identify_test gazestab)

@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include "app/settings.hpp"
+#include "common/child_process.hpp"
 #include "sim/sim_transport.hpp"
 
 namespace gazestab::app {
@@ -65,21 +66,55 @@ TEST(Identify, RecoversAPlantItWasNotTunedTo) {
   EXPECT_TRUE(r.axes_differ.empty());
 }
 
-TEST(Identify, TheModelFileIsASettingsFileWithTheIdentifiedKeys) {
-  const Settings s = sim_settings();
-  const IdentifyReport r = run(s, untuned_plant(s));
-  const auto out = std::filesystem::temp_directory_path() / ("identify-" + std::to_string(::getpid()) + ".toml");
-  std::ofstream(out) << model_toml(s, r, out);
-  const Settings loaded = load_settings(out);  // includes config/sim.toml; [identification] skipped
-  const auto& m = loaded.controller.estimation.model;
-  EXPECT_NEAR(m.neck_natural_period_s, r.neck_natural_period_s.value, 1e-6);
-  EXPECT_NEAR(m.neck_dead_time_s, r.neck_dead_time_s.value, 1e-6);
-  EXPECT_NEAR(m.eye_damping, r.eye_damping.value, 1e-4);
-  EXPECT_NEAR(m.sensing_latency_s, r.sensing_latency_s.value, 1e-6);
-  const auto table = toml::parse_file(out.string());
-  EXPECT_GT(table["identification"]["model_neck_natural_period_ms_95"].value_or(0.0), 0.0);
-  EXPECT_GT(table["identification"]["neck_yaw"]["gyro"]["samples"].value_or(0), 100);
-  std::filesystem::remove(out);
+/// A settings file in the temp directory: config/sim.toml with `extra` laid over it.
+struct TempFiles {
+  std::filesystem::path dir = std::filesystem::temp_directory_path() / ("identify-" + std::to_string(::getpid()));
+  std::filesystem::path config = dir / "plant.toml";
+  std::filesystem::path out = dir / "model.toml";
+  explicit TempFiles(const std::string& extra) {
+    std::filesystem::create_directories(dir);
+    std::ofstream(config) << "include = \"" GAZESTAB_SOURCE_DIR "/config/sim.toml\"\n" << extra;
+  }
+  ~TempFiles() { std::filesystem::remove_all(dir); }
+  int identify() const {
+    test::ChildProcess child({GAZESTAB_EXE, "identify", "--config", config.string(), "--out", out.string()},
+                             test::stdout_to((dir / "stdout.txt").string()));
+    return child.wait();
+  }
+};
+
+/// The acceptance check on the written file: `gazestab identify` on the simulated head with the
+/// untuned plant set through [sim.plant], its [estimation] keys against the plant.
+TEST(IdentifyCli, WritesTheModelKeysOfAnUntunedPlantWithinTolerance) {
+  const TempFiles f(
+      "[sim.plant]\nneck_gain = 0.9\nneck_natural_period_ms = 19.0\nneck_damping = 0.35\n"
+      "neck_dead_time_ms = 33.0\neye_natural_period_ms = 10.0\neye_damping = 0.55\n"
+      "eye_dead_time_ms = 13.0\nimu_extra_latency_ms = 12.0\n");
+  ASSERT_EQ(f.identify(), 0);
+  const auto file = toml::parse_file(f.out.string());
+  const auto key = [&](const char* k) { return file["estimation"][k].value_or(-1.0); };
+  EXPECT_NEAR(key("model_neck_gain"), 0.9, 0.09);
+  EXPECT_NEAR(key("model_neck_natural_period_ms"), 19.0, 1.9);
+  EXPECT_NEAR(key("model_neck_damping"), 0.35, 0.035);
+  EXPECT_NEAR(key("model_neck_dead_time_ms"), 33.0, 3.0);
+  EXPECT_NEAR(key("model_eye_natural_period_ms"), 10.0, 1.0);
+  EXPECT_NEAR(key("model_eye_damping"), 0.55, 0.055);
+  EXPECT_NEAR(key("model_eye_dead_time_ms"), 13.0, 3.0);
+  EXPECT_NEAR(key("model_sensing_latency_ms"), 5.0 + 12.0, 3.0);
+  // The record: each key's confidence, each axis' fits.
+  EXPECT_GT(file["identification"]["model_neck_natural_period_ms_95"].value_or(0.0), 0.0);
+  EXPECT_LT(file["identification"]["model_neck_natural_period_ms_95"].value_or(1.0), 0.95);
+  EXPECT_GT(file["identification"]["neck_yaw"]["gyro"]["samples"].value_or(0), 100);
+  // A settings file itself: the plant's settings with the identified model.
+  const Settings loaded = load_settings(f.out);
+  EXPECT_NEAR(loaded.controller.estimation.model.neck_natural_period_s, key("model_neck_natural_period_ms") / 1e3, 1e-7);
+  EXPECT_NEAR(loaded.sim.plant.neck.Tw_s, 0.019, 1e-9);
+}
+
+TEST(IdentifyCli, RefusesAPlantThatDoesNotMoveAndWritesNothing) {
+  const TempFiles f("[sim.plant]\nneck_gain = 0.2\n");  // the neck follows a fifth of its commands
+  EXPECT_EQ(f.identify(), 3);
+  EXPECT_FALSE(std::filesystem::exists(f.out));
 }
 
 /// The simulated head without its IMU's bytes.

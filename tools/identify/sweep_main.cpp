@@ -6,7 +6,8 @@
 // error per parameter over the seeds. With --out-dir, two settings files per seed for
 // gazestab-slip: plant-N-identified.toml (the drawn plant in [sim.plant], the identified model)
 // and plant-N-matched.toml (the same plant, the model = the plant; sensing latency = the
-// configured one + the plant's extra IMU latency). Exit 1 when a seed's run is refused.
+// configured one + the plant's extra IMU latency); both take the drawn torso time constant (the
+// torso is not identified). Exit 1 when a seed's run is refused.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -70,6 +71,8 @@ void write_configs(const std::filesystem::path& dir, std::uint64_t seed, const s
   for (const bool identified : {true, false}) {
     std::string s = fmt::format("include = \"{}\"\n\n{}\n[estimation]\n",
                                 std::filesystem::absolute(config).string(), plant_section(p));
+    // The torso is not identified (identify keeps it still): both models take the drawn one.
+    s += fmt::format("model_torso_time_constant_s = {:.6f}\n", p.torso.tau_s);
     for (const auto& q : params) {
       if (std::string_view(q.key).starts_with("model_")) {
         s += fmt::format("{} = {:.6f}\n", q.key, identified ? q.identified : q.drawn);
