@@ -10,6 +10,7 @@
 #include "app/daemon.hpp"
 #include "identification/excitation.hpp"
 #include "kinematics/head_kinematics.hpp"
+#include "loop/bus_load.hpp"
 #include "loop/controller.hpp"
 #include "loop/head_io.hpp"
 #include "os/clock.hpp"
@@ -363,6 +364,12 @@ std::string toml_string(const std::string& s) {
 
 IdentifyReport identify(const Settings& settings, loop::Transport& transport, bool simulated_time,
                         std::atomic<bool>& stop) {
+  const auto load = loop::bus_load(settings.robot, kIdentifyRateHz / kIdentifyCommandDivider, kNumHeadJoints);
+  if (load.fraction > settings.max_bus_load) {
+    throw IdentifyRefused(fmt::format("identify's {:.0f} Hz commands would load the CAN bus {:.0f} % (can.max_bus_load {:.0f} %)",
+                                      kIdentifyRateHz / kIdentifyCommandDivider, 100 * load.fraction,
+                                      100 * settings.max_bus_load));
+  }
   Run run(settings, transport, simulated_time, stop);
   run.start_up();
   const Pose pose = hold_still(run);
