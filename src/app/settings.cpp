@@ -139,7 +139,11 @@ Settings load_settings(const std::filesystem::path& file) {
   TableReader root(table, file.string(), "");
 
   // Unknown keys first, everywhere: a typo is named as itself, not as the key it hides, missing.
-  root.refuse_unknown(keys_of(sections.front()));
+  // [identification]: the record of the fits `gazestab identify` writes beside the model keys,
+  // never read.
+  std::vector<std::string_view> top = keys_of(sections.front());
+  top.push_back("identification");
+  root.refuse_unknown(top);
   for (const auto& section : sections) {
     if (section.name.empty()) continue;
     if (const toml::table* sub = schema::find_section(table, section.name)) {
