@@ -29,6 +29,7 @@ app::Settings ifb_neck_eyes(const Offset& off, bool adapt) {
   m.neck_natural_period_s *= off.period_factor;
   m.neck_dead_time_s += off.dead_time_offset_s;
   s.controller.estimation.adaptation.enabled = adapt;
+  s.controller.estimation.guard.enabled = false;  // the model alone: the guard would mask the off model
   return s;
 }
 

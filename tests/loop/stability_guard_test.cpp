@@ -44,6 +44,7 @@ app::Settings settings(Source source, bool wrong_model, bool guard) {
   s.controller.stabilization.law = stab::Law::decoupled;
   s.controller.estimation.guard.enabled = guard;
   s.controller.estimation.guard.retry_after_s = kRetryS;
+  s.controller.estimation.adaptation.enabled = false;  // it would correct the model the guard must catch
   if (wrong_model) s.controller.estimation.model.neck_natural_period_s = kWrongNaturalPeriodS;
   return s;
 }
