@@ -8,9 +8,12 @@ build=$1; dir=$2; shift 2
 echo "seed exp condition identified_pct matched_pct diff"
 for seed in "$@"; do
   for exp in A B C; do
-    "$build/bin/gazestab-slip" --exp "$exp" --seeds "$seed" --config "$dir/plant-$seed-identified.toml" | tail -n +2 > "$dir/.id"
-    "$build/bin/gazestab-slip" --exp "$exp" --seeds "$seed" --config "$dir/plant-$seed-matched.toml" | tail -n +2 > "$dir/.mt"
-    paste -d' ' "$dir/.id" "$dir/.mt" | awk -v e="$exp" '{printf "%s %s %s %.1f %.1f %+.1f\n", $1, e, $2, $4, $9, $4 - $9}'
+    # seed, condition and reduction_pct (columns 1, 2, 4) of each run, comments and header dropped
+    "$build/bin/gazestab-slip" --exp "$exp" --seeds "$seed" --config "$dir/plant-$seed-identified.toml" |
+      awk 'NR > 1 && !/^#/ {print $1, $2, $4}' > "$dir/.id"
+    "$build/bin/gazestab-slip" --exp "$exp" --seeds "$seed" --config "$dir/plant-$seed-matched.toml" |
+      awk 'NR > 1 && !/^#/ {print $4}' > "$dir/.mt"
+    paste -d' ' "$dir/.id" "$dir/.mt" | awk -v e="$exp" '{printf "%s %s %s %.1f %.1f %+.1f\n", $1, e, $2, $3, $4, $3 - $4}'
   done
 done
 rm -f "$dir/.id" "$dir/.mt"
