@@ -324,12 +324,14 @@ void assemble_model(IdentifyReport& r) {
   r.neck_natural_period_s = combine_axes(r, 0, &J::natural_period_s);
   r.neck_damping = combine_axes(r, 0, &J::damping);
   r.neck_dead_time_s = combine_axes(r, 0, &J::dead_time_s);
-  r.neck_dead_time_s.value -= kBoardCycleS;
+  // The joint's own dead time: the fit's delay less the boards' cycle, never below 0 (a plant
+  // with none fits just under the cycle, and the settings refuse a negative dead time).
+  r.neck_dead_time_s.value = std::max(0.0, r.neck_dead_time_s.value - kBoardCycleS);
   r.eye_gain = combine_axes(r, 3, &J::gain);
   r.eye_natural_period_s = combine_axes(r, 3, &J::natural_period_s);
   r.eye_damping = combine_axes(r, 3, &J::damping);
   r.eye_dead_time_s = combine_axes(r, 3, &J::dead_time_s);
-  r.eye_dead_time_s.value -= kBoardCycleS;
+  r.eye_dead_time_s.value = std::max(0.0, r.eye_dead_time_s.value - kBoardCycleS);
   std::vector<ident::Estimate> lags;
   for (int i = 0; i < 3; ++i) {
     const auto& l = *r.joints[static_cast<std::size_t>(i)].latency;

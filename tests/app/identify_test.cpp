@@ -111,6 +111,16 @@ TEST(IdentifyCli, WritesTheModelKeysOfAnUntunedPlantWithinTolerance) {
   EXPECT_NEAR(loaded.sim.plant.neck.Tw_s, 0.019, 1e-9);
 }
 
+/// An eye plant without dead time fits just under the boards' cycle: the written dead time is 0,
+/// not a negative number the settings would refuse (seed 14 of --plant-spread 0.3 wrote -0.014).
+TEST(IdentifyCli, APlantWithoutDeadTimeWritesAFileTheSettingsAccept) {
+  const TempFiles f("[sim.plant]\neye_dead_time_ms = 0.0\n");
+  ASSERT_EQ(f.identify(), 0);
+  const Settings loaded = load_settings(f.out);
+  EXPECT_GE(loaded.controller.estimation.model.eye_dead_time_s, 0.0);
+  EXPECT_LT(loaded.controller.estimation.model.eye_dead_time_s, 0.003);
+}
+
 TEST(IdentifyCli, RefusesAPlantThatDoesNotMoveAndWritesNothing) {
   const TempFiles f("[sim.plant]\nneck_gain = 0.2\n");  // the neck follows a fifth of its commands
   EXPECT_EQ(f.identify(), 3);
