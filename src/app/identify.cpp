@@ -299,7 +299,7 @@ void check_model(IdentifyReport& r) {
   constexpr double kMaxDelayS = 0.0015;
   const std::array<std::pair<const char*, const ident::Estimate*>, 6> relative{{
       {"model_neck_gain", &r.neck_gain}, {"model_neck_natural_period_ms", &r.neck_natural_period_s},
-      {"model_neck_damping", &r.neck_damping}, {"eye gain", &r.eye_gain},
+      {"model_neck_damping", &r.neck_damping}, {"model_eye_gain", &r.eye_gain},
       {"model_eye_natural_period_ms", &r.eye_natural_period_s}, {"model_eye_damping", &r.eye_damping}}};
   for (const auto& [key, e] : relative) {
     if (e->half_width_95 > kMaxRelative * std::abs(e->value)) {
@@ -442,6 +442,7 @@ std::string model_toml(const Settings& settings, const IdentifyReport& r, const 
   key("model_neck_natural_period_ms", 1e3 * r.neck_natural_period_s.value);
   key("model_neck_damping", r.neck_damping.value);
   key("model_neck_dead_time_ms", 1e3 * r.neck_dead_time_s.value);
+  key("model_eye_gain", r.eye_gain.value);
   key("model_eye_natural_period_ms", 1e3 * r.eye_natural_period_s.value);
   key("model_eye_damping", r.eye_damping.value);
   key("model_eye_dead_time_ms", 1e3 * r.eye_dead_time_s.value);
@@ -451,8 +452,7 @@ std::string model_toml(const Settings& settings, const IdentifyReport& r, const 
   key("model_neck_natural_period_ms_95", 1e3 * r.neck_natural_period_s.half_width_95);
   key("model_neck_damping_95", r.neck_damping.half_width_95);
   key("model_neck_dead_time_ms_95", 1e3 * r.neck_dead_time_s.half_width_95);
-  key("eye_gain", r.eye_gain.value);
-  key("eye_gain_95", r.eye_gain.half_width_95);
+  key("model_eye_gain_95", r.eye_gain.half_width_95);
   key("model_eye_natural_period_ms_95", 1e3 * r.eye_natural_period_s.half_width_95);
   key("model_eye_damping_95", r.eye_damping.half_width_95);
   key("model_eye_dead_time_ms_95", 1e3 * r.eye_dead_time_s.half_width_95);
@@ -499,7 +499,7 @@ std::string describe(const IdentifyReport& r) {
   est("model_neck_natural_period_ms", r.neck_natural_period_s, 1e3);
   est("model_neck_damping", r.neck_damping, 1);
   est("model_neck_dead_time_ms", r.neck_dead_time_s, 1e3);
-  est("eye gain (no settings key)", r.eye_gain, 1);
+  est("model_eye_gain", r.eye_gain, 1);
   est("model_eye_natural_period_ms", r.eye_natural_period_s, 1e3);
   est("model_eye_damping", r.eye_damping, 1);
   est("model_eye_dead_time_ms", r.eye_dead_time_s, 1e3);

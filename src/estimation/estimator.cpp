@@ -168,6 +168,8 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
     write_without_model(kinematics_ok ? active : Source::none, data, kin_status, w_S);
   }
   if (!x_fp_dot_.all_finite()) x_fp_dot_.set_zero();
+  x_fp_dot_.neck_gain = model_.params().neck_gain;  // adapted online when model_adaptation
+  x_fp_dot_.eye_gain = model_.params().eye_gain;
   return x_fp_dot_;
 }
 

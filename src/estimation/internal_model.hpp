@@ -76,8 +76,9 @@ struct InternalModelParams {
   /// would amplify the gyro noise there), while an external push (0.2..2 Hz) passes with a
   /// little extra lag.
   double residual_cutoff_hz = 10.0;
-  /// The eyes' plant, assumed (nothing identified is published): second order, natural period
-  /// Tw, s; damping; dead time Td, s. Only their latency a_E is used.
+  /// The eyes' plant, assumed (nothing identified is published): second order, gain K, natural
+  /// period Tw, s; damping; dead time Td, s. Their latency a_E and gain are used.
+  double eye_gain = kEyeResponse.gain;  ///< K, (rad/s)/(rad/s): only the commands' scaling uses it
   double eye_natural_period_s = kEyeResponse.natural_period_s;
   double eye_damping = kEyeResponse.damping;
   double eye_dead_time_s = kEyeResponse.dead_time_s;

@@ -23,6 +23,10 @@ const char* to_string(StabStatus status) noexcept {
 }
 
 namespace {
+
+/// A velocity loop's static gain as the commands are divided by it: outside [0.2, 5] (or not
+/// finite) it cannot be a joint's, and 1 is used.
+double actuator_gain(double k) noexcept { return k >= 0.2 && k <= 5.0 ? k : 1.0; }
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 }  // namespace
 
@@ -116,6 +120,10 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
         break;
     }
   }
+
+  // The joints reach K times what they are commanded: command what they must reach over K.
+  q_N_dot /= actuator_gain(x_fp_dot.neck_gain);
+  q_E_dot /= actuator_gain(x_fp_dot.eye_gain);
 
   const LimitParams& lim = params_.limits;
   if (saturate_velocity(q_N_dot, lim.neck_max_velocity)) command.limited |= kNeckVelocity;

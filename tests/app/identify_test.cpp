@@ -97,6 +97,7 @@ TEST(IdentifyCli, WritesTheModelKeysOfAnUntunedPlantWithinTolerance) {
   EXPECT_NEAR(key("model_neck_natural_period_ms"), 19.0, 1.9);
   EXPECT_NEAR(key("model_neck_damping"), 0.35, 0.035);
   EXPECT_NEAR(key("model_neck_dead_time_ms"), 33.0, 3.0);
+  EXPECT_NEAR(key("model_eye_gain"), 1.0, 0.1);
   EXPECT_NEAR(key("model_eye_natural_period_ms"), 10.0, 1.0);
   EXPECT_NEAR(key("model_eye_damping"), 0.55, 0.055);
   EXPECT_NEAR(key("model_eye_dead_time_ms"), 13.0, 3.0);

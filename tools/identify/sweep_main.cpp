@@ -40,7 +40,7 @@ std::vector<Parameter> parameters(const gazestab::sim::SimParams& p, const Ident
       {"model_neck_natural_period_ms", 1e3 * p.neck.Tw_s, 1e3 * r.neck_natural_period_s.value, false},
       {"model_neck_damping", p.neck.zeta, r.neck_damping.value, false},
       {"model_neck_dead_time_ms", 1e3 * p.neck.dead_time_s, 1e3 * r.neck_dead_time_s.value, true},
-      {"eye_gain", p.eyes.gain, r.eye_gain.value, false},
+      {"model_eye_gain", p.eyes.gain, r.eye_gain.value, false},
       {"model_eye_natural_period_ms", 1e3 * p.eyes.Tw_s, 1e3 * r.eye_natural_period_s.value, false},
       {"model_eye_damping", p.eyes.zeta, r.eye_damping.value, false},
       {"model_eye_dead_time_ms", 1e3 * p.eyes.dead_time_s, 1e3 * r.eye_dead_time_s.value, true},
