@@ -289,6 +289,13 @@ std::vector<Section> make_sections() {
              [](Settings& s, const Value& v) { s.controller.estimation.adaptation.memory_s = v.number; }),
       number("model_adaptation_bound", "", 0.05, 0.9, "each adapted parameter within (1 +- this) x the model's (Td: +- this x max(Td, 10 ms))",
              [](Settings& s, const Value& v) { s.controller.estimation.adaptation.bound = v.number; }),
+      with_note(boolean("model_latency_adaptation", true,
+                        "track the sensing latency online: the gyro cross-correlated with the encoders' head rotation",
+                        [](Settings& s, const Value& v) { s.controller.estimation.latency.enabled = v.boolean; }),
+                "Latency adaptation (src/estimation/sensing_latency.hpp): the lag of the bias-free gyro (root frame)\n"
+                "behind the rotation the torso and neck encoders give, from the peak of their cross-correlation over\n"
+                "a forgetting window (only while the head turns); replaces model_sensing_latency_ms at run time,\n"
+                "rate-limited, within 0..40 ms."),
       number("gyro_deadband_deg_s", "deg/s", 0.0, 5.0, "the original's dead-band (1.1 deg/s); 0 = off",
              [](Settings& s, const Value& v) { s.controller.estimation.gyro_deadband_rad_s = v.number * kDeg; }),
       integer("bias_samples", "", 0, 5000, "gyro samples averaged at rest at start (the original's 300); 0 = no calibration",

@@ -7,7 +7,7 @@ target_link_libraries(gazestab_fixation_velocity INTERFACE gazestab_eigen)
 # bias, encoder differentiation, the stability guard, the neck model's adaptation. Real-time
 # safe: fixed-size Eigen, no heap, no exceptions.
 add_library(gazestab_estimation STATIC kff.cpp ifb.cpp internal_model.cpp
-  stability_guard.cpp neck_adaptation.cpp estimator.cpp)
+  stability_guard.cpp neck_adaptation.cpp sensing_latency.cpp estimator.cpp)
 gazestab_warnings(gazestab_estimation)
 target_include_directories(gazestab_estimation PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(gazestab_estimation PUBLIC gazestab_fixation_velocity gazestab_kinematics

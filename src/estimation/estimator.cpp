@@ -28,13 +28,16 @@ Estimator::Estimator(const EstimatorParams& params) noexcept
       model_(params.model),
       guard_(guard_params(params)),
       adaptation_(params.adaptation, {params.model.neck_gain, params.model.neck_natural_period_s,
-                                      params.model.neck_damping, params.model.neck_dead_time_s}) {
+                                      params.model.neck_damping, params.model.neck_dead_time_s}),
+      latency_(params.latency, params.model.sensing_latency_s) {
   reset();
 }
 
 void Estimator::reset() noexcept {
   adaptation_.restart();
   model_.set_neck_response(adaptation_.response());
+  latency_.restart();
+  if (params_.latency.enabled) model_.set_sensing_latency(latency_.latency_s());
   reset_motion();
   bias_.reset();
   guard_.reset();
@@ -50,6 +53,7 @@ void Estimator::reset_motion() noexcept {
   torso_diff_.reset();
   model_.reset();
   adaptation_.reset();
+  latency_.reset();
   x_fp_dot_.set_zero();
   q_T_dot_.setZero();
 }
@@ -89,6 +93,22 @@ void Estimator::update_torso_velocity(const EstimatorInputs& inputs, double dt) 
   q_T_dot_ = params_.torso_velocity == TorsoVelocitySource::commanded ? inputs.q_T_dot_commanded
                                                                       : torso_diff_.q_dot();
   if (!q_T_dot_.allFinite()) q_T_dot_.setZero();
+}
+
+void Estimator::adapt_model(const kin::HeadKinematicsData& data, const EstimatorInputs& inputs,
+                            bool gyro_ok, const Eigen::Vector3d& w_S, double dt) noexcept {
+  if (params_.adaptation.enabled &&
+      adaptation_.update(inputs.q.segment<3>(index(Joint::neck_pitch)), inputs.q_N_age_s,
+                         inputs.q_N_dot_commanded, dt)) {
+    model_.set_neck_response(adaptation_.response());
+  }
+  if (!params_.latency.enabled) return;
+  Eigen::Vector3d g;
+  g.noalias() = data.R_root_imu * w_S;
+  if (latency_.update(data.J_TN.bottomRows<3>(), inputs.q.head<6>(), inputs.q_N_age_s, g,
+                      gyro_ok && inputs.gyro_new, inputs.w_S_age_s, dt)) {
+    model_.set_sensing_latency(latency_.latency_s());
+  }
 }
 
 bool Estimator::update_gyro(const EstimatorInputs& inputs, double dt,
@@ -146,11 +166,7 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
   Eigen::Vector3d model_torso = Eigen::Vector3d::Zero();
   if (model_feeds_forward()) model_torso = q_T_dot_;
   model_.step(model_torso, inputs.q_N_dot_commanded, dt);
-  if (params_.adaptation.enabled &&
-      adaptation_.update(inputs.q.segment<3>(index(Joint::neck_pitch)), inputs.q_N_age_s,
-                         inputs.q_N_dot_commanded, dt)) {
-    model_.set_neck_response(adaptation_.response());
-  }
+  adapt_model(data, inputs, gyro_ok && kin_status != kin::KinStatus::non_finite_joints, w_S, dt);
   const bool kinematics_ok = kin_status != kin::KinStatus::non_finite_joints;
   const bool from_model = kinematics_ok && reads_model(active);
   if (from_model && reads_gyro(active)) {

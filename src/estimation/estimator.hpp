@@ -15,6 +15,7 @@
 #include "estimation/kff.hpp"
 #include "estimation/stability_guard.hpp"
 #include "estimation/neck_adaptation.hpp"
+#include "estimation/sensing_latency.hpp"
 #include "estimation/velocity_differentiator.hpp"
 #include "kinematics/head_kinematics.hpp"
 
@@ -59,6 +60,8 @@ struct EstimatorParams {
   StabilityGuardParams guard{};
   /// The model's neck plant adapted online from our neck commands and the neck encoders.
   NeckAdaptationParams adaptation{};
+  /// The model's sensing latency tracked online (gyro against the encoders' rotation).
+  SensingLatencyParams latency{};
 };
 
 /// Everything the loop hands over each cycle.
@@ -72,6 +75,7 @@ struct EstimatorInputs {
   /// sample when it is younger than a cycle (by default never: a caller must say it is new).
   double q_N_age_s = std::numeric_limits<double>::infinity();
   Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< raw gyro, rad/s, IMU sensor frame
+  double w_S_age_s = 0.0;  ///< how long ago the loop received w_S, s
   bool gyro_new = true;           ///< w_S is a new sample (the bias tracker uses only those)
   bool commanded_motion = false;  ///< we or the torso are being commanded (freezes bias tracking)
 };
@@ -115,6 +119,7 @@ class Estimator {
   const GyroBias& bias() const noexcept { return bias_; }
   const InternalModelEstimator& model() const noexcept { return model_; }
   const NeckAdaptation& adaptation() const noexcept { return adaptation_; }
+  const SensingLatency& latency() const noexcept { return latency_; }
   const EstimatorParams& params() const noexcept { return params_; }
   /// q_T_dot used by kFF in the last update, rad/s.
   const Eigen::Vector3d& q_T_dot() const noexcept { return q_T_dot_; }
@@ -128,6 +133,9 @@ class Estimator {
   bool reads_model(Source active) const noexcept;
   /// q_T_dot_ for this cycle (the commands or the differentiated encoders).
   void update_torso_velocity(const EstimatorInputs& inputs, double dt) noexcept;
+  /// The neck plant's and the sensing latency's adaptation; the model follows their offers.
+  void adapt_model(const kin::HeadKinematicsData& data, const EstimatorInputs& inputs,
+                   bool gyro_ok, const Eigen::Vector3d& w_S, double dt) noexcept;
   /// Bias tracking and dead-band. \param[out] w_S  bias-free gyro (zero unless usable).
   /// \return the gyro is usable (not stale, bias calibrated, finite).
   bool update_gyro(const EstimatorInputs& inputs, double dt, Eigen::Vector3d& w_S) noexcept;
@@ -143,6 +151,7 @@ class Estimator {
   InternalModelEstimator model_;
   StabilityGuard guard_;
   NeckAdaptation adaptation_;
+  SensingLatency latency_;
   FixationVelocity x_fp_dot_{};
   EstimatorStatus status_{};
   Eigen::Vector3d q_T_dot_ = Eigen::Vector3d::Zero();

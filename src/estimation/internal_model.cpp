@@ -47,6 +47,11 @@ void JointResponseModel::set_second_order(double gain, double natural_period_s, 
   dt_ = 0.0;  // rediscretise at the next step
 }
 
+void JointResponseModel::set_delay(double delay_s) noexcept {
+  delay_s_ = std::max(finite_or(delay_s, 0.0), 0.0);
+  dt_ = 0.0;  // rediscretise at the next step
+}
+
 void JointResponseModel::set_input_age_cycles(int cycles) noexcept {
   input_age_cycles_ = std::max(cycles, 0);
   dt_ = 0.0;  // rediscretise
@@ -122,6 +127,12 @@ void InternalModelEstimator::set_neck_response(const SecondOrderResponse& neck) 
                          params_.sensing_latency_s + neck.dead_time_s);
   neck_at_eyes_.set_second_order(neck.gain, neck.natural_period_s, neck.damping,
                                  std::max(neck.dead_time_s - params_.eye_latency_s(), 0.0));
+}
+
+void InternalModelEstimator::set_sensing_latency(double latency_s) noexcept {
+  params_.sensing_latency_s = std::max(finite_or(latency_s, params_.sensing_latency_s), 0.0);
+  torso_.set_delay(params_.sensing_latency_s);
+  neck_.set_delay(params_.sensing_latency_s + params_.neck_dead_time_s);
 }
 
 void InternalModelEstimator::reset() noexcept {

@@ -132,6 +132,8 @@ class JointResponseModel {
   /// history are kept, the new response applies from the next step().
   void set_second_order(double gain, double natural_period_s, double damping,
                         double delay_s) noexcept;
+  /// Changes the delay alone at run time (state and input history kept).
+  void set_delay(double delay_s) noexcept;
 
   /// The input handed to step() started this many cycles before the call (0: it starts now; 1:
   /// it is the previous cycle's command, already on the bus for a cycle). The delay used is
@@ -199,6 +201,9 @@ class InternalModelEstimator {
   /// Re-parametrizes the neck's plant at run time (model adaptation): the neck's models keep
   /// their state and input history, the latencies and horizons follow. Bounded work, no heap.
   void set_neck_response(const SecondOrderResponse& neck) noexcept;
+  /// Changes the sensing latency L at run time (latency adaptation): the torso's and the neck's
+  /// delayed models keep their state and input history, the horizons follow.
+  void set_sensing_latency(double latency_s) noexcept;
 
   /// A cycle without a gyro sample (the IMU stale, a source without the gyro, bad kinematics):
   /// r, r' and their filters restart, so estimate() is the model's prediction alone.

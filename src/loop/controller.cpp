@@ -153,6 +153,7 @@ void GazeController::stabilize(const HeadState& head) noexcept {
   }
   in.q_N_age_s = static_cast<double>(head.t_ns - q_N_stamp_ns) * 1e-9;
   in.w_S = head.w_S;
+  in.w_S_age_s = static_cast<double>(head.t_ns - head.w_S_stamp_ns) * 1e-9;
   in.gyro_new = head.new_gyro_samples > 0;
   in.commanded_motion = !in.q_T_dot_commanded.isZero() || !command_.q_N_dot.isZero() ||
                         !command_.q_E_dot.isZero();

@@ -49,7 +49,9 @@ int main(int argc, char** argv) {
     gs::sim::LockstepSim sim(s.robot, s.controller, gs::app::to_sim_params(s, 0), seed, script);
     sim.run_until(script.start_delay_s);
     const auto& adaptation = sim.controller().estimator().adaptation();
-    fmt::print("t_s,gain,natural_period_ms,damping,dead_time_ms,updates,camera_deg_s\n");
+    const auto& latency = sim.controller().estimator().latency();
+    fmt::print("t_s,gain,natural_period_ms,damping,dead_time_ms,updates,camera_deg_s,"
+               "latency_ms,latency_measured_ms,latency_correlation,latency_samples\n");
     constexpr double kRowS = 0.1;
     Eigen::Matrix4d prev = sim.head().true_left_camera_pose();
     for (double t = kRowS; t < seconds + 1e-9; t += kRowS) {
@@ -62,9 +64,10 @@ int main(int argc, char** argv) {
         prev = now;
       }
       const gs::SecondOrderResponse r = adaptation.response();
-      fmt::print("{:.2f},{:.4f},{:.3f},{:.4f},{:.3f},{},{:.3f}\n", t, r.gain, r.natural_period_s * 1e3,
-                 r.damping, r.dead_time_s * 1e3, adaptation.updates(),
-                 turned / kRowS * 180.0 / std::numbers::pi);
+      fmt::print("{:.2f},{:.4f},{:.3f},{:.4f},{:.3f},{},{:.3f},{:.3f},{:.3f},{:.3f},{}\n", t, r.gain,
+                 r.natural_period_s * 1e3, r.damping, r.dead_time_s * 1e3, adaptation.updates(),
+                 turned / kRowS * 180.0 / std::numbers::pi, latency.latency_s() * 1e3,
+                 latency.measured_s() * 1e3, latency.correlation(), latency.samples());
       std::fflush(stdout);
     }
   } catch (const std::exception& e) {

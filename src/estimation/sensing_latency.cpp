@@ -1,0 +1,127 @@
+#include "estimation/sensing_latency.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gazestab::est {
+
+SensingLatency::SensingLatency(const SensingLatencyParams& params, double configured_s) noexcept
+    : params_(params),
+      configured_s_(std::clamp(configured_s, params.min_s, params.max_s)),
+      estimate_s_(configured_s_),
+      measured_s_(configured_s_),
+      offered_s_(configured_s_) {
+  restart();
+}
+
+void SensingLatency::restart() noexcept {
+  estimate_s_ = configured_s_;
+  measured_s_ = configured_s_;
+  offered_s_ = configured_s_;
+  samples_ = 0;
+  reset();
+}
+
+void SensingLatency::reset() noexcept {
+  e_valid_.fill(false);
+  g_valid_.fill(false);
+  head_ = 0;
+  g_head_ = 0;
+  C_.fill(0.0);
+  energy_g_ = energy_e_ = weight_ = offset_sum_ = 0.0;
+  peak_correlation_ = 0.0;
+  have_last_ = false;
+  since_offer_s_ = 0.0;
+}
+
+const Eigen::Vector3d* SensingLatency::encoder_rate(int lag) const noexcept {
+  const auto i = static_cast<std::size_t>((head_ - lag + kMaxLags) % kMaxLags);
+  return e_valid_[i] ? &e_[i] : nullptr;
+}
+
+void SensingLatency::push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w,
+                                       const Eigen::Matrix<double, 6, 1>& q_TN, double q_age_s,
+                                       double dt) noexcept {
+  head_ = (head_ + 1) % kMaxLags;
+  const auto i = static_cast<std::size_t>(head_);
+  e_valid_[i] = false;
+  if (!(q_age_s < dt) || !q_TN.allFinite() || !J_w.allFinite()) {
+    if (!q_TN.allFinite()) have_last_ = false;
+    return;
+  }
+  // The two samples' own times: t_k - a_k and t_{k-1} - a_{k-1}.
+  const double span = dt + q_last_age_s_ - q_age_s;
+  if (have_last_ && span > 0.5 * dt) {
+    e_[i].noalias() = J_w * ((q_TN - q_last_) / span);
+    e_valid_[i] = true;
+    e_lag_s_ = q_age_s + 0.5 * span;  // e_k is the motion at t_k - a_k - span/2
+  }
+  q_last_ = q_TN;
+  q_last_age_s_ = q_age_s;
+  have_last_ = true;
+}
+
+bool SensingLatency::correlate(const Eigen::Vector3d& g, double gyro_age_s, double dt) noexcept {
+  const Eigen::Vector3d* e_now = encoder_rate(0);
+  if (e_now == nullptr || g.norm() < kMinRate) return false;
+  const double lambda = std::exp(-dt / params_.memory_s);
+  for (int j = 0; j < kMaxLags; ++j) {
+    const Eigen::Vector3d* e = encoder_rate(j);
+    C_[static_cast<std::size_t>(j)] = lambda * C_[static_cast<std::size_t>(j)] + (e ? g.dot(*e) : 0.0);
+  }
+  energy_g_ = lambda * energy_g_ + g.squaredNorm();
+  energy_e_ = lambda * energy_e_ + e_now->squaredNorm();
+  offset_sum_ = lambda * offset_sum_ + e_lag_s_ - gyro_age_s;
+  weight_ = lambda * weight_ + 1.0;
+  ++samples_;
+  return true;
+}
+
+bool SensingLatency::peak(double dt, double& L) noexcept {
+  const int lags = std::clamp(static_cast<int>(std::ceil(params_.max_s / dt)) + kGyroDelayCycles + 2,
+                              3, kMaxLags);
+  int best = 0;
+  for (int j = 1; j < lags; ++j) {
+    if (C_[static_cast<std::size_t>(j)] > C_[static_cast<std::size_t>(best)]) best = j;
+  }
+  peak_correlation_ = C_[static_cast<std::size_t>(best)] / std::sqrt(energy_g_ * energy_e_ + 1e-300);
+  if (weight_ < kMinSamples || peak_correlation_ < kMinCorrelation) return false;
+  double delta = 0.0;
+  if (best > 0 && best + 1 < lags) {
+    const double c_m = C_[static_cast<std::size_t>(best - 1)];
+    const double c_0 = C_[static_cast<std::size_t>(best)];
+    const double c_p = C_[static_cast<std::size_t>(best + 1)];
+    const double curvature = c_m - 2.0 * c_0 + c_p;
+    if (curvature < 0.0) delta = std::clamp(0.5 * (c_m - c_p) / curvature, -0.5, 0.5);
+  }
+  L = (best + delta - kGyroDelayCycles) * dt + offset_sum_ / weight_ + kBoardCycleS;
+  return std::isfinite(L);
+}
+
+bool SensingLatency::update(const Eigen::Matrix<double, 3, 6>& J_w,
+                            const Eigen::Matrix<double, 6, 1>& q_TN, double q_age_s,
+                            const Eigen::Vector3d& g, bool gyro_new, double gyro_age_s,
+                            double dt) noexcept {
+  if (!(dt > 0.0) || !std::isfinite(dt)) return false;
+  push_encoder_rate(J_w, q_TN, q_age_s, dt);
+  g_head_ = (g_head_ + 1) % (kGyroDelayCycles + 1);
+  const auto gi = static_cast<std::size_t>(g_head_);
+  g_valid_[gi] = gyro_new && g.allFinite() && std::isfinite(gyro_age_s);
+  g_[gi] = g;
+  g_age_[gi] = gyro_age_s;
+  // The oldest entry of the ring: the gyro kGyroDelayCycles ago.
+  const auto delayed = static_cast<std::size_t>((g_head_ + 1) % (kGyroDelayCycles + 1));
+  double L = 0.0;
+  if (g_valid_[delayed] && correlate(g_[delayed], g_age_[delayed], dt) && peak(dt, L)) {
+    measured_s_ = std::clamp(L, params_.min_s, params_.max_s);
+    const double step = params_.max_rate_s_per_s * dt;
+    estimate_s_ += std::clamp(measured_s_ - estimate_s_, -step, step);
+  }
+  since_offer_s_ += dt;
+  if (since_offer_s_ < kUpdatePeriodS || std::abs(estimate_s_ - offered_s_) < 1e-5) return false;
+  since_offer_s_ = 0.0;
+  offered_s_ = estimate_s_;
+  return true;
+}
+
+}  // namespace gazestab::est
