@@ -63,7 +63,7 @@ void SensingLatency::push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w,
 
 bool SensingLatency::correlate(const Eigen::Vector3d& g, double gyro_age_s, double dt) noexcept {
   const Eigen::Vector3d* e_now = encoder_rate(0);
-  if (e_now == nullptr || g.norm() < kMinRate) return false;
+  if (e_now == nullptr || e_now->isZero() || g.norm() < kMinRate) return false;
   const double lambda = std::exp(-dt / params_.memory_s);
   for (int j = 0; j < kMaxLags; ++j) {
     const Eigen::Vector3d* e = encoder_rate(j);

@@ -9,11 +9,11 @@
 //   L = (j* + delta - D) dt + mean(a) + dt/2 + 1 ms - mean(gyro sample's age).
 // A push moves the torso joints and the gyro alike, so it is signal, not a model error. The
 // encoders' coarse ticks (0.088 deg) are noise uncorrelated with the gyro: the window averages
-// them out. Only cycles with a new gyro sample, a new encoder sample and a moving head (|g| above
-// kMinRate) enter C, so a still head changes nothing; the estimate moves only when C's peak is
-// clear (normalised correlation above kMinCorrelation over at least kMinSamples), at most
-// max_rate_s_per_s, within [min_s, max_s]; a new latency is offered at most every
-// kUpdatePeriodS. Fixed size, no heap, noexcept.
+// them out. Only cycles with a new gyro sample, a new encoder sample that moved and a turning
+// head (|g| above kMinRate) enter C, so a still head changes nothing; the estimate moves only
+// when C's peak is clear (normalised correlation above kMinCorrelation over at least
+// kMinSamples), at most max_rate_s_per_s, within [min_s, max_s]; a new latency is offered at
+// most every kUpdatePeriodS. Fixed size, no heap, noexcept.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,16 +38,17 @@ class SensingLatency {
  public:
   /// Candidate lags kept, cycles (at 100 Hz 0..630 ms; at 1 kHz 0..63 ms).
   static constexpr int kMaxLags = 64;
-  /// The gyro enters the correlation this many cycles late, so lags below a cycle have a
-  /// neighbour on both sides.
-  static constexpr int kGyroDelayCycles = 1;
+  /// The gyro enters the correlation this many cycles late, so that the smallest lags (the
+  /// encoders' own age and differentiation make the shift negative) have neighbours on both
+  /// sides.
+  static constexpr int kGyroDelayCycles = 2;
   /// A VELOCITY_MOVE acts from the boards' next 1 ms cycle: part of L, not of the encoders'
   /// motion, s.
   static constexpr double kBoardCycleS = 0.001;
   static constexpr double kUpdatePeriodS = 0.1;
-  /// A cycle enters the correlation when the gyro turns faster than this, rad/s (2 deg/s:
-  /// several times the gyro's noise at 100 Hz).
-  static constexpr double kMinRate = 2.0 * 0.017453292519943295;
+  /// A cycle enters the correlation when the gyro turns faster than this, rad/s (3 deg/s:
+  /// four times the MTx's noise at 100 Hz), and the encoders moved.
+  static constexpr double kMinRate = 3.0 * 0.017453292519943295;
   /// Normalised correlation at the peak needed to move the estimate.
   static constexpr double kMinCorrelation = 0.5;
   /// Samples in the window (sum of the forgetting weights) needed to move the estimate.

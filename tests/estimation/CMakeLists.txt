@@ -26,3 +26,6 @@ gazestab_add_test(stability_guard_test LABEL unit
 gazestab_add_test(neck_adaptation_test LABEL unit
   SOURCES neck_adaptation_test.cpp
   LIBS gazestab_estimation gazestab_sim)
+gazestab_add_test(sensing_latency_test LABEL unit
+  SOURCES sensing_latency_test.cpp
+  LIBS gazestab_estimation)

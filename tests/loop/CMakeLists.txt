@@ -4,3 +4,4 @@ gazestab_add_test(loop_board_lifecycle_test LABEL unit SOURCES board_lifecycle_t
 gazestab_add_test(loop_head_io_test LABEL unit SOURCES head_io_test.cpp LIBS gazestab_app)
 gazestab_add_test(loop_stability_guard_test LABEL unit SOURCES stability_guard_test.cpp LIBS gazestab_app fmt::fmt)
 gazestab_add_test(loop_adaptation_test LABEL unit SOURCES adaptation_test.cpp LIBS gazestab_app)
+gazestab_add_test(loop_latency_adaptation_test LABEL unit SOURCES latency_adaptation_test.cpp LIBS gazestab_app)

@@ -45,6 +45,7 @@ app::Settings settings(Source source, bool wrong_model, bool guard) {
   s.controller.estimation.guard.enabled = guard;
   s.controller.estimation.guard.retry_after_s = kRetryS;
   s.controller.estimation.adaptation.enabled = false;  // it would correct the model the guard must catch
+  s.controller.estimation.latency.enabled = false;     // likewise
   if (wrong_model) s.controller.estimation.model.neck_natural_period_s = kWrongNaturalPeriodS;
   return s;
 }
