@@ -94,7 +94,8 @@ bool SensingLatency::peak(double dt, double& L) noexcept {
     const double curvature = c_m - 2.0 * c_0 + c_p;
     if (curvature < 0.0) delta = std::clamp(0.5 * (c_m - c_p) / curvature, -0.5, 0.5);
   }
-  L = (best + delta - kGyroDelayCycles) * dt + offset_sum_ / weight_ + kBoardCycleS;
+  L = (best + delta - kGyroDelayCycles) * dt + offset_sum_ / weight_ + kBoardCycleS -
+      kReadWaitCycles * dt;
   return std::isfinite(L);
 }
 

@@ -6,7 +6,11 @@
 // The peak j* of C, refined by a parabola through C(j*-1), C(j*), C(j*+1), is the gyro's lag
 // behind e in cycles; e_k stands for the motion at t_k - a_k - dt_k/2 (a the encoder sample's
 // age) and the joints move 1 ms (the boards' cycle) after a command reaches them, so
-//   L = (j* + delta - D) dt + mean(a) + dt/2 + 1 ms - mean(gyro sample's age).
+//   L = (j* + delta - D) dt + mean(a) + dt/2 + 1 ms - mean(gyro sample's age) - dt/2,
+// the last term the convention of model_sensing_latency_ms and of `gazestab identify`: the gyro's
+// age counts from the loop's read, and its bytes arrived on average half a cycle before it (the
+// wait for the read, 0..dt and fixed by the MTx's clock against the loop's, is left out: with it
+// in, measured, Exp B and C lose 1-2 points on the nominal plant).
 // A push moves the torso joints and the gyro alike, so it is signal, not a model error. The
 // encoders' coarse ticks (0.088 deg) are noise uncorrelated with the gyro: the window averages
 // them out. Only cycles with a new gyro sample, a new encoder sample that moved and a turning
@@ -46,6 +50,8 @@ class SensingLatency {
   /// motion, s.
   static constexpr double kBoardCycleS = 0.001;
   static constexpr double kUpdatePeriodS = 0.1;
+  /// The gyro's bytes arrived this many cycles, on average, before the loop read them.
+  static constexpr double kReadWaitCycles = 0.5;
   /// A cycle enters the correlation when the gyro turns faster than this, rad/s (3 deg/s:
   /// four times the MTx's noise at 100 Hz), and the encoders moved.
   static constexpr double kMinRate = 3.0 * 0.017453292519943295;

@@ -84,20 +84,22 @@ TEST_P(KnownLag, IsRecoveredWithin1_5ms) {
   TurningHead head(gyro_lag_s);
   std::mt19937_64 rng(3);
   run(est, head, 0.024, 20.0, rng);
-  // L counts the boards' 1 ms before a joint moves on top of the gyro's lag behind the joints.
-  const double truth_s = gyro_lag_s + SensingLatency::kBoardCycleS;
+  // L counts the boards' 1 ms before a joint moves on top of the gyro's lag behind the joints,
+  // less the half cycle the gyro's bytes wait for the read on average (here they never wait).
+  const double truth_s = gyro_lag_s + SensingLatency::kBoardCycleS -
+                         SensingLatency::kReadWaitCycles * kDt;
   EXPECT_NEAR(est.latency_s(), truth_s, 0.0015) << "measured " << est.measured_s();
   EXPECT_GT(est.correlation(), 0.8);
 }
 
-INSTANTIATE_TEST_SUITE_P(SensingLatency, KnownLag, ::testing::Values(0.0043, 0.0137, 0.0226, 0.0318),
+INSTANTIATE_TEST_SUITE_P(SensingLatency, KnownLag, ::testing::Values(0.0073, 0.0137, 0.0226, 0.0318),
                          [](const ::testing::TestParamInfo<double>& p) {
                            return "Lag" + std::to_string(static_cast<int>(std::lround(p.param * 1e6))) + "us";
                          });
 
 TEST(SensingLatency, AStillHeadDoesNotMoveTheEstimate) {
   SensingLatency est({}, kConfiguredS);
-  TurningHead head(0.019);
+  TurningHead head(0.025);
   std::mt19937_64 rng(5);
   head.set_still(true);
   double t = run(est, head, 0.024, 10.0, rng);

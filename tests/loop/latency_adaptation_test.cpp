@@ -22,7 +22,8 @@ constexpr double kExtraLatencyS = 0.015;
 /// gyro sample the loop reads reflecting it, without the joint's dynamics): the boards' 1 ms
 /// before a joint moves, the plant's 1 ms step the MTx samples from (the state at the step
 /// before the sample), its processing, the frame's serial time, the converter, and the time the
-/// frame waits for the loop's read (the MTx's grid against the loop's: fixed per seed).
+/// frame waits for the loop's read (the MTx's grid against the loop's: fixed per seed) less its
+// mean, half a cycle (the convention of model_sensing_latency_ms and gazestab identify).
 double loop_latency_s(const sim::LockstepSim& sim) {
   const auto& imu = sim.head().imu();
   const auto& p = sim.head().params();
@@ -37,7 +38,8 @@ double loop_latency_s(const sim::LockstepSim& sim) {
   const std::int64_t wait_ns =
       ((sim.time_ns() - sim.period_ns() - arrival_ns) % period + period) % period;
   return 1e-9 * static_cast<double>(1'000'000 + hold_ns + imu.processing_latency_ns() + serial_ns +
-                                    std::llround(p.imu_extra_latency_s * 1e9) + wait_ns);
+                                    std::llround(p.imu_extra_latency_s * 1e9) + wait_ns -
+                                    sim.period_ns() / 2);
 }
 
 TEST(LatencyAdaptation, ReachesTheLatencyTheLoopSeesWithin20sOfExpAAndTheGuardStaysQuiet) {
