@@ -24,9 +24,11 @@ const char* to_string(StabStatus status) noexcept {
 
 namespace {
 
-/// A velocity loop's static gain as the commands are divided by it: outside [0.2, 5] (or not
-/// finite) it cannot be a joint's, and 1 is used.
-double actuator_gain(double k) noexcept { return k >= 0.2 && k <= 5.0 ? k : 1.0; }
+/// What the commands are divided by for a velocity loop of static gain k: k when the joint is
+/// stronger than commanded (k in (1, 5]), else 1. A weaker joint is not driven harder: measured
+/// with a neck 30 % weak (gazestab-slip Exp A, the model matched), dividing by 0.685 cost 5-13
+/// points of reduction in kFF, iFB and fused (docs/results.md); a non-finite k is ignored.
+double actuator_gain(double k) noexcept { return k > 1.0 && k <= 5.0 ? k : 1.0; }
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 }  // namespace
 
@@ -121,7 +123,7 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
     }
   }
 
-  // The joints reach K times what they are commanded: command what they must reach over K.
+  // A joint that reaches K > 1 times its command is commanded what it must reach over K.
   q_N_dot /= actuator_gain(x_fp_dot.neck_gain);
   q_E_dot /= actuator_gain(x_fp_dot.eye_gain);
 

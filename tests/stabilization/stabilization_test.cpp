@@ -319,10 +319,10 @@ TEST_F(StabilizerFixture, CommandsAreDividedByTheJointsGainsAndLimitedAfterwards
   est::FixationVelocity x = kff(Eigen::Vector3d(0.2, 0.1, -0.15));
   StabilizerCommand c1, c2;
   unit.update(d, kin::KinStatus::ok, q, x, dt, c1);
-  x.neck_gain = 0.8;  // the neck reaches 80 % of its command, the eyes 125 %
+  x.neck_gain = 0.8;  // the neck reaches 80 % of its command (not driven harder), the eyes 125 %
   x.eye_gain = 1.25;
   weak.update(d, kin::KinStatus::ok, q, x, dt, c2);
-  EXPECT_LT((c2.q_N_dot - c1.q_N_dot / 0.8).norm(), 1e-12);
+  EXPECT_LT((c2.q_N_dot - c1.q_N_dot).norm(), 1e-12);
   EXPECT_LT((c2.q_E_dot - c1.q_E_dot / 1.25).norm(), 1e-12);
   // A gain no joint can have is ignored, and the limits still hold after the division.
   x.neck_gain = 0.0;
@@ -332,11 +332,11 @@ TEST_F(StabilizerFixture, CommandsAreDividedByTheJointsGainsAndLimitedAfterwards
   EXPECT_LT((c2.q_N_dot - c1.q_N_dot).norm(), 1e-12);
   EXPECT_LT((c2.q_E_dot - c1.q_E_dot).norm(), 1e-12);
   StabilizerParams p = unlimited(Law::decoupled);
-  p.limits.neck_max_velocity.setConstant(c1.q_N_dot.cwiseAbs().maxCoeff());
-  Stabilizer limited(r, p);
-  x.neck_gain = 0.5;
+  x.neck_gain = 1.25;
   x.eye_gain = 1.0;
-  limited.update(d, kin::KinStatus::ok, q, x, dt, c2);
+  p.limits.neck_max_velocity.setConstant(0.5 * c1.q_N_dot.cwiseAbs().maxCoeff());
+  Stabilizer tight(r, p);
+  tight.update(d, kin::KinStatus::ok, q, x, dt, c2);
   EXPECT_LE(c2.q_N_dot.cwiseAbs().maxCoeff(), p.limits.neck_max_velocity(0) + 1e-12);
   EXPECT_TRUE(c2.limited & kNeckVelocity);
 }
