@@ -293,6 +293,26 @@ void find_differing_axes(IdentifyReport& r) {
   }
 }
 
+/// A settings key identify writes: its estimate and the factor from SI to the key's unit.
+struct ModelKey {
+  const char* key;
+  const ident::Estimate* estimate;
+  double scale;
+};
+
+/// The [estimation] keys of the model file, in the order written and printed.
+std::array<ModelKey, 9> model_keys(const IdentifyReport& r) {
+  return {{{"model_neck_gain", &r.neck_gain, 1.0},
+           {"model_neck_natural_period_ms", &r.neck_natural_period_s, 1e3},
+           {"model_neck_damping", &r.neck_damping, 1.0},
+           {"model_neck_dead_time_ms", &r.neck_dead_time_s, 1e3},
+           {"model_eye_gain", &r.eye_gain, 1.0},
+           {"model_eye_natural_period_ms", &r.eye_natural_period_s, 1e3},
+           {"model_eye_damping", &r.eye_damping, 1.0},
+           {"model_eye_dead_time_ms", &r.eye_dead_time_s, 1e3},
+           {"model_sensing_latency_ms", &r.sensing_latency_s, 1e3}}};
+}
+
 /// The written model must be known far better than the 10 % its use needs.
 void check_model(IdentifyReport& r) {
   constexpr double kMaxRelative = 0.05;
@@ -437,26 +457,11 @@ std::string model_toml(const Settings& settings, const IdentifyReport& r, const 
       "# the settings loader skips.\n"
       "include = {}\n\n[estimation]\n",
       settings.file.string(), toml_string(include));
-  auto key = [&](const char* name, double v) { s += fmt::format("{} = {:.4f}\n", name, v); };
-  key("model_neck_gain", r.neck_gain.value);
-  key("model_neck_natural_period_ms", 1e3 * r.neck_natural_period_s.value);
-  key("model_neck_damping", r.neck_damping.value);
-  key("model_neck_dead_time_ms", 1e3 * r.neck_dead_time_s.value);
-  key("model_eye_gain", r.eye_gain.value);
-  key("model_eye_natural_period_ms", 1e3 * r.eye_natural_period_s.value);
-  key("model_eye_damping", r.eye_damping.value);
-  key("model_eye_dead_time_ms", 1e3 * r.eye_dead_time_s.value);
-  key("model_sensing_latency_ms", 1e3 * r.sensing_latency_s.value);
+  for (const ModelKey& k : model_keys(r)) s += fmt::format("{} = {:.4f}\n", k.key, k.scale * k.estimate->value);
   s += "\n[identification]\n";
-  key("model_neck_gain_95", r.neck_gain.half_width_95);
-  key("model_neck_natural_period_ms_95", 1e3 * r.neck_natural_period_s.half_width_95);
-  key("model_neck_damping_95", r.neck_damping.half_width_95);
-  key("model_neck_dead_time_ms_95", 1e3 * r.neck_dead_time_s.half_width_95);
-  key("model_eye_gain_95", r.eye_gain.half_width_95);
-  key("model_eye_natural_period_ms_95", 1e3 * r.eye_natural_period_s.half_width_95);
-  key("model_eye_damping_95", r.eye_damping.half_width_95);
-  key("model_eye_dead_time_ms_95", 1e3 * r.eye_dead_time_s.half_width_95);
-  key("model_sensing_latency_ms_95", 1e3 * r.sensing_latency_s.half_width_95);
+  for (const ModelKey& k : model_keys(r)) {
+    s += fmt::format("{}_95 = {:.4f}\n", k.key, k.scale * k.estimate->half_width_95);
+  }
   s += "axes_differ = [";
   for (std::size_t i = 0; i < r.axes_differ.size(); ++i) s += (i ? ", " : "") + toml_string(r.axes_differ[i]);
   s += "]\n";
@@ -492,18 +497,10 @@ std::string describe(const IdentifyReport& r) {
                        1e3 * j.latency->lag_s, 1e3 * j.latency->half_width_95_s, j.latency->correlation);
     }
   }
-  auto est = [&](const char* key, const ident::Estimate& e, double scale) {
-    s += fmt::format("{:<30} {:9.4f} +- {:.4f}\n", key, scale * e.value, scale * e.half_width_95);
-  };
-  est("model_neck_gain", r.neck_gain, 1);
-  est("model_neck_natural_period_ms", r.neck_natural_period_s, 1e3);
-  est("model_neck_damping", r.neck_damping, 1);
-  est("model_neck_dead_time_ms", r.neck_dead_time_s, 1e3);
-  est("model_eye_gain", r.eye_gain, 1);
-  est("model_eye_natural_period_ms", r.eye_natural_period_s, 1e3);
-  est("model_eye_damping", r.eye_damping, 1);
-  est("model_eye_dead_time_ms", r.eye_dead_time_s, 1e3);
-  est("model_sensing_latency_ms", r.sensing_latency_s, 1e3);
+  for (const ModelKey& k : model_keys(r)) {
+    s += fmt::format("{:<30} {:9.4f} +- {:.4f}\n", k.key, k.scale * k.estimate->value,
+                     k.scale * k.estimate->half_width_95);
+  }
   for (const auto& a : r.axes_differ) s += fmt::format("warning: the axes differ in {} (one model per group)\n", a);
   return s;
 }
