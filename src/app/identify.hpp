@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "app/settings.hpp"
+#include "robot/head_dynamics.hpp"
 #include "loop/transport.hpp"
 #include "identification/joint_identification.hpp"
 
@@ -48,7 +49,6 @@ inline constexpr double kIdentifyRateHz = 1000.0;
 inline constexpr int kIdentifyCommandDivider = 5;  ///< 200 Hz commands: the encoders' 5 ms
 /// A VELOCITY_MOVE acts from the boards' next 1 ms cycle: in the fitted delay, not in the plant's
 /// dead time (the model's sensing latency carries it, InternalModelParams::sensing_latency_s).
-inline constexpr double kBoardCycleS = 0.001;
 
 /// Runs the experiment on `transport` and the fits. `simulated_time`: the transport is the
 /// simulated head, its clock starting at 0 (no sleeping); else the monotonic clock, in real time.

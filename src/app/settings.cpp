@@ -96,6 +96,12 @@ void check_estimation(const TableReader& t, const Settings& s) {
                        "model's history of {} cycles",
                        neck_delay_cycles, est::JointResponseModel::kMaxInputs - 3));
   }
+  // The robust mode is watched from one window after a trip: a retry before then would leave it
+  // unwatched, and the loop could never open.
+  const auto& g = s.controller.estimation.guard;
+  if (g.enabled && g.retry_after_s <= g.window_s) {
+    t.fail("guard_retry_s", fmt::format("must be longer than guard_window_s ({} s)", g.window_s));
+  }
 }
 
 void check_bus_load(const TableReader& loop, const Settings& s) {

@@ -54,6 +54,7 @@ void Estimator::reset_motion() noexcept {
   model_.reset();
   adaptation_.reset();
   latency_.reset();
+  guard_.clear_history();
   x_fp_dot_.set_zero();
   q_T_dot_.setZero();
 }
@@ -105,7 +106,7 @@ void Estimator::adapt_model(const kin::HeadKinematicsData& data, const Estimator
   if (!params_.latency.enabled) return;
   Eigen::Vector3d g;
   g.noalias() = data.R_root_imu * w_S;
-  if (latency_.update(data.J_TN.bottomRows<3>(), inputs.q.head<6>(), inputs.q_N_age_s, g,
+  if (latency_.update(data.J_TN.bottomRows<3>(), inputs.q.head<6>(), inputs.q_TN_age_s, g,
                       gyro_ok && inputs.gyro_new, inputs.w_S_age_s, dt)) {
     model_.set_sensing_latency(latency_.latency_s());
   }

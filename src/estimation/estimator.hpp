@@ -74,6 +74,9 @@ struct EstimatorInputs {
   /// Age of the neck's positions in q (the oldest of the three), s: the model adaptation uses a
   /// sample when it is younger than a cycle (by default never: a caller must say it is new).
   double q_N_age_s = std::numeric_limits<double>::infinity();
+  /// Mean age of the torso's and the neck's positions in q (two boards broadcasting apart), s:
+  /// the sensing latency's alignment of the encoders with the gyro.
+  double q_TN_age_s = std::numeric_limits<double>::infinity();
   Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< raw gyro, rad/s, IMU sensor frame
   double w_S_age_s = 0.0;  ///< how long ago the loop received w_S, s
   bool gyro_new = true;           ///< w_S is a new sample (the bias tracker uses only those)

@@ -22,7 +22,7 @@ struct FixationVelocity {
   Eigen::Vector3d v_own_neck = Eigen::Vector3d::Zero();
   bool has_own_neck_translation = false;
   /// The static gains of the neck's and the eyes' velocity loops (actual / commanded velocity)
-  /// the estimate's model assumes: the stabilizer divides its commands by them.
+  /// the estimate's model assumes: the stabilizer divides its commands by those above 1.
   double neck_gain = 1.0;
   double eye_gain = 1.0;
 

@@ -50,7 +50,6 @@ class NeckAdaptation {
   static constexpr double kSensitivityStep = 0.02;
   /// A VELOCITY_MOVE acts from the boards' next 1 ms cycle (counted in the sensing latency by
   /// the internal model, in the encoder path here), s.
-  static constexpr double kBoardCycleS = 0.001;
   /// Scale of the relative Td (a configured Td near 0 still adapts by ms), s.
   static constexpr double kMinDeadTimeScaleS = 0.010;
   /// Measurement noise of one increment, rad: two samples of the neck encoders' quantization

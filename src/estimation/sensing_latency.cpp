@@ -7,7 +7,8 @@ namespace gazestab::est {
 
 SensingLatency::SensingLatency(const SensingLatencyParams& params, double configured_s) noexcept
     : params_(params),
-      configured_s_(std::clamp(configured_s, params.min_s, params.max_s)),
+      // A configured latency beyond the bounds widens them: the settings' value is never cut.
+      configured_s_(std::max(configured_s, params.min_s)),
       estimate_s_(configured_s_),
       measured_s_(configured_s_),
       offered_s_(configured_s_) {
@@ -114,7 +115,7 @@ bool SensingLatency::update(const Eigen::Matrix<double, 3, 6>& J_w,
   const auto delayed = static_cast<std::size_t>((g_head_ + 1) % (kGyroDelayCycles + 1));
   double L = 0.0;
   if (g_valid_[delayed] && correlate(g_[delayed], g_age_[delayed], dt) && peak(dt, L)) {
-    measured_s_ = std::clamp(L, params_.min_s, params_.max_s);
+    measured_s_ = std::clamp(L, params_.min_s, std::max(params_.max_s, configured_s_));
     const double step = params_.max_rate_s_per_s * dt;
     estimate_s_ += std::clamp(measured_s_ - estimate_s_, -step, step);
   }

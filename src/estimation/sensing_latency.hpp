@@ -24,6 +24,8 @@
 #include <array>
 #include <cstdint>
 
+#include "robot/head_dynamics.hpp"
+
 namespace gazestab::est {
 
 struct SensingLatencyParams {
@@ -48,7 +50,6 @@ class SensingLatency {
   static constexpr int kGyroDelayCycles = 2;
   /// A VELOCITY_MOVE acts from the boards' next 1 ms cycle: part of L, not of the encoders'
   /// motion, s.
-  static constexpr double kBoardCycleS = 0.001;
   static constexpr double kUpdatePeriodS = 0.1;
   /// The gyro's bytes arrived this many cycles, on average, before the loop read them.
   static constexpr double kReadWaitCycles = 0.5;

@@ -90,6 +90,11 @@ class StabilityGuard {
   const GuardStatus& status() const noexcept { return status_; }
   const StabilityGuardParams& params() const noexcept { return params_; }
 
+  /// Forgets the zig-zags and the reversal times, keeping the state and the counters: after a
+  /// new horizon, and when the motion history restarts (a safe stretch, a gap in the feedback),
+  /// so a command before the gap is never taken for half of a reversal after it.
+  void clear_history() noexcept;
+
  private:
   /// Zig-zag of joint i. \return a reversal of at least the swing happened at this sample.
   bool reversed(int i, double u) noexcept;
@@ -100,8 +105,6 @@ class StabilityGuard {
   void trip() noexcept;
   void open_loop() noexcept;
   void retry() noexcept;
-  /// Forgets the zig-zags and the reversal times (a new horizon starts from nothing).
-  void clear_history() noexcept;
   /// S now, rad/s (smaller on probation, i.e. while watching a retry).
   double swing_rad_s() const noexcept;
 

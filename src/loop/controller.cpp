@@ -152,6 +152,11 @@ void GazeController::stabilize(const HeadState& head) noexcept {
     q_N_stamp_ns = std::min(q_N_stamp_ns, head.joints.q_stamp_ns[static_cast<std::size_t>(i)]);
   }
   in.q_N_age_s = static_cast<double>(head.t_ns - q_N_stamp_ns) * 1e-9;
+  double age_sum_s = 0.0;
+  for (int i = 0; i <= index(Joint::neck_yaw); ++i) {
+    age_sum_s += static_cast<double>(head.t_ns - head.joints.q_stamp_ns[static_cast<std::size_t>(i)]) * 1e-9;
+  }
+  in.q_TN_age_s = age_sum_s / (index(Joint::neck_yaw) + 1);
   in.w_S = head.w_S;
   in.w_S_age_s = static_cast<double>(head.t_ns - head.w_S_stamp_ns) * 1e-9;
   in.gyro_new = head.new_gyro_samples > 0;

@@ -19,6 +19,8 @@ struct SecondOrderResponse {
 inline constexpr SecondOrderResponse kNeckResponse{0.978, 0.016, 0.286, 0.027};
 /// Eyes: ASSUMED faster and better damped than the neck (no identification published).
 inline constexpr SecondOrderResponse kEyeResponse{1.0, 0.008, 0.7, 0.010};
+/// The motor boards apply a VELOCITY_MOVE from their next 1 ms control cycle, s.
+inline constexpr double kBoardCycleS = 0.001;
 /// Torso: first order on velocity, no dead time, K 1; ASSUMED (identify it on the robot), s.
 inline constexpr double kTorsoResponseTimeConstantS = 0.05;
 

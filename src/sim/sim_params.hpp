@@ -97,8 +97,8 @@ inline constexpr double kSpreadImuLatencyMaxS = 0.020;
 
 /// `p` with a plant drawn from `seed`: each gain, natural period, damping and time constant of
 /// the neck, the eyes and the torso uniformly within +-spread of its value in `p`, each dead time
-/// within +-spread x kSpreadDeadTimeS (not below 0), the extra IMU latency in
-/// [0, kSpreadImuLatencyMaxS]. spread 0 returns `p` unchanged. Not real-time.
+/// within +-spread x kSpreadDeadTimeS (not below 0), the extra IMU latency drawn in
+/// [0, kSpreadImuLatencyMaxS] (replacing p's). spread 0 returns `p` unchanged. Not real-time.
 SimParams draw_plant(SimParams p, double spread, std::uint64_t seed);
 
 /// Why `p` cannot be simulated, or an empty view when it is valid.

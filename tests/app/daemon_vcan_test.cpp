@@ -490,8 +490,12 @@ class DaemonVcan : public ::testing::Test {
 TEST_F(DaemonVcan, KffNeckCancelsTorsoYawAtTheCommandRateAndStopsSafely) {
   start_boards();
   ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0"}));
+  // The board mock's joints follow their commands at once, unlike a neck: the adaptation would
+  // fit that plant and the eyes would take its modelled translation, not the library's law here.
   ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"kff\""},
-                                          {"estimation", "torso_velocity", "\"commanded\""}}));
+                                          {"estimation", "torso_velocity", "\"commanded\""},
+                                          {"estimation", "model_adaptation", "false"},
+                                          {"estimation", "model_latency_adaptation", "false"}}));
   ASSERT_NO_FATAL_FAILURE(start_daemon(55.0));
   ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (kff)", 30000));
   EXPECT_TRUE(output_has("gazestab: running"));

@@ -293,6 +293,13 @@ TEST(SimPlant, RefusesUnknownKeysWordsAndPhasesBeyondASamplePeriod) {
   EXPECT_EQ(refusal_of(hw.path).key(), "sim");
 }
 
+TEST(Settings, RefusesAGuardRetryWithinItsWindow) {
+  const TempConfig f("guard.toml", "include = \"sim.toml\"\n[estimation]\nguard_window_s = 1.0\nguard_retry_s = 0.8\n");
+  const auto e = refusal_of(f.path);
+  EXPECT_EQ(e.key(), "estimation.guard_retry_s");
+  EXPECT_NE(e.reason().find("guard_window_s"), std::string::npos) << e.reason();
+}
+
 // --- enum names: one array per enum -----------------------------------------------------------
 
 TEST(EnumNames, ToStringAndTheSettingsChoicesComeFromTheArrays) {

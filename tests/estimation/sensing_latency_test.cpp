@@ -86,7 +86,7 @@ TEST_P(KnownLag, IsRecoveredWithin1_5ms) {
   run(est, head, 0.024, 20.0, rng);
   // L counts the boards' 1 ms before a joint moves on top of the gyro's lag behind the joints,
   // less the half cycle the gyro's bytes wait for the read on average (here they never wait).
-  const double truth_s = gyro_lag_s + SensingLatency::kBoardCycleS -
+  const double truth_s = gyro_lag_s + kBoardCycleS -
                          SensingLatency::kReadWaitCycles * kDt;
   EXPECT_NEAR(est.latency_s(), truth_s, 0.0015) << "measured " << est.measured_s();
   EXPECT_GT(est.correlation(), 0.8);

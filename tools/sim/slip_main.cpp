@@ -50,8 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--exp", exp_name, "experiment: A | B | C")->required();
   app.add_option("--seeds", seeds_text, "seeds: N, N-M, or a comma list of them (1,3,5 or 1-10,20)");
   app.add_option("--plant-spread", plant_spread,
-                 "draw each plant parameter per seed within +-F of [sim.plant] (dead times +-F x 37 ms, "
-                 "extra IMU latency 0..20 ms)")
+                 "draw each plant parameter per seed within +-F of [sim.plant] (dead times +-F x 37 ms; "
+                 "the extra IMU latency drawn in 0..20 ms, replacing [sim.plant]'s)")
       ->check(CLI::Range(0.0, 0.9));
   app.add_flag("--ideal", ideal, "turn every plant imperfection off");
   app.add_option("--config", config, "runtime settings (the simulated robot and controller)");
