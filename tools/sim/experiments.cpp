@@ -133,6 +133,14 @@ app::Settings condition_settings(const RunOptions& options, const Condition& con
   return s;
 }
 
+void advance_counting_safe(sim::LockstepSim& sim, std::int64_t t_ns, std::int64_t window_start_ns,
+                           std::uint64_t& safe_cycles) {
+  while (sim.head().now_ns() < t_ns) {
+    const auto& r = sim.step();
+    if (sim.head().now_ns() > window_start_ns && r.safe != loop::SafeReason::none) ++safe_cycles;
+  }
+}
+
 sim::SimParams plant_params(const RunOptions& options) {
   sim::SimParams sp = sim::draw_plant(app::to_sim_params(options.settings, 0), options.plant_spread,
                                       options.seed);
@@ -232,12 +240,7 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
   const double motion_start_s = spec.script.start_delay_s;
 
   // The plant's state at exactly `t_ns` (the controller's period divides the frame period).
-  auto advance_to = [&](std::int64_t t_ns) {
-    while (sim.head().now_ns() < t_ns) {
-      const auto& r = sim.step();
-      if (sim.head().now_ns() > start_ns && r.safe != loop::SafeReason::none) ++out.safe_cycles;
-    }
-  };
+  auto advance_to = [&](std::int64_t t_ns) { advance_counting_safe(sim, t_ns, start_ns, out.safe_cycles); };
   // The same noise for every condition at a given frame: seeded by (seed, frame index).
   auto noisy_render = [&](std::int64_t frame_index, cv::Mat& img) {
     cam.render(sim.head().true_left_camera_pose(), img);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "app/settings.hpp"
+#include "sim/lockstep.hpp"
 #include "sim/sim_transport.hpp"
 #include "estimation/estimator.hpp"
 #include "stabilization/stabilizer.hpp"
@@ -107,6 +108,11 @@ app::Settings condition_settings(const RunOptions& options, const Condition& con
 /// The simulated head of a run: the settings' plant, drawn per seed when options.plant_spread
 /// > 0 (the same plant for every condition of a seed), ideal when options.ideal.
 sim::SimParams plant_params(const RunOptions& options);
+
+/// Steps `sim` until its clock reaches `t_ns`; each cycle ending after `window_start_ns` in which
+/// the controller was safe (commands zero) adds one to `safe_cycles`.
+void advance_counting_safe(sim::LockstepSim& sim, std::int64_t t_ns, std::int64_t window_start_ns,
+                           std::uint64_t& safe_cycles);
 
 /// The plant's numbers in one line: "neck K 0.978 Tw 16.0 ms zeta 0.286 Td 27.0 ms; eyes ...;
 /// torso tau 50.0 ms; imu +0.0 ms, phase random".

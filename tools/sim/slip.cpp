@@ -45,11 +45,7 @@ SlipResult run_condition_slip(const ExperimentSpec& spec, const Condition& condi
   r.condition = condition;
   const auto start_ns = static_cast<std::int64_t>(std::llround(spec.window_start_s * 1e9));
   const auto run_until = [&](double t_s) {
-    const auto t_ns = static_cast<std::int64_t>(std::llround(t_s * 1e9));
-    while (sim.head().now_ns() < t_ns) {
-      const auto& c = sim.step();
-      if (sim.head().now_ns() > start_ns && c.safe != loop::SafeReason::none) ++r.safe_cycles;
-    }
+    advance_counting_safe(sim, std::llround(t_s * 1e9), start_ns, r.safe_cycles);
   };
   const camera::Intrinsics k{};
   const double wall_x = camera::DefaultSceneConfig{}.wall_x_root;
