@@ -13,6 +13,7 @@ option(GAZESTAB_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(GAZESTAB_BUILD_TESTS "Build the test suite" ON)
 
 include(cmake/Warnings.cmake)
+include(cmake/Sanitizers.cmake)
 
 # The control core (hal/, drivers/, src/) links only these and the C/C++ runtime.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
