@@ -63,7 +63,7 @@ struct FieldWriter {
     const auto bytes = out.first<4>();
     if (fixed_point) {
       put_u32_be(static_cast<std::uint32_t>(
-                     static_cast<std::int32_t>(std::lround(double{value} * F1220_SCALE))),
+                     static_cast<std::int32_t>(std::lround(static_cast<double>(value) * F1220_SCALE))),
                  bytes);
     } else {
       put_f32_be(value, bytes);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 
 #include "app/daemon.hpp"
@@ -278,7 +279,7 @@ void find_differing_axes(IdentifyReport& r) {
                                                  {"dead time", &ident::JointIdentification::dead_time_s, true}}};
   for (int group = 0; group < 2; ++group) {
     for (const auto& c : kChecks) {
-      double lo = INFINITY, hi = -INFINITY, hw = 0.0;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo, hw = 0.0;
       for (int i = 3 * group; i < 3 * group + 3; ++i) {
         const auto& e = r.joints[static_cast<std::size_t>(i)].*c.member;
         lo = std::min(lo, e.value);

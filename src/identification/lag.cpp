@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace gazestab::ident {
@@ -10,7 +11,7 @@ namespace {
 constexpr double kScanStepS = 0.1e-3;
 
 struct LagFit {
-  double rss = INFINITY;
+  double rss = std::numeric_limits<double>::infinity();
   double scale = 0.0;
   double correlation = 0.0;
   std::size_t samples = 0;

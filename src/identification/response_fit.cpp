@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "common/lti.hpp"
@@ -105,7 +106,7 @@ Eigen::Vector4d clamp(const Eigen::Vector4d& a, const ResponseBounds& b) {
 /// local minima a command period apart in Td that gradient steps do not leave).
 double scan_dead_time(const ResponseData& data, ResponseParams p, const ResponseBounds& b) {
   constexpr double kStepS = 0.001;
-  double best = p.dead_time_s, best_cost = INFINITY;
+  double best = p.dead_time_s, best_cost = std::numeric_limits<double>::infinity();
   for (double td = b.min.dead_time_s; td <= b.max.dead_time_s + 1e-12; td += kStepS) {
     p.dead_time_s = td;
     const double c = evaluate(data, p, nullptr).cost;

@@ -26,7 +26,7 @@ class ImuInput {
     xsens::MtSample sample;
     while (parser_.next(message)) {
       if (decoder_.decode(message, sample) == xsens::MtDataDecoder::Result::sample) {
-        w_S_ = Eigen::Vector3d(sample.gyr[0], sample.gyr[1], sample.gyr[2]);
+        w_S_ = Eigen::Vector3f(sample.gyr[0], sample.gyr[1], sample.gyr[2]).cast<double>();
         stamp_ns_ = rx_ns;
         ++new_samples_;
       } else {

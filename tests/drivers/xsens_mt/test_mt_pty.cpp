@@ -113,8 +113,8 @@ TEST(XsensMtPty, ConfiguresTheEmulatorAndReceivesTheGivenGyro) {
 
 std::string fmt_line(const Vec3& gyr) {
   std::array<char, 96> line{};
-  std::snprintf(line.data(), line.size(), "0 %.9g %.9g %.9g\n", double{gyr[0]}, double{gyr[1]},
-                double{gyr[2]});
+  std::snprintf(line.data(), line.size(), "0 %.9g %.9g %.9g\n", static_cast<double>(gyr[0]),
+                static_cast<double>(gyr[1]), static_cast<double>(gyr[2]));
   return line.data();
 }
 
