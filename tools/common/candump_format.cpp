@@ -103,6 +103,10 @@ bool parse_log_line(std::string_view line, LogLine& out) {
   const auto rest = line.substr(close + 2);
   const auto blank = rest.find(' ');
   if (blank == std::string_view::npos || blank == 0 || blank > kIfaceMax) return false;
+  const auto iface = rest.substr(0, blank);
+  if (std::any_of(iface.begin(), iface.end(), [](char c) { return c < '!' || c == '\x7F'; })) {
+    return false;  // a NUL would cut iface_name() short, a control character is no name
+  }
   LogLine l;
   if (!parse_frame(rest.substr(blank + 1), l.frame)) return false;
   std::copy_n(rest.data(), blank, l.iface.begin());

@@ -12,7 +12,7 @@
 //   <logline> ::= '(' <sec> '.' <usec> ')' ' ' <iface> ' ' <frame>
 //   <sec>     ::= decimal seconds (candump prints 10 digits, zero padded)
 //   <usec>    ::= exactly 6 decimal digits
-//   <iface>   ::= 1..15 characters, no blanks (IFNAMSIZ-1)
+//   <iface>   ::= 1..15 characters, no blanks or control characters (IFNAMSIZ-1)
 //   e.g. "(1436509052.249713) vcan0 111#E80300000000FFFF"
 //
 // print_* write upper-case hex, no separators, as candump does, and NUL-terminate.

@@ -44,6 +44,19 @@ TEST(CandumpFormat, LogLineRoundTrip) {
   }
 }
 
+// fuzz_candump's finding: "\0an0" was taken as an interface whose name reads as "", which
+// print_log_line then refuses (no round trip). Control characters are no interface name.
+TEST(CandumpFormat, LogLineRefusesControlCharactersInTheInterface) {
+  LogLine l;
+  using namespace std::string_literals;
+  for (const std::string& bad : {"(1436509052.251000) \0an0 113#0002"s,
+                                "(1436509052.251000) \x01!can0 161#00"s,
+                                "(1436509052.251000) can\t0 161#00"s}) {
+    EXPECT_FALSE(parse_log_line(bad, l)) << bad;
+  }
+  EXPECT_TRUE(parse_log_line("(1436509052.251000) can0 113#0002", l));
+}
+
 TEST(CandumpFormat, PrintRefusesSmallBuffers) {
   hal::CanFrame f;
   f.id = 0x123;
