@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# tools/fuzz.sh MINUTES [NAME...]: runs each libFuzzer target fuzz_NAME (default: all of
+# tests/fuzz/) for MINUTES (a decimal: 0.4 = 24 s), one after the other, niced, in the ASan+UBSan
+# tree (tools/clang-trees.sh; configured and built when needed). Each starts from its seeds
+# (tests/fuzz/NAME/, plus config/ for settings and config/robots/ for robot_description) and the
+# corpus earlier runs grew (build-san/fuzz/corpus/NAME/). Prints the executions per target and
+# every crash, leak or timeout file (build-san/fuzz/crashes/NAME/); exits 1 when there is one.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+source tools/clang-trees.sh
+if [ $# -lt 1 ]; then
+  echo "usage: tools/fuzz.sh MINUTES [NAME...]   (NAME: $(ls tests/fuzz/*.cpp | sed 's|.*/fuzz_||; s|\.cpp||' | tr '\n' ' '))" >&2
+  exit 2
+fi
+seconds="$(awk -v m="$1" 'BEGIN { s = int(m * 60); if (s < 1) s = 1; print s }')"
+shift
+names=("$@")
+[ ${#names[@]} -gt 0 ] || mapfile -t names < <(ls tests/fuzz/*.cpp | sed 's|.*/fuzz_||; s|\.cpp||')
+
+[ -f "$asan_tree/CMakeCache.txt" ] || configure_asan_tree
+cmake --build "$asan_tree" -j"$clang_jobs" --target "${names[@]/#/fuzz_}" >/dev/null
+
+status=0
+for name in "${names[@]}"; do
+  corpus="$asan_tree/fuzz/corpus/$name"
+  crashes="$asan_tree/fuzz/crashes/$name"
+  log="$asan_tree/fuzz/fuzz_$name.log"
+  mkdir -p "$corpus" "$crashes"
+  seeds=("tests/fuzz/$name")
+  case "$name" in
+    settings) seeds+=(config) ;;
+    robot_description) seeds+=(config/robots) ;;
+  esac
+  stamp="$asan_tree/fuzz/.start-$name"
+  touch "$stamp"
+  UBSAN_OPTIONS=print_stacktrace=1 nice -n 10 "$asan_tree/tests/fuzz/fuzz_$name" \
+    -max_total_time="$seconds" -timeout=25 -print_final_stats=1 -artifact_prefix="$crashes/" \
+    "$corpus" "${seeds[@]}" >"$log" 2>&1 || true
+  runs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")"
+  echo "fuzz_$name: ${runs:-0} executions in ${seconds} s, corpus $(ls "$corpus" | wc -l) inputs (log: $log)"
+  found="$(find "$crashes" -type f -newer "$stamp")"
+  if [ -n "$found" ] || grep -q '^SUMMARY: ' "$log"; then
+    grep -m1 '^SUMMARY: ' "$log" | sed 's/^/  /' || true
+    echo "$found" | sed '/^$/d; s/^/  finding: /'
+    status=1
+  fi
+done
+exit "$status"
