@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every gazestab test on a fresh Debian 12 machine: installs missing packages, builds into
 # build/ (warnings as errors), checks the layering (tools/check-layers.py), runs the unit and pty
-# tests with ctest, then the vcan tests with ctest inside tools/vcan.sh (the host's vcan,
+# tests with ctest, the clang sanitizer builds (tools/sanitize.sh) and each fuzzer briefly
+# (tools/fuzz.sh), then the vcan tests with ctest inside tools/vcan.sh (the host's vcan,
 # user-mode Linux or QEMU: real SocketCAN, vcan0), then tools/vcan.sh's own tests of each path
 # from the host.
 set -euo pipefail
@@ -21,6 +22,11 @@ tools/check-layers.py --graph "$build/graph/gazestab.dot" || status=1
 
 echo "== unit and pty tests"
 ctest --test-dir "$build" -LE vcan -j"$jobs" --output-on-failure || status=1
+
+echo "== sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)"
+tools/sanitize.sh || status=1
+echo "== each libFuzzer target for 25 s (tools/fuzz.sh; longer: tools/fuzz.sh MINUTES)"
+tools/fuzz.sh 0.42 || status=1
 
 echo "== vcan tests (real SocketCAN, inside tools/vcan.sh)"
 vcan_count=$(ctest --test-dir "$build" -N -L '^vcan$' | sed -n 's/^Total Tests: //p')

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# tools/sanitize.sh: the sanitizer builds with clang (called by tools/test.sh; trees in
+# tools/clang-trees.sh, never ccache):
+#   1. ASan+UBSan (build-san/): everything built with warnings as errors, toml++ compiled in, then
+#      the unit tests (ctest label unit) with any finding fatal.
+#   2. TSan (build-tsan/): only what runs threads: the daemon on the simulated head (the loop
+#      thread and the log thread: `gazestab run --duration 3`, `gazestab bench-loop`) and the
+#      unit tests that start threads (tsan_tests below).
+# Prints each step's wall time; exits 1 when a build, a test or a sanitizer fails.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+source tools/clang-trees.sh
+status=0
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
+
+step() {  # NAME COMMAND...: runs it, prints its wall time, records a failure
+  local name="$1" start=$SECONDS
+  shift
+  echo "== sanitize: $name"
+  "$@" || { echo "sanitize: FAILED: $name" >&2; status=1; }
+  echo "   ($name: $((SECONDS - start)) s)"
+}
+
+# Not run under ASan: heaptrack preloads its own allocator hooks, which ASan's runtime refuses.
+asan_excluded='^heaptrack_'
+
+build_asan() { configure_asan_tree && cmake --build "$asan_tree" -j"$clang_jobs" >/dev/null; }
+# The unit tests that start threads (their targets, and the ctest names they give).
+tsan_targets=(loop_spsc_ring_test)
+tsan_tests='^SpscRing\.'
+build_tsan() {
+  configure_tsan_tree &&
+    cmake --build "$tsan_tree" -j"$clang_jobs" --target gazestab "${tsan_targets[@]}" >/dev/null
+}
+
+step "ASan+UBSan build" build_asan
+step "ASan+UBSan unit tests" ctest --test-dir "$asan_tree" -L '^unit$' -E "$asan_excluded" \
+  -j"$clang_jobs" --output-on-failure
+
+step "TSan build" build_tsan
+step "TSan unit tests that start threads" ctest --test-dir "$tsan_tree" -R "$tsan_tests" \
+  --output-on-failure
+tsan_json="$(mktemp /tmp/gazestab-tsan-bench-XXXXXX.json)"
+step "TSan: gazestab run --duration 3 (simulated head)" "$tsan_tree/bin/gazestab" run --duration 3
+step "TSan: gazestab bench-loop 1 kHz 3 s" "$tsan_tree/bin/gazestab" bench-loop \
+  --config config/sim.toml --rate 1000 --duration 3 --json "$tsan_json"
+rm -f "$tsan_json"
+exit "$status"
