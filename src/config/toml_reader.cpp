@@ -29,6 +29,14 @@ namespace {
 // robot descriptions need no non-ASCII outside comments and strings, so the screen refuses all
 // of it there (not only the two buckets: bare keys are ASCII in TOML 1.0 anyway), and malformed
 // UTF-8 everywhere (toml++'s own decoder is not what we want to test on it).
+// One ASCII trigger, found by fuzz_settings (no upstream issue known): parse_table_header hands
+// parse_key whatever follows '[' or '[[' and blanks, and parse_key's TOML_ASSERT_ASSUME takes it
+// to start a key ("[ (x]", "[" then a line break): refused unless it does.
+
+bool is_bare_key_character(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+         c == '-';
+}
 
 const char* const kNoNonAscii =
     "settings and robot descriptions need no non-ASCII outside comments and strings";
@@ -116,6 +124,8 @@ class Screen {
       line_start_ = true;
       if (context_ != Context::kMultiBasic && context_ != Context::kMultiLiteral) {
         context_ = Context::kCode;  // a comment ends; an unterminated string is toml++'s error
+        blank_so_far_ = true;
+        in_header_ = false;
       }
       ++i_;
       return;
@@ -135,6 +145,8 @@ class Screen {
   }
 
   void code(char c) {
+    const bool first = blank_so_far_;
+    if (c != ' ' && c != '\t' && c != '\r') blank_so_far_ = false;
     if (c == '#') {
       context_ = Context::kComment;
     } else if (c == '"' || c == '\'') {
@@ -142,8 +154,36 @@ class Screen {
       if (c == '"') context_ = multi ? Context::kMultiBasic : Context::kBasic;
       if (c == '\'') context_ = multi ? Context::kMultiLiteral : Context::kLiteral;
       if (multi) i_ += 2;
+    } else if (c == '[' && first && nesting_ == 0) {
+      table_header();
+    } else if (!in_header_ && (c == '[' || c == '{')) {
+      ++nesting_;  // an array or inline table value (may span lines)
+    } else if (!in_header_ && (c == ']' || c == '}') && nesting_ > 0) {
+      --nesting_;
     }
     ++i_;
+  }
+
+  /// At the '[' that opens a table header (first on its line, outside any value): what follows
+  /// it (or '[[') and blanks must be a key, a quoted key or the ']' toml++ refuses itself.
+  void table_header() {
+    in_header_ = true;
+    std::size_t k = i_ + 1;
+    const auto skip_blanks = [&] {
+      while (is(k, ' ') || is(k, '\t')) ++k;
+    };
+    skip_blanks();
+    if (is(k, '[')) {
+      ++k;
+      skip_blanks();
+    }
+    if (k >= text_.size() || at(k) >= 0x80) return;  // the end; non-ASCII is refused as such
+    const char c = text_[k];
+    if (is_bare_key_character(c) || c == '"' || c == '\'' || c == ']') return;
+    refuse(fmt::format("a table header must begin with a key, not {}: toml++ 3.3's parser takes "
+                       "it for one (undefined behaviour)",
+                       c >= '!' && c <= '~' ? fmt::format("'{}'", c)
+                                            : fmt::format("byte 0x{:02X}", at(k))));
   }
 
   void basic(char c) {
@@ -203,6 +243,9 @@ class Screen {
   std::size_t i_ = 0;
   int line_ = 1;
   bool line_start_ = true;
+  bool blank_so_far_ = true;  ///< only blanks since the line began (outside strings)
+  bool in_header_ = false;    ///< in a table header's line
+  int nesting_ = 0;           ///< open arrays and inline tables of a value
   Context context_ = Context::kCode;
 };
 

@@ -89,6 +89,33 @@ TEST(TomlScreen, ReadsNonAsciiInCommentsAndStrings) {
   EXPECT_EQ(t["f"].value_or(std::string()), "\"\xC2\xA7");
 }
 
+// fuzz_settings' finding: parse_table_header hands parse_key whatever follows '[', and parse_key
+// assumes it begins a key (TOML_ASSERT_ASSUME: an assertion failure with toml++ compiled in).
+TEST(TomlScreen, RefusesATableHeaderThatDoesNotBeginWithAKey) {
+  for (const std::string text : {"[ (Exp A torso waypoints]\n", "[[ !x]]\n", "  [\t#]\n",
+                                 "[+a]\n", "[\r\n"}) {
+    const ConfigError e = refusal(text);
+    EXPECT_NE(e.reason().find("a table header must begin with a key"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(refusal("a = 1\n[\nb]\n").key(), "line 2");
+}
+
+TEST(TomlScreen, ReadsHeadersAndArraysThatBeginOtherwise) {
+  const toml::table t = parse_text(
+      "m = [\n[+1, 2],\n  [\n3]]\n"
+      "[ t ]\n"
+      "k = 1\n"
+      "[[ \"q\" ]]\n"
+      "[['r'.x]]\n",
+      "screen.toml");
+  EXPECT_EQ(t["m"][0][0].value_or(0), 1);
+  EXPECT_EQ(t["m"][1][0].value_or(0), 3);
+  EXPECT_EQ(t["t"]["k"].value_or(0), 1);
+  EXPECT_TRUE(t["q"].is_array_of_tables());
+  EXPECT_TRUE(t["r"]["x"].is_array_of_tables());
+}
+
 TEST(TomlScreen, GuardsEveryFileOfAnIncludeChain) {
   const auto dir = std::filesystem::temp_directory_path() /
                    ("gazestab-screen-" + std::to_string(::getpid()));
