@@ -34,11 +34,12 @@ for name in "${names[@]}"; do
   esac
   stamp="$asan_tree/fuzz/.start-$name"
   touch "$stamp"
+  start=$SECONDS
   UBSAN_OPTIONS=print_stacktrace=1 nice -n 10 "$asan_tree/tests/fuzz/fuzz_$name" \
     -max_total_time="$seconds" -timeout=25 -print_final_stats=1 -artifact_prefix="$crashes/" \
     "$corpus" "${seeds[@]}" >"$log" 2>&1 || true
   runs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")"
-  echo "fuzz_$name: ${runs:-0} executions in ${seconds} s, corpus $(ls "$corpus" | wc -l) inputs (log: $log)"
+  echo "fuzz_$name: ${runs:-0} executions in $((SECONDS - start)) s, corpus $(ls "$corpus" | wc -l) inputs (log: $log)"
   found="$(find "$crashes" -type f -newer "$stamp")"
   if [ -n "$found" ] || grep -q '^SUMMARY: ' "$log"; then
     grep -m1 '^SUMMARY: ' "$log" | sed 's/^/  /' || true
