@@ -31,7 +31,9 @@ namespace {
 // UTF-8 everywhere (toml++'s own decoder is not what we want to test on it).
 // One ASCII trigger, found by fuzz_settings (no upstream issue known): parse_table_header hands
 // parse_key whatever follows '[' or '[[' and blanks, and parse_key's TOML_ASSERT_ASSUME takes it
-// to start a key ("[ (x]", "[" then a line break): refused unless it does.
+// to start a key ("[ (x]", "[" then a line break): refused unless it does. And parse_array
+// hands parse_value what follows '[' or ',' (past blanks, line breaks and comments), which its
+// TOML_ASSERT_ASSUME takes to be no value terminator: "[1, }" is refused.
 
 bool is_bare_key_character(char c) {
   return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
@@ -146,7 +148,14 @@ class Screen {
 
   void code(char c) {
     const bool first = blank_so_far_;
-    if (c != ' ' && c != '\t' && c != '\r') blank_so_far_ = false;
+    const bool blank = c == ' ' || c == '\t' || c == '\r';
+    if (!blank) blank_so_far_ = false;
+    if (c == '}' && (last_code_ == '[' || last_code_ == ',')) {
+      refuse(fmt::format("'}}' where an array expects a value (after '{}'): toml++ 3.3's parser "
+                         "takes it for one (undefined behaviour)",
+                         last_code_));
+    }
+    if (!blank && c != '#') last_code_ = c;
     if (c == '#') {
       context_ = Context::kComment;
     } else if (c == '"' || c == '\'') {
@@ -246,6 +255,7 @@ class Screen {
   bool blank_so_far_ = true;  ///< only blanks since the line began (outside strings)
   bool in_header_ = false;    ///< in a table header's line
   int nesting_ = 0;           ///< open arrays and inline tables of a value
+  char last_code_ = '\0';     ///< the last character outside blanks, comments and strings' insides
   Context context_ = Context::kCode;
 };
 

@@ -101,6 +101,17 @@ TEST(TomlScreen, RefusesATableHeaderThatDoesNotBeginWithAKey) {
   EXPECT_EQ(refusal("a = 1\n[\nb]\n").key(), "line 2");
 }
 
+// fuzz_settings' second finding: parse_array hands parse_value the '}' after '[' or ',', and
+// parse_value assumes no value terminator (an assertion failure with toml++ compiled in).
+TEST(TomlScreen, RefusesAClosingBraceWhereAnArrayExpectsAValue) {
+  for (const std::string text : {"a = [0.0, 0.0, },\n", "a = [}\n", "a = [1, # c\n  }]\n"}) {
+    const ConfigError e = refusal(text);
+    EXPECT_NE(e.reason().find("where an array expects a value"), std::string::npos) << e.what();
+  }
+  const toml::table t = parse_text("a = [{ b = 1 }, { c = '}' }]  # [, }\n", "screen.toml");
+  EXPECT_EQ(t["a"][1]["c"].value_or(std::string()), "}");
+}
+
 TEST(TomlScreen, ReadsHeadersAndArraysThatBeginOtherwise) {
   const toml::table t = parse_text(
       "m = [\n[+1, 2],\n  [\n3]]\n"
