@@ -106,6 +106,7 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
                est::to_string(configured_), fallback_reason(r, configured_));
   }
   report_guard(r.guard);
+  report_boards(r);
   first_ = false;
   last_ = r;
   std::fflush(stdout);
@@ -119,6 +120,33 @@ void CycleLog::report_guard(const est::GuardStatus& g) const {
   if (g.retries != last_.guard.retries) {
     fmt::print("gazestab: stability guard: retry {} with the latency horizon x{:.2f}\n", g.retries,
                g.horizon_scale);
+  }
+}
+
+void CycleLog::report_boards(const loop::CycleReport& r) const {
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto& b = r.boards[static_cast<std::size_t>(i)];
+    const auto& was = last_.boards[static_cast<std::size_t>(i)];
+    const auto joint = name(static_cast<Joint>(kNumTorsoJoints + i));
+    if (b.resets != was.resets) {
+      fmt::print("gazestab: head board {}: {}: re-enabling\n", joint, loop::to_string(b.last_restart));
+    }
+    if (b.failures > 0 && was.failures == 0) {
+      fmt::print("gazestab: head board {}: no velocity mode within its enable retries: retrying after "
+                 "a back-off while it is heard\n", joint);
+    }
+    if (b.reenables != was.reenables) fmt::print("gazestab: head board {}: streaming again\n", joint);
+  }
+  for (int g = 0; g < loop::kNumHeadGroups; ++g) {
+    const auto k = static_cast<std::size_t>(g);
+    const auto group = loop::to_string(static_cast<loop::HeadGroup>(g));
+    if (r.foreign_active[k] && !last_.foreign_active[k]) {
+      const auto& f = r.foreign[k];
+      fmt::print("gazestab: another host commands the {} ({} to {}): not commanding it until its "
+                 "frames stop\n", group, icub_can::command_name(f.command), name(static_cast<Joint>(f.joint)));
+    } else if (!r.foreign_active[k] && last_.foreign_active[k]) {
+      fmt::print("gazestab: the {}'s foreign commands stopped: commanding it again\n", group);
+    }
   }
 }
 

@@ -45,6 +45,9 @@ class CycleLog {
   void report_changes(const loop::CycleReport& r);
   /// One line when the stability guard trips, one when it retries (against last_).
   void report_guard(const est::GuardStatus& g) const;
+  /// One line per head board event (a reset seen, given up, streaming again) and per foreign
+  /// commander appearing or going quiet.
+  void report_boards(const loop::CycleReport& r) const;
   void summarize(const LogRecord& r);
 
   std::unique_ptr<Ring> ring_;

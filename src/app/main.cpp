@@ -45,8 +45,13 @@ int run(const std::string& config, std::optional<double> duration) {
              "dropped by the kernel {}, CAN error frames {}, safe cycles {}\n",
              result.log_dropped, io.can_tx_full, io.can_tx_errors, result.can.rx_dropped,
              result.can.error_frames, result.counters.safe_cycles);
-  fmt::print("head boards: enable retries {}, given up {}, mode queries {}\n", io.board_retries,
-             io.boards_failed, io.mode_queries);
+  fmt::print("head boards: enable retries {}, given up {}, mode queries {}, handshake timeouts {}, "
+             "confirm timeouts {}, resets detected {}, back-off retries {}, re-enable requests {}, "
+             "re-enabled {}; foreign head commands {} in {} episodes\n",
+             io.board_retries, io.boards_failed, io.mode_queries, io.board_handshake_timeouts,
+             io.board_confirm_timeouts, io.board_resets_detected, io.board_backoff_retries,
+             io.board_reenable_requests, io.board_reenables, io.foreign_command_frames,
+             io.foreign_command_episodes);
   return 0;
 }
 

@@ -78,6 +78,14 @@ void check_can(const TableReader& t, const Settings& s) {
   }
 }
 
+void check_boards(const TableReader& t, const Settings& s) {
+  const auto& b = s.controller.boards;
+  if (b.mode_query_delay_ns >= b.confirm_timeout_ns) {
+    t.fail("mode_query_delay_ms", "must be shorter than confirm_timeout_ms");
+  }
+  if (b.backoff_max_ns < b.backoff_ns) t.fail("retry_backoff_max_ms", "must be at least retry_backoff_ms");
+}
+
 void check_imu(const TableReader& t, const Settings& s) {
   const auto& c = s.controller;
   if (const auto why = xsens::validate(c.imu); !why.empty()) t.fail("output_mode", std::string(why));
@@ -175,6 +183,7 @@ Settings load_settings(const std::filesystem::path& file) {
     TableReader t = section_reader(root, readers, section.name);
     read_rows(section, t, s);
     if (section.name == "can") check_can(t, s);
+    if (section.name == "can.boards") check_boards(t, s);
     if (section.name == "imu") check_imu(t, s);
     if (section.name == "estimation") check_estimation(t, s);
     if (section.name == "sim.plant") check_sim_plant(t, s);

@@ -72,6 +72,13 @@ Row with_default(Row r, double fallback) {
   return r;
 }
 
+/// An optional integer row: `fallback` when the file leaves it out.
+Row with_default(Row r, std::int64_t fallback) {
+  r.required = false;
+  r.fallback.integer = fallback;
+  return r;
+}
+
 /// A number row that also takes one of `words` (its default the first of them).
 Row or_words(Row r, std::span<const std::string_view> words) {
   r.choices = words;
@@ -181,6 +188,36 @@ std::vector<Section> make_sections() {
               [](Settings& s, const Value& v) { s.controller.torso_command_timeout_ns = v.integer * kMs; }),
       number("max_bus_load", "", 0.05, 0.5, "refuse a configuration above this CAN bus load (fraction)",
              [](Settings& s, const Value& v) { s.max_bus_load = v.number; }),
+  }});
+
+  out.push_back(Section{"can.boards",
+                        "The head boards' lifecycle (src/loop/board_lifecycle.hpp): handshake, enable, confirm, re-enable\n"
+                        "after a reset, back-off; and the head groups another host commands.", {
+      with_default(integer("enable_retries", "", 0, 50, "enable sequences restarted per episode before the axis backs off",
+                           [](Settings& s, const Value& v) { s.controller.boards.max_retries = static_cast<int>(v.integer); }),
+                   std::int64_t{5}),
+      with_default(integer("handshake_timeout_ms", "ms", 10, 2000, "GET_FIRMWARE_VERSION unanswered this long: asked again",
+                           [](Settings& s, const Value& v) { s.controller.boards.handshake_timeout_ns = v.integer * kMs; }),
+                   std::int64_t{100}),
+      with_default(integer("mode_query_delay_ms", "ms", 5, 1000, "GET_CONTROL_MODE this long after SET_CONTROL_MODE without a STATUS",
+                           [](Settings& s, const Value& v) { s.controller.boards.mode_query_delay_ns = v.integer * kMs; }),
+                   std::int64_t{50}),
+      with_default(integer("confirm_timeout_ms", "ms", 20, 5000, "no velocity-mode report this long after SET_CONTROL_MODE: sequence re-sent",
+                           [](Settings& s, const Value& v) { s.controller.boards.confirm_timeout_ns = v.integer * kMs; }),
+                   std::int64_t{250}),
+      with_default(integer("silent_timeout_ms", "ms", 20, 5000, "an axis' broadcasts gone this long: it reset (re-enabled when heard again)",
+                           [](Settings& s, const Value& v) { s.controller.boards.silent_timeout_ns = v.integer * kMs; }),
+                   std::int64_t{250}),
+      with_default(integer("retry_backoff_ms", "ms", 100, 60000, "after an episode's retries, wait this long before the next (if the board is heard)",
+                           [](Settings& s, const Value& v) { s.controller.boards.backoff_ns = v.integer * kMs; }),
+                   std::int64_t{1000}),
+      with_default(integer("retry_backoff_max_ms", "ms", 100, 600000, "the back-off doubles after each failed episode up to this",
+                           [](Settings& s, const Value& v) { s.controller.boards.backoff_max_ns = v.integer * kMs; }),
+                   std::int64_t{8000}),
+      with_default(integer("foreign_command_quiet_ms", "ms", 100, 60000,
+                           "a head group another host commanded is left alone until its frames stopped this long",
+                           [](Settings& s, const Value& v) { s.controller.foreign_command_quiet_ns = v.integer * kMs; }),
+                   std::int64_t{2000}),
   }});
 
   out.push_back(Section{"imu", "", {

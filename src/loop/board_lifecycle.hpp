@@ -1,19 +1,30 @@
-// One head axis' way from power-on to streaming velocity references, as a small state machine:
+// One head axis' way from power-on to streaming velocity references, as a small state machine
+// that starts over whenever the board shows a sign of having reset:
 //
-//   enabling ──(SET_CONTROL_MODE velocity sent)──> confirming ──(fresh velocity report)──> streaming
-//      ^                                              │ no velocity report within           │
-//      │                                              │ confirm_timeout_ns                  │ another mode reported
-//      └──────────── retry (bounded) <────────────────┴─────────────────────────────────────┘ or silent
-//                                                                                             while the others talk
-//   retry with max_retries already spent in this episode ──> failed (terminal: the head stays safe)
+//   handshaking ──(firmware reply)──> enabling ──(SET_CONTROL_MODE sent)──> confirming ──(fresh velocity report)──> streaming
+//      ^    │ no reply within            │                                      │ no velocity report within            │
+//      │    │ handshake_timeout_ns       │ a sign of a reset                    │ confirm_timeout_ns                   │ a sign of a reset
+//      └────┴───── restart (bounded per episode) <───────────────────────────────┴──────────────────────────────────────┘
+//   restart with max_retries already spent in this episode ──> failed
+//   failed ──(back-off elapsed and the board heard since)──> handshaking (a new episode; the back-off doubles up to its bound)
 //
-// enabling sends the sequence GET_FIRMWARE_VERSION (the protocol handshake a rebooted board
-// needs before it leaves idle), SET_VEL_SHIFT, SET_VEL_TIMEOUT, SET_CONTROL_MODE(velocity), one
-// frame at a time as the caller grants slots (the boards lose frames sent back to back). In
-// confirming, a GET_CONTROL_MODE is asked once mode_query_delay_ns after the SET_CONTROL_MODE,
-// in case the STATUS broadcast that reports the change is lost. Reaching streaming refills the
-// retry budget. A board in hwFault is not re-enabled (it accepts only forceIdle, a person's
-// decision); it stays where it is and the controller reports the fault.
+// handshaking sends GET_FIRMWARE_VERSION and waits for its reply: a board that answers is up and
+// has the protocol ack it needs to leave idle (icub-can-protocol.md §2.3). enabling then sends
+// SET_VEL_SHIFT, SET_VEL_TIMEOUT and SET_CONTROL_MODE(velocity), one frame at a time as the caller
+// grants slots (the boards lose frames sent back to back). The protocol has no command that
+// reads the velocity shift or the watchdog timeout back (no GET_VEL_SHIFT / GET_VEL_TIMEOUT), so
+// only the mode is confirmed; the scale is checked by the motion plausibility monitor
+// (motion_plausibility.hpp), which compares the joint's motion with our commands. In confirming,
+// a GET_CONTROL_MODE is asked once mode_query_delay_ns after the SET_CONTROL_MODE, in case the
+// STATUS broadcast that reports the change is lost. Reaching streaming refills the retry budget
+// and resets the back-off.
+//
+// Signs of a reset (each restarts the sequence, from any state but failed): the axis' broadcasts
+// stop and then come again (a gap longer than silent_timeout_ns between two of its frames), or
+// stay away while the other head boards talk; a mode report we did not command (to idle, position,
+// ... while streaming); a firmware-version reply we did not ask for (another host handshaking
+// with a rebooted board). A board in hwFault is not re-enabled (it accepts only forceIdle, a
+// person's decision); it stays where it is and the controller reports the fault.
 // Pure: no I/O, no clock (time is passed in), no heap. Real-time safe.
 #pragma once
 
@@ -30,37 +41,59 @@ struct AxisObservation {
   std::int64_t mode_stamp_ns = kNever;  ///< when that report arrived
   std::int64_t heard_ns = kNever;       ///< when any frame of the axis last arrived (position or mode)
   std::int64_t head_heard_ns = kNever;  ///< when any frame of any head axis last arrived
+  std::int64_t firmware_stamp_ns = kNever;  ///< when the axis last answered GET_FIRMWARE_VERSION
 };
 
+/// Settings keys, units and ranges: [can.boards] (src/app/settings_schema.cpp).
 struct BoardLifecycleParams {
-  /// Re-sent enable sequences per episode before the axis is given up. 5 retries of ~0.3 s each:
-  /// a board that rebooted or lost one frame is back within a second, a dead one is reported
-  /// within ~2 s.
+  /// Restarts of the enable sequence per episode before the axis backs off. 5 retries of ~0.3 s
+  /// each: a board that rebooted or lost one frame is back within a second.
   int max_retries = 5;
+  /// GET_FIRMWARE_VERSION unanswered this long: the frame or the board was lost; ask again. A
+  /// board answers within its next 1 ms cycle; the margin is for the loop's period and the bus.
+  std::int64_t handshake_timeout_ns = 100'000'000;
   /// GET_CONTROL_MODE this long after SET_CONTROL_MODE if no report came: a STATUS broadcast
   /// follows a mode change within one broadcast period (5 ms), so 50 ms means it was lost.
   std::int64_t mode_query_delay_ns = 50'000'000;
   /// No velocity report this long after SET_CONTROL_MODE: the frame (or the board) was lost;
   /// re-send. Leaves room for the query and its answer (a few cycles).
   std::int64_t confirm_timeout_ns = 250'000'000;
-  /// A streaming axis is re-enabled when the other head boards were heard this long after its
-  /// last frame (POSITION comes every 5 ms). Measured against the other boards, not the loop's
-  /// clock: a stalled loop or an unplugged bus silences every board at once, and re-enabling
-  /// cannot help there (the encoders are stale, the head is safe anyway).
+  /// An axis whose frames (POSITION every 5 ms) stop this long has reset or is gone: it is
+  /// re-enabled when they come again, or at once when the other head boards were heard this long
+  /// after its last frame. Measured between frames, not against the loop's clock: a stalled loop
+  /// sees the frames the kernel stamped meanwhile.
   std::int64_t silent_timeout_ns = 250'000'000;
+  /// After an episode's retries are spent, wait this long before the next episode (only if the
+  /// board was heard since); doubled after each failed episode up to backoff_max_ns.
+  std::int64_t backoff_ns = 1'000'000'000;
+  std::int64_t backoff_max_ns = 8'000'000'000;
 };
 
 class BoardLifecycle {
  public:
-  enum class State : std::uint8_t { enabling, confirming, streaming, failed };
+  enum class State : std::uint8_t { handshaking, enabling, confirming, streaming, failed };
   enum class Frame : std::uint8_t {
     none, firmware_version, vel_shift, vel_timeout, control_mode_velocity, get_control_mode,
   };
-  /// The enable sequence, in order.
+  /// Why the enable sequence started over (the last restart).
+  enum class Restart : std::uint8_t {
+    none,
+    handshake_timeout,  ///< GET_FIRMWARE_VERSION unanswered
+    confirm_timeout,    ///< no velocity report after SET_CONTROL_MODE
+    silent,             ///< the axis silent while the other head boards talk
+    broadcast_gap,      ///< the axis' broadcasts stopped and came again
+    mode_changed,       ///< a mode we did not command
+    firmware_reply,     ///< a firmware-version reply we did not ask for
+    back_off,           ///< a new episode after a failed one
+    requested,          ///< by the caller (the plausibility monitor, after a foreign commander)
+  };
+  static constexpr int kRestartKinds = 9;
+  /// The enable sequence, in order (the first is answered before the others go out).
   static constexpr std::array<Frame, 4> kEnableSequence{
       Frame::firmware_version, Frame::vel_shift, Frame::vel_timeout, Frame::control_mode_velocity};
 
-  explicit BoardLifecycle(const BoardLifecycleParams& params = {}) noexcept : params_(params) {}
+  explicit BoardLifecycle(const BoardLifecycleParams& params = {}) noexcept
+      : params_(params), backoff_ns_(params.backoff_ns) {}
 
   /// Takes in what the bus said; at most one transition per call.
   void update(const AxisObservation& obs, std::int64_t now_ns) noexcept;
@@ -69,28 +102,59 @@ class BoardLifecycle {
   /// The frame pending() returned went out at `now_ns`. A refused send is not reported: the frame
   /// stays pending for the next slot.
   void sent(Frame frame, std::int64_t now_ns) noexcept;
+  /// Starts the enable sequence over (a new episode: the retry budget is refilled), from any state.
+  void restart(Restart why) noexcept;
 
   State state() const noexcept { return state_; }
   bool streaming() const noexcept { return state_ == State::streaming; }
   bool failed() const noexcept { return state_ == State::failed; }
-  /// Re-sent enable sequences since construction (every episode).
+  /// Restarts of the sequence since construction, every reason (back-off episodes included).
   std::uint32_t retries() const noexcept { return retries_; }
+  /// Restarts for one reason since construction.
+  std::uint32_t restarts(Restart why) const noexcept {
+    return restarts_[static_cast<std::size_t>(why)];
+  }
+  Restart last_restart() const noexcept { return last_restart_; }
   /// Retries spent in the current episode (0 once streaming).
   int episode_retries() const noexcept { return episode_retries_; }
+  /// Times streaming was reached after a restart (the first enable not counted).
+  std::uint32_t reenables() const noexcept { return reenables_; }
+  /// Episodes that used up their retries since construction.
+  std::uint32_t failures() const noexcept { return failures_; }
+  /// Episodes given up since the axis last streamed.
+  std::uint32_t consecutive_failures() const noexcept { return consecutive_failures_; }
+  /// The back-off the axis waits now (while failed), ns.
+  std::int64_t backoff_ns() const noexcept { return backoff_ns_; }
 
  private:
-  void retry() noexcept;
+  /// A reset or loss seen: the sequence starts over, within the episode's budget.
+  void retry(Restart why, std::int64_t now_ns) noexcept;
+  void begin(Restart why) noexcept;
+  Restart reset_sign(const AxisObservation& obs) const noexcept;
 
   BoardLifecycleParams params_;
-  State state_ = State::enabling;
-  std::uint8_t next_ = 0;                  ///< index into kEnableSequence while enabling
+  State state_ = State::handshaking;
+  std::uint8_t next_ = 0;                  ///< index into kEnableSequence
+  std::int64_t handshake_sent_ns_ = kNever;  ///< when GET_FIRMWARE_VERSION went out (this attempt)
   std::int64_t set_mode_sent_ns_ = kNever;  ///< when SET_CONTROL_MODE(velocity) went out
   bool queried_ = false;                   ///< GET_CONTROL_MODE asked in this attempt
   std::int64_t confirmed_stamp_ns_ = kNever;  ///< the report that confirmed velocity mode
+  std::int64_t heard_ns_ = kNever;          ///< the axis' last frame at the previous update
+  std::int64_t firmware_seen_ns_ = kNever;  ///< the newest firmware reply taken into account
+  std::int64_t failed_ns_ = kNever;         ///< when the episode was given up
+  std::int64_t backoff_ns_;
+  bool streamed_ = false;                   ///< streaming was reached at least once
+  Restart last_restart_ = Restart::none;
   int episode_retries_ = 0;
   std::uint32_t retries_ = 0;
+  std::uint32_t reenables_ = 0;
+  std::uint32_t failures_ = 0;
+  std::uint32_t consecutive_failures_ = 0;
+  std::array<std::uint32_t, kRestartKinds> restarts_{};
 };
 
 const char* to_string(BoardLifecycle::State state) noexcept;
+/// "its broadcasts stopped and came again", ...: why a sequence started over, for the log.
+const char* to_string(BoardLifecycle::Restart why) noexcept;
 
 }  // namespace gazestab::loop

@@ -29,6 +29,7 @@ HeadIoParams head_io_params(const ControllerParams& p) {
   io.imu = p.imu;
   io.boards = p.boards;
   io.setup_frames_per_cycle = p.setup_frames_per_cycle;
+  io.foreign_command_quiet_ns = p.foreign_command_quiet_ns;
   return io;
 }
 
@@ -53,6 +54,9 @@ const char* to_string(SafeReason reason) noexcept {
     case SafeReason::non_finite: return "non-finite command";
     case SafeReason::imu_config_failed: return "IMU configuration failed";
     case SafeReason::board_failed: return "a head board did not enter velocity mode (retries used up)";
+    case SafeReason::implausible_motion:
+      return "a joint does not move as commanded (velocity scale or plant fault)";
+    case SafeReason::foreign_commands: return "another host commands the head";
   }
   return "?";
 }
@@ -122,6 +126,7 @@ SafeReason GazeController::safe_reason(const HeadState& head) const noexcept {
       return SafeReason::board_fault;
     }
   }
+  if (head.any_foreign()) return SafeReason::foreign_commands;
   if (head.any_board_failed()) return SafeReason::board_failed;
   if (!head.all_boards_streaming()) return SafeReason::board_not_in_velocity;
   if (kin_status_ == kin::KinStatus::non_finite_joints) return SafeReason::non_finite;
@@ -191,6 +196,9 @@ void GazeController::fill_report(const HeadState& head, bool commands_sent) noex
   report_.can_frames = head.can_frames;
   report_.imu_samples = head.new_gyro_samples;
   report_.guard = estimator_.status().guard;
+  for (int i = 0; i < kNumHeadJoints; ++i) report_.boards[static_cast<std::size_t>(i)] = report_of(io_.board(i));
+  report_.foreign = head.joints.foreign;
+  report_.foreign_active = head.foreign;
 }
 
 }  // namespace gazestab::loop

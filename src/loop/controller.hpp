@@ -32,9 +32,11 @@ struct ControllerParams {
   double kinematics_vergence_min_rad = 0.017453292519943295;
   bool configure_imu = true;         ///< run the MT configuration sequence at start
   xsens::MtConfig imu{};
-  /// The head boards' enable retries and timeouts (not in the settings files yet: defaults).
+  /// The head boards' enable retries, timeouts and back-off ([can.boards]).
   BoardLifecycleParams boards{};
   int setup_frames_per_cycle = kSetupFramesPerCycle;  ///< enable/query frames per cycle, whole head
+  /// Another host's commands to a head group stop ours until they stopped this long.
+  std::int64_t foreign_command_quiet_ns = 2'000'000'000;
   est::EstimatorParams estimation{};
   stab::StabilizerParams stabilization{};
 };
@@ -49,7 +51,9 @@ enum class Phase : std::uint8_t { configuring_imu, waiting_for_sensors, calibrat
 enum class SafeReason : std::uint8_t {
   none, starting, stale_encoders, board_not_in_velocity, board_fault, bus_off, non_finite,
   imu_config_failed,
-  board_failed,  ///< a head board did not reach velocity mode within its retries (terminal)
+  board_failed,  ///< a head board did not reach velocity mode within its retries (retried after a back-off)
+  implausible_motion,  ///< a head joint does not move as commanded (the plausibility monitor)
+  foreign_commands,    ///< another host sends VELOCITY_MOVE / SET_CONTROL_MODE to a head joint
 };
 
 const char* to_string(Phase phase) noexcept;
@@ -72,6 +76,9 @@ struct CycleReport {
   std::uint32_t can_frames = 0;
   std::uint32_t imu_samples = 0;
   est::GuardStatus guard{};  ///< the stability guard after this cycle's estimate
+  std::array<BoardReport, kNumHeadJoints> boards{};  ///< each head axis' lifecycle
+  std::array<ForeignCommand, kNumHeadGroups> foreign{};  ///< the latest foreign command per group
+  std::array<bool, kNumHeadGroups> foreign_active{};     ///< within the quiet time
 };
 
 /// Failure counters, one per kind; monotonic.

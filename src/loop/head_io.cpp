@@ -23,10 +23,23 @@ bool HeadState::all_boards_streaming() const noexcept {
 }
 
 bool HeadState::any_board_failed() const noexcept {
-  for (const auto b : boards) {
-    if (b == BoardLifecycle::State::failed) return true;
+  for (std::size_t i = 0; i < boards.size(); ++i) {
+    if (boards[i] != BoardLifecycle::State::streaming && board_failures[i] > 0) return true;
   }
   return false;
+}
+
+BoardReport report_of(const BoardLifecycle& board) noexcept {
+  using R = BoardLifecycle::Restart;
+  BoardReport r;
+  r.state = board.state();
+  r.last_restart = board.last_restart();
+  for (const R why : {R::silent, R::broadcast_gap, R::mode_changed, R::firmware_reply, R::requested}) {
+    r.resets += board.restarts(why);
+  }
+  r.failures = board.consecutive_failures();
+  r.reenables = board.reenables();
+  return r;
 }
 
 HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
@@ -44,6 +57,7 @@ const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcep
   drain_imu(transport, now_ns);
   state_.encoders_fresh = positions_fresh(state_.joints, now_ns, params_.encoder_timeout_ns);
   state_.bus_off = transport.can_status().bus_off;
+  update_foreign(now_ns);
   update_boards(now_ns);
   return state_;
 }
@@ -101,18 +115,46 @@ void HeadIo::update_boards(std::int64_t now_ns) noexcept {
     obs.mode = fb.mode[j];
     obs.mode_stamp_ns = fb.status_seen[j] ? fb.mode_stamp_ns[j] : kNever;
     obs.heard_ns = std::max(fb.q_stamp_ns[j], obs.mode_stamp_ns);
+    obs.firmware_stamp_ns = fb.firmware_stamp_ns[j];
     head_heard_ns = std::max(head_heard_ns, obs.heard_ns);
   }
   for (int i = 0; i < kNumHeadJoints; ++i) {
     auto& obs = observed[static_cast<std::size_t>(i)];
     obs.head_heard_ns = head_heard_ns;
     auto& board = boards_[static_cast<std::size_t>(i)];
-    const auto retries = board.retries();
-    const bool was_failed = board.failed();
     board.update(obs, now_ns);
-    counters_.board_retries += board.retries() - retries;
-    if (!was_failed && board.failed()) ++counters_.boards_failed;
     state_.boards[static_cast<std::size_t>(i)] = board.state();
+    state_.board_failures[static_cast<std::size_t>(i)] = board.consecutive_failures();
+  }
+  count_boards();
+}
+
+void HeadIo::count_boards() noexcept {
+  using R = BoardLifecycle::Restart;
+  HeadIoCounters& c = counters_;
+  c.board_retries = c.boards_failed = c.board_handshake_timeouts = c.board_confirm_timeouts = 0;
+  c.board_resets_detected = c.board_backoff_retries = c.board_reenable_requests = c.board_reenables = 0;
+  for (const auto& b : boards_) {
+    c.board_retries += b.retries();
+    c.boards_failed += b.failures();
+    c.board_handshake_timeouts += b.restarts(R::handshake_timeout);
+    c.board_confirm_timeouts += b.restarts(R::confirm_timeout);
+    c.board_resets_detected += b.restarts(R::silent) + b.restarts(R::broadcast_gap) +
+                               b.restarts(R::mode_changed) + b.restarts(R::firmware_reply);
+    c.board_backoff_retries += b.restarts(R::back_off);
+    c.board_reenable_requests += b.restarts(R::requested);
+    c.board_reenables += b.reenables();
+  }
+}
+
+void HeadIo::update_foreign(std::int64_t now_ns) noexcept {
+  counters_.foreign_command_frames = state_.joints.counters.foreign_commands;
+  for (int g = 0; g < kNumHeadGroups; ++g) {
+    const auto k = static_cast<std::size_t>(g);
+    const std::int64_t stamp = state_.joints.foreign[k].stamp_ns;
+    const bool active = stamp != kNever && now_ns - stamp < params_.foreign_command_quiet_ns;
+    if (active && !state_.foreign[k]) ++counters_.foreign_command_episodes;
+    state_.foreign[k] = active;
   }
 }
 
@@ -130,6 +172,7 @@ bool HeadIo::write(Transport& transport, const HeadCommand& command, std::int64_
 void HeadIo::send_references(Transport& transport, const HeadCommand& command) noexcept {
   state_.neck_sent_rad_s = command.q_N_dot;
   for (int i = 0; i < kNumHeadJoints; ++i) {
+    if (foreign_joint(i)) continue;  // another host commands the group: we leave it alone
     const double rad_s = i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3);
     send(transport, icub_can::velocity_move(map_.can(head_joint(i)), rad_s / kDeg,
                                             params_.command_accel_deg_s2));
@@ -142,7 +185,7 @@ void HeadIo::send_setup_frames(Transport& transport, std::int64_t now_ns) noexce
     const int i = (next_setup_joint_ + k) % kNumHeadJoints;
     auto& board = boards_[static_cast<std::size_t>(i)];
     const auto frame = board.pending(now_ns);
-    if (frame == BoardLifecycle::Frame::none) continue;
+    if (frame == BoardLifecycle::Frame::none || foreign_joint(i)) continue;
     --budget;  // a refused frame uses its slot too: the bus is busy, try again next cycle
     next_setup_joint_ = (i + 1) % kNumHeadJoints;
     if (!send(transport, setup_frame(i, frame))) continue;

@@ -38,6 +38,9 @@ struct HeadIoParams {
   xsens::MtConfig imu{};
   BoardLifecycleParams boards{};
   int setup_frames_per_cycle = kSetupFramesPerCycle;
+  /// A head joint group another host commanded (VELOCITY_MOVE / SET_CONTROL_MODE) is left alone
+  /// until its frames stopped this long.
+  std::int64_t foreign_command_quiet_ns = 2'000'000'000;
 };
 
 /// What read() saw. Times are receive times on the loop's clock.
@@ -45,6 +48,10 @@ struct HeadState {
   std::int64_t t_ns = 0;   ///< the read time
   JointFeedback joints;    ///< positions and their receive times, board modes and faults, torso commands
   std::array<BoardLifecycle::State, kNumHeadJoints> boards{};  ///< head joint order
+  /// Episodes each head axis gave up since it last streamed (0: none; it may be retrying).
+  std::array<std::uint32_t, kNumHeadJoints> board_failures{};
+  /// Another host commanded the group within the quiet time (by HeadGroup): we do not.
+  std::array<bool, kNumHeadGroups> foreign{};
   bool encoders_fresh = false;  ///< every joint's position younger than the encoder timeout
   Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< latest gyro sample, sensor frame, rad/s
   std::int64_t w_S_stamp_ns = kNever;  ///< when its last byte arrived
@@ -57,7 +64,9 @@ struct HeadState {
   std::uint32_t can_frames = 0;        ///< frames read this cycle
 
   bool all_boards_streaming() const noexcept;
+  /// A head axis gave up an episode and has not streamed since (retried after a back-off).
   bool any_board_failed() const noexcept;
+  bool any_foreign() const noexcept { return foreign[0] || foreign[1]; }
 };
 
 /// The head's velocity references, rad/s (neck pitch, roll, yaw; eyes tilt, version, vergence).
@@ -74,10 +83,31 @@ struct HeadIoCounters {
   std::uint64_t can_rx_unstamped = 0;   ///< frames with no usable receive time: the read time is used
   std::uint64_t imu_read_errors = 0;
   std::uint64_t imu_write_errors = 0;   ///< MT configuration requests the port refused
-  std::uint64_t board_retries = 0;      ///< enable sequences re-sent, every head axis
-  std::uint64_t boards_failed = 0;      ///< head axes that used up their retries
+  std::uint64_t board_retries = 0;      ///< enable sequences restarted, every head axis, every reason
+  std::uint64_t boards_failed = 0;      ///< enable episodes that used up their retries (then back-off)
   std::uint64_t mode_queries = 0;       ///< GET_CONTROL_MODE sent (a STATUS report was missing)
+  std::uint64_t board_handshake_timeouts = 0;  ///< GET_FIRMWARE_VERSION unanswered: asked again
+  std::uint64_t board_confirm_timeouts = 0;    ///< velocity mode not confirmed: sequence re-sent
+  /// Signs of a board reset that restarted the sequence: silence, a broadcast gap, a mode we did
+  /// not command, an unsolicited firmware-version reply.
+  std::uint64_t board_resets_detected = 0;
+  std::uint64_t board_backoff_retries = 0;   ///< episodes started after a back-off
+  std::uint64_t board_reenable_requests = 0;  ///< re-enables asked by the loop (plausibility)
+  std::uint64_t board_reenables = 0;         ///< streaming reached again after a restart
+  std::uint64_t foreign_command_frames = 0;  ///< VELOCITY_MOVE / SET_CONTROL_MODE to a head joint from elsewhere
+  std::uint64_t foreign_command_episodes = 0;  ///< a group taken over by another host (quiet -> commanded)
 };
+
+/// One head axis' lifecycle for the log (trivially copyable).
+struct BoardReport {
+  BoardLifecycle::State state = BoardLifecycle::State::handshaking;
+  BoardLifecycle::Restart last_restart = BoardLifecycle::Restart::none;
+  std::uint32_t resets = 0;     ///< restarts for a sign of a reset or a request (not lost frames)
+  std::uint32_t failures = 0;   ///< episodes given up since the axis last streamed
+  std::uint32_t reenables = 0;  ///< streaming reached again after a restart
+};
+/// The report of one head axis' lifecycle.
+BoardReport report_of(const BoardLifecycle& board) noexcept;
 
 class HeadIo {
  public:
@@ -113,6 +143,11 @@ class HeadIo {
   void drain_can(Transport& transport, std::int64_t now_ns) noexcept;
   void drain_imu(Transport& transport, std::int64_t now_ns) noexcept;
   void update_boards(std::int64_t now_ns) noexcept;
+  void update_foreign(std::int64_t now_ns) noexcept;
+  void count_boards() noexcept;
+  bool foreign_joint(int head_joint) const noexcept {
+    return state_.foreign[static_cast<std::size_t>(head_group(head_joint))];
+  }
   void send_references(Transport& transport, const HeadCommand& command) noexcept;
   void send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept;
   hal::CanFrame setup_frame(int head_joint, BoardLifecycle::Frame frame) const noexcept;

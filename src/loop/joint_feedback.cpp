@@ -31,15 +31,38 @@ void apply_status(const JointMap& map, const icub_can::StatusBroadcast& s, std::
   ++fb.counters.statuses;
 }
 
-bool apply_torso_command(const JointMap& map, const icub_can::PollingMessage& m,
-                         std::int64_t rx_ns, JointFeedback& fb) {
-  if (!m.is(icub_can::Cmd::VELOCITY_MOVE) || m.nargs < 4) return false;
+/// A command to one of our joints from another host: a torso velocity (the torso host's, an
+/// input of the estimator), or a VELOCITY_MOVE / SET_CONTROL_MODE to a head joint (someone else
+/// commands the head: recorded per group).
+bool apply_command(const JointMap& map, const icub_can::PollingMessage& m, std::int64_t rx_ns,
+                   JointFeedback& fb) {
+  const bool velocity = m.is(icub_can::Cmd::VELOCITY_MOVE);
+  if (!velocity && !m.is(icub_can::Cmd::SET_CONTROL_MODE)) return false;
   const auto joint = map.joint_at(m.target());
-  if (!joint || index(*joint) >= kNumTorsoJoints) return false;
-  const auto i = static_cast<std::size_t>(index(*joint));
+  if (!joint) return false;
+  const int j = index(*joint);
+  if (j >= kNumTorsoJoints) {
+    auto& foreign = fb.foreign[static_cast<std::size_t>(head_group(j - kNumTorsoJoints))];
+    foreign = {rx_ns, static_cast<std::uint8_t>(j), m.cmd};
+    ++fb.counters.foreign_commands;
+    return true;
+  }
+  if (!velocity || m.nargs < 4) return false;
+  const auto i = static_cast<std::size_t>(j);
   fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(m.i16(0), map.can(*joint));
   fb.torso_cmd_stamp_ns[i] = rx_ns;
   ++fb.counters.torso_commands;
+  return true;
+}
+
+/// A board's answer to GET_FIRMWARE_VERSION (DLC 8, source = the board): it is up and handshaken.
+bool apply_firmware_reply(const JointMap& map, const icub_can::PollingMessage& m,
+                          std::int64_t rx_ns, JointFeedback& fb) {
+  if (!m.is(icub_can::Cmd::GET_FIRMWARE_VERSION) || m.source == 0 || m.nargs < 7) return false;
+  const auto joint = map.joint_at(icub_can::AxisAddress{m.source, m.axis});
+  if (!joint) return false;
+  fb.firmware_stamp_ns[static_cast<std::size_t>(index(*joint))] = rx_ns;
+  ++fb.counters.firmware_replies;
   return true;
 }
 
@@ -60,6 +83,10 @@ bool apply_mode_reply(const JointMap& map, const icub_can::PollingMessage& m,
 
 }  // namespace
 
+const char* to_string(HeadGroup group) noexcept {
+  return group == HeadGroup::neck ? "neck" : "eyes";
+}
+
 void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t rx_ns,
                  JointFeedback& fb) noexcept {
   if (const auto p = icub_can::decode_position(frame)) {
@@ -67,7 +94,8 @@ void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t r
   } else if (const auto s = icub_can::decode_status(frame)) {
     apply_status(map, *s, rx_ns, fb);
   } else if (const auto m = icub_can::decode_polling(frame);
-             !(m && (apply_torso_command(map, *m, rx_ns, fb) || apply_mode_reply(map, *m, rx_ns, fb)))) {
+             !(m && (apply_command(map, *m, rx_ns, fb) || apply_mode_reply(map, *m, rx_ns, fb) ||
+                     apply_firmware_reply(map, *m, rx_ns, fb)))) {
     ++fb.counters.other;
   }
 }

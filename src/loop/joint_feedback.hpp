@@ -1,6 +1,10 @@
 // What the bus tells the controller: joint positions (POSITION broadcasts), board states
-// (STATUS broadcasts, GET_CONTROL_MODE replies) and the torso velocities another host commands (VELOCITY_MOVE frames to
-// the torso boards). Pure and real-time safe; the transport that delivered the frames is unknown.
+// (STATUS broadcasts, GET_CONTROL_MODE replies, GET_FIRMWARE_VERSION replies), the torso
+// velocities another host commands (VELOCITY_MOVE frames to the torso boards) and commands
+// another host sends to our head joints (VELOCITY_MOVE or SET_CONTROL_MODE to a head joint: our
+// own frames are not received back, SocketCAN's CAN_RAW_RECV_OWN_MSGS is off, so any such frame
+// came from someone else). Pure and real-time safe; the transport that delivered the frames is
+// unknown.
 #pragma once
 
 #include <array>
@@ -13,6 +17,22 @@
 
 namespace gazestab::loop {
 
+/// The head's joint groups another host can command: the neck (pitch, roll, yaw), the eyes.
+enum class HeadGroup : std::uint8_t { neck, eyes };
+inline constexpr int kNumHeadGroups = 2;
+/// The group of a head joint (head joint index 0..5).
+constexpr HeadGroup head_group(int head_joint) noexcept {
+  return head_joint < 3 ? HeadGroup::neck : HeadGroup::eyes;
+}
+const char* to_string(HeadGroup group) noexcept;
+
+/// The latest command another host sent to a head joint group.
+struct ForeignCommand {
+  std::int64_t stamp_ns = kNever;  ///< its receive time
+  std::uint8_t joint = 0;          ///< robot-part index of the joint it addressed
+  std::uint8_t command = 0;        ///< VELOCITY_MOVE or SET_CONTROL_MODE (protocol id)
+};
+
 struct JointFeedback {
   std::array<double, kNumJoints> q_deg{};           ///< robot-part order
   std::array<std::int64_t, kNumJoints> q_stamp_ns{};  ///< when each position last arrived
@@ -22,11 +42,15 @@ struct JointFeedback {
   std::array<bool, kNumJoints> status_seen{};
   std::array<double, kNumTorsoJoints> torso_cmd_deg_s{};  ///< commanded by another host
   std::array<std::int64_t, kNumTorsoJoints> torso_cmd_stamp_ns{};
+  std::array<std::int64_t, kNumJoints> firmware_stamp_ns{};  ///< last GET_FIRMWARE_VERSION reply
+  std::array<ForeignCommand, kNumHeadGroups> foreign{};  ///< by HeadGroup
 
   struct Counters {
     std::uint64_t positions = 0;
     std::uint64_t statuses = 0;        ///< STATUS broadcasts and GET_CONTROL_MODE replies
     std::uint64_t torso_commands = 0;
+    std::uint64_t firmware_replies = 0;  ///< GET_FIRMWARE_VERSION replies of our joints' boards
+    std::uint64_t foreign_commands = 0;  ///< VELOCITY_MOVE / SET_CONTROL_MODE to a head joint from elsewhere
     std::uint64_t other = 0;  ///< frames of no interest (replies, other boards' traffic)
   } counters;
 
@@ -34,6 +58,7 @@ struct JointFeedback {
     q_stamp_ns.fill(kNever);
     mode_stamp_ns.fill(kNever);
     torso_cmd_stamp_ns.fill(kNever);
+    firmware_stamp_ns.fill(kNever);
   }
 };
 

@@ -64,13 +64,8 @@ BoardEmulator::BoardEmulator(const RobotDescription& robot, const EmulatorOption
     Board& b = boards_[num_boards_];
     b.address = spec.address;
     b.period_ms = std::max<std::uint16_t>(1, spec.position_period_ms);
-    b.bcast_mask = options.bcast_mask;
     b.version = firmware_of(spec);
-    for (std::uint8_t ax = 0; ax < 2; ++ax) {
-      Axis& a = b.axes[ax];
-      a.vel_shift = options.firmware_defaults ? icub_can::FIRMWARE_VEL_SHIFT : 8;
-      a.vel_timeout_ms = options.firmware_defaults ? icub_can::FIRMWARE_VEL_TIMEOUT_MS
-                                                   : icub_can::CONFIG_VEL_TIMEOUT_MS;
+    for (Axis& a : b.axes) {
       a.min_ticks = -DEFAULT_MAX_POSITION;
       a.max_ticks = DEFAULT_MAX_POSITION;
     }
@@ -83,13 +78,48 @@ BoardEmulator::BoardEmulator(const RobotDescription& robot, const EmulatorOption
     Board* b = board_at(spec.can.address);
     if (b == nullptr || spec.can.axis > 1) continue;
     Axis& a = b->axes[spec.can.axis];
-    if (!options.firmware_defaults) a.vel_shift = std::min<std::uint16_t>(spec.can.vel_shift, icub_can::VEL_SHIFT_MAX);
+    a.config_vel_shift = std::min<std::uint16_t>(spec.can.vel_shift, icub_can::VEL_SHIFT_MAX);
     const std::int32_t t0 = icub_can::deg_to_ticks(spec.min_deg, spec.can);
     const std::int32_t t1 = icub_can::deg_to_ticks(spec.max_deg, spec.can);
     a.min_ticks = std::min(t0, t1);
     a.max_ticks = std::max(t0, t1);
-    set_position_deg(joint, options.home_deg[static_cast<std::size_t>(j)]);
   }
+  for (std::size_t i = 0; i < num_boards_; ++i) power_on(boards_[i], options.firmware_defaults);
+  for (int j = 0; j < kNumJoints; ++j) {
+    set_position_deg(static_cast<Joint>(j), options.home_deg[static_cast<std::size_t>(j)]);
+  }
+}
+
+void BoardEmulator::power_on(Board& b, bool firmware_defaults) const {
+  b.slot = 0;
+  b.status_age_ms = 0;
+  b.status_sent = false;
+  b.last_status = {};
+  b.bcast_mask = options_.bcast_mask;
+  b.protocol_ack = false;
+  for (Axis& a : b.axes) {
+    a.mode = ControlMode::idle;
+    a.desired_vel = a.set_vel = a.set_acc = 0;
+    a.vel_counter = 0;
+    a.frac = 0;
+    a.vel_shift = firmware_defaults ? icub_can::FIRMWARE_VEL_SHIFT : a.config_vel_shift;
+    a.vel_timeout_ms = firmware_defaults ? icub_can::FIRMWARE_VEL_TIMEOUT_MS : icub_can::CONFIG_VEL_TIMEOUT_MS;
+  }
+}
+
+void BoardEmulator::reset(bool firmware_defaults, std::uint32_t silence_ms) {
+  for (std::size_t i = 0; i < num_boards_; ++i) {
+    power_on(boards_[i], firmware_defaults);
+    boards_[i].off_ms = silence_ms;
+  }
+  ++counters_.resets;
+}
+
+bool BoardEmulator::off() const {
+  for (std::size_t i = 0; i < num_boards_; ++i) {
+    if (boards_[i].off_ms > 0) return true;
+  }
+  return false;
 }
 
 BoardEmulator::Board* BoardEmulator::board_at(std::uint8_t address) {
@@ -118,6 +148,10 @@ void BoardEmulator::receive(const hal::CanFrame& frame) {
   if (!m) return;
   Board* b = board_at(m->dest);
   if (b == nullptr || m->dest == icub_can::HOST_ADDRESS) return;
+  if (b->off_ms > 0) {
+    ++counters_.while_off;
+    return;
+  }
   ++counters_.received;
   execute(*b, *m, frame.dlc);
 }
@@ -207,6 +241,10 @@ void BoardEmulator::answer_firmware_version(Board& b, const icub_can::PollingMes
 void BoardEmulator::step_1ms() {
   for (std::size_t i = 0; i < num_boards_; ++i) {
     Board& b = boards_[i];
+    if (b.off_ms > 0) {  // powered off: the joints hold still (idle), nothing is sent
+      --b.off_ms;
+      continue;
+    }
     for (Axis& a : b.axes) step_axis(a);
     broadcast(b);
     b.slot = static_cast<std::uint16_t>((b.slot + 1U) % b.period_ms);

@@ -14,7 +14,10 @@
 //  * SET_COMMAND_POSITION in direct mode: the joint jumps to the (clamped) target;
 //  * GET_FIRMWARE_VERSION answered (protocol 1.6 handshake), GET_CONTROL_MODE answered;
 //  * broadcasts: POSITION every position_period_ms at slot 0 (int32 ticks), STATUS at slot 2 when
-//    a mode or fault changed and every 5000 ms; SET_BCAST_POLICY selects them (bit type-1).
+//    a mode or fault changed and every 5000 ms; SET_BCAST_POLICY selects them (bit type-1);
+//  * a power cycle on demand (reset()): every board silent for a while, then back at power-on
+//    (idle, protocol ack lost, broadcast policy, velocity shift and timeout as at start-up),
+//    the joints where they were.
 // Not emulated: POSITION_MOVE trajectories, PID gains and the enable preconditions (PID received,
 // calibration), coupled enabling of the eyes/neck pairs, the MC4 broadcast-mask quirk, the
 // VELOCITY/PID/CURRENT broadcasts, dynamics (the joint follows desired exactly).
@@ -48,6 +51,8 @@ struct EmulatorCounters {
   std::uint32_t refused_mode = 0;     ///< command not allowed in the axis' control mode
   std::uint32_t unsupported = 0;      ///< command not emulated (counted, otherwise ignored)
   std::uint32_t outputs_dropped = 0;  ///< output queue full
+  std::uint32_t while_off = 0;        ///< frames to a board that was off (a reset's silence)
+  std::uint32_t resets = 0;           ///< reset() calls
 };
 
 class BoardEmulator {
@@ -72,8 +77,19 @@ class BoardEmulator {
   double position_deg(Joint j) const;
   double velocity_deg_s(Joint j) const;
   icub_can::ControlMode mode(Joint j) const;
+  /// The axis' velocity shift (SET_VEL_SHIFT, or the power-on default).
+  std::uint16_t vel_shift(Joint j) const { return axis_of(j).vel_shift; }
   /// Moves a joint (e.g. the simulated torso driven from elsewhere); clamped to its limits.
   void set_position_deg(Joint j, double deg);
+  /// Power-cycles every board: no frame in or out for `silence_ms` (the joints hold still), then
+  /// back as after power-on: idle, velocity references zero, the protocol ack needed again (with
+  /// require_protocol_ack), the broadcast policy of the options, and the velocity shift and
+  /// timeout of `firmware_defaults` (true: shift 4, 2000 ms; false: as configured at start-up).
+  /// The positions are kept (absolute encoders); so are the position limits (the emulator takes
+  /// them from the robot description, not from the host). Real-time safe.
+  void reset(bool firmware_defaults, std::uint32_t silence_ms = 0);
+  /// True while the boards are off (the silence of a reset).
+  bool off() const;
 
   std::uint64_t time_ms() const { return time_ms_; }
   const EmulatorCounters& counters() const { return counters_; }
@@ -87,6 +103,7 @@ class BoardEmulator {
     std::int32_t set_vel = 0;
     std::int32_t set_acc = 0;
     std::uint16_t vel_shift = 0;
+    std::uint16_t config_vel_shift = 8;  ///< the shift CanBusMotionControl::open() sets
     std::int32_t vel_timeout_ms = 0;
     std::int32_t vel_counter = 0;  ///< ms since the last VELOCITY_MOVE
     std::int32_t min_ticks = 0;
@@ -103,6 +120,7 @@ class BoardEmulator {
     bool protocol_ack = false;
     icub_can::FirmwareVersion version{};
     std::array<Axis, 2> axes{};
+    std::uint32_t off_ms = 0;  ///< > 0: powered off (a reset's silence), ms left
   };
   static constexpr std::int8_t kNoBoard = -1;
 
@@ -115,6 +133,7 @@ class BoardEmulator {
   void set_vel_shift(Axis& a, std::uint16_t shift);
   void answer_firmware_version(Board& b, const icub_can::PollingMessage& m);
   static void step_axis(Axis& a);
+  void power_on(Board& b, bool firmware_defaults) const;
   void broadcast(Board& b);
   void push(const hal::CanFrame& f);
 

@@ -69,6 +69,11 @@ class SimHead {
   /// (no frame on the bus; the encoders see it). Robot-part order yaw, roll, pitch; rad/s.
   void set_external_torso_velocity(const Eigen::Vector3d& v_rad_s) noexcept { external_ = v_rad_s; }
   const Eigen::Vector3d& external_torso_velocity() const noexcept { return external_; }
+  /// Power-cycles the motor boards (BoardEmulator::reset): silent for `silence_ms`, then back
+  /// at power-on, with the firmware's velocity shift and timeout if `firmware_defaults`.
+  void reset_boards(bool firmware_defaults, std::uint32_t silence_ms) noexcept {
+    boards_.reset(firmware_defaults, silence_ms);
+  }
 
   // ---- True state (for experiments, tests and the camera renderer) ----------------------------
   std::int64_t now_ns() const noexcept { return now_ns_; }

@@ -55,7 +55,7 @@ void SimTransport::advance_to(std::int64_t t_ns) noexcept {
   if (t_ns > now_ns_) now_ns_ = t_ns;
 }
 
-void SimTransport::host_send(hal::CanFrame frame, std::int64_t t_ns) noexcept {
+void SimTransport::send_from_other_host(hal::CanFrame frame, std::int64_t t_ns) noexcept {
   frame.rx_time_ns = t_ns;
   head_.can_send(frame);
   if (host_count_ == host_frames_.size()) {
@@ -76,7 +76,7 @@ void SimTransport::torso_host_cycle(std::int64_t t_ns) noexcept {
   if (!script_.self_motion) return;
   if (!torso_enabled_) {
     for (int i = 0; i < kNumTorsoJoints; ++i) {
-      host_send(icub_can::encode_set_control_mode(map_.address_of(static_cast<Joint>(i)),
+      send_from_other_host(icub_can::encode_set_control_mode(map_.address_of(static_cast<Joint>(i)),
                                                   icub_can::ControlMode::velocity),
                 t_ns);
     }
@@ -87,7 +87,7 @@ void SimTransport::torso_host_cycle(std::int64_t t_ns) noexcept {
   const auto v = torso_.command(t, torso_q_deg_);
   for (std::size_t i = 0; i < v.size(); ++i) {
     torso_q_deg_[i] += v[i] * static_cast<double>(kTorsoPeriodNs) * 1e-9;
-    host_send(icub_can::velocity_move(map_.can(static_cast<Joint>(i)), v[i], kTorsoAccelDegS2), t_ns);
+    send_from_other_host(icub_can::velocity_move(map_.can(static_cast<Joint>(i)), v[i], kTorsoAccelDegS2), t_ns);
   }
 }
 

@@ -44,12 +44,16 @@ class SimTransport final : public loop::Transport {
   void advance_to(std::int64_t t_ns) noexcept override;
 
   const SimHead& head() const noexcept { return head_; }
+  SimHead& head() noexcept { return head_; }
+  /// A frame another host puts on the bus at `t_ns` (its receive time for the controller): the
+  /// boards execute it and the controller receives it, as every node sees every frame. The
+  /// controller's own frames (can_send) are not received back, as on SocketCAN
+  /// (CAN_RAW_RECV_OWN_MSGS off).
+  void send_from_other_host(hal::CanFrame frame, std::int64_t t_ns) noexcept;
   const motion::WaypointTorso& torso_host() const noexcept { return torso_; }
 
  private:
   void torso_host_cycle(std::int64_t t_ns) noexcept;
-  /// The torso host's frame, sent at `t_ns` (its receive time for the controller).
-  void host_send(hal::CanFrame frame, std::int64_t t_ns) noexcept;
 
   SimHead head_;
   JointMap map_;

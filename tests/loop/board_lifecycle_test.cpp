@@ -17,9 +17,25 @@ constexpr auto kPosition = static_cast<std::uint8_t>(icub_can::ControlMode::posi
 constexpr auto kIdle = static_cast<std::uint8_t>(icub_can::ControlMode::idle);
 constexpr auto kHwFault = static_cast<std::uint8_t>(icub_can::ControlMode::hwFault);
 
-/// Sends the whole enable sequence, one frame per ms from `t`; returns the SET_CONTROL_MODE time.
+/// An observation of the axis heard at `t` answering GET_FIRMWARE_VERSION.
+AxisObservation firmware_reply(std::int64_t t) {
+  AxisObservation o;
+  o.heard_ns = o.head_heard_ns = o.firmware_stamp_ns = t;
+  return o;
+}
+
+/// Handshakes (GET_FIRMWARE_VERSION at `t`, answered 1 ms later) and sends the rest of the
+/// sequence one frame per ms; returns the SET_CONTROL_MODE time.
 std::int64_t send_sequence(BoardLifecycle& b, std::int64_t t) {
-  for (const Frame f : BoardLifecycle::kEnableSequence) {
+  EXPECT_EQ(b.state(), State::handshaking);
+  EXPECT_EQ(b.pending(t), Frame::firmware_version);
+  b.sent(Frame::firmware_version, t);
+  EXPECT_EQ(b.pending(t + kMs), Frame::none);  // waiting for the reply
+  b.update(firmware_reply(t + kMs), t + 2 * kMs);
+  EXPECT_EQ(b.state(), State::enabling);
+  t += 2 * kMs;
+  for (std::size_t k = 1; k < BoardLifecycle::kEnableSequence.size(); ++k) {
+    const Frame f = BoardLifecycle::kEnableSequence[k];
     EXPECT_EQ(b.pending(t), f);
     b.sent(f, t);
     t += kMs;
@@ -31,7 +47,6 @@ AxisObservation report(std::uint8_t mode, std::int64_t t) { return {mode, t, t, 
 
 TEST(BoardLifecycle, EnablesConfirmsAndStreams) {
   BoardLifecycle b;
-  EXPECT_EQ(b.state(), State::enabling);
   const std::int64_t set = send_sequence(b, 0);
   EXPECT_EQ(b.state(), State::confirming);
   EXPECT_EQ(b.pending(set + kMs), Frame::none);  // the STATUS broadcast is due first
@@ -69,23 +84,183 @@ TEST(BoardLifecycle, ARefusedSendStaysPending) {
   EXPECT_EQ(b.pending(20 * kMs), Frame::firmware_version);
 }
 
-TEST(BoardLifecycle, RetriesAreBoundedThenFails) {
-  const BoardLifecycleParams p;
-  BoardLifecycle b(p);
-  std::int64_t t = 0;
+/// Runs episodes of confirmation timeouts (the board answers the handshake, never the mode)
+/// from `t` until the axis fails; returns the time it failed.
+std::int64_t fail_episode(BoardLifecycle& b, const BoardLifecycleParams& p, std::int64_t t) {
   for (int attempt = 0; attempt <= p.max_retries; ++attempt) {
-    ASSERT_EQ(b.state(), State::enabling) << "attempt " << attempt;
+    EXPECT_EQ(b.state(), State::handshaking) << "attempt " << attempt;
     const std::int64_t set = send_sequence(b, t);
     b.update(report(kIdle, set + kMs), set + p.confirm_timeout_ns - 1);  // still idle, not yet late
     EXPECT_EQ(b.state(), State::confirming);
     t = set + p.confirm_timeout_ns;
     b.update(report(kIdle, set + kMs), t);
   }
+  return t;
+}
+
+TEST(BoardLifecycle, RetriesAreBoundedThenFails) {
+  const BoardLifecycleParams p;
+  BoardLifecycle b(p);
+  const std::int64_t t = fail_episode(b, p, 0);
   EXPECT_EQ(b.state(), State::failed);
   EXPECT_EQ(b.retries(), static_cast<std::uint32_t>(p.max_retries));
+  EXPECT_EQ(b.restarts(BoardLifecycle::Restart::confirm_timeout), static_cast<std::uint32_t>(p.max_retries));
+  EXPECT_EQ(b.failures(), 1U);
   EXPECT_EQ(b.pending(t + 1000 * kMs), Frame::none);
-  b.update(report(kVelocity, t + kMs), t + 2 * kMs);  // terminal
+  b.update(report(kVelocity, t + kMs), t + 2 * kMs);  // backing off
   EXPECT_EQ(b.state(), State::failed);
+}
+
+TEST(BoardLifecycle, AFailedAxisIsRetriedAfterABoundedBackOffWhileHeard) {
+  BoardLifecycleParams p;
+  p.backoff_ns = 1000 * kMs;
+  p.backoff_max_ns = 3000 * kMs;
+  BoardLifecycle b(p);
+  std::int64_t failed = fail_episode(b, p, 0);
+  ASSERT_EQ(b.state(), State::failed);
+  // Silent since it was given up: nothing to retry, however long.
+  AxisObservation quiet = report(kIdle, failed - 10 * kMs);
+  b.update(quiet, failed + 10 * p.backoff_ns);
+  EXPECT_EQ(b.state(), State::failed);
+  // Heard again (it came back by itself): a new episode once the back-off is over.
+  BoardLifecycle c(p);
+  failed = fail_episode(c, p, 0);
+  c.update(report(kIdle, failed + kMs), failed + p.backoff_ns - 1);
+  EXPECT_EQ(c.state(), State::failed);
+  c.update(report(kIdle, failed + 2 * kMs), failed + p.backoff_ns);
+  EXPECT_EQ(c.state(), State::handshaking);
+  EXPECT_EQ(c.last_restart(), BoardLifecycle::Restart::back_off);
+  EXPECT_EQ(c.restarts(BoardLifecycle::Restart::back_off), 1U);
+  EXPECT_EQ(c.consecutive_failures(), 1U);
+  // Fails again: the back-off doubles, up to its bound.
+  failed = fail_episode(c, p, failed + p.backoff_ns);
+  EXPECT_EQ(c.failures(), 2U);
+  EXPECT_EQ(c.backoff_ns(), 2 * p.backoff_ns);
+  c.update(report(kIdle, failed + kMs), failed + 2 * p.backoff_ns);
+  ASSERT_EQ(c.state(), State::handshaking);
+  failed = fail_episode(c, p, failed + 2 * p.backoff_ns);
+  EXPECT_EQ(c.backoff_ns(), p.backoff_max_ns);
+  c.update(report(kIdle, failed + kMs), failed + p.backoff_max_ns);
+  ASSERT_EQ(c.state(), State::handshaking);
+  // This time it enables: streaming, the failures and the back-off forgotten.
+  const std::int64_t set = send_sequence(c, failed + p.backoff_max_ns + kMs);
+  c.update(report(kVelocity, set + kMs), set + 2 * kMs);
+  EXPECT_TRUE(c.streaming());
+  EXPECT_EQ(c.consecutive_failures(), 0U);
+  EXPECT_EQ(c.backoff_ns(), p.backoff_ns);
+  EXPECT_EQ(c.reenables(), 0U);  // it never streamed before: a first enable
+}
+
+TEST(BoardLifecycle, AFailedAxisInHwFaultIsNotRetried) {
+  const BoardLifecycleParams p;
+  BoardLifecycle b(p);
+  const std::int64_t failed = fail_episode(b, p, 0);
+  b.update(report(kHwFault, failed + kMs), failed + 10 * p.backoff_ns);
+  EXPECT_EQ(b.state(), State::failed);
+}
+
+TEST(BoardLifecycle, TheHandshakeWaitsForTheReplyAndIsAskedAgainOnTimeout) {
+  const BoardLifecycleParams p;
+  BoardLifecycle b(p);
+  b.sent(Frame::firmware_version, 10 * kMs);
+  b.update(firmware_reply(9 * kMs), 11 * kMs);  // from before the request: not an answer
+  EXPECT_EQ(b.state(), State::handshaking);
+  b.update(report(kIdle, 12 * kMs), 10 * kMs + p.handshake_timeout_ns - 1);
+  EXPECT_EQ(b.state(), State::handshaking);
+  EXPECT_EQ(b.pending(10 * kMs + p.handshake_timeout_ns - 1), Frame::none);  // still waiting
+  b.update(report(kIdle, 13 * kMs), 10 * kMs + p.handshake_timeout_ns);
+  EXPECT_EQ(b.restarts(BoardLifecycle::Restart::handshake_timeout), 1U);
+  const std::int64_t again = 10 * kMs + p.handshake_timeout_ns + kMs;
+  EXPECT_EQ(b.pending(again), Frame::firmware_version);
+  b.sent(Frame::firmware_version, again);
+  b.update(firmware_reply(again), again + kMs);
+  EXPECT_EQ(b.state(), State::enabling);
+  EXPECT_EQ(b.pending(again + kMs), Frame::vel_shift);
+}
+
+/// Streams from 0; returns the time of the confirming report.
+std::int64_t stream(BoardLifecycle& b) {
+  const std::int64_t set = send_sequence(b, 0);
+  b.update(report(kVelocity, set + kMs), set + 2 * kMs);
+  EXPECT_TRUE(b.streaming());
+  return set + kMs;
+}
+
+TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
+  const BoardLifecycleParams p;
+  using R = BoardLifecycle::Restart;
+  const std::int64_t gap = p.silent_timeout_ns + kMs;
+  {  // enabling: its broadcasts stop and come again
+    BoardLifecycle b(p);
+    b.sent(Frame::firmware_version, 0);
+    b.update(firmware_reply(kMs), 2 * kMs);
+    ASSERT_EQ(b.state(), State::enabling);
+    b.update(report(kIdle, kMs + gap), kMs + gap);
+    EXPECT_EQ(b.state(), State::handshaking);
+    EXPECT_EQ(b.last_restart(), R::broadcast_gap);
+  }
+  {  // enabling: another host handshakes with it (it rebooted)
+    BoardLifecycle b(p);
+    b.sent(Frame::firmware_version, 0);
+    b.update(firmware_reply(kMs), 2 * kMs);
+    b.update(firmware_reply(3 * kMs), 4 * kMs);
+    EXPECT_EQ(b.state(), State::handshaking);
+    EXPECT_EQ(b.last_restart(), R::firmware_reply);
+  }
+  {  // confirming: a gap
+    BoardLifecycle b(p);
+    const std::int64_t set = send_sequence(b, 0);
+    ASSERT_EQ(b.state(), State::confirming);
+    b.update(report(kIdle, set + gap), set + gap);
+    EXPECT_EQ(b.state(), State::handshaking);
+    EXPECT_EQ(b.last_restart(), R::broadcast_gap);
+  }
+  {  // streaming: a gap, even with every board silent meanwhile (all of them rebooted)
+    BoardLifecycle b(p);
+    const std::int64_t t = stream(b);
+    b.update(report(kVelocity, t + gap), t + gap);
+    EXPECT_EQ(b.state(), State::handshaking);
+    EXPECT_EQ(b.last_restart(), R::broadcast_gap);
+  }
+  {  // streaming: back in idle (a reboot) without a gap we saw
+    BoardLifecycle b(p);
+    const std::int64_t t = stream(b);
+    b.update(report(kIdle, t + 5 * kMs), t + 6 * kMs);
+    EXPECT_EQ(b.state(), State::handshaking);
+    EXPECT_EQ(b.last_restart(), R::mode_changed);
+  }
+  {  // streaming: an unsolicited firmware reply
+    BoardLifecycle b(p);
+    const std::int64_t t = stream(b);
+    AxisObservation o = report(kVelocity, t);
+    o.firmware_stamp_ns = t + 5 * kMs;
+    b.update(o, t + 6 * kMs);
+    EXPECT_EQ(b.state(), State::handshaking);
+    EXPECT_EQ(b.last_restart(), R::firmware_reply);
+    EXPECT_EQ(b.restarts(R::firmware_reply), 1U);
+    // Enabled again: counted as a re-enable.
+    const std::int64_t set = send_sequence(b, t + 10 * kMs);
+    b.update(report(kVelocity, set + kMs), set + 2 * kMs);
+    EXPECT_TRUE(b.streaming());
+    EXPECT_EQ(b.reenables(), 1U);
+  }
+  {  // handshaking: a board that comes back simply answers the next request
+    BoardLifecycle b(p);
+    b.sent(Frame::firmware_version, 0);
+    b.update(report(kIdle, gap), gap);
+    EXPECT_EQ(b.state(), State::handshaking);
+    EXPECT_EQ(b.retries(), 1U);  // the timeout, not a reset
+    EXPECT_EQ(b.last_restart(), R::handshake_timeout);
+  }
+}
+
+TEST(BoardLifecycle, ARequestedRestartIsANewEpisode) {
+  BoardLifecycle b;
+  stream(b);
+  b.restart(BoardLifecycle::Restart::requested);
+  EXPECT_EQ(b.state(), State::handshaking);
+  EXPECT_EQ(b.episode_retries(), 0);
+  EXPECT_EQ(b.restarts(BoardLifecycle::Restart::requested), 1U);
 }
 
 TEST(BoardLifecycle, AnotherModeWhileStreamingReEnables) {
@@ -96,7 +271,7 @@ TEST(BoardLifecycle, AnotherModeWhileStreamingReEnables) {
   b.update(report(kVelocity, set + 6 * kMs), set + 10 * kMs);  // a periodic STATUS: still fine
   EXPECT_TRUE(b.streaming());
   b.update(report(kPosition, set + 20 * kMs), set + 21 * kMs);
-  EXPECT_EQ(b.state(), State::enabling);
+  EXPECT_EQ(b.state(), State::handshaking);
   EXPECT_EQ(b.retries(), 1U);
   EXPECT_EQ(b.episode_retries(), 1);
   const std::int64_t set2 = send_sequence(b, set + 30 * kMs);
@@ -132,7 +307,7 @@ TEST(BoardLifecycle, ASilentStreamingAxisIsReEnabled) {
   EXPECT_TRUE(b.streaming());
   obs.head_heard_ns = obs.heard_ns + p.silent_timeout_ns + 1;
   b.update(obs, obs.head_heard_ns + kMs);
-  EXPECT_EQ(b.state(), State::enabling);
+  EXPECT_EQ(b.state(), State::handshaking);
   EXPECT_EQ(b.retries(), 1U);
 }
 

@@ -40,7 +40,15 @@ struct Rig {
     t.start_delay_s = 0.3;
     return t;
   }();
-  sim::LockstepSim sim{s.robot, s.controller, app::to_sim_params(s, 0), 2, script};
+  /// The simulated boards as configured, changed by `boards` (e.g. the protocol ack required).
+  explicit Rig(void (*boards)(boards::EmulatorOptions&) = nullptr)
+      : sim{s.robot, s.controller, sim_params(s, boards), 2, script} {}
+  static sim::SimParams sim_params(const app::Settings& s, void (*boards)(boards::EmulatorOptions&)) {
+    auto p = app::to_sim_params(s, 0);
+    if (boards != nullptr) boards(p.boards);
+    return p;
+  }
+  sim::LockstepSim sim;
   FaultyTransport faulty{sim.transport()};
   JointMap map{s.robot};
 
@@ -118,15 +126,16 @@ TEST(HeadIo, ALostSetControlModeIsRecovered) {
   EXPECT_EQ(rig.controller().report().safe, loop::SafeReason::none);
 }
 
-TEST(HeadIo, ABoardThatNeverAnswersIsGivenUpAfterBoundedRetries) {
+TEST(HeadIo, ABoardThatNeverAnswersBacksOffAndIsEnabledWhenItAnswersAgain) {
   Rig rig;
   const auto version = rig.address(Joint::eyes_version);  // board 3: eyes version and vergence
-  int set_modes_to_board = 0;
-  rig.faulty.lose_send = [&](const hal::CanFrame& f) { return (f.id & 0x700) == 0 && dest_of(f) == version.address; };
-  std::vector<std::int16_t> speeds;
+  bool lost = true;  // every frame to board 3 lost (it broadcasts, it hears nothing)
+  rig.faulty.lose_send = [&](const hal::CanFrame& f) {
+    return lost && (f.id & 0x700) == 0 && dest_of(f) == version.address;
+  };
+  int requests = 0;  // GET_FIRMWARE_VERSION to board 3
   rig.faulty.on_send = [&](const hal::CanFrame& f) {
-    if (command_of(f) == kVelocityMove) speeds.push_back(speed_of(f));
-    if ((f.id & 0x700) == 0 && dest_of(f) == version.address && is_set_velocity_mode(f)) ++set_modes_to_board;
+    if ((f.id & 0x700) == 0 && dest_of(f) == version.address && command_of(f) == 91) ++requests;
   };
   const int max_retries = rig.s.controller.boards.max_retries;
   while (rig.sim.time_s() < 6.0) {
@@ -134,17 +143,26 @@ TEST(HeadIo, ABoardThatNeverAnswersIsGivenUpAfterBoundedRetries) {
     for (const float v : r.cmd_deg_s) ASSERT_EQ(v, 0.0f) << "t " << rig.sim.time_s();
   }
   const auto& io = rig.controller().counters().io;
-  EXPECT_EQ(io.board_retries, 2U * static_cast<unsigned>(max_retries));  // two axes on the board
-  EXPECT_EQ(io.boards_failed, 2U);
-  EXPECT_EQ(set_modes_to_board, 2 * (1 + max_retries));
+  // Episodes of 1 + max_retries handshakes each: at 0, after 1 s and after 2 s of back-off (the
+  // next waits 4 s), two axes.
+  EXPECT_EQ(io.boards_failed, 6U);
+  EXPECT_EQ(io.board_backoff_retries, 4U);
+  EXPECT_EQ(io.board_handshake_timeouts, 6U * static_cast<unsigned>(max_retries));
+  EXPECT_EQ(requests, 6 * (1 + max_retries));
+  EXPECT_EQ(io.board_resets_detected, 0U);
   EXPECT_EQ(rig.controller().io().board(4).state(), State::failed);
-  EXPECT_EQ(rig.controller().io().board(5).state(), State::failed);
   EXPECT_EQ(rig.controller().io().board(0).state(), State::streaming);
   EXPECT_EQ(rig.controller().report().safe, loop::SafeReason::board_failed);
-  for (const auto v : speeds) ASSERT_EQ(v, 0);
-  // Given up means given up: no more attempts later.
-  for (int i = 0; i < 200; ++i) rig.sim.step(rig.faulty);
-  EXPECT_EQ(set_modes_to_board, 2 * (1 + max_retries));
+  // The board hears again (finding 2: boards that return by themselves): after the back-off,
+  // enabled without a restart of the daemon.
+  lost = false;
+  const auto& boards = rig.s.controller.boards;
+  const double bound_s = 6.0 + 4.0 * static_cast<double>(boards.backoff_ns) * 1e-9 + 1.0;
+  while (rig.sim.time_s() < bound_s && !rig.streaming()) rig.sim.step(rig.faulty);
+  EXPECT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
+  std::printf("[ back-off ] streaming again at %.2f s\n", rig.sim.time_s());
+  EXPECT_EQ(rig.controller().io().board(4).state(), State::streaming);
+  EXPECT_EQ(rig.sim.head().boards().mode(Joint::eyes_version), icub_can::ControlMode::velocity);
 }
 
 TEST(HeadIo, ABoardThatGoesSilentMidRunIsRetriedThenGivenUp) {
@@ -179,7 +197,8 @@ TEST(HeadIo, ABoardSwitchedAwayMidRunIsZeroedAndReEnabled) {
   const auto& first = rig.sim.step(rig.faulty);
   EXPECT_EQ(first.safe, loop::SafeReason::board_not_in_velocity);
   for (const float v : first.cmd_deg_s) EXPECT_EQ(v, 0.0f);
-  EXPECT_EQ(rig.controller().io().board(kNeckYaw).state(), State::enabling);
+  EXPECT_EQ(rig.controller().io().board(kNeckYaw).state(), State::handshaking);
+  EXPECT_EQ(rig.controller().io().board(kNeckYaw).last_restart(), BoardLifecycle::Restart::mode_changed);
   // Re-enabled: one sequence for one axis, its STATUS, one cycle.
   const int limit = static_cast<int>(BoardLifecycle::kEnableSequence.size()) + 3;
   int cycles = 1;
@@ -193,6 +212,43 @@ TEST(HeadIo, ABoardSwitchedAwayMidRunIsZeroedAndReEnabled) {
   EXPECT_EQ(rig.sim.head().boards().mode(Joint::neck_yaw), icub_can::ControlMode::velocity);
   rig.sim.step(rig.faulty);
   EXPECT_NE(rig.controller().report().cmd_deg_s[kNeckYaw], 0.0f);
+}
+
+TEST(HeadIo, BoardsPowerCycledMidRunAreReEnabledWithTheirScale) {
+  Rig rig([](boards::EmulatorOptions& o) { o.require_protocol_ack = true; });
+  rig.sim.run_until(1.5);
+  ASSERT_TRUE(rig.streaming());
+  // Every board off for 500 ms, then back at its firmware defaults: idle, shift 4, 2000 ms, no ack.
+  const std::int64_t reset_ns = rig.sim.time_ns();
+  rig.sim.transport().head().reset_boards(true, 500);
+  const std::int64_t stale_ns = rig.s.controller.encoder_timeout_ns + rig.period_ns();
+  while (rig.sim.time_ns() < reset_ns + 500'000'000) {
+    const auto& r = rig.sim.step(rig.faulty);
+    if (rig.sim.time_ns() - reset_ns > stale_ns) {
+      ASSERT_NE(r.safe, loop::SafeReason::none) << "t " << rig.sim.time_s();
+      for (const float v : r.cmd_deg_s) ASSERT_EQ(v, 0.0f);
+    }
+  }
+  ASSERT_EQ(rig.sim.head().boards().vel_shift(Joint::neck_yaw), icub_can::FIRMWARE_VEL_SHIFT);
+  // Back: each axis sees its broadcasts come again and is handshaken and enabled anew.
+  const std::int64_t back_ns = rig.sim.time_ns();
+  while (!rig.streaming() && rig.sim.time_ns() - back_ns < 1'000'000'000) {
+    const auto& r = rig.sim.step(rig.faulty);
+    if (r.safe == loop::SafeReason::none) break;
+    for (const float v : r.cmd_deg_s) ASSERT_EQ(v, 0.0f);
+  }
+  ASSERT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
+  std::printf("[ power cycle ] streaming %.0f ms after the boards came back\n",
+              static_cast<double>(rig.sim.time_ns() - back_ns) * 1e-6);
+  const auto& io = rig.controller().counters().io;
+  EXPECT_EQ(io.board_resets_detected, static_cast<unsigned>(kNumHeadJoints));
+  EXPECT_EQ(io.board_reenables, static_cast<unsigned>(kNumHeadJoints));
+  EXPECT_EQ(io.boards_failed, 0U);
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto j = static_cast<Joint>(kNumTorsoJoints + i);
+    EXPECT_EQ(rig.sim.head().boards().vel_shift(j), rig.s.robot.joint(j).can.vel_shift) << name(j);
+    EXPECT_EQ(rig.controller().io().board(i).last_restart(), BoardLifecycle::Restart::broadcast_gap);
+  }
 }
 
 TEST(HeadIo, SendFailuresAreCountedByKind) {

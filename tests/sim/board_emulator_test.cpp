@@ -19,6 +19,7 @@ const RobotDescription& robot() {
   return r;
 }
 const icub_can::JointCan& can(Joint j) { return robot().joint(j).can; }
+double tick_deg_of(Joint j) { return 1.0 / std::fabs(can(j).encoder); }
 
 struct BoardEmulatorSteps : ::testing::Test {
   BoardEmulator emu{robot()};
@@ -42,7 +43,7 @@ struct BoardEmulatorSteps : ::testing::Test {
       emu.clear_outputs();
     }
   }
-  double tick_deg(Joint j) const { return 1.0 / std::fabs(can(j).encoder); }
+  double tick_deg(Joint j) const { return tick_deg_of(j); }
 };
 
 TEST_F(BoardEmulatorSteps, StartsIdleAtTheHomePose) {
@@ -256,6 +257,53 @@ TEST(BoardEmulator, RequireProtocolAckOption) {
   emu.receive(icub_can::encode_get_firmware_version({1, 0}));
   emu.receive(icub_can::encode_set_control_mode({1, 0}, ControlMode::velocity));
   EXPECT_EQ(emu.mode(Joint::neck_pitch), ControlMode::velocity);
+}
+
+TEST(BoardEmulator, AResetSilencesTheBoardsThenBringsThemBackAtPowerOn) {
+  EmulatorOptions o;
+  o.require_protocol_ack = true;
+  BoardEmulator emu(robot(), o);
+  const auto yaw = icub_can::axis_address(can(Joint::neck_yaw));
+  emu.receive(icub_can::encode_get_firmware_version(yaw));
+  emu.receive(icub_can::encode_set_control_mode(yaw, ControlMode::velocity));
+  ASSERT_EQ(emu.mode(Joint::neck_yaw), ControlMode::velocity);
+  ASSERT_EQ(emu.vel_shift(Joint::neck_yaw), can(Joint::neck_yaw).vel_shift);
+  emu.receive(icub_can::velocity_move(can(Joint::neck_yaw), 10.0, 1e9));
+  for (int i = 0; i < 100; ++i) emu.step_1ms();
+  const double before = emu.position_deg(Joint::neck_yaw);
+  ASSERT_GT(before, 0.5);
+  emu.clear_outputs();
+
+  emu.reset(true, 50);
+  EXPECT_TRUE(emu.off());
+  EXPECT_EQ(emu.mode(Joint::neck_yaw), ControlMode::idle);
+  emu.receive(icub_can::encode_get_firmware_version(yaw));  // off: unheard, unanswered
+  for (int i = 0; i < 50; ++i) emu.step_1ms();
+  EXPECT_TRUE(emu.outputs().empty());
+  EXPECT_FALSE(emu.off());
+  EXPECT_EQ(emu.counters().while_off, 1U);
+  EXPECT_EQ(emu.counters().resets, 1U);
+  // Back: broadcasting again (its STATUS too), the firmware's defaults, the joint where it was.
+  for (int i = 0; i < 10; ++i) emu.step_1ms();
+  bool position = false;
+  bool status = false;
+  for (const auto& f : emu.outputs()) {
+    position = position || icub_can::decode_position(f).has_value();
+    status = status || icub_can::decode_status(f).has_value();
+  }
+  EXPECT_TRUE(position);
+  EXPECT_TRUE(status);
+  EXPECT_EQ(emu.vel_shift(Joint::neck_yaw), icub_can::FIRMWARE_VEL_SHIFT);
+  EXPECT_NEAR(emu.position_deg(Joint::neck_yaw), before, tick_deg_of(Joint::neck_yaw));
+  // The protocol ack was lost: idle until handshaken again.
+  emu.receive(icub_can::encode_set_control_mode(yaw, ControlMode::velocity));
+  EXPECT_EQ(emu.mode(Joint::neck_yaw), ControlMode::idle);
+  emu.receive(icub_can::encode_get_firmware_version(yaw));
+  emu.receive(icub_can::encode_set_control_mode(yaw, ControlMode::velocity));
+  EXPECT_EQ(emu.mode(Joint::neck_yaw), ControlMode::velocity);
+  // Without firmware defaults, the configured shift comes back.
+  emu.reset(false);
+  EXPECT_EQ(emu.vel_shift(Joint::neck_yaw), can(Joint::neck_yaw).vel_shift);
 }
 
 TEST(BoardEmulator, IgnoresFramesForOtherAddressesAndBroadcasts) {

@@ -2,11 +2,18 @@
 //
 //   gazestab-boards --robot config/robots/icub-v2.toml --iface vcan0 [--home J=DEG ...]
 //                   [--firmware-defaults] [--require-handshake] [--status-every S]
+//                   [--reset-silence-ms MS]
 //
 // Every 1 ms (absolute deadlines, clock_nanosleep on CLOCK_MONOTONIC): drain the socket without
 // blocking into the emulator, run one board loop, send what the boards broadcast or answer.
 // Missed ticks are caught up (at most 200 per wake-up) so emulated time follows the wall clock.
-// SIGINT/SIGTERM end it cleanly (exit 0). Try it:
+// SIGINT/SIGTERM end it cleanly (exit 0). SIGUSR1 power-cycles every board (a board reset, for
+// the fault tests): no frame in or out for --reset-silence-ms (default 500; the joints hold
+// still), then every board back at its firmware power-on defaults whatever the flags said at
+// start: idle, velocity shift 4, velocity timeout 2000 ms, the protocol handshake needed again
+// (with --require-handshake), STATUS sent anew; the joint positions are kept. It prints
+// "gazestab-boards: power cycle: every board silent for MS ms, then at firmware defaults" to
+// stderr. Try it:
 //   gazestab-boards --robot config/robots/icub-v2.toml --iface vcan0 &
 //   cansend vcan0 003#0902; cansend vcan0 $(gazestab-can velocity --robot ... eyes_version 10 --accel 1e6)
 //   candump -L vcan0 | gazestab-can decode --robot config/robots/icub-v2.toml
@@ -30,7 +37,9 @@ namespace {
 using namespace gazestab;
 
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_reset{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
+extern "C" void on_reset_signal(int) { g_reset.store(true); }
 
 constexpr long kTickNs = 1'000'000;
 constexpr int kMaxCatchUp = 200;  // ride out a starved guest (UML) up to 200 ms
@@ -115,7 +124,7 @@ void catch_up(timespec& next, hal::CanSocket& bus, boards::BoardEmulator& emu, L
 }
 
 int run(const RobotDescription& robot, const std::string& iface, const boards::EmulatorOptions& options,
-        double status_every_s) {
+        double status_every_s, std::uint32_t reset_silence_ms) {
   hal::CanSocket bus;
   if (!bus.open(iface)) {
     fmt::print(stderr, "gazestab-boards: {}\n", bus.error());
@@ -130,6 +139,11 @@ int run(const RobotDescription& robot, const std::string& iface, const boards::E
   while (!g_stop.load()) {
     add_ns(next, kTickNs);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr) == EINTR && !g_stop.load()) {
+    }
+    if (g_reset.exchange(false)) {
+      emu.reset(true, reset_silence_ms);
+      fmt::print(stderr, "gazestab-boards: power cycle: every board silent for {} ms, then at firmware defaults\n",
+                 reset_silence_ms);
     }
     tick(bus, emu, stats);
     catch_up(next, bus, emu, stats);
@@ -151,6 +165,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> home;
   boards::EmulatorOptions options;
   double status_every_s = 0.0;
+  std::uint32_t reset_silence_ms = 500;
   app.add_option("--robot", robot_file, "robot description (config/robots/*.toml)")->required();
   app.add_option("--iface", iface, "CAN interface, e.g. vcan0")->required();
   app.add_option("--home", home, "start pose JOINT=DEG (repeatable; default: every joint at 0 deg)");
@@ -159,6 +174,9 @@ int main(int argc, char** argv) {
   app.add_flag("--require-handshake", options.require_protocol_ack,
                "refuse leaving idle before GET_FIRMWARE_VERSION 1.6");
   app.add_option("--status-every", status_every_s, "print the joint positions to stderr every S seconds");
+  app.add_option("--reset-silence-ms", reset_silence_ms,
+                 "on SIGUSR1 every board is silent this long, then at its firmware power-on defaults")
+      ->check(CLI::Range(0U, 60000U));
   CLI11_PARSE(app, argc, argv);
   if (!parse_home(home, options)) return 1;
   try {
@@ -168,7 +186,11 @@ int main(int argc, char** argv) {
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
-    return run(robot, iface, options, status_every_s);
+    struct sigaction reset{};
+    reset.sa_handler = on_reset_signal;
+    sigemptyset(&reset.sa_mask);
+    sigaction(SIGUSR1, &reset, nullptr);
+    return run(robot, iface, options, status_every_s, reset_silence_ms);
   } catch (const ConfigError& e) {
     fmt::print(stderr, "gazestab-boards: {}\n", e.what());
     return 1;
