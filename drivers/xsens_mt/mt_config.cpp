@@ -1,5 +1,7 @@
 #include "xsens_mt/mt_config.hpp"
 
+#include <algorithm>
+
 #include "xsens_mt/mt_data.hpp"
 
 namespace gazestab::xsens {
@@ -12,6 +14,9 @@ std::string_view validate(const MtConfig& config) {
     return "output mode/settings not supported by the MTData decoder";
   }
   if (config.timeout_ns <= 0) return "timeout must be positive";
+  if (config.retry_backoff_ns <= 0 || config.retry_backoff_max_ns < config.retry_backoff_ns) {
+    return "retry back-off must be positive and at most its maximum";
+  }
   return {};
 }
 
@@ -30,13 +35,31 @@ std::string_view step_name(MtConfigurator::Step step) {
 }
 
 void MtConfigurator::start() {
+  backoff_ns_ = config_.retry_backoff_ns;
+  restart();
+  if (!validate(config_).empty()) fail(Failure::invalid_config);
+}
+
+void MtConfigurator::restart() {
   step_ = Step::go_to_config;
   failed_step_ = Step::idle;
   failure_ = Failure::none;
   device_error_ = 0;
   awaiting_ack_ = false;
   attempts_ = 0;
-  if (!validate(config_).empty()) fail(Failure::invalid_config);
+  retry_scheduled_ = false;
+}
+
+void MtConfigurator::retry_when_due(std::int64_t now_ns) {
+  if (failure_ == Failure::invalid_config) return;
+  if (!retry_scheduled_) {  // on_message() has no clock: the back-off starts at the next poll
+    retry_scheduled_ = true;
+    retry_at_ns_ = now_ns + backoff_ns_;
+    return;
+  }
+  if (now_ns < retry_at_ns_) return;
+  backoff_ns_ = std::min(2 * backoff_ns_, config_.retry_backoff_max_ns);
+  restart();
 }
 
 Mid MtConfigurator::request_mid() const {
@@ -69,6 +92,7 @@ std::size_t MtConfigurator::build_request() {
 }
 
 std::span<const std::uint8_t> MtConfigurator::poll(std::int64_t now_ns) {
+  if (failed()) retry_when_due(now_ns);
   if (!in_progress()) return {};
   if (awaiting_ack_) {
     if (now_ns < deadline_ns_) return {};
@@ -103,6 +127,7 @@ void MtConfigurator::on_message(const MtMessage& message) {
 }
 
 void MtConfigurator::fail(Failure failure) {
+  ++stats_.failures;
   failed_step_ = step_;
   failure_ = failure;
   step_ = Step::failed;
@@ -110,11 +135,16 @@ void MtConfigurator::fail(Failure failure) {
 }
 
 std::string_view MtConfigurator::failure_text() const {
-  switch (failure_) {
-    case Failure::none: return {};
-    case Failure::invalid_config: return validate(config_);
-    case Failure::timeout: return "no acknowledge before timeout (all retries used)";
-    case Failure::device_error: return error_text(device_error_);
+  if (failure_ == Failure::invalid_config) return validate(config_);
+  return xsens::failure_text(failure_, device_error_);
+}
+
+std::string_view failure_text(MtConfigurator::Failure failure, std::uint8_t device_error) {
+  switch (failure) {
+    case MtConfigurator::Failure::none: return {};
+    case MtConfigurator::Failure::invalid_config: return "invalid configuration";
+    case MtConfigurator::Failure::timeout: return "no acknowledge before timeout (all retries used)";
+    case MtConfigurator::Failure::device_error: return error_text(device_error);
   }
   return {};
 }

@@ -26,6 +26,8 @@ const char* guard_action(est::GuardState state) {
   return "?";
 }
 
+bool needs_imu(est::Source source) { return source == est::Source::ifb || source == est::Source::fused; }
+
 constexpr const char* kCsvHeader =
     "cycle,t_s,wake_latency_us,compute_us,overruns,phase,safe,source,"
     "x_fp_x,x_fp_y,x_fp_z,v_fp_x,v_fp_y,v_fp_z,w_fp_x,w_fp_y,w_fp_z,"
@@ -106,6 +108,8 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
                est::to_string(configured_), fallback_reason(r, configured_));
   }
   report_guard(r.guard);
+  report_encoders(r);
+  report_imu(r.sensors);
   first_ = false;
   last_ = r;
   std::fflush(stdout);
@@ -120,6 +124,52 @@ void CycleLog::report_guard(const est::GuardStatus& g) const {
     fmt::print("gazestab: stability guard: retry {} with the latency horizon x{:.2f}\n", g.retries,
                g.horizon_scale);
   }
+}
+
+void CycleLog::report_encoders(const loop::CycleReport& r) const {
+  const auto& h = r.sensors;
+  const unsigned changed = static_cast<unsigned>(h.implausible_encoders ^ last_.sensors.implausible_encoders);
+  for (int j = 0; j < kNumJoints; ++j) {
+    if ((changed & (1U << j)) == 0) continue;
+    const auto joint = kJointNames[static_cast<std::size_t>(j)];
+    if ((h.implausible_encoders & (1U << j)) != 0) {
+      fmt::print("gazestab: encoder {}: positions implausible (outside the limits or jumping), rejected\n", joint);
+    } else {
+      fmt::print("gazestab: encoder {}: positions plausible again\n", joint);
+    }
+  }
+  if (h.encoder_reanchors != last_.sensors.encoder_reanchors) {
+    fmt::print("gazestab: encoder {}: re-anchored at {:.2f} deg (a jump that stayed consistent for the settle time)\n",
+               kJointNames[h.reanchored_joint], r.q_deg[h.reanchored_joint]);
+  }
+}
+
+void CycleLog::report_imu(const loop::SensorHealth& h) const {
+  const auto& was = last_.sensors;
+  if (h.imu_port_open != was.imu_port_open) {
+    if (h.imu_port_open) {
+      fmt::print("gazestab: IMU: port open\n");
+    } else {
+      fmt::print("gazestab: IMU: port not open; waiting for it ({} {})\n", est::to_string(configured_),
+                 needs_imu(configured_) ? "needs it" : "runs without it");
+    }
+  }
+  if (h.imu_config_failures != was.imu_config_failures) {
+    fmt::print("gazestab: IMU: configuration failed at {}: {} (failure {}); retrying in {:.1f} s\n",
+               xsens::step_name(h.imu_failed_step), xsens::failure_text(h.imu_failure, h.imu_device_error),
+               h.imu_config_failures, static_cast<double>(h.imu_retry_ns) * 1e-9);
+  }
+  if (h.gyro_implausible != was.gyro_implausible) {
+    fmt::print("{}", h.gyro_implausible
+                         ? "gazestab: IMU: gyro sample rejected (beyond the range or not finite); the IMU counts as stale\n"
+                         : "gazestab: IMU: gyro samples plausible again\n");
+  }
+  if (h.imu_garbled && !was.imu_garbled) {
+    fmt::print("gazestab: IMU: bytes arrive but only checksum failures, no valid message for {:.0f} s: "
+               "is the baud rate ([imu] baud) the MTx's?\n",
+               static_cast<double>(loop::kImuGarbledNs) * 1e-9);
+  }
+  if (!h.imu_garbled && was.imu_garbled) fmt::print("gazestab: IMU: valid messages again\n");
 }
 
 void CycleLog::summarize(const LogRecord& r) {

@@ -45,6 +45,8 @@ class CycleLog {
   void report_changes(const loop::CycleReport& r);
   /// One line when the stability guard trips, one when it retries (against last_).
   void report_guard(const est::GuardStatus& g) const;
+  void report_encoders(const loop::CycleReport& r) const;
+  void report_imu(const loop::SensorHealth& h) const;
   void summarize(const LogRecord& r);
 
   std::unique_ptr<Ring> ring_;

@@ -24,14 +24,15 @@ struct RunResult {
   std::uint64_t log_dropped = 0;      ///< records the log ring had no room for
   hal::CanBusStatus can{};            ///< the bus at exit: error frames, drops, TX refusals
   loop::Phase final_phase = loop::Phase::configuring_imu;
+  bool imu_requirement_met = true;    ///< false: the source needs the IMU and it was never ready
 };
 
 /// Builds the configured transport (hardware or the in-process simulated head).
 std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::int64_t start_ns);
 
 /// Runs the stabilizer until `stop` is set or the duration ends, then zeroes every velocity
-/// reference and leaves the head boards in position mode. Throws std::runtime_error when a
-/// device cannot be opened.
+/// reference and leaves the head boards in position mode. Throws std::runtime_error when the
+/// CAN interface cannot be opened; the IMU port is (re)opened by a supervisor thread.
 RunResult run_daemon(const Settings& settings, const RunOptions& options, std::atomic<bool>& stop);
 
 /// "cycles 300, overruns 0; wake-up latency min .. max us; compute ..." in plain words.

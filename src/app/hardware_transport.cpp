@@ -3,7 +3,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include "os/clock.hpp"
 
 namespace gazestab::app {
 namespace {
@@ -20,16 +19,21 @@ std::vector<hal::CanFilter> board_filters(const RobotDescription& robot) {
   return filters;
 }
 
+hal::SerialConfig serial_config(const SerialSettings& port) {
+  hal::SerialConfig serial;
+  serial.baud = static_cast<std::uint32_t>(port.baud);
+  serial.stop_bits = static_cast<unsigned>(port.stop_bits);
+  return serial;
+}
+
 }  // namespace
 
-HardwareTransport::HardwareTransport(const Settings& settings) {
+HardwareTransport::HardwareTransport(const Settings& settings)
+    : imu_(settings.imu_port.port, serial_config(settings.imu_port)) {
   if (!can_.open(settings.can_iface) || !can_.set_filters(board_filters(settings.robot))) {
     throw std::runtime_error(can_.error());
   }
-  hal::SerialConfig serial;
-  serial.baud = static_cast<std::uint32_t>(settings.imu_port.baud);
-  serial.stop_bits = static_cast<unsigned>(settings.imu_port.stop_bits);
-  if (!imu_.open(settings.imu_port.port, serial)) throw std::runtime_error(imu_.error());
+  service();
 }
 
 hal::IoResult HardwareTransport::can_receive(hal::CanFrame& frame) noexcept {
@@ -43,25 +47,6 @@ hal::IoResult HardwareTransport::can_receive(hal::CanFrame& frame) noexcept {
   }
   frame = rx_[rx_next_++];
   return hal::IoResult::ok;
-}
-
-std::ptrdiff_t HardwareTransport::imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept {
-  if (imu_.disconnected()) {
-    // An unplugged USB converter: try to reopen once a second (a syscall, but only while the
-    // IMU is already stale and iFB has fallen back).
-    const auto now = hal::monotonic_ns();
-    if (now < next_reopen_ns_) return -1;
-    next_reopen_ns_ = now + hal::kNsPerSec;
-    if (!imu_.reopen()) return -1;
-  }
-  const auto result = imu_.read(out);
-  rx_time_ns = hal::monotonic_ns();
-  if (result.error()) return -1;
-  return static_cast<std::ptrdiff_t>(result.bytes);
-}
-
-bool HardwareTransport::imu_write(std::span<const std::uint8_t> bytes) noexcept {
-  return !imu_.write(bytes).error();
 }
 
 }  // namespace gazestab::app

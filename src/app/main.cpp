@@ -4,6 +4,10 @@
 //   gazestab config-reference [FILE]
 //   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT
 //   gazestab identify --config FILE --out MODEL.toml
+// Exit status: 0 done; 1 an error (a device that cannot be opened, ...); 2 a refused
+// configuration; 3 identify refused or distrusted its fit; 4 run or bench-loop ended without
+// the IMU the configured source (ifb, fused) needs ever becoming ready (port never open, its
+// configuration never succeeded, or no gyro sample after it).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -32,6 +36,13 @@ void install_signal_handlers() {
   sigaction(SIGTERM, &action, nullptr);
 }
 
+/// 4 (and why on stderr) when the configured source needed an IMU that never became ready.
+int imu_exit_status(const gazestab::app::RunResult& result) {
+  if (result.imu_requirement_met) return 0;
+  fmt::print(stderr, "gazestab: the IMU the configured source needs never became ready\n");
+  return 4;
+}
+
 int run(const std::string& config, std::optional<double> duration) {
   const auto settings = gazestab::app::load_settings(config);
   install_signal_handlers();
@@ -47,7 +58,12 @@ int run(const std::string& config, std::optional<double> duration) {
              result.can.error_frames, result.counters.safe_cycles);
   fmt::print("head boards: enable retries {}, given up {}, mode queries {}\n", io.board_retries,
              io.boards_failed, io.mode_queries);
-  return 0;
+  fmt::print("sensors: encoder positions rejected outside the limits {}, jumping {}, re-anchored {}; "
+             "gyro samples rejected {}; IMU checksum failures {}, garbled episodes {}, configuration "
+             "failures {}, reconnects {}\n",
+             io.encoder_out_of_limits, io.encoder_jumps, io.encoder_reanchors, io.gyro_rejected,
+             io.imu_bad_checksums, io.imu_garbled, io.imu_config_failures, io.imu_reconnects);
+  return imu_exit_status(result);
 }
 
 /// The loop at `rate_hz`, commands still at the configured command rate (the divider grows
@@ -65,7 +81,7 @@ int bench_loop(const std::string& config, double rate_hz, double duration, const
   const auto result = gazestab::app::run_daemon(settings, options, g_stop);
   std::ofstream(json) << gazestab::app::timing_json(result.timing);
   fmt::print("{}\nwrote {}\n", gazestab::app::describe(result.timing), json);
-  return 0;
+  return imu_exit_status(result);
 }
 
 /// Exit 0 with MODEL.toml written; 3 when the run stopped or a fit is not trusted (no file).

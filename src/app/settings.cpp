@@ -80,6 +80,9 @@ void check_can(const TableReader& t, const Settings& s) {
 
 void check_imu(const TableReader& t, const Settings& s) {
   const auto& c = s.controller;
+  if (c.imu.retry_backoff_max_ns < c.imu.retry_backoff_ns) {
+    t.fail("config_retry_max_s", "must be at least config_retry_s");
+  }
   if (const auto why = xsens::validate(c.imu); !why.empty()) t.fail("output_mode", std::string(why));
   const auto layout = xsens::mtdata_layout(c.imu.output_mode, c.imu.output_settings);
   if (!layout.supported || !layout.gyr) {

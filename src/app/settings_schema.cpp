@@ -69,6 +69,7 @@ Row choice(std::string_view key, std::span<const std::string_view> names,
 Row with_default(Row r, double fallback) {
   r.required = false;
   r.fallback.number = fallback;
+  r.fallback.integer = static_cast<std::int64_t>(fallback);  // an integer row's default
   return r;
 }
 
@@ -179,6 +180,25 @@ std::vector<Section> make_sections() {
               [](Settings& s, const Value& v) { s.controller.encoder_timeout_ns = v.integer * kMs; }),
       integer("torso_command_timeout_ms", "ms", 10, 2000, "older torso VELOCITY_MOVE frames count as zero velocity",
               [](Settings& s, const Value& v) { s.controller.torso_command_timeout_ns = v.integer * kMs; }),
+      with_default(number("encoder_limit_margin_deg", "deg", 0.0, 30.0,
+                          "a position beyond the joint's limits (robot description) by more is rejected",
+                          [](Settings& s, const Value& v) { s.controller.encoders.limit_margin_deg = v.number; }),
+                   5.0),
+      with_default(number("encoder_jump_factor", "", 1.0, 20.0,
+                          "a position away from the last accepted one by more than this x the joint's max_vel_deg_s x the time between them ...",
+                          [](Settings& s, const Value& v) { s.controller.encoders.jump_factor = v.number; }),
+                   2.0),
+      with_default(number("encoder_jump_margin_deg", "deg", 0.0, 30.0, "... + this is rejected",
+                          [](Settings& s, const Value& v) { s.controller.encoders.jump_margin_deg = v.number; }),
+                   2.0),
+      with_default(integer("encoder_reject_count", "", 1, 1000,
+                           "a joint whose rejected positions outnumber its accepted ones by this stops the stabilizer",
+                           [](Settings& s, const Value& v) { s.controller.encoders.reject_count = static_cast<int>(v.integer); }),
+                   5),
+      with_default(integer("encoder_settle_ms", "ms", 10, 60000,
+                           "a jump followed by positions consistent with it this long is accepted (re-zeroed encoder, reset board)",
+                           [](Settings& s, const Value& v) { s.controller.encoders.settle_ns = v.integer * kMs; }),
+                   500),
       number("max_bus_load", "", 0.05, 0.5, "refuse a configuration above this CAN bus load (fraction)",
              [](Settings& s, const Value& v) { s.max_bus_load = v.number; }),
   }});
@@ -204,6 +224,17 @@ std::vector<Section> make_sections() {
               [](Settings& s, const Value& v) { s.controller.imu.retries = static_cast<unsigned>(v.integer); }),
       integer("config_timeout_ms", "ms", 10, 5000, "per configuration attempt",
               [](Settings& s, const Value& v) { s.controller.imu.timeout_ns = v.integer * kMs; }),
+      with_default(number("config_retry_s", "s", 0.1, 600.0,
+                          "a failed configuration is started again after this, doubled per failure ...",
+                          [](Settings& s, const Value& v) { s.controller.imu.retry_backoff_ns = std::llround(v.number * 1e9); }),
+                   1.0),
+      with_default(number("config_retry_max_s", "s", 0.1, 3600.0, "... up to this",
+                          [](Settings& s, const Value& v) { s.controller.imu.retry_backoff_max_ns = std::llround(v.number * 1e9); }),
+                   30.0),
+      with_default(number("gyro_range_deg_s", "deg/s", 50.0, 10000.0,
+                          "a gyro sample beyond it (or not finite) is rejected; the MTx's range (1200 by default)",
+                          [](Settings& s, const Value& v) { s.controller.gyro_range_rad_s = v.number * kDeg; }),
+                   1200.0),
       integer("timeout_ms", "ms", 5, 1000, "an older gyro sample is stale (iKinGazeCtrl imu::timeout 0.04 s)",
               [](Settings& s, const Value& v) { s.controller.imu_timeout_ns = v.integer * kMs; }),
   }});

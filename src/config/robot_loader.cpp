@@ -101,6 +101,7 @@ JointSpec read_joint(config::TableReader j) {
   spec.min_deg = j.number("min_deg", -180.0, 180.0);
   spec.max_deg = j.number("max_deg", -180.0, 180.0);
   if (spec.min_deg >= spec.max_deg) j.fail("max_deg", "must be greater than min_deg");
+  spec.max_vel_deg_s = j.number("max_vel_deg_s", 1.0, 2000.0);
   spec.can.address = static_cast<std::uint8_t>(j.integer("can_address", 1, 14));
   spec.can.axis = static_cast<std::uint8_t>(j.integer("can_axis", 0, 1));
   spec.can.encoder = j.number("encoder", -1e6, 1e6);

@@ -27,6 +27,8 @@ HeadIoParams head_io_params(const ControllerParams& p) {
   // kFF needs no IMU: a missing or silent MTx must not keep it from starting.
   io.configure_imu = p.configure_imu && needs_imu(p.estimation.source);
   io.imu = p.imu;
+  io.gyro_range_rad_s = p.gyro_range_rad_s;
+  io.encoders = p.encoders;
   io.boards = p.boards;
   io.setup_frames_per_cycle = p.setup_frames_per_cycle;
   return io;
@@ -53,6 +55,8 @@ const char* to_string(SafeReason reason) noexcept {
     case SafeReason::non_finite: return "non-finite command";
     case SafeReason::imu_config_failed: return "IMU configuration failed";
     case SafeReason::board_failed: return "a head board did not enter velocity mode (retries used up)";
+    case SafeReason::implausible_encoders:
+      return "encoder positions implausible (outside the limits or jumping)";
   }
   return "?";
 }
@@ -111,10 +115,12 @@ void GazeController::advance_phase(const HeadState& head) noexcept {
 }
 
 SafeReason GazeController::safe_reason(const HeadState& head) const noexcept {
-  if (head.imu_config_failed) return SafeReason::imu_config_failed;
+  // A configuration that fails while running (after a reconnect) only keeps the IMU stale.
+  if (head.imu_config_failed && phase_ == Phase::configuring_imu) return SafeReason::imu_config_failed;
   if (phase_ != Phase::running) return SafeReason::starting;
   if (head.bus_off) return SafeReason::bus_off;
   if (!head.encoders_fresh) return SafeReason::stale_encoders;
+  if (head.sensors.implausible_encoders != 0) return SafeReason::implausible_encoders;
   for (int i = 0; i < kNumHeadJoints; ++i) {
     const auto j = static_cast<std::size_t>(index(head_joint(i)));
     if (head.joints.fault[j] != 0 ||
@@ -127,6 +133,10 @@ SafeReason GazeController::safe_reason(const HeadState& head) const noexcept {
   if (kin_status_ == kin::KinStatus::non_finite_joints) return SafeReason::non_finite;
   if (!command_.q_N_dot.allFinite() || !command_.q_E_dot.allFinite()) return SafeReason::non_finite;
   return SafeReason::none;
+}
+
+bool GazeController::imu_requirement_met() const noexcept {
+  return !needs_imu(params_.estimation.source) || io_.state().imu_ever_ready;
 }
 
 void GazeController::update_kinematics(const HeadState& head) noexcept {
@@ -191,6 +201,7 @@ void GazeController::fill_report(const HeadState& head, bool commands_sent) noex
   report_.can_frames = head.can_frames;
   report_.imu_samples = head.new_gyro_samples;
   report_.guard = estimator_.status().guard;
+  report_.sensors = head.sensors;
 }
 
 }  // namespace gazestab::loop

@@ -32,6 +32,8 @@ struct ControllerParams {
   double kinematics_vergence_min_rad = 0.017453292519943295;
   bool configure_imu = true;         ///< run the MT configuration sequence at start
   xsens::MtConfig imu{};
+  double gyro_range_rad_s = 20.943951023931955;  ///< gyro samples beyond it are rejected
+  EncoderPlausibilityParams encoders{};          ///< positions outside the limits or jumping
   /// The head boards' enable retries and timeouts (not in the settings files yet: defaults).
   BoardLifecycleParams boards{};
   int setup_frames_per_cycle = kSetupFramesPerCycle;  ///< enable/query frames per cycle, whole head
@@ -50,6 +52,7 @@ enum class SafeReason : std::uint8_t {
   none, starting, stale_encoders, board_not_in_velocity, board_fault, bus_off, non_finite,
   imu_config_failed,
   board_failed,  ///< a head board did not reach velocity mode within its retries (terminal)
+  implausible_encoders,  ///< a joint's positions are rejected (encoder_plausibility.hpp)
 };
 
 const char* to_string(Phase phase) noexcept;
@@ -72,6 +75,7 @@ struct CycleReport {
   std::uint32_t can_frames = 0;
   std::uint32_t imu_samples = 0;
   est::GuardStatus guard{};  ///< the stability guard after this cycle's estimate
+  SensorHealth sensors{};    ///< implausible encoders and gyro, the IMU port and configuration
 };
 
 /// Failure counters, one per kind; monotonic.
@@ -102,6 +106,8 @@ class GazeController {
   const kin::HeadKinematicsData& kinematics() const noexcept { return kin_data_; }
   const xsens::MtConfigurator& imu_configurator() const noexcept { return io_.imu_configurator(); }
   const ControllerParams& params() const noexcept { return params_; }
+  /// False while the configured source needs the IMU and it has never been ready.
+  bool imu_requirement_met() const noexcept;
 
  private:
   void update_kinematics(const HeadState& head) noexcept;

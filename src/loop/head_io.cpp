@@ -32,16 +32,19 @@ bool HeadState::any_board_failed() const noexcept {
 HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
     : params_(params),
       map_(robot),
-      imu_(xsens::mtdata_layout(params.imu.output_mode, params.imu.output_settings)),
+      encoders_(robot, params.encoders),
+      imu_(xsens::mtdata_layout(params.imu.output_mode, params.imu.output_settings),
+           params.gyro_range_rad_s),
       imu_config_(params.imu) {
   boards_.fill(BoardLifecycle(params.boards));
-  if (params_.configure_imu) imu_config_.start();
 }
 
 const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcept {
   state_.t_ns = now_ns;
   drain_can(transport, now_ns);
+  watch_imu_link(transport);
   drain_imu(transport, now_ns);
+  update_sensor_health();
   state_.encoders_fresh = positions_fresh(state_.joints, now_ns, params_.encoder_timeout_ns);
   state_.bus_off = transport.can_status().bus_off;
   update_boards(now_ns);
@@ -64,7 +67,7 @@ void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
       stamp = now_ns;
     }
     stamp = std::min(stamp, now_ns);
-    apply_frame(map_, frame, stamp, state_.joints);
+    apply_frame(map_, encoders_, frame, stamp, state_.joints);
     ++state_.can_frames;
   }
 }
@@ -89,6 +92,40 @@ void HeadIo::drain_imu(Transport& transport, std::int64_t now_ns) noexcept {
   state_.imu_fresh = imu_.fresh(now_ns, params_.imu_timeout_ns);
   state_.imu_configured = !params_.configure_imu || imu_config_.done();
   state_.imu_config_failed = imu_config_.failed();
+  state_.imu_ever_ready |= state_.imu_configured && state_.new_gyro_samples > 0;
+}
+
+void HeadIo::watch_imu_link(Transport& transport) noexcept {
+  const auto link = transport.imu_link();
+  state_.sensors.imu_port_open = link.open;
+  if (link.opens == imu_opens_) return;
+  if (imu_opens_ != 0) ++counters_.imu_reconnects;
+  imu_opens_ = link.opens;
+  if (params_.configure_imu) imu_config_.start();
+}
+
+void HeadIo::update_sensor_health() noexcept {
+  auto& h = state_.sensors;
+  const auto& enc = encoders_.counters();
+  h.implausible_encoders = encoders_.implausible_mask();
+  h.encoder_reanchors = static_cast<std::uint32_t>(enc.reanchors);
+  h.reanchored_joint = static_cast<std::uint8_t>(index(encoders_.last_reanchored()));
+  counters_.encoder_out_of_limits = enc.out_of_limits;
+  counters_.encoder_jumps = enc.jumps;
+  counters_.encoder_reanchors = enc.reanchors;
+  h.gyro_implausible = imu_.gyro_implausible();
+  counters_.gyro_rejected = imu_.rejected_samples();
+  counters_.imu_bad_checksums = imu_.parser_stats().bad_checksum;
+  const bool garbled = imu_.garbled(kImuGarbledNs);
+  if (garbled && !h.imu_garbled) ++counters_.imu_garbled;
+  h.imu_garbled = garbled;
+  const auto& config = imu_config_.stats();
+  counters_.imu_config_failures = config.failures;
+  h.imu_config_failures = config.failures;
+  h.imu_failed_step = imu_config_.failed_step();
+  h.imu_failure = imu_config_.failure();
+  h.imu_device_error = imu_config_.device_error();
+  h.imu_retry_ns = imu_config_.backoff_ns();
 }
 
 void HeadIo::update_boards(std::int64_t now_ns) noexcept {
@@ -120,7 +157,7 @@ bool HeadIo::write(Transport& transport, const HeadCommand& command, std::int64_
   const bool due = write_index_++ % static_cast<std::uint64_t>(params_.command_divider) == 0;
   if (due) send_references(transport, command);
   send_setup_frames(transport, now_ns);
-  if (imu_config_.in_progress()) {
+  if (imu_config_.in_progress() || imu_config_.failed()) {
     const auto request = imu_config_.poll(now_ns);
     if (!request.empty() && !transport.imu_write(request)) ++counters_.imu_write_errors;
   }

@@ -27,6 +27,9 @@ namespace gazestab::loop {
 /// docs say 1-2 ms): one per cycle keeps them a full period (10 ms at 100 Hz) apart; the six
 /// axes' 4-frame sequences then take 24 cycles at start-up.
 inline constexpr int kSetupFramesPerCycle = 1;
+/// IMU bytes this long without one valid message among them: a garbled stream (a wrong baud
+/// rate; an MTx sends at least 100 messages a second while measuring).
+inline constexpr std::int64_t kImuGarbledNs = 1'000'000'000;
 
 struct HeadIoParams {
   int command_divider = 1;             ///< VELOCITY_MOVE frames every N cycles
@@ -36,8 +39,25 @@ struct HeadIoParams {
   std::int64_t imu_timeout_ns = 40'000'000;
   bool configure_imu = true;           ///< run the MT configuration sequence at start
   xsens::MtConfig imu{};
+  double gyro_range_rad_s = 20.943951023931955;  ///< samples beyond it are rejected (MTx: 1200 deg/s)
+  EncoderPlausibilityParams encoders{};
   BoardLifecycleParams boards{};
   int setup_frames_per_cycle = kSetupFramesPerCycle;
+};
+
+/// The sensors' health for the log (trivially copyable, copied into the cycle report).
+struct SensorHealth {
+  std::uint16_t implausible_encoders = 0;  ///< bit index(joint): its positions are rejected
+  std::uint32_t encoder_reanchors = 0;     ///< monotonic
+  std::uint8_t reanchored_joint = 0;       ///< index of the latest re-anchored joint
+  bool gyro_implausible = false;           ///< the latest gyro sample was rejected
+  bool imu_port_open = true;
+  bool imu_garbled = false;                ///< bytes but no valid message for kImuGarbledNs
+  std::uint32_t imu_config_failures = 0;   ///< monotonic
+  xsens::MtConfigurator::Step imu_failed_step = xsens::MtConfigurator::Step::idle;
+  xsens::MtConfigurator::Failure imu_failure = xsens::MtConfigurator::Failure::none;
+  std::uint8_t imu_device_error = 0;
+  std::int64_t imu_retry_ns = 0;           ///< the back-off before the configuration restarts
 };
 
 /// What read() saw. Times are receive times on the loop's clock.
@@ -55,6 +75,8 @@ struct HeadState {
   bool bus_off = false;
   Eigen::Vector3d neck_sent_rad_s = Eigen::Vector3d::Zero();  ///< what the neck boards execute now
   std::uint32_t can_frames = 0;        ///< frames read this cycle
+  SensorHealth sensors{};
+  bool imu_ever_ready = false;         ///< configured and a sample arrived, at least once
 
   bool all_boards_streaming() const noexcept;
   bool any_board_failed() const noexcept;
@@ -77,6 +99,14 @@ struct HeadIoCounters {
   std::uint64_t board_retries = 0;      ///< enable sequences re-sent, every head axis
   std::uint64_t boards_failed = 0;      ///< head axes that used up their retries
   std::uint64_t mode_queries = 0;       ///< GET_CONTROL_MODE sent (a STATUS report was missing)
+  std::uint64_t encoder_out_of_limits = 0;  ///< positions rejected: outside the limits + margin
+  std::uint64_t encoder_jumps = 0;          ///< positions rejected: faster than the joint moves
+  std::uint64_t encoder_reanchors = 0;      ///< jumps accepted after they settled
+  std::uint64_t gyro_rejected = 0;          ///< gyro samples beyond the range or not finite
+  std::uint64_t imu_bad_checksums = 0;      ///< MT frames whose checksum failed
+  std::uint64_t imu_garbled = 0;            ///< episodes of bytes without a valid message
+  std::uint64_t imu_config_failures = 0;    ///< MT configuration sequences that failed
+  std::uint64_t imu_reconnects = 0;         ///< the IMU port opened again after a loss
 };
 
 class HeadIo {
@@ -112,6 +142,9 @@ class HeadIo {
  private:
   void drain_can(Transport& transport, std::int64_t now_ns) noexcept;
   void drain_imu(Transport& transport, std::int64_t now_ns) noexcept;
+  /// Configures a newly (re)opened IMU port; copies the sensors' health into the state.
+  void watch_imu_link(Transport& transport) noexcept;
+  void update_sensor_health() noexcept;
   void update_boards(std::int64_t now_ns) noexcept;
   void send_references(Transport& transport, const HeadCommand& command) noexcept;
   void send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept;
@@ -121,7 +154,9 @@ class HeadIo {
 
   HeadIoParams params_;
   JointMap map_;
+  EncoderPlausibility encoders_;
   ImuInput imu_;
+  std::uint32_t imu_opens_ = 0;
   xsens::MtConfigurator imu_config_;
   std::array<BoardLifecycle, kNumHeadJoints> boards_;
   HeadState state_{};

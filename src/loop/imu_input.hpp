@@ -1,8 +1,12 @@
 // The IMU byte stream turned into gyro samples: the Xsens parser and MTData decoder, drained
-// each cycle. Pure and real-time safe; fed by whatever transport carries the bytes.
+// each cycle. A sample beyond the gyro's range or not finite is rejected (counted, not kept: the
+// IMU then goes stale). Bytes that arrive without a single valid message among them for a while
+// are a garbled stream (a wrong baud rate: only checksum failures). Pure and real-time safe; fed
+// by whatever transport carries the bytes.
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <span>
 
@@ -14,26 +18,43 @@ namespace gazestab::loop {
 
 class ImuInput {
  public:
-  explicit ImuInput(const xsens::MtDataLayout& layout) : decoder_(layout) {}
+  /// `gyro_range_rad_s`: a sample component beyond it (or not finite) is rejected.
+  ImuInput(const xsens::MtDataLayout& layout, double gyro_range_rad_s)
+      : decoder_(layout), gyro_range_rad_s_(gyro_range_rad_s) {}
 
   /// Feeds received bytes that arrived at `rx_ns`; keeps the newest gyro sample, stamped with
   /// the arrival of the chunk that completed it. Messages that are not
   /// MTData (acks while configuring) are handed to `on_other` (a callable taking MtMessage).
   template <typename OnOther>
   void feed(std::span<const std::uint8_t> bytes, std::int64_t rx_ns, OnOther&& on_other) noexcept {
+    if (bytes.empty()) return;
     parser_.feed(bytes);
     xsens::MtMessage message;
     xsens::MtSample sample;
+    bool any_message = false;
     while (parser_.next(message)) {
+      any_message = true;
       if (decoder_.decode(message, sample) == xsens::MtDataDecoder::Result::sample) {
-        w_S_ = Eigen::Vector3d(sample.gyr[0], sample.gyr[1], sample.gyr[2]);
-        stamp_ns_ = rx_ns;
-        ++new_samples_;
+        take(Eigen::Vector3d(sample.gyr[0], sample.gyr[1], sample.gyr[2]), rx_ns);
       } else {
         on_other(message);
       }
     }
+    if (any_message) {
+      garbage_since_ns_ = kNever;
+    } else if (garbage_since_ns_ == kNever) {
+      garbage_since_ns_ = rx_ns;
+    }
+    last_bytes_ns_ = rx_ns;
   }
+
+  /// Bytes have kept arriving for at least `window_ns` without one valid message among them.
+  bool garbled(std::int64_t window_ns) const noexcept {
+    return garbage_since_ns_ != kNever && last_bytes_ns_ - garbage_since_ns_ >= window_ns;
+  }
+  /// The latest decoded sample was rejected (beyond the range or not finite).
+  bool gyro_implausible() const noexcept { return implausible_; }
+  std::uint64_t rejected_samples() const noexcept { return rejected_; }
 
   /// Number of samples since the last call (and resets it).
   std::uint32_t take_new_samples() noexcept {
@@ -50,8 +71,25 @@ class ImuInput {
   const xsens::MtDataStats& data_stats() const noexcept { return decoder_.stats(); }
 
  private:
+  void take(const Eigen::Vector3d& w, std::int64_t rx_ns) noexcept {
+    // !(|w| <= range) is also true for NaN.
+    implausible_ = !(w.cwiseAbs().maxCoeff() <= gyro_range_rad_s_) || !w.allFinite();
+    if (implausible_) {
+      ++rejected_;
+      return;
+    }
+    w_S_ = w;
+    stamp_ns_ = rx_ns;
+    ++new_samples_;
+  }
+
   xsens::MtParser parser_{xsens::MAXSHORTDATALEN};
   xsens::MtDataDecoder decoder_;
+  double gyro_range_rad_s_;
+  bool implausible_ = false;
+  std::uint64_t rejected_ = 0;
+  std::int64_t garbage_since_ns_ = kNever;
+  std::int64_t last_bytes_ns_ = kNever;
   Eigen::Vector3d w_S_ = Eigen::Vector3d::Zero();
   std::int64_t stamp_ns_ = kNever;
   std::uint32_t new_samples_ = 0;

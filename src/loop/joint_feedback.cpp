@@ -5,13 +5,17 @@ namespace {
 
 using icub_can::AxisAddress;
 
-void apply_position(const JointMap& map, const icub_can::PositionBroadcast& p,
-                    std::int64_t rx_ns, JointFeedback& fb) {
+void apply_position(const JointMap& map, EncoderPlausibility& encoders,
+                    const icub_can::PositionBroadcast& p, std::int64_t rx_ns, JointFeedback& fb) {
+  using Verdict = EncoderPlausibility::Verdict;
   for (std::uint8_t axis = 0; axis < 2; ++axis) {
     const auto joint = map.joint_at(AxisAddress{p.address, axis});
     if (!joint) continue;
     const auto i = static_cast<std::size_t>(index(*joint));
-    fb.q_deg[i] = icub_can::ticks_to_deg(p.ticks[axis], map.can(*joint));
+    const double q_deg = icub_can::ticks_to_deg(p.ticks[axis], map.can(*joint));
+    const auto verdict = encoders.judge(*joint, q_deg, rx_ns, fb.q_deg[i], fb.q_stamp_ns[i]);
+    if (verdict != Verdict::accept && verdict != Verdict::reanchored) continue;
+    fb.q_deg[i] = q_deg;
     fb.q_stamp_ns[i] = rx_ns;
   }
   ++fb.counters.positions;
@@ -60,10 +64,10 @@ bool apply_mode_reply(const JointMap& map, const icub_can::PollingMessage& m,
 
 }  // namespace
 
-void apply_frame(const JointMap& map, const hal::CanFrame& frame, std::int64_t rx_ns,
-                 JointFeedback& fb) noexcept {
+void apply_frame(const JointMap& map, EncoderPlausibility& encoders, const hal::CanFrame& frame,
+                 std::int64_t rx_ns, JointFeedback& fb) noexcept {
   if (const auto p = icub_can::decode_position(frame)) {
-    apply_position(map, *p, rx_ns, fb);
+    apply_position(map, encoders, *p, rx_ns, fb);
   } else if (const auto s = icub_can::decode_status(frame)) {
     apply_status(map, *s, rx_ns, fb);
   } else if (const auto m = icub_can::decode_polling(frame);

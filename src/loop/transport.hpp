@@ -26,6 +26,16 @@ class Transport {
   virtual std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept = 0;
   /// Non-blocking write of a configuration message to the IMU; false on a port error.
   virtual bool imu_write(std::span<const std::uint8_t> bytes) noexcept = 0;
+  /// Whether the IMU port is open now, and how often it has been opened (a change: a device
+  /// (re)connected, to be configured again). Real-time safe. Simulated IMUs are always there.
+  struct ImuLink {
+    bool open = true;
+    std::uint32_t opens = 1;
+  };
+  virtual ImuLink imu_link() const noexcept { return {}; }
+  /// Opens or re-opens a closed or lost IMU port. Not real-time: called from an ordinary thread
+  /// (the daemon's supervisor), never from the control thread.
+  virtual void service() {}
   /// Simulated transports advance their physics to `t_ns`; hardware ignores it.
   virtual void advance_to(std::int64_t /*t_ns*/) noexcept {}
 };

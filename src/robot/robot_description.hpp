@@ -63,6 +63,9 @@ struct HeadKinematicsModel {
 struct JointSpec {
   double min_deg = 0.0;  ///< position limits of the robot, deg
   double max_deg = 0.0;
+  /// The fastest the joint can move, deg/s (an upper bound for the encoder plausibility check,
+  /// loop/encoder_plausibility.hpp; not a control limit: those are the stabilizer's settings).
+  double max_vel_deg_s = 0.0;
   icub_can::JointCan can{};
 };
 

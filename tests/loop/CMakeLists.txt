@@ -5,3 +5,6 @@ gazestab_add_test(loop_head_io_test LABEL unit SOURCES head_io_test.cpp LIBS gaz
 gazestab_add_test(loop_stability_guard_test LABEL unit SOURCES stability_guard_test.cpp LIBS gazestab_app fmt::fmt)
 gazestab_add_test(loop_adaptation_test LABEL unit SOURCES adaptation_test.cpp LIBS gazestab_app)
 gazestab_add_test(loop_latency_adaptation_test LABEL unit SOURCES latency_adaptation_test.cpp LIBS gazestab_app)
+gazestab_add_test(loop_encoder_plausibility_test LABEL unit SOURCES encoder_plausibility_test.cpp LIBS gazestab_loop)
+gazestab_add_test(loop_sensor_faults_test LABEL unit SOURCES sensor_faults_test.cpp LIBS gazestab_app)
+gazestab_add_test(loop_imu_input_test LABEL unit SOURCES imu_input_test.cpp LIBS gazestab_loop gazestab_uart_resample)

@@ -64,6 +64,8 @@ class FaultyTransport final : public loop::Transport {
   std::function<hal::IoResult(const hal::CanFrame&)> send_result;
   /// True: the received frame is lost before the controller sees it.
   std::function<bool(const hal::CanFrame&)> lose_receive;
+  /// True: `f` (filled by it) is received before the bus' own frames (foreign traffic, garbage).
+  std::function<bool(hal::CanFrame& f)> inject_receive;
 
   hal::IoResult can_send(const hal::CanFrame& f) noexcept override {
     if (send_result) {
@@ -74,6 +76,7 @@ class FaultyTransport final : public loop::Transport {
     return inner_.can_send(f);
   }
   hal::IoResult can_receive(hal::CanFrame& f) noexcept override {
+    if (inject_receive && inject_receive(f)) return hal::IoResult::ok;
     for (;;) {
       const auto r = inner_.can_receive(f);
       if (r != hal::IoResult::ok) return r;

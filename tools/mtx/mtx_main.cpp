@@ -3,13 +3,27 @@
 // device (MID+1 acks, Error 0x04 for unknown messages), and in Measurement state streams MTData
 // at the configured period (absolute-deadline clock_nanosleep) with the gyro signal it is given.
 //
+// Runs until SIGTERM or SIGINT (then removes its --link and closes the pty: an unplug).
+//
 // Examples:
 //   gazestab-mtx --gyro 0.1 0 -0.2                 # constant rate of turn, rad/s
-//   gen_signal | gazestab-mtx --gyro-file -        # lines "t gx gy gz", t in s since measuring
+//   gen_signal | gazestab-mtx --gyro-file -        # lines "t gx gy gz", t in s since measuring;
+//                                                  # nan, inf, -inf and huge values (1e9) are sent as given
 //   gazestab-mtx --corrupt-every 10 --stop-after 2 # flip a byte in every 10th frame, silent after 2 s
+//   gazestab-mtx --link /tmp/mtx0                  # /tmp/mtx0 -> the pty (made atomically, removed at
+//                                                  # exit): a restarted emulator is a re-plugged MTx
+//   gazestab-mtx --measuring                       # streams from the start, as a powered-up MTx does
+//   gazestab-mtx --measuring --baud-mismatch 115200:57600
+//                                                  # every byte both ways as a UART at the second rate
+//                                                  # reads the first (uart_resample.hpp): a wrong baud
 #include <fcntl.h>
 #include <time.h>
 #include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdlib>
+#include <optional>
 
 #include <array>
 #include <cstdint>
@@ -22,6 +36,7 @@
 #include <fmt/format.h>
 
 #include "serial/serial_port.hpp"
+#include "uart_resample.hpp"
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_frame.hpp"
 #include "xsens_mt/mt_parser.hpp"
@@ -97,12 +112,49 @@ class GyroSource {
 struct Faults {
   unsigned corrupt_every = 0;  ///< flip one payload bit in every Nth MTData frame (0 = never)
   double stop_after_s = 0.0;   ///< go silent this long after the first GoToMeasurement (0 = never)
+  /// Set: the host's UART runs at another rate than the emulated MTx's (both directions).
+  std::optional<tools::UartLink> baud_mismatch;
 };
+
+/// "115200:57600" -> the MTx sends at 115200, the host reads at 57600.
+std::optional<tools::UartLink> parse_baud_pair(const std::string& text) {
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) return std::nullopt;
+  char* end = nullptr;
+  const unsigned long mtx = std::strtoul(text.c_str(), &end, 10);
+  if (end != text.c_str() + colon) return std::nullopt;
+  const unsigned long host = std::strtoul(text.c_str() + colon + 1, &end, 10);
+  if (*end != '\0' || mtx < 1200 || host < 1200 || mtx > 4'000'000 || host > 4'000'000) return std::nullopt;
+  return tools::UartLink{static_cast<std::uint32_t>(mtx), static_cast<std::uint32_t>(host), 1};
+}
+
+/// Removes `link` if it still points to `target` (a newer emulator may have taken it over).
+void remove_link_to(const std::string& target, const std::string& link) {
+  std::array<char, 256> buf{};
+  const ssize_t n = ::readlink(link.c_str(), buf.data(), buf.size() - 1);
+  if (n > 0 && std::string(buf.data(), static_cast<std::size_t>(n)) == target) ::unlink(link.c_str());
+}
+
+std::atomic<bool> g_stop{false};
+void on_signal(int /*signal*/) { g_stop.store(true); }
+
+/// A symlink `link` -> `target`, replacing any earlier one atomically (symlink + rename).
+bool make_link(const std::string& target, const std::string& link) {
+  const std::string tmp = link + ".tmp" + std::to_string(::getpid());
+  ::unlink(tmp.c_str());
+  return ::symlink(target.c_str(), tmp.c_str()) == 0 && ::rename(tmp.c_str(), link.c_str()) == 0;
+}
 
 class MtxEmulator {
  public:
   MtxEmulator(hal::PseudoTerminal& pty, GyroSource& gyro, const Faults& faults)
       : pty_(pty), gyro_(gyro), faults_(faults) {}
+
+  /// Measurement state from the start with calibrated data (a powered-up MTx streams at once).
+  void start_measuring(std::int64_t now) {
+    output_mode_ = xsens::OUTPUTMODE_CALIB;
+    go_to_measurement(now);
+  }
 
   /// One cycle: answer pending requests, send a sample when due; returns the next deadline.
   std::int64_t step(std::int64_t now) {
@@ -125,8 +177,14 @@ class MtxEmulator {
   void answer_requests(std::int64_t now) {
     std::array<std::uint8_t, 256> bytes{};
     for (hal::SerialResult got = pty_.read(bytes); got.ok(); got = pty_.read(bytes)) {
-      parser_.feed_all(std::span(bytes).first(got.bytes),
-                       [&](const xsens::MtMessage& request) { answer(request, now); });
+      std::span<const std::uint8_t> received = std::span(bytes).first(got.bytes);
+      std::vector<std::uint8_t> garbled;
+      if (faults_.baud_mismatch) {  // the host sends at its rate, the MTx reads at its own
+        const auto& m = *faults_.baud_mismatch;
+        garbled = tools::uart_resample(received, {m.receiver_baud, m.sender_baud, 1});
+        received = garbled;
+      }
+      parser_.feed_all(received, [&](const xsens::MtMessage& request) { answer(request, now); });
     }
   }
 
@@ -217,7 +275,13 @@ class MtxEmulator {
     std::array<std::uint8_t, xsens::MAXSHORTMSGLEN> frame{};
     const std::size_t size = xsens::build_frame(xsens::BID_MASTER, mid, data, frame);
     if (corrupt) frame[1 + frames_ % (size - 1)] ^= 0x10;
-    if (!pty_.write(std::span(frame).first(size)).ok()) ++write_failures_;
+    std::span<const std::uint8_t> out = std::span(frame).first(size);
+    std::vector<std::uint8_t> garbled;
+    if (faults_.baud_mismatch) {
+      garbled = tools::uart_resample(out, *faults_.baud_mismatch);
+      out = garbled;
+    }
+    if (!out.empty() && !pty_.write(out).ok()) ++write_failures_;
   }
 
   hal::PseudoTerminal& pty_;
@@ -247,7 +311,21 @@ int main(int argc, char** argv) {
   app.add_option("--gyro-file", gyro_file, "lines 't gx gy gz' (t in s since GoToMeasurement), - = stdin");
   app.add_option("--corrupt-every", faults.corrupt_every, "flip a byte in every Nth MTData frame");
   app.add_option("--stop-after", faults.stop_after_s, "go silent S seconds after GoToMeasurement");
+  std::string link;
+  app.add_option("--link", link, "a symlink to the pty at this path (replaced atomically, removed at exit)");
+  bool measuring = false;
+  app.add_flag("--measuring", measuring, "stream calibrated data from the start, as a powered-up MTx");
+  std::string baud_pair;
+  app.add_option("--baud-mismatch", baud_pair,
+                 "MTX_BAUD:HOST_BAUD: bytes both ways as a UART at the other rate reads them");
   CLI11_PARSE(app, argc, argv);
+  if (!baud_pair.empty()) {
+    faults.baud_mismatch = parse_baud_pair(baud_pair);
+    if (!faults.baud_mismatch) {
+      fmt::print(stderr, "gazestab-mtx: --baud-mismatch wants MTX_BAUD:HOST_BAUD, e.g. 115200:57600\n");
+      return 2;
+    }
+  }
 
   GyroSource source({gyro[0], gyro[1], gyro[2]});
   if (!gyro_file.empty() && !source.open(gyro_file)) {
@@ -259,8 +337,20 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "gazestab-mtx: {}\n", pty.error());
     return 1;
   }
+  if (!link.empty() && !make_link(pty.slave_path(), link)) {
+    std::perror(link.c_str());
+    return 1;
+  }
+  struct sigaction action {};
+  action.sa_handler = &on_signal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
   fmt::print("{}\n", pty.slave_path());
   std::fflush(stdout);
   MtxEmulator emulator(pty, source, faults);
-  for (;;) sleep_until(emulator.step(now_ns()));
+  if (measuring) emulator.start_measuring(now_ns());
+  while (!g_stop.load()) sleep_until(emulator.step(now_ns()));
+  if (!link.empty()) remove_link_to(pty.slave_path(), link);
+  return 0;
 }

@@ -128,5 +128,49 @@ TEST(XsensMtConfigurator, RestartAfterFailureBeginsAgainAtGoToConfig) {
   EXPECT_EQ(bytes(configurator.poll(0)), test::hex("FA FF 30 00 D1"));
 }
 
+TEST(XsensMtConfigurator, AFailedSequenceIsRetriedWithADoublingBackOff) {
+  MtConfig config;
+  config.retries = 0;
+  config.timeout_ns = 10 * MS;
+  config.retry_backoff_ns = 100 * MS;
+  config.retry_backoff_max_ns = 250 * MS;
+  MtConfigurator configurator(config);
+  configurator.start();
+  std::int64_t now = 0;
+  std::vector<std::int64_t> restarts;  // when GoToConfig went out again
+  for (; now <= 2000 * MS; now += MS) {
+    const auto sent = configurator.poll(now);
+    if (!sent.empty() && now > 0) restarts.push_back(now);
+  }
+  // Fails 10 ms after each GoToConfig; back-offs 100, 200, 250, 250 ... ms (measured from the poll
+  // after the failure, 1 ms later).
+  ASSERT_GE(restarts.size(), 4U);
+  EXPECT_EQ(restarts[0], 111 * MS);
+  EXPECT_EQ(restarts[1] - restarts[0], 211 * MS);
+  EXPECT_EQ(restarts[2] - restarts[1], 261 * MS);
+  EXPECT_EQ(restarts[3] - restarts[2], 261 * MS);
+  EXPECT_EQ(configurator.stats().failures, restarts.size() + 1);
+  EXPECT_EQ(configurator.failed_step(), Step::go_to_config);
+  // A retry that is acknowledged completes, and start() (a reconnect) begins from the first back-off.
+  while (configurator.poll(now).empty()) now += MS;
+  for (const Mid mid : {Mid::GoToConfig, SetOutputMode, SetOutputSettings, SetPeriod, Mid::GoToMeasurement}) {
+    configurator.on_message(ack(to_byte(mid)));
+    configurator.poll(now);
+  }
+  EXPECT_TRUE(configurator.done());
+  configurator.start();
+  EXPECT_EQ(configurator.backoff_ns(), 100 * MS);
+}
+
+TEST(XsensMtConfigurator, AnInvalidConfigIsNeverRetried) {
+  MtConfig config;
+  config.period = 100;
+  MtConfigurator configurator(config);
+  configurator.start();
+  for (std::int64_t now = 0; now < 100'000 * MS; now += 100 * MS) EXPECT_TRUE(configurator.poll(now).empty());
+  EXPECT_TRUE(configurator.failed());
+  EXPECT_EQ(configurator.stats().failures, 1U);
+}
+
 }  // namespace
 }  // namespace gazestab::xsens

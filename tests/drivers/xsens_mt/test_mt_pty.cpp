@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -155,6 +156,64 @@ TEST(XsensMtPty, CorruptedFramesAreCountedAndTheRestDecoded) {
   EXPECT_EQ(host.decoder().stats().counter_gaps, 9U);
   EXPECT_EQ(host.decoder().stats().lost_samples, 9U);
   EXPECT_GE(host.parser().stats().bad_checksum, 9U);
+}
+
+TEST(XsensMtPty, NonFiniteAndHugeGyroValuesAreSentAsGiven) {
+  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--gyro-file", "-"}, gazestab::test::piped());
+  std::string path;
+  ASSERT_TRUE(mtx.read_line(path, LINE_TIMEOUT_MS));
+  MtConfig config;
+  MtHost host(config);
+  ASSERT_TRUE(host.open(path));
+  ASSERT_TRUE(host.configure()) << host.configurator().failure_text();
+  ASSERT_TRUE(mtx.write_stdin("0 nan -inf 1e9\n"));
+  MtSample sample;
+  do {
+    ASSERT_TRUE(host.next_sample(sample));
+  } while (!std::isnan(sample.gyr[0]));
+  EXPECT_TRUE(std::isinf(sample.gyr[1]) && sample.gyr[1] < 0.0F);
+  EXPECT_EQ(sample.gyr[2], 1e9F);
+}
+
+TEST(XsensMtPty, LinkPointsAtThePtyAndGoesAtExit) {
+  const std::string link = "/tmp/gazestab-mtx-link-" + std::to_string(::getpid());
+  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--link", link}, gazestab::test::piped());
+  std::string path;
+  ASSERT_TRUE(mtx.read_line(path, LINE_TIMEOUT_MS));
+  std::array<char, 256> target{};
+  const ssize_t n = ::readlink(link.c_str(), target.data(), target.size() - 1);
+  ASSERT_GT(n, 0);
+  EXPECT_EQ(std::string(target.data(), static_cast<std::size_t>(n)), path);
+  EXPECT_EQ(mtx.stop(), 0);
+  struct stat st {};
+  EXPECT_NE(::lstat(link.c_str(), &st), 0) << link << " left behind";
+}
+
+TEST(XsensMtPty, ABaudMismatchLeavesNoValidMessage) {
+  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--measuring", "--baud-mismatch", "115200:57600"},
+                                   gazestab::test::piped());
+  std::string path;
+  ASSERT_TRUE(mtx.read_line(path, LINE_TIMEOUT_MS));
+  hal::SerialPort port;
+  ASSERT_TRUE(port.open(path, hal::SerialConfig{})) << port.error();
+  MtParser parser(MAXSHORTDATALEN);
+  std::size_t received = 0;
+  while (received < 2000) {  // 2000 bytes: some 90 MTData frames at the MTx's rate
+    ASSERT_TRUE(port.wait_readable(LINE_TIMEOUT_MS));
+    std::array<std::uint8_t, 256> bytes{};
+    const auto got = port.read(bytes);
+    ASSERT_FALSE(got.error());
+    received += got.bytes;
+    parser.feed_all(std::span(bytes).first(got.bytes), [](const MtMessage&) {});
+  }
+  EXPECT_EQ(parser.stats().frames, 0U);
+  // The same emulator at the right rate: every sample arrives (the control).
+  gazestab::test::ChildProcess right({GAZESTAB_MTX, "--measuring"}, gazestab::test::piped());
+  ASSERT_TRUE(right.read_line(path, LINE_TIMEOUT_MS));
+  MtHost host(MtConfig{});
+  ASSERT_TRUE(host.open(path));
+  MtSample sample;
+  EXPECT_TRUE(host.next_sample(sample));
 }
 
 TEST(XsensSerialPort, MissingDeviceHasAClearError) {

@@ -1,0 +1,97 @@
+// Sensor faults in lockstep with the simulated head: random POSITION frames for the eyes' board
+// (issue 12 finding 3: cangen -I 131 -D r) are never believed, bring every reference to zero
+// and the stabilizer back when they stop.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "lockstep_support.hpp"
+
+namespace gazestab::test {
+namespace {
+
+using loop::SafeReason;
+
+struct Rig {
+  app::Settings s = [] {
+    auto settings = sim_settings();
+    settings.controller.estimation.source = est::Source::kff;
+    return settings;
+  }();
+  sim::TorsoScript script = [] {
+    sim::TorsoScript t;
+    t.self_motion = true;
+    t.start_delay_s = 0.3;
+    return t;
+  }();
+  sim::LockstepSim sim{s.robot, s.controller, app::to_sim_params(s, 0), 2, script};
+  FaultyTransport faulty{sim.transport()};
+
+  const loop::CycleReport& step() { return sim.step(faulty); }
+  bool within_limits(const loop::CycleReport& r) const {
+    for (int j = 0; j < kNumJoints; ++j) {
+      const auto& spec = s.robot.joints[static_cast<std::size_t>(j)];
+      const double q = r.q_deg[static_cast<std::size_t>(j)];
+      const double margin = s.controller.encoders.limit_margin_deg;
+      if (!(q >= spec.min_deg - margin && q <= spec.max_deg + margin)) return false;
+    }
+    return true;
+  }
+};
+
+bool all_zero(const loop::CycleReport& r) {
+  for (const float c : r.cmd_deg_s) {
+    if (c != 0.0F) return false;
+  }
+  return true;
+}
+
+TEST(SensorFaults, RandomEyePositionsAreRejectedSafeAndRecover) {
+  Rig rig;
+  while (rig.step().safe != SafeReason::none) ASSERT_LT(rig.sim.time_s(), 2.0);
+  rig.sim.run_until(1.0);
+  // 500 random POSITION frames from board 3 (eyes version, vergence), one every 2 ms.
+  std::mt19937 random(12);
+  int left = 500;
+  int per_cycle = 0;
+  rig.faulty.inject_receive = [&](hal::CanFrame& f) {
+    if (per_cycle == 0 || left == 0) return false;
+    --per_cycle;
+    --left;
+    f = hal::CanFrame{};
+    f.id = 0x131;
+    f.dlc = 8;
+    for (auto& b : f.data) b = static_cast<std::uint8_t>(random());
+    return true;
+  };
+  const double burst_start = rig.sim.time_s();
+  bool went_safe = false;
+  double safe_at = 0.0;
+  while (left > 0) {
+    per_cycle = 5;  // 10 ms cycles
+    const auto& r = rig.step();
+    ASSERT_TRUE(rig.within_limits(r)) << "a garbage position was believed at " << rig.sim.time_s();
+    if (r.safe == SafeReason::implausible_encoders && !went_safe) {
+      went_safe = true;
+      safe_at = rig.sim.time_s();
+    }
+    if (went_safe) {
+      EXPECT_EQ(r.safe, SafeReason::implausible_encoders) << rig.sim.time_s();
+      EXPECT_TRUE(all_zero(r));
+    }
+  }
+  ASSERT_TRUE(went_safe);
+  EXPECT_LE(safe_at - burst_start, 0.03);  // reject_count 5 at 5 garbage frames a cycle
+  const auto mask = rig.sim.controller().report().sensors.implausible_encoders;
+  EXPECT_EQ(mask, (1U << index(Joint::eyes_version)) | (1U << index(Joint::eyes_vergence)));
+  const auto& io = rig.sim.controller().counters().io;
+  EXPECT_GT(io.encoder_out_of_limits, 900U);  // two axes per frame, nearly all far outside
+  EXPECT_EQ(io.encoder_reanchors, 0U);
+  // The board's own broadcasts drain the count: stabilizing again within 0.1 s.
+  const double burst_end = rig.sim.time_s();
+  while (rig.step().safe != SafeReason::none) ASSERT_LT(rig.sim.time_s() - burst_end, 0.1);
+  EXPECT_EQ(rig.sim.controller().report().sensors.implausible_encoders, 0U);
+}
+
+}  // namespace
+}  // namespace gazestab::test
