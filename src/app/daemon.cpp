@@ -4,10 +4,10 @@
 
 #include <chrono>
 #include <cmath>
-#include <thread>
 
 #include "app/cycle_log.hpp"
 #include "app/hardware_transport.hpp"
+#include "app/supervisor.hpp"
 #include "sim/sim_transport.hpp"
 #include "os/clock.hpp"
 
@@ -18,28 +18,6 @@ namespace {
 constexpr std::int64_t kSetupFrameSpacingNs = 2 * hal::kNsPerMs;
 /// How often the supervisor tries to (re)open a closed or lost IMU port.
 constexpr auto kSupervisorPeriod = std::chrono::milliseconds(200);
-
-/// An ordinary thread that services the transport (re-opens the IMU port) until destroyed.
-class Supervisor {
- public:
-  explicit Supervisor(loop::Transport& transport)
-      : thread_([this, &transport] {
-          while (!stop_.load()) {
-            transport.service();
-            std::this_thread::sleep_for(kSupervisorPeriod);
-          }
-        }) {}
-  Supervisor(const Supervisor&) = delete;
-  Supervisor& operator=(const Supervisor&) = delete;
-  ~Supervisor() {
-    stop_.store(true);
-    thread_.join();
-  }
-
- private:
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
 
 /// The safe stop at exit through the controller's I/O layer (which counts each send's result).
 void shut_down(loop::GazeController& controller, loop::Transport& transport) {
@@ -83,7 +61,7 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
 
   hal::RtReport rt;
   hal::lock_process_memory(settings.rt, rt);
-  const Supervisor supervisor(*transport);
+  const Supervisor supervisor(*transport, kSupervisorPeriod);
 
   // The head boards are enabled by the controller's I/O layer from the first cycles, paced
   // inside the cycle (loop/head_io.hpp).

@@ -3,6 +3,7 @@ add_test(NAME heaptrack_same_allocations_2s_8s
           ${PROJECT_SOURCE_DIR}/config/sim.toml)
 set_tests_properties(heaptrack_same_allocations_2s_8s PROPERTIES LABELS unit TIMEOUT 120)
 gazestab_add_test(app_settings_test LABEL unit SOURCES settings_test.cpp settings_schema_test.cpp LIBS gazestab_app)
+gazestab_add_test(app_cycle_log_test LABEL unit SOURCES cycle_log_test.cpp LIBS gazestab_app)
 
 # The daemon end to end on vcan: gazestab run against gazestab-boards on vcan0
 # and gazestab-mtx on a pty, the test process acting as the torso host. Label vcan: they fail

@@ -6,11 +6,10 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
-#include <thread>
 
 #include "app/imu_port.hpp"
+#include "app/supervisor.hpp"
 #include "app/settings.hpp"
 #include "common/child_process.hpp"
 #include "loop/head_io.hpp"
@@ -37,6 +36,7 @@ class PortTransport final : public loop::Transport {
   }
   bool imu_write(std::span<const std::uint8_t> b) noexcept override { return imu_.write(b); }
   ImuLink imu_link() const noexcept override { return imu_.link(); }
+  void service() override { imu_.service(); }
   void advance_to(std::int64_t t) noexcept override { can_.advance_to(t); }
 
  private:
@@ -44,25 +44,6 @@ class PortTransport final : public loop::Transport {
   ImuPort& imu_;
 };
 
-/// The daemon's supervisor: service() from an ordinary thread until destroyed.
-class Supervisor {
- public:
-  explicit Supervisor(ImuPort& port)
-      : thread_([this, &port] {
-          while (!stop_.load()) {
-            port.service();
-            std::this_thread::sleep_for(std::chrono::milliseconds(20));
-          }
-        }) {}
-  ~Supervisor() {
-    stop_.store(true);
-    thread_.join();
-  }
-
- private:
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
 
 TEST(ImuPort, KffRunsWithoutAPortWhileIfbWaitsConfiguring) {
   for (const auto source : {est::Source::kff, est::Source::ifb}) {
@@ -128,7 +109,7 @@ std::unique_ptr<test::ChildProcess> start_mtx(const std::vector<std::string>& ex
 
 TEST(ImuPort, AReplugAtTheSamePathIsOpenedAndConfiguredAgain) {
   Rig rig;
-  const Supervisor supervisor(rig.port);
+  const Supervisor supervisor(rig.via, std::chrono::milliseconds(20));
   auto mtx = start_mtx({"--link", rig.link, "--gyro", "0.1", "0", "0"});
   ASSERT_TRUE(rig.run_until([&] { return rig.io.imu_configurator().done() && rig.samples > 10; }));
   EXPECT_EQ(rig.port.link().opens, 1U);
@@ -149,7 +130,7 @@ TEST(ImuPort, AWrongBaudRateIsNamedAndTheConfigurationRetried) {
   rig.s.controller.imu.retries = 0;
   rig.s.controller.imu.retry_backoff_ns = 100'000'000;
   loop::HeadIo io{rig.s.robot, loop::head_io_params(rig.s.controller)};
-  const Supervisor supervisor(rig.port);
+  const Supervisor supervisor(rig.via, std::chrono::milliseconds(20));
   auto mtx = start_mtx({"--link", rig.link, "--measuring", "--baud-mismatch", "115200:57600"});
   const auto give_up = hal::monotonic_ns() + kGenerousNs;
   while (!(io.state().sensors.imu_garbled && io.counters().imu_config_failures >= 2)) {

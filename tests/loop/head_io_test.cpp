@@ -29,17 +29,8 @@ bool is_set_velocity_mode(const hal::CanFrame& f) {
 
 /// kFF (no IMU phases) with the torso starting to move early, so the head has work to do soon.
 struct Rig {
-  app::Settings s = [] {
-    auto settings = sim_settings();
-    settings.controller.estimation.source = est::Source::kff;
-    return settings;
-  }();
-  sim::TorsoScript script = [] {
-    sim::TorsoScript t;
-    t.self_motion = true;
-    t.start_delay_s = 0.3;
-    return t;
-  }();
+  app::Settings s = kff_settings();
+  sim::TorsoScript script = early_torso_motion();
   sim::LockstepSim sim{s.robot, s.controller, app::to_sim_params(s, 0), 2, script};
   FaultyTransport faulty{sim.transport()};
   JointMap map{s.robot};

@@ -15,6 +15,21 @@ inline app::Settings sim_settings() {
   return app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
 }
 
+/// kFF (no IMU phases): the sim settings with source = "kff".
+inline app::Settings kff_settings() {
+  auto settings = sim_settings();
+  settings.controller.estimation.source = est::Source::kff;
+  return settings;
+}
+
+/// Exp A's torso motion, starting early (0.3 s) so the head has work to do soon.
+inline sim::TorsoScript early_torso_motion() {
+  sim::TorsoScript t;
+  t.self_motion = true;
+  t.start_delay_s = 0.3;
+  return t;
+}
+
 /// Angle turned by the true left camera between two poses, rad.
 inline double camera_turn(const Eigen::Matrix4d& before, const Eigen::Matrix4d& after) {
   const Eigen::Matrix3d dR = before.topLeftCorner<3, 3>().transpose() * after.topLeftCorner<3, 3>();

@@ -13,17 +13,8 @@ namespace {
 using loop::SafeReason;
 
 struct Rig {
-  app::Settings s = [] {
-    auto settings = sim_settings();
-    settings.controller.estimation.source = est::Source::kff;
-    return settings;
-  }();
-  sim::TorsoScript script = [] {
-    sim::TorsoScript t;
-    t.self_motion = true;
-    t.start_delay_s = 0.3;
-    return t;
-  }();
+  app::Settings s = kff_settings();
+  sim::TorsoScript script = early_torso_motion();
   sim::LockstepSim sim{s.robot, s.controller, app::to_sim_params(s, 0), 2, script};
   FaultyTransport faulty{sim.transport()};
 

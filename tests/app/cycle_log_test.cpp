@@ -1,0 +1,99 @@
+// The sensor lines of the log thread: each fault said once when it starts (and once when it
+// ends), however many cycles it lasts, with the exact texts the fault-injection tests look for.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "app/cycle_log.hpp"
+
+namespace gazestab::app {
+namespace {
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+/// The log's stdout for `reports`, one record each, 10 ms apart.
+std::string log_of(const std::vector<loop::CycleReport>& reports, est::Source source) {
+  testing::internal::CaptureStdout();
+  {
+    CycleLog log("", 60.0, false, source);
+    std::int64_t t = 0;
+    for (auto r : reports) {
+      r.t_ns = t += 10'000'000;
+      LogRecord record;
+      record.report = r;
+      log.push(record);
+    }
+    log.stop();
+  }
+  return testing::internal::GetCapturedStdout();
+}
+
+loop::CycleReport running() {
+  loop::CycleReport r;
+  r.phase = loop::Phase::running;
+  r.safe = loop::SafeReason::none;
+  r.source = est::Source::kff;
+  return r;
+}
+
+TEST(CycleLog, AnImplausibleEncoderIsSaidOnceNamingTheJointAndItsRecovery) {
+  std::vector<loop::CycleReport> reports(5, running());
+  auto bad = running();
+  bad.safe = loop::SafeReason::implausible_encoders;
+  bad.sensors.implausible_encoders = 1U << index(Joint::eyes_version);
+  reports.insert(reports.end(), 50, bad);
+  auto anchored = bad;
+  anchored.sensors.encoder_reanchors = 1;
+  anchored.sensors.reanchored_joint = static_cast<std::uint8_t>(index(Joint::eyes_version));
+  anchored.q_deg[static_cast<std::size_t>(index(Joint::eyes_version))] = -12.5F;
+  reports.insert(reports.end(), 20, anchored);
+  auto healed = running();
+  healed.sensors.encoder_reanchors = 1;
+  reports.insert(reports.end(), 5, healed);
+  const auto out = log_of(reports, est::Source::kff);
+  EXPECT_EQ(count(out, "gazestab: encoder eyes_version: positions implausible (outside the limits or jumping), rejected\n"), 1U) << out;
+  EXPECT_EQ(count(out, "gazestab: every velocity reference zero: encoder positions implausible (outside the limits or jumping)\n"), 1U);
+  EXPECT_EQ(count(out, "gazestab: encoder eyes_version: re-anchored at -12.50 deg (a jump that stayed consistent for the settle time)\n"), 1U);
+  EXPECT_EQ(count(out, "gazestab: encoder eyes_version: positions plausible again\n"), 1U);
+  EXPECT_EQ(count(out, "gazestab: stabilizing (kff)\n"), 2U);
+}
+
+TEST(CycleLog, ImuFaultsAreSaidOncePerEpisode) {
+  std::vector<loop::CycleReport> reports;
+  auto r = running();
+  r.sensors.imu_port_open = false;
+  reports.insert(reports.end(), 30, r);
+  r.sensors.imu_port_open = true;
+  reports.insert(reports.end(), 5, r);
+  for (std::uint32_t failure = 1; failure <= 2; ++failure) {
+    r.sensors.imu_config_failures = failure;
+    r.sensors.imu_failed_step = xsens::MtConfigurator::Step::set_period;
+    r.sensors.imu_failure = xsens::MtConfigurator::Failure::timeout;
+    r.sensors.imu_retry_ns = 2'000'000'000LL * failure;
+    reports.insert(reports.end(), 10, r);
+  }
+  r.sensors.imu_garbled = true;
+  reports.insert(reports.end(), 200, r);
+  r.sensors.imu_garbled = false;
+  r.sensors.gyro_implausible = true;
+  reports.insert(reports.end(), 20, r);
+  r.sensors.gyro_implausible = false;
+  reports.insert(reports.end(), 2, r);
+  const auto out = log_of(reports, est::Source::ifb);
+  EXPECT_EQ(count(out, "gazestab: IMU: port not open; waiting for it (ifb needs it)\n"), 1U) << out;
+  EXPECT_EQ(count(out, "gazestab: IMU: port open\n"), 1U);
+  EXPECT_EQ(count(out, "gazestab: IMU: configuration failed at SetPeriod: no acknowledge before timeout (all retries used) (failure 1); retrying in 2.0 s\n"), 1U);
+  EXPECT_EQ(count(out, "(failure 2); retrying in 4.0 s\n"), 1U);
+  EXPECT_EQ(count(out, "gazestab: IMU: bytes arrive but only checksum failures, no valid message for 1 s: is the baud rate ([imu] baud) the MTx's?\n"), 1U);
+  EXPECT_EQ(count(out, "gazestab: IMU: valid messages again\n"), 1U);
+  EXPECT_EQ(count(out, "gazestab: IMU: gyro sample rejected (beyond the range or not finite); the IMU counts as stale\n"), 1U);
+  EXPECT_EQ(count(out, "gazestab: IMU: gyro samples plausible again\n"), 1U);
+}
+
+}  // namespace
+}  // namespace gazestab::app
