@@ -48,6 +48,8 @@ class CycleLog {
   /// One line per head board event (a reset seen, given up, streaming again) and per foreign
   /// commander appearing or going quiet.
   void report_boards(const loop::CycleReport& r) const;
+  void report_encoders(const loop::CycleReport& r) const;
+  void report_imu(const loop::SensorHealth& h) const;
   void summarize(const LogRecord& r);
 
   std::unique_ptr<Ring> ring_;

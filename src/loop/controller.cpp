@@ -27,6 +27,8 @@ HeadIoParams head_io_params(const ControllerParams& p) {
   // kFF needs no IMU: a missing or silent MTx must not keep it from starting.
   io.configure_imu = p.configure_imu && needs_imu(p.estimation.source);
   io.imu = p.imu;
+  io.gyro_range_rad_s = p.gyro_range_rad_s;
+  io.encoders = p.encoders;
   io.boards = p.boards;
   io.setup_frames_per_cycle = p.setup_frames_per_cycle;
   io.foreign_command_quiet_ns = p.foreign_command_quiet_ns;
@@ -57,6 +59,8 @@ const char* to_string(SafeReason reason) noexcept {
     case SafeReason::implausible_motion:
       return "a joint does not move as commanded (velocity scale or plant fault)";
     case SafeReason::foreign_commands: return "another host commands the head";
+    case SafeReason::implausible_encoders:
+      return "encoder positions implausible (outside the limits or jumping)";
   }
   return "?";
 }
@@ -115,10 +119,12 @@ void GazeController::advance_phase(const HeadState& head) noexcept {
 }
 
 SafeReason GazeController::safe_reason(const HeadState& head) const noexcept {
-  if (head.imu_config_failed) return SafeReason::imu_config_failed;
+  // A configuration that fails while running (after a reconnect) only keeps the IMU stale.
+  if (head.imu_config_failed && phase_ == Phase::configuring_imu) return SafeReason::imu_config_failed;
   if (phase_ != Phase::running) return SafeReason::starting;
   if (head.bus_off) return SafeReason::bus_off;
   if (!head.encoders_fresh) return SafeReason::stale_encoders;
+  if (head.sensors.implausible_encoders != 0) return SafeReason::implausible_encoders;
   for (int i = 0; i < kNumHeadJoints; ++i) {
     const auto j = static_cast<std::size_t>(index(head_joint(i)));
     if (head.joints.fault[j] != 0 ||
@@ -132,6 +138,10 @@ SafeReason GazeController::safe_reason(const HeadState& head) const noexcept {
   if (kin_status_ == kin::KinStatus::non_finite_joints) return SafeReason::non_finite;
   if (!command_.q_N_dot.allFinite() || !command_.q_E_dot.allFinite()) return SafeReason::non_finite;
   return SafeReason::none;
+}
+
+bool GazeController::imu_requirement_met() const noexcept {
+  return !needs_imu(params_.estimation.source) || io_.state().imu_ever_ready;
 }
 
 void GazeController::update_kinematics(const HeadState& head) noexcept {
@@ -199,6 +209,7 @@ void GazeController::fill_report(const HeadState& head, bool commands_sent) noex
   for (int i = 0; i < kNumHeadJoints; ++i) report_.boards[static_cast<std::size_t>(i)] = report_of(io_.board(i));
   report_.foreign = head.joints.foreign;
   report_.foreign_active = head.foreign;
+  report_.sensors = head.sensors;
 }
 
 }  // namespace gazestab::loop

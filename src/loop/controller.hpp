@@ -32,6 +32,8 @@ struct ControllerParams {
   double kinematics_vergence_min_rad = 0.017453292519943295;
   bool configure_imu = true;         ///< run the MT configuration sequence at start
   xsens::MtConfig imu{};
+  double gyro_range_rad_s = 20.943951023931955;  ///< gyro samples beyond it are rejected
+  EncoderPlausibilityParams encoders{};          ///< positions outside the limits or jumping
   /// The head boards' enable retries, timeouts and back-off ([can.boards]).
   BoardLifecycleParams boards{};
   int setup_frames_per_cycle = kSetupFramesPerCycle;  ///< enable/query frames per cycle, whole head
@@ -54,6 +56,7 @@ enum class SafeReason : std::uint8_t {
   board_failed,  ///< a head board did not reach velocity mode within its retries (retried after a back-off)
   implausible_motion,  ///< a head joint does not move as commanded (the plausibility monitor)
   foreign_commands,    ///< another host sends VELOCITY_MOVE / SET_CONTROL_MODE to a head joint
+  implausible_encoders,  ///< a joint's positions are rejected (encoder_plausibility.hpp)
 };
 
 const char* to_string(Phase phase) noexcept;
@@ -79,6 +82,7 @@ struct CycleReport {
   std::array<BoardReport, kNumHeadJoints> boards{};  ///< each head axis' lifecycle
   std::array<ForeignCommand, kNumHeadGroups> foreign{};  ///< the latest foreign command per group
   std::array<bool, kNumHeadGroups> foreign_active{};     ///< within the quiet time
+  SensorHealth sensors{};    ///< implausible encoders and gyro, the IMU port and configuration
 };
 
 /// Failure counters, one per kind; monotonic.
@@ -109,6 +113,8 @@ class GazeController {
   const kin::HeadKinematicsData& kinematics() const noexcept { return kin_data_; }
   const xsens::MtConfigurator& imu_configurator() const noexcept { return io_.imu_configurator(); }
   const ControllerParams& params() const noexcept { return params_; }
+  /// False while the configured source needs the IMU and it has never been ready.
+  bool imu_requirement_met() const noexcept;
 
  private:
   void update_kinematics(const HeadState& head) noexcept;

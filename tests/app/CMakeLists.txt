@@ -3,6 +3,7 @@ add_test(NAME heaptrack_same_allocations_2s_8s
           ${PROJECT_SOURCE_DIR}/config/sim.toml)
 set_tests_properties(heaptrack_same_allocations_2s_8s PROPERTIES LABELS unit TIMEOUT 120)
 gazestab_add_test(app_settings_test LABEL unit SOURCES settings_test.cpp settings_schema_test.cpp LIBS gazestab_app)
+gazestab_add_test(app_cycle_log_test LABEL unit SOURCES cycle_log_test.cpp LIBS gazestab_app)
 
 # The daemon end to end on vcan: gazestab run against gazestab-boards on vcan0
 # and gazestab-mtx on a pty, the test process acting as the torso host. Label vcan: they fail
@@ -18,3 +19,6 @@ add_dependencies(daemon_vcan_test gazestab gazestab-boards gazestab-mtx)
 gazestab_add_test(app_identify_test LABEL unit SOURCES identify_test.cpp LIBS gazestab_app)
 target_compile_definitions(app_identify_test PRIVATE GAZESTAB_EXE="$<TARGET_FILE:gazestab>")
 add_dependencies(app_identify_test gazestab)
+gazestab_add_test(app_imu_port_test LABEL pty SOURCES imu_port_test.cpp LIBS gazestab_app)
+target_compile_definitions(app_imu_port_test PRIVATE GAZESTAB_MTX_EXE="$<TARGET_FILE:gazestab-mtx>")
+add_dependencies(app_imu_port_test gazestab-mtx)

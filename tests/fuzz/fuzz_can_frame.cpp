@@ -90,6 +90,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   loop::HeadIo io(robot(), params);
   const JointMap map(robot());
   loop::JointFeedback direct;
+  loop::EncoderPlausibility encoders(robot(), params.encoders);
   FuzzTransport transport({data, size});
   loop::HeadCommand command;
   command.q_N_dot = Eigen::Vector3d(0.1, -0.2, 0.3);
@@ -101,7 +102,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)io.write(transport, command, now_ns);
     hal::CanFrame frame;
     transport.start_cycle(now_ns);
-    if (transport.can_receive(frame) == hal::IoResult::ok) loop::apply_frame(map, frame, now_ns, direct);
+    if (transport.can_receive(frame) == hal::IoResult::ok) loop::apply_frame(map, encoders, frame, now_ns, direct);
     now_ns += kPeriodNs;
   }
   while (io.shutdown_step(transport)) {

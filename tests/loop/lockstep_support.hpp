@@ -15,6 +15,21 @@ inline app::Settings sim_settings() {
   return app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
 }
 
+/// kFF (no IMU phases): the sim settings with source = "kff".
+inline app::Settings kff_settings() {
+  auto settings = sim_settings();
+  settings.controller.estimation.source = est::Source::kff;
+  return settings;
+}
+
+/// Exp A's torso motion, starting early (0.3 s) so the head has work to do soon.
+inline sim::TorsoScript early_torso_motion() {
+  sim::TorsoScript t;
+  t.self_motion = true;
+  t.start_delay_s = 0.3;
+  return t;
+}
+
 /// Angle turned by the true left camera between two poses, rad.
 inline double camera_turn(const Eigen::Matrix4d& before, const Eigen::Matrix4d& after) {
   const Eigen::Matrix3d dR = before.topLeftCorner<3, 3>().transpose() * after.topLeftCorner<3, 3>();
@@ -64,6 +79,8 @@ class FaultyTransport final : public loop::Transport {
   std::function<hal::IoResult(const hal::CanFrame&)> send_result;
   /// True: the received frame is lost before the controller sees it.
   std::function<bool(const hal::CanFrame&)> lose_receive;
+  /// True: `f` (filled by it) is received before the bus' own frames (foreign traffic, garbage).
+  std::function<bool(hal::CanFrame& f)> inject_receive;
 
   hal::IoResult can_send(const hal::CanFrame& f) noexcept override {
     if (send_result) {
@@ -74,6 +91,7 @@ class FaultyTransport final : public loop::Transport {
     return inner_.can_send(f);
   }
   hal::IoResult can_receive(hal::CanFrame& f) noexcept override {
+    if (inject_receive && inject_receive(f)) return hal::IoResult::ok;
     for (;;) {
       const auto r = inner_.can_receive(f);
       if (r != hal::IoResult::ok) return r;
