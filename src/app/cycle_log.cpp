@@ -137,6 +137,12 @@ void CycleLog::report_boards(const loop::CycleReport& r) const {
     }
     if (b.reenables != was.reenables) fmt::print("gazestab: head board {}: streaming again\n", joint);
   }
+  if (r.implausible.trips != last_.implausible.trips) {
+    const auto& m = r.implausible;
+    fmt::print("gazestab: head joint {} moves at {:.1f} deg/s where our commands give {:.1f} deg/s: "
+               "re-enabling its board (scale check)\n",
+               name(static_cast<Joint>(kNumTorsoJoints + m.head_joint)), m.measured_deg_s, m.expected_deg_s);
+  }
   for (int g = 0; g < loop::kNumHeadGroups; ++g) {
     const auto k = static_cast<std::size_t>(g);
     const auto group = loop::to_string(static_cast<loop::HeadGroup>(g));

@@ -218,6 +218,23 @@ std::vector<Section> make_sections() {
                            "a head group another host commanded is left alone until its frames stopped this long",
                            [](Settings& s, const Value& v) { s.controller.foreign_command_quiet_ns = v.integer * kMs; }),
                    std::int64_t{2000}),
+      boolean("plausibility", true, "compare each head joint's encoder velocity with our commands through the plant model",
+              [](Settings& s, const Value& v) { s.controller.plausibility.enabled = v.boolean; }),
+      with_default(number("plausibility_tolerance_deg_s", "deg/s", 0.5, 100.0, "a mismatch is beyond this plus the share below",
+                          [](Settings& s, const Value& v) { s.controller.plausibility.tolerance_deg_s = v.number; }),
+                   15.0),
+      with_default(number("plausibility_tolerance_share", "", 0.0, 0.9, "... times the larger of the measured and the expected velocity",
+                          [](Settings& s, const Value& v) { s.controller.plausibility.tolerance_share = v.number; }),
+                   0.6),
+      with_default(integer("plausibility_window_ms", "ms", 10, 2000, "a mismatch lasting this long zeroes every reference and re-enables the board",
+                           [](Settings& s, const Value& v) { s.controller.plausibility.window_s = static_cast<double>(v.integer) * 1e-3; }),
+                   std::int64_t{150}),
+      with_default(integer("plausibility_filter_ms", "ms", 0, 500, "first-order low-pass on both velocities, time constant",
+                           [](Settings& s, const Value& v) { s.controller.plausibility.filter_time_constant_s = static_cast<double>(v.integer) * 1e-3; }),
+                   std::int64_t{30}),
+      with_default(number("plausibility_limit_margin_deg", "deg", 0.0, 20.0, "not judged this close to a joint limit (the boards stop there)",
+                          [](Settings& s, const Value& v) { s.controller.plausibility.limit_margin_deg = v.number; }),
+                   2.0),
   }});
 
   out.push_back(Section{"imu", "", {

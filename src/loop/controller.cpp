@@ -30,6 +30,11 @@ HeadIoParams head_io_params(const ControllerParams& p) {
   io.boards = p.boards;
   io.setup_frames_per_cycle = p.setup_frames_per_cycle;
   io.foreign_command_quiet_ns = p.foreign_command_quiet_ns;
+  io.plausibility = p.plausibility;
+  io.plausibility.period_s = 1.0 / p.rate_hz;
+  const auto& m = p.estimation.model;
+  io.plausibility.neck = {m.neck_gain, m.neck_natural_period_s, m.neck_damping, m.neck_dead_time_s};
+  io.plausibility.eyes = {m.eye_gain, m.eye_natural_period_s, m.eye_damping, m.eye_dead_time_s};
   return io;
 }
 
@@ -127,6 +132,7 @@ SafeReason GazeController::safe_reason(const HeadState& head) const noexcept {
     }
   }
   if (head.any_foreign()) return SafeReason::foreign_commands;
+  if (head.implausible_motion) return SafeReason::implausible_motion;
   if (head.any_board_failed()) return SafeReason::board_failed;
   if (!head.all_boards_streaming()) return SafeReason::board_not_in_velocity;
   if (kin_status_ == kin::KinStatus::non_finite_joints) return SafeReason::non_finite;
@@ -199,6 +205,7 @@ void GazeController::fill_report(const HeadState& head, bool commands_sent) noex
   for (int i = 0; i < kNumHeadJoints; ++i) report_.boards[static_cast<std::size_t>(i)] = report_of(io_.board(i));
   report_.foreign = head.joints.foreign;
   report_.foreign_active = head.foreign;
+  report_.implausible = head.implausible;
 }
 
 }  // namespace gazestab::loop

@@ -37,6 +37,9 @@ struct ControllerParams {
   int setup_frames_per_cycle = kSetupFramesPerCycle;  ///< enable/query frames per cycle, whole head
   /// Another host's commands to a head group stop ours until they stopped this long.
   std::int64_t foreign_command_quiet_ns = 2'000'000'000;
+  /// The head joints' motion against our commands ([can.boards] plausibility_*); its plant
+  /// models and period come from estimation.model and rate_hz.
+  MotionPlausibilityParams plausibility{};
   est::EstimatorParams estimation{};
   stab::StabilizerParams stabilization{};
 };
@@ -79,6 +82,7 @@ struct CycleReport {
   std::array<BoardReport, kNumHeadJoints> boards{};  ///< each head axis' lifecycle
   std::array<ForeignCommand, kNumHeadGroups> foreign{};  ///< the latest foreign command per group
   std::array<bool, kNumHeadGroups> foreign_active{};     ///< within the quiet time
+  ImplausibleMotion implausible{};  ///< the plausibility monitor's latest trip
 };
 
 /// Failure counters, one per kind; monotonic.

@@ -46,7 +46,8 @@ HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
     : params_(params),
       map_(robot),
       imu_(xsens::mtdata_layout(params.imu.output_mode, params.imu.output_settings)),
-      imu_config_(params.imu) {
+      imu_config_(params.imu),
+      plausibility_(params.plausibility, robot) {
   boards_.fill(BoardLifecycle(params.boards));
   if (params_.configure_imu) imu_config_.start();
 }
@@ -59,6 +60,7 @@ const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcep
   state_.bus_off = transport.can_status().bus_off;
   update_foreign(now_ns);
   update_boards(now_ns);
+  check_motion();
   return state_;
 }
 
@@ -147,6 +149,34 @@ void HeadIo::count_boards() noexcept {
   }
 }
 
+void HeadIo::check_motion() noexcept {
+  std::array<JointMotionInput, kNumHeadJoints> in{};
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const auto j = joint_index(i);
+    in[k] = {sent_deg_s_[k], state_.joints.q_deg[j], state_.joints.q_stamp_ns[j],
+             boards_[k].streaming() && !foreign_joint(i)};
+  }
+  const int bad = plausibility_.step(in);
+  if (bad != MotionPlausibility::kNone) {
+    auto& board = boards_[static_cast<std::size_t>(bad)];
+    board.restart(BoardLifecycle::Restart::requested);  // SET_VEL_SHIFT and the rest again
+    state_.boards[static_cast<std::size_t>(bad)] = board.state();
+    implausible_joint_ = bad;
+    auto& trip = state_.implausible;
+    trip = {trip.trips + 1, static_cast<std::uint8_t>(bad),
+            static_cast<float>(plausibility_.measured_deg_s(bad)),
+            static_cast<float>(plausibility_.expected_deg_s(bad))};
+    counters_.implausible_motion_trips = trip.trips;
+    count_boards();
+  }
+  if (implausible_joint_ != MotionPlausibility::kNone &&
+      boards_[static_cast<std::size_t>(implausible_joint_)].streaming()) {
+    implausible_joint_ = MotionPlausibility::kNone;
+  }
+  state_.implausible_motion = implausible_joint_ != MotionPlausibility::kNone;
+}
+
 void HeadIo::update_foreign(std::int64_t now_ns) noexcept {
   counters_.foreign_command_frames = state_.joints.counters.foreign_commands;
   for (int g = 0; g < kNumHeadGroups; ++g) {
@@ -172,10 +202,14 @@ bool HeadIo::write(Transport& transport, const HeadCommand& command, std::int64_
 void HeadIo::send_references(Transport& transport, const HeadCommand& command) noexcept {
   state_.neck_sent_rad_s = command.q_N_dot;
   for (int i = 0; i < kNumHeadJoints; ++i) {
+    auto& sent = sent_deg_s_[static_cast<std::size_t>(i)];
+    sent = 0.0;
     if (foreign_joint(i)) continue;  // another host commands the group: we leave it alone
     const double rad_s = i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3);
-    send(transport, icub_can::velocity_move(map_.can(head_joint(i)), rad_s / kDeg,
-                                            params_.command_accel_deg_s2));
+    if (send(transport, icub_can::velocity_move(map_.can(head_joint(i)), rad_s / kDeg,
+                                                params_.command_accel_deg_s2))) {
+      sent = rad_s / kDeg;
+    }
   }
 }
 

@@ -15,6 +15,7 @@
 #include "loop/board_lifecycle.hpp"
 #include "loop/imu_input.hpp"
 #include "loop/joint_feedback.hpp"
+#include "loop/motion_plausibility.hpp"
 #include "loop/transport.hpp"
 #include "robot/joint_map.hpp"
 #include "robot/robot_description.hpp"
@@ -41,6 +42,15 @@ struct HeadIoParams {
   /// A head joint group another host commanded (VELOCITY_MOVE / SET_CONTROL_MODE) is left alone
   /// until its frames stopped this long.
   std::int64_t foreign_command_quiet_ns = 2'000'000'000;
+  MotionPlausibilityParams plausibility{};
+};
+
+/// The plausibility monitor's latest trip (trivially copyable, for the log).
+struct ImplausibleMotion {
+  std::uint32_t trips = 0;      ///< since start
+  std::uint8_t head_joint = 0;  ///< the joint of the latest trip, head joint order
+  float measured_deg_s = 0.0f;  ///< the encoders' filtered velocity then
+  float expected_deg_s = 0.0f;  ///< what our commands should have given
 };
 
 /// What read() saw. Times are receive times on the loop's clock.
@@ -52,6 +62,9 @@ struct HeadState {
   std::array<std::uint32_t, kNumHeadJoints> board_failures{};
   /// Another host commanded the group within the quiet time (by HeadGroup): we do not.
   std::array<bool, kNumHeadGroups> foreign{};
+  /// A head joint did not move as commanded: its board is being re-enabled (scale check).
+  bool implausible_motion = false;
+  ImplausibleMotion implausible{};
   bool encoders_fresh = false;  ///< every joint's position younger than the encoder timeout
   Eigen::Vector3d w_S = Eigen::Vector3d::Zero();  ///< latest gyro sample, sensor frame, rad/s
   std::int64_t w_S_stamp_ns = kNever;  ///< when its last byte arrived
@@ -96,6 +109,7 @@ struct HeadIoCounters {
   std::uint64_t board_reenables = 0;         ///< streaming reached again after a restart
   std::uint64_t foreign_command_frames = 0;  ///< VELOCITY_MOVE / SET_CONTROL_MODE to a head joint from elsewhere
   std::uint64_t foreign_command_episodes = 0;  ///< a group taken over by another host (quiet -> commanded)
+  std::uint64_t implausible_motion_trips = 0;  ///< plausibility monitor trips (each re-enables a board)
 };
 
 /// One head axis' lifecycle for the log (trivially copyable).
@@ -145,6 +159,8 @@ class HeadIo {
   void update_boards(std::int64_t now_ns) noexcept;
   void update_foreign(std::int64_t now_ns) noexcept;
   void count_boards() noexcept;
+  /// The plausibility monitor on this cycle's encoders and the references of the last one.
+  void check_motion() noexcept;
   bool foreign_joint(int head_joint) const noexcept {
     return state_.foreign[static_cast<std::size_t>(head_group(head_joint))];
   }
@@ -159,6 +175,9 @@ class HeadIo {
   ImuInput imu_;
   xsens::MtConfigurator imu_config_;
   std::array<BoardLifecycle, kNumHeadJoints> boards_;
+  MotionPlausibility plausibility_;
+  std::array<double, kNumHeadJoints> sent_deg_s_{};  ///< the references the boards execute
+  int implausible_joint_ = MotionPlausibility::kNone;  ///< tripped, its board not streaming yet
   HeadState state_{};
   HeadIoCounters counters_{};
   std::uint64_t write_index_ = 0;

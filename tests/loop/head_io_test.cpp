@@ -40,12 +40,12 @@ struct Rig {
     t.start_delay_s = 0.3;
     return t;
   }();
-  /// The simulated boards as configured, changed by `boards` (e.g. the protocol ack required).
-  explicit Rig(void (*boards)(boards::EmulatorOptions&) = nullptr)
-      : sim{s.robot, s.controller, sim_params(s, boards), 2, script} {}
-  static sim::SimParams sim_params(const app::Settings& s, void (*boards)(boards::EmulatorOptions&)) {
+  /// The simulated head as configured, changed by `tweak` (e.g. the protocol ack required).
+  explicit Rig(void (*tweak)(sim::SimParams&) = nullptr)
+      : sim{s.robot, s.controller, sim_params(s, tweak), 2, script} {}
+  static sim::SimParams sim_params(const app::Settings& s, void (*tweak)(sim::SimParams&)) {
     auto p = app::to_sim_params(s, 0);
-    if (boards != nullptr) boards(p.boards);
+    if (tweak != nullptr) tweak(p);
     return p;
   }
   sim::LockstepSim sim;
@@ -215,7 +215,7 @@ TEST(HeadIo, ABoardSwitchedAwayMidRunIsZeroedAndReEnabled) {
 }
 
 TEST(HeadIo, BoardsPowerCycledMidRunAreReEnabledWithTheirScale) {
-  Rig rig([](boards::EmulatorOptions& o) { o.require_protocol_ack = true; });
+  Rig rig([](sim::SimParams& p) { p.boards.require_protocol_ack = true; });
   rig.sim.run_until(1.5);
   ASSERT_TRUE(rig.streaming());
   // Every board off for 500 ms, then back at its firmware defaults: idle, shift 4, 2000 ms, no ack.
@@ -249,6 +249,132 @@ TEST(HeadIo, BoardsPowerCycledMidRunAreReEnabledWithTheirScale) {
     EXPECT_EQ(rig.sim.head().boards().vel_shift(j), rig.s.robot.joint(j).can.vel_shift) << name(j);
     EXPECT_EQ(rig.controller().io().board(i).last_restart(), BoardLifecycle::Restart::broadcast_gap);
   }
+}
+
+TEST(HeadIo, BoardsBackAtTheFirmwareScaleUnseenAreCaughtByThePlausibilityMonitor) {
+  Rig rig;
+  rig.sim.run_until(1.5);
+  ASSERT_TRUE(rig.streaming());
+  // Finding 1: the boards restart with their power-on defaults (shift 4 where the description
+  // says 8) and another process puts them back into velocity mode at once; the STATUS that
+  // follows says velocity, no broadcast is missed: the lifecycle has nothing to see.
+  rig.sim.transport().head().reset_boards(true, 0);
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    rig.sim.transport().can_send(icub_can::encode_set_control_mode(
+        rig.address(static_cast<Joint>(kNumTorsoJoints + i)), icub_can::ControlMode::velocity));
+  }
+  const std::int64_t reset_ns = rig.sim.time_ns();
+  const double yaw0 = rig.sim.head().q()(index(Joint::neck_yaw)) * 180.0 / M_PI;
+  double travel_deg = 0.0;
+  while (rig.controller().report().safe != loop::SafeReason::implausible_motion &&
+         rig.sim.time_ns() - reset_ns < 1'000'000'000) {
+    rig.sim.step(rig.faulty);
+    travel_deg = std::max(travel_deg, std::abs(rig.sim.head().q()(index(Joint::neck_yaw)) * 180.0 / M_PI - yaw0));
+  }
+  ASSERT_EQ(rig.controller().report().safe, loop::SafeReason::implausible_motion);
+  const double caught_s = static_cast<double>(rig.sim.time_ns() - reset_ns) * 1e-9;
+  const auto& trip = rig.controller().io().state().implausible;
+  std::printf("[ 16x ] caught after %.0f ms on %s (%.1f deg/s measured, %.1f expected); neck yaw moved %.1f deg\n",
+              caught_s * 1e3, std::string(name(static_cast<Joint>(kNumTorsoJoints + trip.head_joint))).c_str(),
+              static_cast<double>(trip.measured_deg_s), static_cast<double>(trip.expected_deg_s), travel_deg);
+  // The torso pauses at first (the neck is not commanded, nothing to judge); once it turns, the
+  // trip comes within a few cycles: the neck yaw has moved a few degrees, its limit is 50 away.
+  EXPECT_LT(caught_s, 1.0);
+  EXPECT_LT(travel_deg, 10.0);
+  for (const float v : rig.controller().report().cmd_deg_s) EXPECT_EQ(v, 0.0f);
+  EXPECT_EQ(rig.controller().counters().io.implausible_motion_trips, 1U);
+  // Its board re-enabled: the configured shift again, streaming again.
+  const Joint tripped = static_cast<Joint>(kNumTorsoJoints + trip.head_joint);
+  while (!rig.streaming() && rig.sim.time_ns() - reset_ns < 2'000'000'000) rig.sim.step(rig.faulty);
+  EXPECT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
+  EXPECT_EQ(rig.sim.head().boards().vel_shift(tripped), rig.s.robot.joint(tripped).can.vel_shift);
+  // Every joint that moves is caught in turn and corrected; none runs away.
+  while (rig.sim.time_s() < 6.0) {
+    rig.sim.step(rig.faulty);
+    for (int i = 0; i < 3; ++i) {
+      const double q = std::abs(rig.sim.head().q()(index(Joint::neck_pitch) + i) * 180.0 / M_PI);
+      ASSERT_LT(q, 45.0) << i << " at " << rig.sim.time_s();  // no neck joint reaches its limit
+    }
+  }
+  // Each joint that tripped runs at its configured scale again. A joint commanded so slowly that
+  // 16x stays within the tolerance is not caught (and not dangerous at that speed): listed.
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const Joint j = static_cast<Joint>(kNumTorsoJoints + i);
+    const bool tripped_here = rig.controller().io().board(i).restarts(BoardLifecycle::Restart::requested) > 0;
+    if (tripped_here) {
+      EXPECT_EQ(rig.sim.head().boards().vel_shift(j), rig.s.robot.joint(j).can.vel_shift) << name(j);
+    } else {
+      std::printf("[ 16x ] %s not caught (still shift %u)\n", std::string(name(j)).c_str(),
+                  static_cast<unsigned>(rig.sim.head().boards().vel_shift(j)));
+    }
+  }
+  std::printf("[ 16x ] %u trips by 6 s\n", static_cast<unsigned>(rig.controller().counters().io.implausible_motion_trips));
+}
+
+/// Runs the rig to `t_s` and returns the plausibility monitor's trips.
+std::uint64_t trips_until(Rig& rig, double t_s) {
+  while (rig.sim.time_s() < t_s) {
+    rig.sim.step(rig.faulty);
+    EXPECT_NE(rig.controller().report().safe, loop::SafeReason::implausible_motion) << rig.sim.time_s();
+  }
+  return rig.controller().counters().io.implausible_motion_trips;
+}
+
+TEST(HeadIo, ThePlausibilityMonitorDoesNotTripOnTheNominalPlant) {
+  Rig rig;
+  EXPECT_EQ(trips_until(rig, 20.0), 0U);
+}
+
+TEST(HeadIo, ThePlausibilityMonitorDoesNotTripOnAPlant30PercentOffTheModel) {
+  for (const double f : {0.7, 1.3}) {
+    static double factor = 1.0;
+    factor = f;
+    Rig rig([](sim::SimParams& p) {
+      for (auto* d : {&p.neck, &p.eyes}) {
+        d->gain *= factor;
+        d->Tw_s *= factor;
+        d->zeta /= factor;
+        d->dead_time_s *= factor;
+      }
+    });
+    EXPECT_EQ(trips_until(rig, 20.0), 0U) << "plant x" << f;
+  }
+}
+
+TEST(HeadIo, AnotherHostCommandingTheEyesStopsUsUntilItIsQuiet) {
+  Rig rig;
+  rig.sim.run_until(1.5);
+  ASSERT_TRUE(rig.streaming());
+  const auto version = rig.address(Joint::eyes_version);
+  int ours_to_eyes = 0;
+  rig.faulty.on_send = [&](const hal::CanFrame& f) {
+    if (command_of(f) == kVelocityMove && dest_of(f) == version.address) ++ours_to_eyes;
+  };
+  // Finding 4: eyes version at 30 deg/s from elsewhere, every 10 ms for 0.5 s.
+  const std::int64_t start_ns = rig.sim.time_ns();
+  int frames = 0;
+  while (rig.sim.time_ns() - start_ns < 500'000'000) {
+    rig.sim.transport().send_from_other_host(
+        icub_can::velocity_move(rig.s.robot.joint(Joint::eyes_version).can, 30.0, 1e6), rig.sim.time_ns());
+    ++frames;
+    const auto& r = rig.sim.step(rig.faulty);
+    ASSERT_EQ(r.safe, loop::SafeReason::foreign_commands) << "within one period";
+    for (const float v : r.cmd_deg_s) ASSERT_EQ(v, 0.0f);
+  }
+  EXPECT_EQ(ours_to_eyes, 0);  // we leave the commanded group alone
+  const auto& io = rig.controller().counters().io;
+  EXPECT_EQ(io.foreign_command_frames, static_cast<unsigned>(frames));
+  EXPECT_EQ(io.foreign_command_episodes, 1U);
+  // Quiet: still safe until foreign_command_quiet_ns has passed, then stabilizing again.
+  const std::int64_t quiet_ns = rig.s.controller.foreign_command_quiet_ns;
+  const std::int64_t last_ns = rig.sim.time_ns() - rig.period_ns();
+  while (rig.sim.time_ns() < last_ns + quiet_ns - rig.period_ns()) {
+    ASSERT_EQ(rig.sim.step(rig.faulty).safe, loop::SafeReason::foreign_commands) << rig.sim.time_s();
+  }
+  for (int i = 0; i < 3 && !rig.streaming(); ++i) rig.sim.step(rig.faulty);
+  EXPECT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
+  EXPECT_GT(ours_to_eyes, 0);
+  EXPECT_EQ(io.foreign_command_episodes, 1U);
 }
 
 TEST(HeadIo, SendFailuresAreCountedByKind) {
