@@ -39,6 +39,9 @@ struct ControllerParams {
   int setup_frames_per_cycle = kSetupFramesPerCycle;  ///< enable/query frames per cycle, whole head
   /// Another host's commands to a head group stop ours until they stopped this long.
   std::int64_t foreign_command_quiet_ns = 2'000'000'000;
+  /// The head joints' motion against our commands ([can.boards] plausibility_*); its plant
+  /// models and period come from estimation.model and rate_hz.
+  MotionPlausibilityParams plausibility{};
   est::EstimatorParams estimation{};
   stab::StabilizerParams stabilization{};
 };
@@ -83,6 +86,7 @@ struct CycleReport {
   std::array<ForeignCommand, kNumHeadGroups> foreign{};  ///< the latest foreign command per group
   std::array<bool, kNumHeadGroups> foreign_active{};     ///< within the quiet time
   SensorHealth sensors{};    ///< implausible encoders and gyro, the IMU port and configuration
+  ImplausibleMotion implausible{};  ///< the plausibility monitor's latest trip
 };
 
 /// Failure counters, one per kind; monotonic.
