@@ -34,7 +34,11 @@ namespace {
 // parse_key whatever follows '[' or '[[' and blanks, and parse_key's TOML_ASSERT_ASSUME takes it
 // to start a key ("[ (x]", "[" then a line break): refused unless it does. And parse_array
 // hands parse_value what follows '[' or ',' (past blanks, line breaks and comments), which its
-// TOML_ASSERT_ASSUME takes to be no value terminator: "[1, }" is refused.
+// TOML_ASSERT_ASSUME takes to be no value terminator: "[1, }" is refused. Found by
+// fuzz_robot_description: a value that begins like a number is scanned up to the next value
+// terminator, quotes included ("1\"\u00A7\"", or "2024-01-01 \"\u00A7\"" where a time may follow
+// the blank), so a string must stand where TOML puts one: first on its line or after '=', '[',
+// ',', '{' or '.'.
 
 bool is_bare_key_character(char c) {
   return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
@@ -149,6 +153,7 @@ class Screen {
 
   void code(char c) {
     const bool first = blank_so_far_;
+    const char previous = last_code_;
     const bool blank = c == ' ' || c == '\t' || c == '\r';
     if (!blank) blank_so_far_ = false;
     if (c == '}' && (last_code_ == '[' || last_code_ == ',')) {
@@ -160,6 +165,12 @@ class Screen {
     if (c == '#') {
       context_ = Context::kComment;
     } else if (c == '"' || c == '\'') {
+      if (!first && std::string_view("=[,{.").find(previous) == std::string_view::npos) {
+        refuse(fmt::format("a string must begin its line or follow '=', '[', ',', '{{' or '.', "
+                           "not '{}': toml++ 3.3 reads it as part of the value before it "
+                           "(undefined behaviour on non-ASCII)",
+                           previous));
+      }
       const bool multi = run_of(c) >= 3;
       if (c == '"') context_ = multi ? Context::kMultiBasic : Context::kBasic;
       if (c == '\'') context_ = multi ? Context::kMultiLiteral : Context::kLiteral;

@@ -112,6 +112,24 @@ TEST(TomlScreen, RefusesAClosingBraceWhereAnArrayExpectsAValue) {
   EXPECT_EQ(t["a"][1]["c"].value_or(std::string()), "}");
 }
 
+// fuzz_robot_description's finding: toml++ scans a value that begins like a number up to the next
+// value terminator, quotes included, asking of each character whether it is whitespace.
+TEST(TomlScreen, RefusesAStringWhereTomlPutsNone) {
+  for (const std::string text : {"s = 1=__\"\x02\xC2\xA7 }__\"\"\"\"\"", "a = 1\"\xC2\xA7\"\n",
+                                 "a = 2024-01-01 \"\xC2\xA7\"\n", "a = 1'x'\n"}) {
+    const ConfigError e = refusal(text);
+    EXPECT_NE(e.reason().find("a string must begin its line or follow"), std::string::npos)
+        << e.what();
+  }
+  const toml::table t = parse_text(
+      "\"a\" . 'b' = 1\nc = [ # x\n \"d\", 'e']\nf = { \"g\" = 1, h = \"\xC2\xA7\" }\n[ \"i\" ]\n",
+      "screen.toml");
+  EXPECT_EQ(t["a"]["b"].value_or(0), 1);
+  EXPECT_EQ(t["c"][1].value_or(std::string()), "e");
+  EXPECT_EQ(t["f"]["h"].value_or(std::string()), "\xC2\xA7");
+  EXPECT_TRUE(t["i"].is_table());
+}
+
 TEST(TomlScreen, ReadsHeadersAndArraysThatBeginOtherwise) {
   const toml::table t = parse_text(
       "m = [\n[+1, 2],\n  [\n3]]\n"
