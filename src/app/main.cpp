@@ -24,12 +24,16 @@ std::atomic<bool> g_stop{false};
 
 void on_signal(int /*signal*/) { g_stop.store(true); }
 
+/// SIGINT, SIGTERM and SIGHUP (a closed terminal or a session ending) all stop the same way:
+/// every velocity reference zero, then position mode. SIGHUP's default would kill the daemon
+/// with the head still moving at the last velocity until the boards' watchdog.
 void install_signal_handlers() {
   struct sigaction action {};
   action.sa_handler = &on_signal;
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  sigaction(SIGHUP, &action, nullptr);
 }
 
 int run(const std::string& config, std::optional<double> duration) {
