@@ -5,7 +5,7 @@ function(gazestab_add_test name)
   add_executable(${name} ${T_SOURCES})
   gazestab_warnings(${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/tools/common)
   target_compile_definitions(${name} PRIVATE
     GAZESTAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GAZESTAB_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 30)
