@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Runs every gazestab test on a fresh Debian 12 machine: installs missing packages, builds into
 # build/ (warnings as errors), checks the layering (tools/check-layers.py), runs the unit and pty
-# tests with ctest, then the vcan tests with ctest inside tools/vcan.sh (the host's vcan,
-# user-mode Linux or QEMU: real SocketCAN, vcan0), then tools/vcan.sh's own tests of each path
-# from the host.
+# tests with ctest, then the vcan and the fault-injection (faults) tests with ctest inside one
+# tools/vcan.sh guest (the host's vcan, user-mode Linux or QEMU: real SocketCAN, vcan0), then
+# tools/vcan.sh's own tests of each path from the host.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -20,18 +20,19 @@ echo "== layering (include lines and link graph)"
 tools/check-layers.py --graph "$build/graph/gazestab.dot" || status=1
 
 echo "== unit and pty tests"
-ctest --test-dir "$build" -LE vcan -j"$jobs" --output-on-failure || status=1
+ctest --test-dir "$build" -LE 'vcan|faults' -j"$jobs" --output-on-failure || status=1
 
-echo "== vcan tests (real SocketCAN, inside tools/vcan.sh)"
+echo "== vcan and fault-injection tests (real SocketCAN, inside tools/vcan.sh, one guest)"
 vcan_count=$(ctest --test-dir "$build" -N -L '^vcan$' | sed -n 's/^Total Tests: //p')
-if [ "${vcan_count:-0}" -eq 0 ]; then
-  echo "test.sh: no vcan tests were found; refusing to pass without them" >&2
+faults_count=$(ctest --test-dir "$build" -N -L '^faults$' | sed -n 's/^Total Tests: //p')
+if [ "${vcan_count:-0}" -eq 0 ] || [ "${faults_count:-0}" -eq 0 ]; then
+  echo "test.sh: no vcan (${vcan_count:-0}) or no faults (${faults_count:-0}) tests were found; refusing to pass without them" >&2
   status=1
 else
   vcan_status=0
-  tools/vcan.sh ctest --test-dir "$build" -L '^vcan$' --output-on-failure || vcan_status=$?
+  tools/vcan.sh ctest --test-dir "$build" -L '^(vcan|faults)$' --output-on-failure || vcan_status=$?
   if [ "$vcan_status" -eq 125 ]; then
-    echo "test.sh: the vcan tests did not run: no way to get vcan0 on this host (reasons above)" >&2
+    echo "test.sh: the vcan and faults tests did not run: no way to get vcan0 on this host (reasons above)" >&2
   fi
   [ "$vcan_status" -eq 0 ] || status=1
 fi

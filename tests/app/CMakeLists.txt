@@ -4,17 +4,25 @@ add_test(NAME heaptrack_same_allocations_2s_8s
 set_tests_properties(heaptrack_same_allocations_2s_8s PROPERTIES LABELS unit TIMEOUT 120)
 gazestab_add_test(app_settings_test LABEL unit SOURCES settings_test.cpp settings_schema_test.cpp LIBS gazestab_app)
 
-# The daemon end to end on vcan: gazestab run against gazestab-boards on vcan0
-# and gazestab-mtx on a pty, the test process acting as the torso host. Label vcan: they fail
-# (not skip) without vcan0 -- run: tools/vcan.sh ctest --test-dir <build> -L "^vcan$" -R Daemon
-gazestab_add_test(daemon_vcan_test LABEL vcan SOURCES daemon_vcan_test.cpp
-  LIBS gazestab_stabilization gazestab_estimation gazestab_icub_can gazestab_robot gazestab_config
-  gazestab_hal_can)
-target_compile_definitions(daemon_vcan_test PRIVATE
-  GAZESTAB_DAEMON_EXE="$<TARGET_FILE:gazestab>"
-  GAZESTAB_BOARDS_EXE="$<TARGET_FILE:gazestab-boards>"
-  GAZESTAB_MTX_EXE="$<TARGET_FILE:gazestab-mtx>")
-add_dependencies(daemon_vcan_test gazestab gazestab-boards gazestab-mtx)
+# The daemon end to end on vcan: gazestab run against gazestab-boards on vcan0 and gazestab-mtx
+# on a pty, the test process acting as the torso host (daemon_fixture.hpp). Label vcan: the
+# daemon's function; label faults: the daemon under injected faults (findings of issue 12). Both
+# fail (not skip) without vcan0 -- run: tools/vcan.sh ctest --test-dir <build> -L "^(vcan|faults)$"
+foreach(t daemon_vcan daemon_faults)
+  if(t STREQUAL daemon_vcan)
+    set(label vcan)
+  else()
+    set(label faults)
+  endif()
+  gazestab_add_test(${t}_test LABEL ${label} SOURCES ${t}_test.cpp
+    LIBS gazestab_stabilization gazestab_estimation gazestab_icub_can gazestab_robot gazestab_config
+    gazestab_hal_can gazestab_faults)
+  target_compile_definitions(${t}_test PRIVATE
+    GAZESTAB_DAEMON_EXE="$<TARGET_FILE:gazestab>"
+    GAZESTAB_BOARDS_EXE="$<TARGET_FILE:gazestab-boards>"
+    GAZESTAB_MTX_EXE="$<TARGET_FILE:gazestab-mtx>")
+  add_dependencies(${t}_test gazestab gazestab-boards gazestab-mtx)
+endforeach()
 gazestab_add_test(app_identify_test LABEL unit SOURCES identify_test.cpp LIBS gazestab_app)
 target_compile_definitions(app_identify_test PRIVATE GAZESTAB_EXE="$<TARGET_FILE:gazestab>")
 add_dependencies(app_identify_test gazestab)
