@@ -44,9 +44,10 @@ std::optional<HeadCmd> head_command(const JointMap& map, const Rx& r);
 /// the daemon tests read; every frame received costs a slow guest.
 inline constexpr std::array<hal::CanFilter, 2> kCommandsAndBoard2{hal::CanFilter{0x000, 0x700},
                                                                   hal::CanFilter{0x120, 0x7F0}};
-/// Class-0 frames and every board's POSITION broadcast (class 1, type 1).
-inline constexpr std::array<hal::CanFilter, 2> kCommandsAndPositions{hal::CanFilter{0x000, 0x700},
-                                                                     hal::CanFilter{0x101, 0x70F}};
+/// Class-0 frames and the head boards' (1..3) POSITION broadcasts (class 1, type 1).
+inline constexpr std::array<hal::CanFilter, 4> kCommandsAndHeadPositions{
+    hal::CanFilter{0x000, 0x700}, hal::CanFilter{0x111, 0x7FF}, hal::CanFilter{0x121, 0x7FF},
+    hal::CanFilter{0x131, 0x7FF}};
 
 class BusView {
  public:
