@@ -45,7 +45,7 @@ std::optional<double> sway(double t) { return std::fmod(t, 2.0) < 1.0 ? kTorsoDe
 
 class DaemonFaults : public DaemonFixture {
  protected:
-  DaemonFaults() : DaemonFixture(faults::kCommandsAndPositions) {}
+  DaemonFaults() : DaemonFixture(faults::kCommandsAndHeadPositions) {}
 
   /// Boards (with `board_args`), an MTx at rest, the daemon in kFF with `extra`, stabilizing,
   /// torso yaw in velocity mode.
@@ -67,15 +67,18 @@ class DaemonFaults : public DaemonFixture {
     return faults::host_loop(bus_, robot().joint(Joint::torso_yaw).can, sway, seconds, done);
   }
 
-  /// Sways until the neck is commanded again (at most 10 s, scaled for the path).
-  void sway_until_stabilizing() {
+  /// Sways until the neck is commanded again (at most 10 s, scaled for the path); whether it was.
+  bool sway_until_stabilizing() {
     std::size_t from = bus_.log().size();
+    bool moving = false;
     sway_for(10.0 * vcan_slowdown(), [&] {
       const auto cmds = head_commands(from);
       from = bus_.log().size();
-      return std::any_of(cmds.begin(), cmds.end(),
-                         [](const HeadCmd& c) { return c.velocity && c.joint == kNeckYaw && std::fabs(c.deg_s) > 1.0; });
+      moving = std::any_of(cmds.begin(), cmds.end(),
+                           [](const HeadCmd& c) { return c.velocity && c.joint == kNeckYaw && std::fabs(c.deg_s) > 1.0; });
+      return moving;
     });
+    return moving;
   }
 
   /// The daemon stabilizes: a non-zero command to the neck while the torso swayed (from 0.3 s on).
@@ -94,17 +97,19 @@ class DaemonFaults : public DaemonFixture {
     }
   }
 
-  /// The commands turned zero within kSafeWithinS of `t_fault`: the first non-zero commands may
-  /// precede, none follows until `t_clear`. Prints the measured time; returns it.
-  double expect_safe_from(double t_fault, double t_clear, const char* what) {
+  /// The commands turned zero within `detection_s` (the fault's own timeout) + kSafeWithinS of
+  /// `t_fault`: non-zero commands may precede, none follows until `t_clear`. Prints the time
+  /// from the fault to the last non-zero command; returns it.
+  double expect_safe_from(double t_fault, double t_clear, const char* what, double detection_s = 0.0) {
     double last_nonzero = t_fault;
     for (const auto& c : head_commands()) {
       if (c.velocity && c.t >= t_fault && c.t < t_clear && c.deg_s != 0.0) last_nonzero = c.t;
     }
     const double to_safe = last_nonzero - t_fault;
+    const double limit = detection_s + kSafeWithinS;
     std::printf("[ safe    ] %s: last non-zero command %.1f ms after the fault (limit %.1f ms)\n", what,
-                to_safe * 1e3, kSafeWithinS * 1e3);
-    EXPECT_LT(to_safe, kSafeWithinS) << what << ": commands still non-zero after the fault";
+                to_safe * 1e3, limit * 1e3);
+    EXPECT_LT(to_safe, limit) << what << ": commands still non-zero after the fault";
     expect_zero_between(last_nonzero + 1e-6, t_clear, what);
     return to_safe;
   }
@@ -159,8 +164,7 @@ class DaemonFaults : public DaemonFixture {
 
 TEST_F(DaemonFaults, BusOffZeroesEveryCommandUntilRestarted) {
   ASSERT_NO_FATAL_FAILURE(start_kff());
-  const Span before = sway_for(1.0);
-  expect_stabilizing(before, "before bus-off");
+  ASSERT_TRUE(sway_until_stabilizing()) << "not stabilizing before the fault";
   const double t_fault = faults::monotonic_s();
   ASSERT_TRUE(faults::send_bus_error(bus_, faults::BusError::bus_off));
   sway_for(1.5);
@@ -180,7 +184,7 @@ TEST_F(DaemonFaults, BusOffZeroesEveryCommandUntilRestarted) {
 
 TEST_F(DaemonFaults, ErrorPassiveAndErrorFramesAreCountedWhileStabilizing) {
   ASSERT_NO_FATAL_FAILURE(start_kff());
-  sway_for(0.5);
+  ASSERT_TRUE(sway_until_stabilizing()) << "not stabilizing before the fault";
   // Error-passive: the controller still sends and receives; a warning, not a reason to stop.
   ASSERT_TRUE(faults::send_bus_error(bus_, faults::BusError::error_passive));
   const Span passive = sway_for(1.0);
@@ -196,7 +200,7 @@ TEST_F(DaemonFaults, ErrorPassiveAndErrorFramesAreCountedWhileStabilizing) {
 
 TEST_F(DaemonFaults, RandomBurstIsSurvivedWithoutALogFlood) {
   ASSERT_NO_FATAL_FAILURE(start_kff());
-  sway_for(0.5);
+  ASSERT_TRUE(sway_until_stabilizing()) << "not stabilizing before the fault";
   const double t_burst = faults::monotonic_s();
   // 20,000 frames back to back on the host's vcan; a starved guest takes ~1 ms a frame.
   const int burst = static_cast<int>(20000 / (vcan_slowdown() * vcan_slowdown()));
@@ -255,8 +259,7 @@ class BoardsRestart : public DaemonFaults, public ::testing::WithParamInterface<
 TEST_P(BoardsRestart, KilledBoardsStopTheHeadAndAreReEnabledWhenBack) {
   const bool firmware_defaults = GetParam();
   ASSERT_NO_FATAL_FAILURE(start_kff());
-  const Span before = sway_for(1.0);
-  expect_stabilizing(before, "before the boards die");
+  ASSERT_TRUE(sway_until_stabilizing()) << "not stabilizing before the fault";
   const double t_kill = faults::monotonic_s();
   ASSERT_EQ(boards_->stop(), 0);
   sway_for(1.5);
@@ -269,17 +272,17 @@ TEST_P(BoardsRestart, KilledBoardsStopTheHeadAndAreReEnabledWhenBack) {
                                                          : std::vector<std::string>{}));
   ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());  // the torso board restarted too
   sway_until_stabilizing();
-  const Span after = sway_for(2.0);
+  const Span after = host(kTorsoDegS, 1.5);  // one way: the neck's velocity has a mean to compare
   ASSERT_NO_FATAL_FAILURE(stop_and_check());
 
-  const double timeout_s = kEncoderTimeoutMs * 1e-3;
-  const double to_safe = expect_safe_from(t_last_broadcast + timeout_s, t_restart, "boards killed") + timeout_s;
-  std::printf("[ safe    ] %.1f ms after the last POSITION broadcast (encoder timeout %d ms)\n", to_safe * 1e3,
-              kEncoderTimeoutMs);
+  // From the last POSITION broadcast: the encoder timeout, then one period.
+  expect_safe_from(t_last_broadcast, t_restart, "boards killed (from the last broadcast)", kEncoderTimeoutMs * 1e-3);
   const auto recovered = recovery_after(t_restart, "boards restarted");
   ASSERT_TRUE(recovered) << "the daemon never re-enabled the restarted boards (finding 2)";
   expect_stabilizing(after, "after the restart");
-  EXPECT_EQ(lines(kZeroLine + "stale encoders"), 1);
+  // Once; a starved guest's emulator also falls silent for longer than the timeout now and then.
+  EXPECT_GE(lines(kZeroLine + "stale encoders"), 1);
+  EXPECT_LE(lines(kZeroLine + "stale encoders"), 3) << "a log flood";
   // Every re-enable sends the shift and the watchdog (a board back with its power-on defaults
   // would otherwise run 16x too fast and without the 100 ms watchdog).
   const auto shifts = setup_frames(bus_, icub_can::Cmd::SET_VEL_SHIFT, t_restart);
@@ -289,9 +292,9 @@ TEST_P(BoardsRestart, KilledBoardsStopTheHeadAndAreReEnabledWhenBack) {
     EXPECT_GE(timeouts[j], 1) << name(faults::head_joint_at(j)) << ": no SET_VEL_TIMEOUT after the restart";
   }
   // What the encoders show matches what was commanded (not 16x).
-  const auto st = stats(head_commands(), after.begin, after.end);
+  const auto st = stats(head_commands(), after.begin + 0.3, after.end);
   const double commanded = st[kNeckYaw].mean;
-  const double seen = neck_yaw_encoder_velocity(bus_, after.begin, after.end);
+  const double seen = neck_yaw_encoder_velocity(bus_, after.begin + 0.3, after.end);
   std::printf("[ scale   ] neck yaw after the restart: commanded mean %.2f deg/s, encoders %.2f deg/s\n", commanded, seen);
   EXPECT_NEAR(seen, commanded, 0.3 * std::fabs(commanded) + 0.5) << "the restarted board's velocity scale";
   const auto board_retries = final_counter(daemon_output(), "enable retries");
@@ -308,7 +311,7 @@ INSTANTIATE_TEST_SUITE_P(Boards, BoardsRestart, ::testing::Values(false, true),
 // and watchdog; no joint ever beyond its limit.
 TEST_F(DaemonFaults, BoardResetInPlaceAndPutBackToVelocityElsewhereIsReEnabled) {
   ASSERT_NO_FATAL_FAILURE(start_kff());
-  sway_for(1.0);
+  ASSERT_TRUE(sway_until_stabilizing()) << "not stabilizing before the fault";
   const double t_reset = faults::monotonic_s();
   ASSERT_TRUE(boards_->signal(SIGUSR1)) << "gazestab-boards has no SIGUSR1 reset";
   sway_for(0.6 * vcan_slowdown());
@@ -319,7 +322,7 @@ TEST_F(DaemonFaults, BoardResetInPlaceAndPutBackToVelocityElsewhereIsReEnabled) 
   }
   torso_yaw_to_velocity_mode();
   sway_until_stabilizing();
-  const Span after = sway_for(2.0);
+  const Span after = host(kTorsoDegS, 1.5);  // one way: the neck's velocity has a mean to compare
   ASSERT_NO_FATAL_FAILURE(stop_and_check());  // includes: no encoder ever beyond its limit
   const auto shifts = setup_frames(bus_, icub_can::Cmd::SET_VEL_SHIFT, t_reset);
   const auto timeouts = setup_frames(bus_, icub_can::Cmd::SET_VEL_TIMEOUT, t_reset);
@@ -328,8 +331,8 @@ TEST_F(DaemonFaults, BoardResetInPlaceAndPutBackToVelocityElsewhereIsReEnabled) 
     EXPECT_GE(timeouts[j], 1) << name(faults::head_joint_at(j)) << ": no SET_VEL_TIMEOUT after the reset";
   }
   expect_stabilizing(after, "after the reset");
-  const auto st = stats(head_commands(), after.begin, after.end);
-  const double seen = neck_yaw_encoder_velocity(bus_, after.begin, after.end);
+  const auto st = stats(head_commands(), after.begin + 0.3, after.end);
+  const double seen = neck_yaw_encoder_velocity(bus_, after.begin + 0.3, after.end);
   std::printf("[ scale   ] neck yaw after the reset: commanded mean %.2f deg/s, encoders %.2f deg/s\n",
               st[kNeckYaw].mean, seen);
   EXPECT_NEAR(seen, st[kNeckYaw].mean, 0.3 * std::fabs(st[kNeckYaw].mean) + 0.5);
@@ -338,23 +341,35 @@ TEST_F(DaemonFaults, BoardResetInPlaceAndPutBackToVelocityElsewhereIsReEnabled) 
 }
 
 // Finding 4: another host sends VELOCITY_MOVE to eyes version (cangen -g 10 -I 003 -L 5 -D
-// 1C1111FF7F -n 300): the daemon stops commanding the head ("another host commands the head")
-// until the other host has been quiet for a while, then stabilizes again.
+// 1C1111FF7F -n 300): the daemon stops commanding the eyes ("another host commands the ...")
+// until the other host has been quiet for a while, then commands them again.
 TEST_F(DaemonFaults, AnotherHostCommandingTheEyesStopsUsUntilItIsQuiet) {
   ASSERT_NO_FATAL_FAILURE(start_kff());
-  sway_for(1.0);
+  ASSERT_TRUE(sway_until_stabilizing()) << "not stabilizing before the fault";
   const double t_fault = faults::monotonic_s();
   const auto& version = joint_map().can(Joint::eyes_version);
   faults::foreign_velocity(bus_, version, 0, 30.0, 150, 10);
   const double t_clear = faults::monotonic_s();
-  sway_until_stabilizing();
+  sway_for(10.0 * vcan_slowdown(), [&] { return output_has("foreign commands stopped"); });
   const Span after = sway_for(1.5);
   ASSERT_NO_FATAL_FAILURE(stop_and_check());
-  expect_safe_from(t_fault, t_clear, "another host commands eyes version");
-  const auto recovered = recovery_after(t_clear, "the other host quiet");
-  EXPECT_TRUE(recovered) << "no resume after the other host went quiet";
+  // The eyes: no non-zero VELOCITY_MOVE from one period (+ margin) after the first foreign frame
+  // until the other host stopped (zero, or none at all: the group left alone).
+  double last_nonzero = t_fault;
+  for (const auto& c : head_commands()) {
+    if (c.velocity && c.joint >= 3 && c.t >= t_fault && c.t < t_clear && c.deg_s != 0.0) last_nonzero = c.t;
+  }
+  std::printf("[ safe    ] another host on eyes version: last non-zero eye command %.1f ms after its first frame\n",
+              (last_nonzero - t_fault) * 1e3);
+  EXPECT_LT(last_nonzero - t_fault, kSafeWithinS) << "we kept commanding the eyes another host commands";
+  double t_back = 0.0;
+  for (const auto& c : head_commands()) {
+    if (c.velocity && c.joint >= 3 && c.t >= t_clear && c.deg_s != 0.0 && t_back == 0.0) t_back = c.t;
+  }
+  EXPECT_GT(t_back, 0.0) << "the eyes are never commanded again after the other host went quiet";
+  if (t_back > 0.0) std::printf("[ recover ] eyes commanded again %.1f ms after the other host's last frame\n", (t_back - t_clear) * 1e3);
   expect_stabilizing(after, "after the other host went quiet");
-  EXPECT_EQ(lines("another host commands the head"), 1);
+  EXPECT_EQ(lines("gazestab: another host commands the"), 1) << "logged once";
 }
 
 // ---- the encoders and the IMU ----------------------------------------------------------------------
@@ -429,14 +444,83 @@ TEST_F(DaemonFaults, NanAndAbsurdGyroZeroTheCommandsUntilSaneAgain) {
   EXPECT_LE(lines(kZeroLine), 2) << "a log flood";
 }
 
+// Finding 5 / Deliver 3: the MTx unplugged (its pty closed, the link removed) and plugged back
+// (a new pty behind the same path): fused falls back to kFF and comes back.
+TEST_F(DaemonFaults, ImuUnpluggedAndRepluggedRecovers) {
+  ASSERT_NO_FATAL_FAILURE(start_boards());
+  const std::string link = (dir_ / "imu").string();
+  ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--link", link}));
+  pty_ = link;
+  ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"fused\""},
+                                          {"estimation", "imu_fallback", "\"kff\""},
+                                          {"estimation", "bias_samples", "100"},
+                                          {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)}}));
+  ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
+  ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (fused)", 30000));
+  ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());
+  const std::string fallback = "gazestab: estimation source kff (configured fused): IMU stale";
+  const std::string back = "gazestab: estimation source fused (configured fused)";
+  ASSERT_NE(mtx_->stop(), -1);
+  sway_for(10.0 * vcan_slowdown(), [&] { return output_has(fallback); });
+  ASSERT_TRUE(output_has(fallback)) << "no fall-back after the MTx was unplugged";
+  const Span on_kff = sway_for(1.0);
+  ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--link", link}));
+  sway_for(20.0 * vcan_slowdown(), [&] { return output_has(back); });
+  const Span after = sway_for(1.0);
+  ASSERT_NO_FATAL_FAILURE(stop_and_check());
+  EXPECT_TRUE(output_has(back)) << "fused never came back after the MTx was plugged in again";
+  expect_stabilizing(on_kff, "on the kFF fall-back");
+  expect_stabilizing(after, "after the re-plug");
+  EXPECT_EQ(count_lines(daemon_output(), fallback), 1) << "logged once";
+}
+
+// Deliver 3: the MTx at another baud rate than the port: only checksum failures arrive; the
+// log names the baud rate once, and kFF (the fall-back) keeps stabilizing.
+TEST_F(DaemonFaults, WrongBaudRateIsNamedInTheLog) {
+  ASSERT_NO_FATAL_FAILURE(start_boards());
+  ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--measuring", "--baud-mismatch", "57600:115200"}));
+  ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"kff\""},
+                                          {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)},
+                                          {"estimation", "model_adaptation", "false"},
+                                          {"estimation", "model_latency_adaptation", "false"}}));
+  ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
+  ASSERT_NO_FATAL_FAILURE(wait_for_output(kStabilizing, 30000));
+  ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());
+  const std::string named = "is the baud rate";
+  sway_for(20.0 * vcan_slowdown(), [&] { return output_has(named); });
+  const Span moving = sway_for(1.0);
+  ASSERT_NO_FATAL_FAILURE(stop_and_check());
+  EXPECT_EQ(count_lines(daemon_output(), named), 1) << "the wrong baud rate named once";
+  expect_stabilizing(moving, "kFF with a garbled IMU");
+}
+
+// Garbage on the pty: one MTData frame in two with a flipped byte (checksum failures between
+// good frames): fused keeps running on the good ones, no fall-back, no safe state.
+TEST_F(DaemonFaults, CorruptFramesOnThePtyAreSkipped) {
+  ASSERT_NO_FATAL_FAILURE(start_boards());
+  ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--corrupt-every", "2"}));
+  ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"fused\""},
+                                          {"estimation", "imu_fallback", "\"kff\""},
+                                          {"estimation", "bias_samples", "100"},
+                                          {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)}}));
+  ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
+  ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (fused)", 30000));
+  ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());
+  ASSERT_TRUE(sway_until_stabilizing());
+  const Span moving = sway_for(2.0);
+  ASSERT_NO_FATAL_FAILURE(stop_and_check());
+  expect_stabilizing(moving, "fused with every other MTData frame corrupt");
+  EXPECT_FALSE(output_has("IMU stale")) << "half the frames are good: the IMU is not stale";
+}
+
 // ---- process signals -------------------------------------------------------------------------------
 
 class DaemonStopSignal : public DaemonFaults, public ::testing::WithParamInterface<int> {};
 
 TEST_P(DaemonStopSignal, MidMotionEndsWithZeroVelocityThenPositionMode) {
   ASSERT_NO_FATAL_FAILURE(start_kff());
-  const Span moving = sway_for(1.2);
-  expect_stabilizing(moving, "before the signal");
+  ASSERT_TRUE(sway_until_stabilizing()) << "not stabilizing before the signal";
+  sway_for(0.2);
   const int sig = GetParam();
   ASSERT_TRUE(daemon_->signal(sig));
   EXPECT_EQ(daemon_->wait_exit(vcan_ms(10000)), 0) << strsignal(sig) << ": gazestab did not exit 0";

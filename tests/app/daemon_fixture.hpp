@@ -219,7 +219,8 @@ class DaemonFixture : public ::testing::Test {
   void torso_yaw_to_velocity_mode() {
     using icub_can::ControlMode;
     const auto at = joint_map().address_of(Joint::torso_yaw);
-    for (int attempt = 0; attempt < 5; ++attempt) {
+    constexpr int kAttempts = 10;
+    for (int attempt = 0; attempt < kAttempts; ++attempt) {
       ASSERT_EQ(bus_.send(icub_can::encode_set_control_mode(at, ControlMode::velocity)), hal::IoResult::ok);
       bus_.wait_ms(20);
       const std::size_t from = bus_.log().size();
@@ -233,9 +234,10 @@ class DaemonFixture : public ::testing::Test {
         return mode.has_value();
       });
       if (mode == static_cast<std::uint8_t>(ControlMode::velocity)) return;
-      // No reply, or not yet in velocity (a starved board emulator): ask again.
+      // No reply, or not in velocity: a starved board emulator's socket overflows and loses
+      // frames. Ask again.
     }
-    FAIL() << "the torso yaw board did not confirm velocity mode (GET_CONTROL_MODE, 5 attempts)";
+    FAIL() << "the torso yaw board did not confirm velocity mode (GET_CONTROL_MODE, " << kAttempts << " attempts)";
   }
 
   /// SIGTERM (or the duration, or another stop signal) ended the daemon: the last frames to every
