@@ -284,9 +284,17 @@ TEST_P(BoardsRestart, KilledBoardsStopTheHeadAndAreReEnabledWhenBack) {
   EXPECT_GE(lines(kZeroLine + "stale encoders"), 1);
   EXPECT_LE(lines(kZeroLine + "stale encoders"), 3) << "a log flood";
   // Every re-enable sends the shift and the watchdog (a board back with its power-on defaults
-  // would otherwise run 16x too fast and without the 100 ms watchdog).
-  const auto shifts = setup_frames(bus_, icub_can::Cmd::SET_VEL_SHIFT, t_restart);
-  const auto timeouts = setup_frames(bus_, icub_can::Cmd::SET_VEL_TIMEOUT, t_restart);
+  // would otherwise run 16x too fast and without the 100 ms watchdog): counted from the boards'
+  // first broadcast after the restart (what went out while they were dead reached nobody).
+  double t_up = faults::monotonic_s();
+  for (const auto& r : bus_.log()) {
+    if (r.t > t_restart && icub_can::decode_position(r.f)) {
+      t_up = r.t;
+      break;
+    }
+  }
+  const auto shifts = setup_frames(bus_, icub_can::Cmd::SET_VEL_SHIFT, t_up);
+  const auto timeouts = setup_frames(bus_, icub_can::Cmd::SET_VEL_TIMEOUT, t_up);
   for (std::size_t j = 0; j < kNumHeadJoints; ++j) {
     EXPECT_GE(shifts[j], 1) << name(faults::head_joint_at(j)) << ": no SET_VEL_SHIFT after the restart";
     EXPECT_GE(timeouts[j], 1) << name(faults::head_joint_at(j)) << ": no SET_VEL_TIMEOUT after the restart";
