@@ -52,6 +52,24 @@ class DaemonFaults : public DaemonFixture {
   void start_kff(const std::vector<Override>& extra = {}, const std::vector<std::string>& board_args = {}) {
     ASSERT_NO_FATAL_FAILURE(start_boards(board_args));
     ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0"}));
+    ASSERT_NO_FATAL_FAILURE(start_kff_daemon(extra));
+  }
+
+  /// The daemon in fused with the kFF fall-back on the boards and IMU already there, stabilizing,
+  /// torso yaw in velocity mode.
+  void start_fused_daemon() {
+    ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"fused\""},
+                                            {"estimation", "imu_fallback", "\"kff\""},
+                                            {"estimation", "bias_samples", "100"},
+                                            {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)}}));
+    ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
+    ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (fused)", 30000));
+    ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());
+  }
+
+  /// The daemon in kFF with `extra` on the boards and IMU port already there, stabilizing,
+  /// torso yaw in velocity mode.
+  void start_kff_daemon(const std::vector<Override>& extra = {}) {
     std::vector<Override> settings{{"estimation", "source", "\"kff\""},
                                    {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)},
                                    {"estimation", "model_adaptation", "false"},
@@ -408,13 +426,7 @@ TEST_F(DaemonFaults, GarbageEncoderBroadcastsAreNotBelieved) {
 TEST_F(DaemonFaults, KffRunsWithoutAnImuPort) {
   ASSERT_NO_FATAL_FAILURE(start_boards());
   pty_ = (dir_ / "no-such-imu").string();
-  ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"kff\""},
-                                          {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)},
-                                          {"estimation", "model_adaptation", "false"},
-                                          {"estimation", "model_latency_adaptation", "false"}}));
-  ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
-  ASSERT_NO_FATAL_FAILURE(wait_for_output(kStabilizing, 30000));
-  ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());
+  ASSERT_NO_FATAL_FAILURE(start_kff_daemon());
   const Span moving = sway_for(1.5);
   ASSERT_NO_FATAL_FAILURE(stop_and_check());
   expect_stabilizing(moving, "kFF without an IMU");
@@ -459,13 +471,7 @@ TEST_F(DaemonFaults, ImuUnpluggedAndRepluggedRecovers) {
   const std::string link = (dir_ / "imu").string();
   ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--link", link}));
   pty_ = link;
-  ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"fused\""},
-                                          {"estimation", "imu_fallback", "\"kff\""},
-                                          {"estimation", "bias_samples", "100"},
-                                          {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)}}));
-  ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
-  ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (fused)", 30000));
-  ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());
+  ASSERT_NO_FATAL_FAILURE(start_fused_daemon());
   const std::string fallback = "gazestab: estimation source kff (configured fused): IMU stale";
   const std::string back = "gazestab: estimation source fused (configured fused)";
   ASSERT_NE(mtx_->stop(), -1);
@@ -487,13 +493,7 @@ TEST_F(DaemonFaults, ImuUnpluggedAndRepluggedRecovers) {
 TEST_F(DaemonFaults, WrongBaudRateIsNamedInTheLog) {
   ASSERT_NO_FATAL_FAILURE(start_boards());
   ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--measuring", "--baud-mismatch", "57600:115200"}));
-  ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"kff\""},
-                                          {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)},
-                                          {"estimation", "model_adaptation", "false"},
-                                          {"estimation", "model_latency_adaptation", "false"}}));
-  ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
-  ASSERT_NO_FATAL_FAILURE(wait_for_output(kStabilizing, 30000));
-  ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());
+  ASSERT_NO_FATAL_FAILURE(start_kff_daemon());
   const std::string named = "is the baud rate";
   sway_for(20.0 * vcan_slowdown(), [&] { return output_has(named); });
   const Span moving = sway_for(1.0);
@@ -507,13 +507,7 @@ TEST_F(DaemonFaults, WrongBaudRateIsNamedInTheLog) {
 TEST_F(DaemonFaults, CorruptFramesOnThePtyAreSkipped) {
   ASSERT_NO_FATAL_FAILURE(start_boards());
   ASSERT_NO_FATAL_FAILURE(start_mtx({"--gyro", "0", "0", "0", "--corrupt-every", "2"}));
-  ASSERT_NO_FATAL_FAILURE(write_settings({{"estimation", "source", "\"fused\""},
-                                          {"estimation", "imu_fallback", "\"kff\""},
-                                          {"estimation", "bias_samples", "100"},
-                                          {"can", "encoder_timeout_ms", std::to_string(kEncoderTimeoutMs)}}));
-  ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
-  ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (fused)", 30000));
-  ASSERT_NO_FATAL_FAILURE(torso_yaw_to_velocity_mode());
+  ASSERT_NO_FATAL_FAILURE(start_fused_daemon());
   ASSERT_TRUE(sway_until_stabilizing());
   const Span moving = sway_for(2.0);
   ASSERT_NO_FATAL_FAILURE(stop_and_check());
