@@ -57,6 +57,9 @@ loop::HeadIoParams io_params(const Settings& s) {
   loop::HeadIoParams p = loop::head_io_params(s.controller);
   p.command_divider = kIdentifyCommandDivider;
   p.configure_imu = s.controller.configure_imu;  // the gyro is needed whatever the source
+  // The motion plausibility monitor judges against the model identify is here to measure (a
+  // plant unlike it trips it at the first pulse); the run's own checks bound every pulse.
+  p.plausibility.enabled = false;
   return p;
 }
 
