@@ -203,7 +203,7 @@ std::vector<Section> make_sections() {
                            [](Settings& s, const Value& v) { s.controller.encoders.reject_count = static_cast<int>(v.integer); }),
                    std::int64_t{5}),
       with_default(integer("encoder_settle_ms", "ms", 10, 60000,
-                           "a jump followed by positions consistent with it this long is accepted (re-zeroed encoder, reset board)",
+                           "a jump followed by positions consistent with it this long is accepted (re-zeroed encoder, reset board); an implausible joint is plausible again after this long without a rejected position",
                            [](Settings& s, const Value& v) { s.controller.encoders.settle_ns = v.integer * kMs; }),
                    std::int64_t{500}),
       number("max_bus_load", "", 0.05, 0.5, "refuse a configuration above this CAN bus load (fraction)",

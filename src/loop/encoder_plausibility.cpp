@@ -39,7 +39,7 @@ EncoderPlausibility::Verdict EncoderPlausibility::judge(Joint j, double q_deg, s
   const bool follows_jump =
       t.candidate_ns != kNever && within_reach(j, t.candidate_deg, t.candidate_ns, q_deg, rx_ns);
   if (!follows_jump && (last_ns == kNever || within_reach(j, last_deg, last_ns, q_deg, rx_ns))) {
-    accepted(t);
+    accepted(t, rx_ns);
     return Verdict::accept;
   }
   ++counters_.jumps;
@@ -54,6 +54,7 @@ EncoderPlausibility::Verdict EncoderPlausibility::reject(Joint j, Verdict why, d
   // A value outside the limits is never re-anchored to.
   t.candidate_ns = why == Verdict::jump ? rx_ns : kNever;
   t.candidate_deg = q_deg;
+  t.rejected_ns = rx_ns;
   t.excess = std::min(t.excess + 1, 2 * params_.reject_count);
   if (t.excess >= params_.reject_count) t.implausible = true;
   if (consistent && rx_ns - t.candidate_since_ns >= params_.settle_ns) {
@@ -65,10 +66,12 @@ EncoderPlausibility::Verdict EncoderPlausibility::reject(Joint j, Verdict why, d
   return why;
 }
 
-void EncoderPlausibility::accepted(Track& t) noexcept {
+void EncoderPlausibility::accepted(Track& t, std::int64_t rx_ns) noexcept {
   t.candidate_ns = kNever;
   t.excess = std::max(t.excess - 1, 0);
-  if (t.excess == 0) t.implausible = false;
+  // Plausible again only after a settle time without a rejection: garbage interleaved with the
+  // board's own broadcasts would otherwise toggle the safe state (and the log) at its own rate.
+  if (t.excess == 0 && rx_ns - t.rejected_ns >= params_.settle_ns) t.implausible = false;
 }
 
 std::uint16_t EncoderPlausibility::implausible_mask() const noexcept {

@@ -26,7 +26,9 @@ struct EncoderPlausibilityParams {
   double jump_factor = 2.0;        ///< x the joint's velocity limit
   double jump_margin_deg = 2.0;    ///< plus this, whatever the time between the frames
   int reject_count = 5;            ///< rejections beyond accepted frames that make a joint implausible
-  std::int64_t settle_ns = 500'000'000;  ///< consistent frames at a new value this long re-anchor it
+  /// Consistent frames at a new value this long re-anchor it; an implausible joint is plausible
+  /// again after this long without a rejection.
+  std::int64_t settle_ns = 500'000'000;
 };
 
 class EncoderPlausibility {
@@ -59,12 +61,13 @@ class EncoderPlausibility {
     double candidate_deg = 0.0;      ///< the rejected value a re-anchor would start from
     std::int64_t candidate_ns = kNever;   ///< its receive time (kNever: none)
     std::int64_t candidate_since_ns = 0;  ///< first frame of the consistent run
+    std::int64_t rejected_ns = kNever;    ///< the latest rejection
   };
 
   bool within_reach(Joint j, double from_deg, std::int64_t from_ns, double to_deg,
                     std::int64_t to_ns) const noexcept;
   Verdict reject(Joint j, Verdict why, double q_deg, std::int64_t rx_ns, bool consistent) noexcept;
-  void accepted(Track& t) noexcept;
+  void accepted(Track& t, std::int64_t rx_ns) noexcept;
   const Track& track(Joint j) const noexcept { return tracks_[static_cast<std::size_t>(index(j))]; }
 
   EncoderPlausibilityParams params_;

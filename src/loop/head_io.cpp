@@ -196,9 +196,15 @@ void HeadIo::check_motion() noexcept {
   }
   const int bad = plausibility_.step(in);
   if (bad != MotionPlausibility::kNone) {
-    auto& board = boards_[static_cast<std::size_t>(bad)];
-    board.restart(BoardLifecycle::Restart::requested);  // SET_VEL_SHIFT and the rest again
-    state_.boards[static_cast<std::size_t>(bad)] = board.state();
+    // SET_VEL_SHIFT and the rest again to every head axis we command, not only the one caught:
+    // boards reset together (one power line), and an axis commanded slowly hides a 16x scale
+    // inside the tolerance. The references are zero until they all stream again anyway.
+    for (int i = 0; i < kNumHeadJoints; ++i) {
+      auto& board = boards_[static_cast<std::size_t>(i)];
+      if (!board.streaming() || foreign_joint(i)) continue;
+      board.restart(BoardLifecycle::Restart::requested);
+      state_.boards[static_cast<std::size_t>(i)] = board.state();
+    }
     implausible_joint_ = bad;
     auto& trip = state_.implausible;
     trip = {trip.trips + 1, static_cast<std::uint8_t>(bad),

@@ -64,8 +64,10 @@ class ImuInput {
   }
   const Eigen::Vector3d& w_S() const noexcept { return w_S_; }
   std::int64_t stamp_ns() const noexcept { return stamp_ns_; }
+  /// The latest sample is younger than `timeout_ns` and none was rejected within it: a rejected
+  /// sample makes the IMU stale at once (iFB zeroes, fused falls back, in that very cycle).
   bool fresh(std::int64_t now_ns, std::int64_t timeout_ns) const noexcept {
-    return now_ns - stamp_ns_ <= timeout_ns;
+    return now_ns - stamp_ns_ <= timeout_ns && now_ns - rejected_ns_ > timeout_ns;
   }
   const xsens::MtParserStats& parser_stats() const noexcept { return parser_.stats(); }
   const xsens::MtDataStats& data_stats() const noexcept { return decoder_.stats(); }
@@ -76,6 +78,7 @@ class ImuInput {
     implausible_ = !(w.cwiseAbs().maxCoeff() <= gyro_range_rad_s_) || !w.allFinite();
     if (implausible_) {
       ++rejected_;
+      rejected_ns_ = rx_ns;
       return;
     }
     w_S_ = w;
@@ -88,6 +91,7 @@ class ImuInput {
   double gyro_range_rad_s_;
   bool implausible_ = false;
   std::uint64_t rejected_ = 0;
+  std::int64_t rejected_ns_ = kNever;  ///< when the latest rejected sample arrived
   std::int64_t garbage_since_ns_ = kNever;
   std::int64_t last_bytes_ns_ = kNever;
   Eigen::Vector3d w_S_ = Eigen::Vector3d::Zero();

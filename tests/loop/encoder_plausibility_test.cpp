@@ -93,14 +93,18 @@ TEST(EncoderPlausibility, PersistentRejectionMakesTheJointImplausibleUntilItDrai
   r.frame(3e5, 15);
   EXPECT_TRUE(r.check.implausible(kJ));
   EXPECT_EQ(r.check.implausible_mask(), 1U << index(kJ));
-  // The leaky count is capped at 2 x reject_count: six good frames drain it.
+  // The leaky count is capped at 2 x reject_count: six good frames drain it, and the joint is
+  // plausible again once the settle time (100 ms) passed without a rejection too.
   for (int k = 0; k < 10; ++k) r.frame(1e6, 20 + k);
+  const double last_rejection_ms = 29.0;
   int good = 0;
-  while (r.check.implausible(kJ)) {
-    ASSERT_EQ(r.frame(0.0, 40 + good), Verdict::accept);
-    ASSERT_LT(++good, 100);
+  double t = 30.0;
+  for (; r.check.implausible(kJ); t += 1.0) {
+    ASSERT_EQ(r.frame(0.0, t), Verdict::accept);
+    ASSERT_LT(++good, 1000);
   }
-  EXPECT_EQ(good, 2 * r.params.reject_count);
+  EXPECT_GE(good, 2 * r.params.reject_count);
+  EXPECT_EQ(t - 1.0 - last_rejection_ms, 100.0);
 }
 
 TEST(EncoderPlausibility, GarbageInterleavedWithTheBoardsOwnFramesIsCaught) {
@@ -141,13 +145,15 @@ TEST(EncoderPlausibility, AReZeroedEncoderIsReAnchoredAfterTheSettleTime) {
   EXPECT_DOUBLE_EQ(r.q, q);
   EXPECT_EQ(r.check.counters().reanchors, 1U);
   EXPECT_EQ(r.check.last_reanchored(), kJ);
-  EXPECT_TRUE(r.check.implausible(kJ));  // still safe until the count drains
-  for (int k = 0; k < 2 * r.params.reject_count; ++k) {
+  EXPECT_TRUE(r.check.implausible(kJ));  // still safe until the count drains and a settle time passed
+  const double reanchored_at = t;
+  while (r.check.implausible(kJ)) {
     t += 5.0;
     q += 0.05;
     EXPECT_EQ(r.frame(q, t), Verdict::accept);
+    ASSERT_LT(t, 1000.0);
   }
-  EXPECT_FALSE(r.check.implausible(kJ));
+  EXPECT_EQ(t - reanchored_at, 100.0);
 }
 
 TEST(EncoderPlausibility, AValueOutsideTheLimitsIsNeverReAnchored) {

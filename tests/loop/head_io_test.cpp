@@ -274,12 +274,15 @@ TEST(HeadIo, BoardsBackAtTheFirmwareScaleUnseenAreCaughtByThePlausibilityMonitor
   EXPECT_LT(travel_deg, 10.0);
   for (const float v : rig.controller().report().cmd_deg_s) EXPECT_EQ(v, 0.0f);
   EXPECT_EQ(rig.controller().counters().io.implausible_motion_trips, 1U);
-  // Its board re-enabled: the configured shift again, streaming again.
-  const Joint tripped = static_cast<Joint>(kNumTorsoJoints + trip.head_joint);
+  // Every head board re-enabled (the slowly commanded joints hide their 16x inside the
+  // tolerance): the configured shift again on each, streaming again.
   while (!rig.streaming() && rig.sim.time_ns() - reset_ns < 2'000'000'000) rig.sim.step(rig.faulty);
   EXPECT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
-  EXPECT_EQ(rig.sim.head().boards().vel_shift(tripped), rig.s.robot.joint(tripped).can.vel_shift);
-  // Every joint that moves is caught in turn and corrected; none runs away.
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const Joint j = static_cast<Joint>(kNumTorsoJoints + i);
+    EXPECT_EQ(rig.sim.head().boards().vel_shift(j), rig.s.robot.joint(j).can.vel_shift) << name(j);
+  }
+  // No further trip, and no neck joint runs away.
   while (rig.sim.time_s() < 6.0) {
     rig.sim.step(rig.faulty);
     for (int i = 0; i < 3; ++i) {
@@ -287,18 +290,7 @@ TEST(HeadIo, BoardsBackAtTheFirmwareScaleUnseenAreCaughtByThePlausibilityMonitor
       ASSERT_LT(q, 45.0) << i << " at " << rig.sim.time_s();  // no neck joint reaches its limit
     }
   }
-  // Each joint that tripped runs at its configured scale again. A joint commanded so slowly that
-  // 16x stays within the tolerance is not caught (and not dangerous at that speed): listed.
-  for (int i = 0; i < kNumHeadJoints; ++i) {
-    const Joint j = static_cast<Joint>(kNumTorsoJoints + i);
-    const bool tripped_here = rig.controller().io().board(i).restarts(BoardLifecycle::Restart::requested) > 0;
-    if (tripped_here) {
-      EXPECT_EQ(rig.sim.head().boards().vel_shift(j), rig.s.robot.joint(j).can.vel_shift) << name(j);
-    } else {
-      std::printf("[ 16x ] %s not caught (still shift %u)\n", std::string(name(j)).c_str(),
-                  static_cast<unsigned>(rig.sim.head().boards().vel_shift(j)));
-    }
-  }
+  EXPECT_EQ(rig.controller().counters().io.implausible_motion_trips, 1U);
   std::printf("[ 16x ] %u trips by 6 s\n", static_cast<unsigned>(rig.controller().counters().io.implausible_motion_trips));
 }
 

@@ -78,9 +78,12 @@ TEST(SensorFaults, RandomEyePositionsAreRejectedSafeAndRecover) {
   const auto& io = rig.sim.controller().counters().io;
   EXPECT_GT(io.encoder_out_of_limits, 900U);  // two axes per frame, nearly all far outside
   EXPECT_EQ(io.encoder_reanchors, 0U);
-  // The board's own broadcasts drain the count: stabilizing again within 0.1 s.
+  // The board's own broadcasts drain the count; stabilizing again once the settle time passed
+  // without a rejection (not before: garbage interleaved with good frames must not toggle it).
   const double burst_end = rig.sim.time_s();
-  while (rig.step().safe != SafeReason::none) ASSERT_LT(rig.sim.time_s() - burst_end, 0.1);
+  const double settle_s = static_cast<double>(rig.s.controller.encoders.settle_ns) * 1e-9;
+  while (rig.step().safe != SafeReason::none) ASSERT_LT(rig.sim.time_s() - burst_end, settle_s + 0.1);
+  EXPECT_GE(rig.sim.time_s() - burst_end, settle_s - 0.02);
   EXPECT_EQ(rig.sim.controller().report().sensors.implausible_encoders, 0U);
 }
 
