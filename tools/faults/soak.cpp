@@ -30,14 +30,22 @@ constexpr double kRecoveryWaitS = 15.0;  // a fault not recovered from by then i
 struct Kind {
   const char* name;
   bool needs_safe;  ///< stabilization is unsafe while it lasts: every command must turn zero
+  bool eyes_only;   ///< only the eyes are affected: recovery is the eyes commanded again
 };
-// The fault list as far as the soak can inject it into one running daemon.
+// The fault list as far as the soak can inject it into one running daemon. Another host
+// on the eyes leaves the eyes to it (no frame of ours) while the neck stabilizes on; a bad gyro
+// makes fused fall back to kFF (the soak's settings), which stabilizes on: neither is "safe".
 const Kind kKinds[] = {
-    {"bus_off", true},           {"error_passive", false}, {"burst", false},
-    {"boards_killed", true},     {"boards_killed_firmware_defaults", true},
-    {"garbage_encoders", false}, {"foreign_commander", true},
-    {"gyro_nan", true},          {"gyro_absurd", true},
+    {"bus_off", true, false},          {"error_passive", false, false},
+    {"burst", false, false},           {"boards_killed", true, false},
+    {"boards_killed_firmware_defaults", true, false},
+    {"garbage_encoders", true, false}, {"foreign_commander", false, true},
+    {"gyro_nan", false, false},        {"gyro_absurd", false, false},
 };
+
+const Kind& kind_of(const std::string& name) {
+  return *std::find_if(std::begin(kKinds), std::end(kKinds), [&](const Kind& k) { return name == k.name; });
+}
 
 std::string read_text(const std::string& file) {
   std::ifstream in(file);
@@ -64,6 +72,7 @@ std::string fmt_ms(double s) {
 struct Fault {
   std::string kind;
   bool needs_safe = false;
+  bool eyes_only = false;
   double t_inject = 0.0;
   double t_clear = 0.0;
   std::optional<double> t_safe;       ///< every head command zero, before the fault cleared
@@ -201,7 +210,10 @@ void Soak::tick() {
     if (c->velocity && all_zero && !f.t_safe && c->t >= f.t_inject && (f.t_clear == 0.0 || c->t <= f.t_clear)) {
       f.t_safe = c->t;
     }
-    if (c->velocity && c->deg_s != 0.0 && f.t_clear > 0.0 && !f.t_recovered && c->t >= f.t_clear) f.t_recovered = c->t;
+    const bool watched = !f.eyes_only || c->joint >= 3;  // head joint order: neck, then eyes
+    if (c->velocity && c->deg_s != 0.0 && watched && f.t_clear > 0.0 && !f.t_recovered && c->t >= f.t_clear) {
+      f.t_recovered = c->t;
+    }
   }
   bus_.clear_log();
   read_daemon_log();
@@ -274,8 +286,8 @@ int Soak::run() {
     run_for(gap(rng_));
     Fault f;
     f.kind = kinds[pick(rng_)];
-    f.needs_safe = std::any_of(std::begin(kKinds), std::end(kKinds),
-                               [&](const Kind& k) { return f.kind == k.name && k.needs_safe; });
+    f.needs_safe = kind_of(f.kind).needs_safe;
+    f.eyes_only = kind_of(f.kind).eyes_only;
     std::printf("soak: %+9.3f s  inject %s\n", now() - t0_, f.kind.c_str());
     faults_.push_back(f);
     inject(faults_.back());
