@@ -41,6 +41,10 @@ for name in "${names[@]}"; do
   runs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")"
   echo "fuzz_$name: ${runs:-0} executions in $((SECONDS - start)) s, corpus $(ls "$corpus" | wc -l) inputs (log: $log)"
   found="$(find "$crashes" -type f -newer "$stamp")"
+  if [ "${runs:-0}" -eq 0 ]; then
+    echo "  fuzz_$name did not run (see its log)" >&2
+    status=1
+  fi
   if [ -n "$found" ] || grep -q '^SUMMARY: ' "$log"; then
     grep -m1 '^SUMMARY: ' "$log" | sed 's/^/  /' || true
     echo "$found" | sed '/^$/d; s/^/  finding: /'

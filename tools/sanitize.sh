@@ -37,11 +37,11 @@ build_tsan() {
 }
 
 step "ASan+UBSan build" build_asan
-step "ASan+UBSan unit tests" ctest --test-dir "$asan_tree" -L '^unit$' -E "$asan_excluded" \
+step "ASan+UBSan unit tests" ctest --test-dir "$asan_tree" --no-tests=error -L '^unit$' -E "$asan_excluded" \
   -j"$clang_jobs" --output-on-failure
 
 step "TSan build" build_tsan
-step "TSan unit tests that start threads" ctest --test-dir "$tsan_tree" -R "$tsan_tests" \
+step "TSan unit tests that start threads" ctest --test-dir "$tsan_tree" --no-tests=error -R "$tsan_tests" \
   --output-on-failure
 tsan_json="$(mktemp /tmp/gazestab-tsan-bench-XXXXXX.json)"
 step "TSan: gazestab run --duration 3 (simulated head)" "$tsan_tree/bin/gazestab" run --duration 3

@@ -21,7 +21,7 @@ echo "== layering (include lines and link graph)"
 tools/check-layers.py --graph "$build/graph/gazestab.dot" || status=1
 
 echo "== unit and pty tests"
-ctest --test-dir "$build" -LE 'vcan|faults' -j"$jobs" --output-on-failure || status=1
+ctest --test-dir "$build" --no-tests=error -LE 'vcan|faults' -j"$jobs" --output-on-failure || status=1
 
 echo "== sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)"
 tools/sanitize.sh || status=1
@@ -36,7 +36,7 @@ if [ "${vcan_count:-0}" -eq 0 ] || [ "${faults_count:-0}" -eq 0 ]; then
   status=1
 else
   vcan_status=0
-  tools/vcan.sh ctest --test-dir "$build" -L '^(vcan|faults)$' --output-on-failure || vcan_status=$?
+  tools/vcan.sh ctest --test-dir "$build" --no-tests=error -L '^(vcan|faults)$' --output-on-failure || vcan_status=$?
   if [ "$vcan_status" -eq 125 ]; then
     echo "test.sh: the vcan and faults tests did not run: no way to get vcan0 on this host (reasons above)" >&2
   fi
@@ -44,6 +44,6 @@ else
 fi
 
 echo "== tools/vcan.sh forced onto each path (from the host)"
-ctest --test-dir "$build" -L vcan_paths --output-on-failure || status=1
+ctest --test-dir "$build" --no-tests=error -L vcan_paths --output-on-failure || status=1
 grep -h '^SKIP:' "$build/Testing/Temporary/LastTest.log" 2>/dev/null | sort -u | sed 's/^/test.sh: /'
 exit "$status"

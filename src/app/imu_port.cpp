@@ -17,13 +17,13 @@ void ImuPort::service() {
     return;
   }
   last_error_.clear();
-  opens_.fetch_add(1, std::memory_order_relaxed);
-  owner_.store(kOpen, std::memory_order_release);  // publishes the open port and the count
+  owner_.store(kOpen, std::memory_order_release);  // publishes the open port
+  opens_.fetch_add(1, std::memory_order_release);  // a new count implies the port is visible
 }
 
 loop::Transport::ImuLink ImuPort::link() const noexcept {
-  const bool open = loop_owns();
-  return {open, opens_.load(std::memory_order_relaxed)};
+  const auto opens = opens_.load(std::memory_order_acquire);  // before the owner: see service()
+  return {loop_owns(), opens};
 }
 
 void ImuPort::hand_back_if_lost() noexcept {

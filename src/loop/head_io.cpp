@@ -117,6 +117,7 @@ void HeadIo::watch_imu_link(Transport& transport) noexcept {
   if (link.opens == imu_opens_) return;
   if (imu_opens_ != 0) ++counters_.imu_reconnects;
   imu_opens_ = link.opens;
+  imu_.restart_stream();  // a half-read frame or a garbled episode of the old port is over
   if (params_.configure_imu) imu_config_.start();
 }
 
@@ -153,7 +154,7 @@ void HeadIo::update_boards(std::int64_t now_ns) noexcept {
     auto& obs = observed[static_cast<std::size_t>(i)];
     obs.mode = fb.mode[j];
     obs.mode_stamp_ns = fb.status_seen[j] ? fb.mode_stamp_ns[j] : kNever;
-    obs.heard_ns = std::max(fb.q_stamp_ns[j], obs.mode_stamp_ns);
+    obs.heard_ns = std::max(fb.position_rx_ns[j], obs.mode_stamp_ns);
     obs.firmware_stamp_ns = fb.firmware_stamp_ns[j];
     head_heard_ns = std::max(head_heard_ns, obs.heard_ns);
   }

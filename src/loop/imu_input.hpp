@@ -48,6 +48,13 @@ class ImuInput {
     last_bytes_ns_ = rx_ns;
   }
 
+  /// A new byte stream (the port re-opened): the garbled episode of the old one is over (the
+  /// parser resynchronises on its own; its counts stay monotonic); the last sample ages out.
+  void restart_stream() noexcept {
+    garbage_since_ns_ = kNever;
+    last_bytes_ns_ = kNever;
+  }
+
   /// Bytes have kept arriving for at least `window_ns` without one valid message among them.
   bool garbled(std::int64_t window_ns) const noexcept {
     return garbage_since_ns_ != kNever && last_bytes_ns_ - garbage_since_ns_ >= window_ns;

@@ -13,6 +13,7 @@ void apply_position(const JointMap& map, EncoderPlausibility& encoders,
     if (!joint) continue;
     const auto i = static_cast<std::size_t>(index(*joint));
     const double q_deg = icub_can::ticks_to_deg(p.ticks[axis], map.can(*joint));
+    fb.position_rx_ns[i] = rx_ns;
     const auto verdict = encoders.judge(*joint, q_deg, rx_ns, fb.q_deg[i], fb.q_stamp_ns[i]);
     if (verdict != Verdict::accept && verdict != Verdict::reanchored) continue;
     fb.q_deg[i] = q_deg;
@@ -59,10 +60,13 @@ bool apply_command(const JointMap& map, const icub_can::PollingMessage& m, std::
   return true;
 }
 
-/// A board's answer to GET_FIRMWARE_VERSION (DLC 8, source = the board): it is up and handshaken.
+/// A board's answer to our GET_FIRMWARE_VERSION (DLC 8, source = the board, dest = us, 0): it is
+/// up and handshaken. A reply to another host's request says nothing about our handshake.
 bool apply_firmware_reply(const JointMap& map, const icub_can::PollingMessage& m,
                           std::int64_t rx_ns, JointFeedback& fb) {
-  if (!m.is(icub_can::Cmd::GET_FIRMWARE_VERSION) || m.source == 0 || m.nargs < 7) return false;
+  if (!m.is(icub_can::Cmd::GET_FIRMWARE_VERSION) || m.source == 0 || m.dest != 0 || m.nargs < 7) {
+    return false;
+  }
   const auto joint = map.joint_at(icub_can::AxisAddress{m.source, m.axis});
   if (!joint) return false;
   fb.firmware_stamp_ns[static_cast<std::size_t>(index(*joint))] = rx_ns;

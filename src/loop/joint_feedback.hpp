@@ -37,6 +37,9 @@ struct ForeignCommand {
 struct JointFeedback {
   std::array<double, kNumJoints> q_deg{};           ///< robot-part order
   std::array<std::int64_t, kNumJoints> q_stamp_ns{};  ///< when each accepted position arrived
+  /// When any position of the joint arrived, accepted or rejected: its board is alive (a board
+  /// whose positions are rejected is not silent, and re-enabling it cannot help).
+  std::array<std::int64_t, kNumJoints> position_rx_ns{};
   std::array<std::uint8_t, kNumJoints> mode{};      ///< control-mode byte from STATUS
   std::array<std::uint8_t, kNumJoints> fault{};     ///< fault flags from STATUS
   std::array<std::int64_t, kNumJoints> mode_stamp_ns{};  ///< when the mode last arrived
@@ -57,6 +60,7 @@ struct JointFeedback {
 
   JointFeedback() {
     q_stamp_ns.fill(kNever);
+    position_rx_ns.fill(kNever);
     mode_stamp_ns.fill(kNever);
     torso_cmd_stamp_ns.fill(kNever);
     firmware_stamp_ns.fill(kNever);
