@@ -81,6 +81,8 @@ class FaultyTransport final : public loop::Transport {
   std::function<bool(const hal::CanFrame&)> lose_receive;
   /// True: `f` (filled by it) is received before the bus' own frames (foreign traffic, garbage).
   std::function<bool(hal::CanFrame& f)> inject_receive;
+  /// Set: the IMU's bytes come from it instead (bytes written into the span, their count).
+  std::function<std::size_t(std::span<std::uint8_t>)> replace_imu;
 
   hal::IoResult can_send(const hal::CanFrame& f) noexcept override {
     if (send_result) {
@@ -110,6 +112,7 @@ class FaultyTransport final : public loop::Transport {
   }
   std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept override {
     const auto n = inner_.imu_read(out, rx_time_ns);
+    if (replace_imu) return n < 0 ? n : static_cast<std::ptrdiff_t>(replace_imu(out));
     return active(drop_imu_from_ns) ? 0 : n;
   }
   bool imu_write(std::span<const std::uint8_t> b) noexcept override { return inner_.imu_write(b); }

@@ -1,9 +1,14 @@
 // Sensor faults in lockstep with the simulated head: random POSITION frames for the eyes' board
 // (issue 12 finding 3: cangen -I 131 -D r) are never believed, bring every reference to zero
-// and the stabilizer back when they stop.
+// and the stabilizer back when they stop; NaN, infinite and absurd gyro samples are never fed to
+// the estimator: the IMU goes stale, fused falls back to kFF, and comes back when they stop.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
+
+#include "xsens_mt/mt_data.hpp"
+#include "xsens_mt/mt_frame.hpp"
 
 #include "lockstep_support.hpp"
 
@@ -82,6 +87,45 @@ TEST(SensorFaults, RandomEyePositionsAreRejectedSafeAndRecover) {
   const double burst_end = rig.sim.time_s();
   while (rig.step().safe != SafeReason::none) ASSERT_LT(rig.sim.time_s() - burst_end, 0.1);
   EXPECT_EQ(rig.sim.controller().report().sensors.implausible_encoders, 0U);
+}
+
+TEST(SensorFaults, ImplausibleGyroSamplesMakeFusedFallBackAndReturn) {
+  auto s = sim_settings();
+  s.controller.estimation.source = est::Source::fused;
+  sim::TorsoScript still_then_moving;  // the gyro bias is calibrated at rest first
+  still_then_moving.self_motion = true;
+  still_then_moving.start_delay_s = 6.0;
+  sim::LockstepSim sim{s.robot, s.controller, app::to_sim_params(s, 0), 2, still_then_moving};
+  FaultyTransport faulty{sim.transport()};
+  while (sim.step(faulty).safe != SafeReason::none) ASSERT_LT(sim.time_s(), 10.0);  // calibrated
+  sim.run_until(6.5);
+  ASSERT_EQ(sim.controller().report().source, est::Source::fused);
+  const auto layout = xsens::mtdata_layout(s.controller.imu.output_mode, s.controller.imu.output_settings);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::array<std::array<float, 3>, 3> bad{{{nan, 0.0F, 0.0F}, {0.0F, inf, 0.0F}, {1e9F, 0.0F, 0.0F}}};
+  std::uint16_t counter = 0;
+  faulty.replace_imu = [&](std::span<std::uint8_t> out) {
+    xsens::MtSample sample;
+    sample.gyr = bad[counter % bad.size()];
+    sample.counter = counter++;
+    std::array<std::uint8_t, 128> payload{};
+    const auto n = xsens::encode_mtdata(sample, layout, payload);
+    return xsens::build_frame(xsens::Mid::MTData, std::span(payload).first(n), out);
+  };
+  for (int k = 0; k < 50; ++k) {
+    const auto& r = sim.step(faulty);
+    EXPECT_TRUE(r.sensors.gyro_implausible);
+    EXPECT_EQ(r.imu_samples, 0U);
+    for (const float c : r.cmd_deg_s) ASSERT_TRUE(std::isfinite(c));
+  }
+  EXPECT_EQ(sim.controller().report().safe, SafeReason::none);
+  EXPECT_EQ(sim.controller().report().source, est::Source::kff);  // the IMU is stale
+  EXPECT_GE(sim.controller().counters().io.gyro_rejected, 50U);  // every one, up to 16 reads a cycle
+  faulty.replace_imu = nullptr;
+  const double back = sim.time_s();
+  while (sim.step(faulty).source != est::Source::fused) ASSERT_LT(sim.time_s() - back, 0.5);
+  EXPECT_FALSE(sim.controller().report().sensors.gyro_implausible);
 }
 
 }  // namespace
