@@ -53,7 +53,7 @@ TEST(ImuInput, SamplesBeyondTheRangeOrNotFiniteAreRejected) {
     EXPECT_EQ(imu.take_new_samples(), 0U);
   }
   EXPECT_EQ(imu.rejected_samples(), 5U);
-  EXPECT_EQ(imu.w_S(), Eigen::Vector3d(0.1F, -0.2F, 0.3F));  // the last plausible one
+  EXPECT_EQ(imu.w_S(), Eigen::Vector3f(0.1F, -0.2F, 0.3F).cast<double>());  // the last plausible one
   EXPECT_EQ(imu.stamp_ns(), 10 * kMs);                       // so the IMU goes stale
   EXPECT_FALSE(imu.fresh(100 * kMs, 40 * kMs));
   // Just inside the range is plausible again.
