@@ -25,9 +25,10 @@ step() {  # NAME COMMAND...: runs it, prints its wall time, records a failure
 }
 
 # Not run under ASan: heaptrack preloads its own allocator hooks, which ASan's runtime refuses;
-# the Eigen allocation guard's death test aborts the process under ASan's abort_on_error (seen
-# in the first full run, cause not analysed; the gcc build runs it).
-asan_excluded='^(heaptrack_|AllocationDeathTest\.EigenGuardAbortsOnDynamicAllocation$)'
+# the allocation-counting tests replace malloc/new (and the Eigen guard aborts), which ASan's
+# own allocator takes over: they abort or count nothing there (seen in the first full run).
+# The gcc build runs them all.
+asan_excluded='^(heaptrack_|AllocationDeathTest\.|AllocationCounter\.|Modes/Allocation\.)'
 
 build_asan() { configure_asan_tree && cmake --build "$asan_tree" -j"$clang_jobs" >/dev/null; }
 # The unit tests that start threads (their targets, and the ctest names they give).

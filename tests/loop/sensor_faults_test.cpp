@@ -27,7 +27,7 @@ struct Rig {
   bool within_limits(const loop::CycleReport& r) const {
     for (int j = 0; j < kNumJoints; ++j) {
       const auto& spec = s.robot.joints[static_cast<std::size_t>(j)];
-      const double q = r.q_deg[static_cast<std::size_t>(j)];
+      const auto q = static_cast<double>(r.q_deg[static_cast<std::size_t>(j)]);
       const double margin = s.controller.encoders.limit_margin_deg;
       if (!(q >= spec.min_deg - margin && q <= spec.max_deg + margin)) return false;
     }
