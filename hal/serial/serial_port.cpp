@@ -82,27 +82,30 @@ bool hung_up(int fd) {
   return ::poll(&pfd, 1, 0) > 0 && (pfd.revents & (POLLHUP | POLLERR)) != 0;
 }
 
-SerialResult read_fd(int fd, std::span<std::uint8_t> buffer, std::string& error,
-                     bool& disconnected) {
+// The real-time paths record only errno (first failure wins); error() formats the text later.
+SerialResult read_fd(int fd, std::span<std::uint8_t> buffer, int& io_errno, bool& disconnected) {
   const ssize_t n = ::read(fd, buffer.data(), buffer.size());
   if (n > 0) return {SerialResult::Status::ok, static_cast<std::size_t>(n)};
   const int err = errno;
   if (n < 0 && (err == EAGAIN || err == EINTR)) return {};
   if (n == 0 && !hung_up(fd)) return {};
   disconnected = n == 0 || err == EIO || err == ENXIO || err == ENODEV;
-  if (error.empty()) {
-    error = disconnected ? "device disconnected (unplugged? reopen() when it is back)"
-                         : fmt::format("read: {}", std::strerror(err));
-  }
+  if (io_errno == 0) io_errno = disconnected ? ENODEV : err;
   return {SerialResult::Status::error, 0};
 }
 
-SerialResult write_fd(int fd, std::span<const std::uint8_t> bytes, std::string& error) {
+SerialResult write_fd(int fd, std::span<const std::uint8_t> bytes, int& io_errno) {
   const ssize_t n = ::write(fd, bytes.data(), bytes.size());
   if (n >= 0) return {SerialResult::Status::ok, static_cast<std::size_t>(n)};
   if (errno == EAGAIN || errno == EINTR) return {};
-  if (error.empty()) error = fmt::format("write: {}", std::strerror(errno));
+  if (io_errno == 0) io_errno = errno;
   return {SerialResult::Status::error, 0};
+}
+
+std::string io_error_text(const std::string& open_error, int io_errno) {
+  if (io_errno == 0) return open_error;
+  if (io_errno == ENODEV) return "device disconnected (unplugged? reopen() when it is back)";
+  return fmt::format("read/write: {}", std::strerror(io_errno));
 }
 
 void close_fd(int& fd) {
@@ -124,6 +127,7 @@ SerialPort& SerialPort::operator=(SerialPort&& other) noexcept {
     path_ = std::move(other.path_);
     config_ = other.config_;
     error_ = std::move(other.error_);
+    io_errno_ = other.io_errno_;
   }
   return *this;
 }
@@ -135,6 +139,7 @@ bool SerialPort::open(std::string_view path, const SerialConfig& config) {
   path_ = std::string(path);
   config_ = config;
   error_.clear();
+  io_errno_ = 0;
   disconnected_ = false;
   if (!serial_baud_supported(config.baud) || (config.stop_bits != 1 && config.stop_bits != 2)) {
     error_ = fmt::format("{}: unsupported setting {} baud, {} stop bits", path, config.baud,
@@ -165,18 +170,20 @@ void SerialPort::close() { close_fd(fd_); }
 
 SerialResult SerialPort::read(std::span<std::uint8_t> buffer) {
   if (fd_ < 0) return {SerialResult::Status::error, 0};
-  return read_fd(fd_, buffer, error_, disconnected_);
+  return read_fd(fd_, buffer, io_errno_, disconnected_);
 }
 
 SerialResult SerialPort::write(std::span<const std::uint8_t> bytes) {
   if (fd_ < 0) return {SerialResult::Status::error, 0};
-  return write_fd(fd_, bytes, error_);
+  return write_fd(fd_, bytes, io_errno_);
 }
 
 bool SerialPort::wait_readable(int timeout_ms) const {
   pollfd pfd{fd_, POLLIN, 0};
   return ::poll(&pfd, 1, timeout_ms) > 0;
 }
+
+std::string SerialPort::error() const { return io_error_text(error_, io_errno_); }
 
 PseudoTerminal::~PseudoTerminal() { close(); }
 
@@ -200,6 +207,8 @@ bool PseudoTerminal::open() {
   return true;
 }
 
+std::string PseudoTerminal::error() const { return io_error_text(error_, io_errno_); }
+
 void PseudoTerminal::close() {
   close_fd(slave_fd_);
   close_fd(master_fd_);
@@ -207,11 +216,11 @@ void PseudoTerminal::close() {
 
 SerialResult PseudoTerminal::read(std::span<std::uint8_t> buffer) {
   bool disconnected = false;
-  return read_fd(master_fd_, buffer, error_, disconnected);
+  return read_fd(master_fd_, buffer, io_errno_, disconnected);
 }
 
 SerialResult PseudoTerminal::write(std::span<const std::uint8_t> bytes) {
-  return write_fd(master_fd_, bytes, error_);
+  return write_fd(master_fd_, bytes, io_errno_);
 }
 
 }  // namespace gazestab::hal

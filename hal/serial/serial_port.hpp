@@ -70,7 +70,8 @@ class SerialPort {
   bool disconnected() const { return disconnected_; }
   int fd() const { return fd_; }
   const std::string& path() const { return path_; }
-  const std::string& error() const { return error_; }
+  /// Why open() or the first failed read/write failed; empty when nothing failed. Allocates.
+  std::string error() const;
 
  private:
   int fd_ = -1;
@@ -78,6 +79,7 @@ class SerialPort {
   std::string path_;
   SerialConfig config_{};
   std::string error_;
+  int io_errno_ = 0;
 };
 
 /// A pseudo-terminal pair (posix_openpt, grantpt, unlockpt, ptsname) in raw mode, for device
@@ -98,13 +100,14 @@ class PseudoTerminal {
 
   int master_fd() const { return master_fd_; }
   const std::string& slave_path() const { return slave_path_; }
-  const std::string& error() const { return error_; }
+  std::string error() const;
 
  private:
   int master_fd_ = -1;
   int slave_fd_ = -1;
   std::string slave_path_;
   std::string error_;
+  int io_errno_ = 0;
 };
 
 }  // namespace gazestab::hal

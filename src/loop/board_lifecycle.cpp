@@ -41,6 +41,13 @@ const char* to_string(BoardLifecycle::Restart why) noexcept {
 
 void BoardLifecycle::update(const AxisObservation& obs, std::int64_t now_ns) noexcept {
   const Restart sign = reset_sign(obs);
+  // A gap counts only when a cycle saw the silence: after a stalled loop the frames queued in the
+  // socket are read at once, stamped with the late read time, and no board has reset.
+  if (obs.heard_ns > heard_ns_) {
+    silence_seen_ = false;
+  } else if (heard_ns_ != kNever && now_ns - heard_ns_ > params_.silent_timeout_ns) {
+    silence_seen_ = true;
+  }
   heard_ns_ = std::max(heard_ns_, obs.heard_ns);
   firmware_seen_ns_ = std::max(firmware_seen_ns_, obs.firmware_stamp_ns);
   if (state_ == State::failed) {
@@ -99,9 +106,7 @@ BoardLifecycle::Restart BoardLifecycle::reset_sign(const AxisObservation& obs) c
   // host's handshake, changes nothing.
   if (state_ == State::handshaking || state_ == State::failed) return Restart::none;
   if (obs.firmware_stamp_ns > firmware_seen_ns_) return Restart::firmware_reply;
-  if (heard_ns_ != kNever && obs.heard_ns - heard_ns_ > params_.silent_timeout_ns) {
-    return Restart::broadcast_gap;
-  }
+  if (silence_seen_ && obs.heard_ns > heard_ns_) return Restart::broadcast_gap;
   if (state_ != State::streaming) return Restart::none;
   // Another host (or a reboot: the boards start idle) switched it: it refuses our references.
   if (obs.mode_stamp_ns > confirmed_stamp_ns_ && obs.mode != kVelocity && obs.mode != kHwFault) {

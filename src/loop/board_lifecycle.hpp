@@ -20,7 +20,8 @@
 // and resets the back-off.
 //
 // Signs of a reset (each restarts the sequence, from any state but failed): the axis' broadcasts
-// stop and then come again (a gap longer than silent_timeout_ns between two of its frames), or
+// stop and then come again (an update saw it silent longer than silent_timeout_ns; a stalled
+// loop that then reads the queued frames at once is not a gap), or
 // stay away while the other head boards talk; a mode report we did not command (to idle, position,
 // ... while streaming); a firmware-version reply we did not ask for (another host handshaking
 // with a rebooted board). A board in hwFault is not re-enabled (it accepts only forceIdle, a
@@ -60,8 +61,8 @@ struct BoardLifecycleParams {
   std::int64_t confirm_timeout_ns = 250'000'000;
   /// An axis whose frames (POSITION every 5 ms) stop this long has reset or is gone: it is
   /// re-enabled when they come again, or at once when the other head boards were heard this long
-  /// after its last frame. Measured between frames, not against the loop's clock: a stalled loop
-  /// sees the frames the kernel stamped meanwhile.
+  /// after its last frame. A gap needs an update that saw the silence: frames are stamped when
+  /// read, so a stalled loop reads a stall's frames late, all at once, and that is no reset.
   std::int64_t silent_timeout_ns = 250'000'000;
   /// After an episode's retries are spent, wait this long before the next episode (only if the
   /// board was heard since); doubled after each failed episode up to backoff_max_ns.
@@ -140,6 +141,7 @@ class BoardLifecycle {
   bool queried_ = false;                   ///< GET_CONTROL_MODE asked in this attempt
   std::int64_t confirmed_stamp_ns_ = kNever;  ///< the report that confirmed velocity mode
   std::int64_t heard_ns_ = kNever;          ///< the axis' last frame at the previous update
+  bool silence_seen_ = false;  ///< an update saw it silent longer than silent_timeout_ns
   std::int64_t firmware_seen_ns_ = kNever;  ///< the newest firmware reply taken into account
   std::int64_t failed_ns_ = kNever;         ///< when the episode was given up
   std::int64_t backoff_ns_;

@@ -419,6 +419,14 @@ TEST_F(DaemonFaults, GarbageEncoderBroadcastsAreNotBelieved) {
     EXPECT_LT(during[j].largest(), 0.5) << name(faults::head_joint_at(j)) << " commanded from garbage encoders";
   }
   expect_stabilizing(after, "after the garbage");
+  // Random 32-bit positions are all far outside the limits: (nearly) every one rejected, and the
+  // eyes named once each, not believed and not a flood.
+  const std::string out = daemon_output();
+  const long rejected = final_counter(out, "rejected outside the limits").value_or(0);
+  std::printf("[ garbage ] positions rejected outside the limits: %ld of 1000 sent\n", rejected);
+  EXPECT_GE(rejected, 900) << "garbage positions were believed";
+  EXPECT_EQ(lines(kZeroLine + "encoder positions implausible"), 1);
+  EXPECT_GE(count_lines(out, "positions implausible (outside the limits or jumping), rejected"), 1);
   EXPECT_LE(lines(kZeroLine), 1) << "a log flood";
 }
 

@@ -195,6 +195,7 @@ TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
     b.sent(Frame::firmware_version, 0);
     b.update(firmware_reply(kMs), 2 * kMs);
     ASSERT_EQ(b.state(), State::enabling);
+    b.update(firmware_reply(kMs), kMs + gap);  // a cycle that sees it silent
     b.update(report(kIdle, kMs + gap), kMs + gap);
     EXPECT_EQ(b.state(), State::handshaking);
     EXPECT_EQ(b.last_restart(), R::broadcast_gap);
@@ -211,6 +212,8 @@ TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
     BoardLifecycle b(p);
     const std::int64_t set = send_sequence(b, 0);
     ASSERT_EQ(b.state(), State::confirming);
+    // A cycle that sees it silent since the firmware reply (1 ms), before the confirm timeout.
+    b.update(AxisObservation{}, p.silent_timeout_ns + 2 * kMs);
     b.update(report(kIdle, set + gap), set + gap);
     EXPECT_EQ(b.state(), State::handshaking);
     EXPECT_EQ(b.last_restart(), R::broadcast_gap);
@@ -218,9 +221,17 @@ TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
   {  // streaming: a gap, even with every board silent meanwhile (all of them rebooted)
     BoardLifecycle b(p);
     const std::int64_t t = stream(b);
+    b.update(report(kVelocity, t), t + gap);
     b.update(report(kVelocity, t + gap), t + gap);
     EXPECT_EQ(b.state(), State::handshaking);
     EXPECT_EQ(b.last_restart(), R::broadcast_gap);
+  }
+  {  // streaming: a stalled loop reads the queued frames late, with no silent cycle: no reset
+    BoardLifecycle b(p);
+    const std::int64_t t = stream(b);
+    b.update(report(kVelocity, t + 10 * gap), t + 10 * gap);
+    EXPECT_TRUE(b.streaming());
+    EXPECT_EQ(b.last_restart(), R::none);
   }
   {  // streaming: back in idle (a reboot) without a gap we saw
     BoardLifecycle b(p);
