@@ -28,7 +28,11 @@ step() {  # NAME COMMAND...: runs it, prints its wall time, records a failure
 # the allocation-counting tests replace malloc/new (and the Eigen guard aborts), which ASan's
 # own allocator takes over: they abort or count nothing there (seen in the first full run).
 # The gcc build runs them all.
-asan_excluded='^(heaptrack_|AllocationDeathTest\.|AllocationCounter\.|Modes/Allocation\.)'
+# Nor the whole simulated experiments and identification runs (Experiments.Short*, Identify*,
+# Robustness, JointIdentification.Distrusts*): minutes of the same controller, simulator and fit
+# code the shorter tests run under ASan too; they took 575 of the 773 test-seconds of the ASan
+# run (fresh clone, 2026-12-15) and test.sh has a time budget. The gcc build runs them.
+asan_excluded='^(heaptrack_|AllocationDeathTest\.|AllocationCounter\.|Modes/Allocation\.|Experiments\.Short|Identify\.|IdentifyCli\.|Robustness\.|JointIdentification\.Distrusts)'
 
 build_asan() { configure_asan_tree && cmake --build "$asan_tree" -j"$clang_jobs" >/dev/null; }
 # The unit tests that start threads (their targets, and the ctest names they give).

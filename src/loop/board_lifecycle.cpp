@@ -40,7 +40,8 @@ const char* to_string(BoardLifecycle::Restart why) noexcept {
 }
 
 void BoardLifecycle::update(const AxisObservation& obs, std::int64_t now_ns) noexcept {
-  const Restart sign = reset_sign(obs);
+  const Restart sign = reset_sign(obs, now_ns);
+  if (obs.firmware_stamp_ns > firmware_seen_ns_ && unanswered_ > 0) --unanswered_;
   // A gap counts only when a cycle saw the silence: after a stalled loop the frames queued in the
   // socket are read at once, stamped with the late read time, and no board has reset.
   if (obs.heard_ns > heard_ns_) {
@@ -101,11 +102,18 @@ void BoardLifecycle::update(const AxisObservation& obs, std::int64_t now_ns) noe
   }
 }
 
-BoardLifecycle::Restart BoardLifecycle::reset_sign(const AxisObservation& obs) const noexcept {
+bool BoardLifecycle::reply_expected(std::int64_t now_ns) const noexcept {
+  return unanswered_ > 0 && now_ns - last_request_ns_ <= kLateReplyNs;
+}
+
+BoardLifecycle::Restart BoardLifecycle::reset_sign(const AxisObservation& obs,
+                                                   std::int64_t now_ns) const noexcept {
   // While handshaking the sequence is at its start already: a board coming back, or another
   // host's handshake, changes nothing.
   if (state_ == State::handshaking || state_ == State::failed) return Restart::none;
-  if (obs.firmware_stamp_ns > firmware_seen_ns_) return Restart::firmware_reply;
+  if (obs.firmware_stamp_ns > firmware_seen_ns_ && !reply_expected(now_ns)) {
+    return Restart::firmware_reply;
+  }
   if (silence_seen_ && obs.heard_ns > heard_ns_) return Restart::broadcast_gap;
   if (state_ != State::streaming) return Restart::none;
   // Another host (or a reboot: the boards start idle) switched it: it refuses our references.
@@ -134,7 +142,8 @@ void BoardLifecycle::sent(Frame frame, std::int64_t now_ns) noexcept {
     return;
   }
   if (state_ == State::handshaking && frame == Frame::firmware_version) {
-    handshake_sent_ns_ = now_ns;
+    handshake_sent_ns_ = last_request_ns_ = now_ns;
+    ++unanswered_;
     return;
   }
   if (state_ != State::enabling || frame != kEnableSequence[next_]) return;

@@ -131,7 +131,12 @@ class BoardLifecycle {
   /// A reset or loss seen: the sequence starts over, within the episode's budget.
   void retry(Restart why, std::int64_t now_ns) noexcept;
   void begin(Restart why) noexcept;
-  Restart reset_sign(const AxisObservation& obs) const noexcept;
+  Restart reset_sign(const AxisObservation& obs, std::int64_t now_ns) const noexcept;
+  /// A firmware reply now may answer a request of ours: one that timed out, answered late (a
+  /// starved loop, a busy bus) after its retry was answered, is no reset.
+  bool reply_expected(std::int64_t now_ns) const noexcept;
+  /// Requests unanswered this long are forgotten: a reply after that is another host's.
+  static constexpr std::int64_t kLateReplyNs = 1'000'000'000;
 
   BoardLifecycleParams params_;
   State state_ = State::handshaking;
@@ -143,6 +148,8 @@ class BoardLifecycle {
   std::int64_t heard_ns_ = kNever;          ///< the axis' last frame at the previous update
   bool silence_seen_ = false;  ///< an update saw it silent longer than silent_timeout_ns
   std::int64_t firmware_seen_ns_ = kNever;  ///< the newest firmware reply taken into account
+  std::int64_t last_request_ns_ = kNever;   ///< our last GET_FIRMWARE_VERSION
+  std::uint32_t unanswered_ = 0;            ///< our GET_FIRMWARE_VERSIONs not answered yet
   std::int64_t failed_ns_ = kNever;         ///< when the episode was given up
   std::int64_t backoff_ns_;
   bool streamed_ = false;                   ///< streaming was reached at least once

@@ -265,6 +265,26 @@ TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
   }
 }
 
+TEST(BoardLifecycle, ALateReplyToARetriedHandshakeIsNoReset) {
+  const BoardLifecycleParams p;
+  BoardLifecycle b(p);
+  b.sent(Frame::firmware_version, 0);
+  const std::int64_t retry = p.handshake_timeout_ns;
+  b.update(AxisObservation{}, retry);  // unanswered: asked again
+  ASSERT_EQ(b.pending(retry), Frame::firmware_version);
+  b.sent(Frame::firmware_version, retry + kMs);
+  // A starved loop reads both replies late, one cycle apart.
+  b.update(firmware_reply(retry + 50 * kMs), retry + 50 * kMs);
+  ASSERT_EQ(b.state(), State::enabling);
+  b.update(firmware_reply(retry + 60 * kMs), retry + 60 * kMs);
+  EXPECT_EQ(b.state(), State::enabling);
+  EXPECT_EQ(b.restarts(BoardLifecycle::Restart::firmware_reply), 0U);
+  // Every request is answered now: the next reply is another host's, a reset.
+  b.update(firmware_reply(retry + 70 * kMs), retry + 70 * kMs);
+  EXPECT_EQ(b.state(), State::handshaking);
+  EXPECT_EQ(b.last_restart(), BoardLifecycle::Restart::firmware_reply);
+}
+
 TEST(BoardLifecycle, ARequestedRestartIsANewEpisode) {
   BoardLifecycle b;
   stream(b);
