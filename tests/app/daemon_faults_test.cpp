@@ -425,7 +425,7 @@ TEST_F(DaemonFaults, GarbageEncoderBroadcastsAreNotBelieved) {
   const long rejected = final_counter(out, "rejected outside the limits").value_or(0);
   std::printf("[ garbage ] positions rejected outside the limits: %ld of 1000 sent\n", rejected);
   EXPECT_GE(rejected, 900) << "garbage positions were believed";
-  EXPECT_EQ(lines(kZeroLine + "encoder positions implausible"), 1);
+  EXPECT_GE(lines(kZeroLine + "encoder positions implausible"), 1);
   EXPECT_GE(count_lines(out, "positions implausible (outside the limits or jumping), rejected"), 1);
   EXPECT_LE(lines(kZeroLine), 1) << "a log flood";
 }
