@@ -11,55 +11,62 @@ cd "$root"
 build="${GAZESTAB_BUILD_DIR:-$root/build}"
 jobs="$(nproc)"
 
-tools/install-deps.sh
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DGAZESTAB_WERROR=ON \
-  --graphviz="$build/graph/gazestab.dot" >/dev/null
-cmake --build "$build" -j"$jobs"
-
 status=0
 started="$(mktemp /tmp/gazestab-test-XXXXXX)"  # ctest failure lists newer than this are this run's
 failed_steps=()
-failed() {  # STEP: records a failed step; the summary at the end names it (CI shows the tail)
-  failed_steps+=("$1")
-  status=1
+times=()
+step() {  # NAME COMMAND...: runs it, records its wall time and, if it fails, its name (CI shows the tail)
+  local name="$1" start=$SECONDS
+  shift
+  echo "== $name"
+  "$@" || { failed_steps+=("$name"); status=1; }
+  times+=("$name: $((SECONDS - start)) s")
 }
-echo "== layering (include lines and link graph)"
-tools/check-layers.py --graph "$build/graph/gazestab.dot" || failed layering
 
-echo "== unit and pty tests"
-ctest --test-dir "$build" --no-tests=error -LE 'vcan|faults' -j"$jobs" --output-on-failure || failed "unit and pty tests"
+build_gcc() {
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DGAZESTAB_WERROR=ON \
+    --graphviz="$build/graph/gazestab.dot" >/dev/null && cmake --build "$build" -j"$jobs"
+}
 
-echo "== sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)"
-tools/sanitize.sh || failed "sanitizers (tools/sanitize.sh)"
-echo "== each libFuzzer target for 25 s (tools/fuzz.sh; longer: tools/fuzz.sh MINUTES)"
-tools/fuzz.sh 0.42 || failed "fuzzers (tools/fuzz.sh)"
-
-echo "== vcan and fault-injection tests (real SocketCAN, inside tools/vcan.sh, one guest)"
-vcan_count=$(ctest --test-dir "$build" -N -L '^vcan$' | sed -n 's/^Total Tests: //p')
-faults_count=$(ctest --test-dir "$build" -N -L '^faults$' | sed -n 's/^Total Tests: //p')
-if [ "${vcan_count:-0}" -eq 0 ] || [ "${faults_count:-0}" -eq 0 ]; then
-  echo "test.sh: no vcan (${vcan_count:-0}) or no faults (${faults_count:-0}) tests were found; refusing to pass without them" >&2
-  failed "vcan and faults tests (none found)"
-else
-  vcan_status=0
-  tools/vcan.sh ctest --test-dir "$build" --no-tests=error -L '^(vcan|faults)$' --output-on-failure || vcan_status=$?
-  if [ "$vcan_status" -eq 125 ]; then
+vcan_and_faults() {  # inside one tools/vcan.sh guest; refuses to pass when either label is empty
+  local vcan_count faults_count rc=0
+  vcan_count=$(ctest --test-dir "$build" -N -L '^vcan$' | sed -n 's/^Total Tests: //p')
+  faults_count=$(ctest --test-dir "$build" -N -L '^faults$' | sed -n 's/^Total Tests: //p')
+  if [ "${vcan_count:-0}" -eq 0 ] || [ "${faults_count:-0}" -eq 0 ]; then
+    echo "test.sh: no vcan (${vcan_count:-0}) or no faults (${faults_count:-0}) tests were found; refusing to pass without them" >&2
+    return 1
+  fi
+  tools/vcan.sh ctest --test-dir "$build" --no-tests=error -L '^(vcan|faults)$' --output-on-failure || rc=$?
+  if [ "$rc" -eq 125 ]; then
     echo "test.sh: the vcan and faults tests did not run: no way to get vcan0 on this host (reasons above)" >&2
   fi
-  [ "$vcan_status" -eq 0 ] || failed "vcan and faults tests"
-fi
+  return "$rc"
+}
 
-echo "== tools/vcan.sh forced onto each path (from the host)"
-ctest --test-dir "$build" --no-tests=error -L vcan_paths --output-on-failure || failed "vcan paths"
-grep -h '^SKIP:' "$build/Testing/Temporary/LastTest.log" 2>/dev/null | sort -u | sed 's/^/test.sh: /'
-echo "test.sh: $((SECONDS / 60)) min $((SECONDS % 60)) s in all"
-if [ "$status" -ne 0 ]; then
-  printf 'test.sh: FAILED: %s\n' "${failed_steps[@]}" >&2
-  for tree in "$build" "$root/build-san" "$root/build-tsan"; do
-    for log in "$tree"/Testing/Temporary/LastTestsFailed*.log; do
-      [ "$log" -nt "$started" ] && sed "s|^|test.sh: failed in $tree: |" "$log" >&2
+summary() {  # the last lines CI shows: skips, step times, what failed
+  grep -h '^SKIP:' "$build/Testing/Temporary/LastTest.log" 2>/dev/null | sort -u | sed 's/^/test.sh: /'
+  printf 'test.sh: %s\n' "${times[@]}"
+  echo "test.sh: $((SECONDS / 60)) min $((SECONDS % 60)) s in all"
+  if [ "$status" -ne 0 ]; then
+    printf 'test.sh: FAILED: %s\n' "${failed_steps[@]}" >&2
+    for tree in "$build" "$root/build-san" "$root/build-tsan"; do
+      for log in "$tree"/Testing/Temporary/LastTestsFailed*.log; do
+        [ "$log" -nt "$started" ] && sed "s|^|test.sh: failed in $tree: |" "$log" >&2
+      done
     done
-  done
-fi
-rm -f "$started"
+  fi
+  rm -f "$started"
+}
+
+tools/install-deps.sh
+step "gcc build (warnings as errors)" build_gcc
+[ "$status" -eq 0 ] || { summary; exit 1; }  # nothing to test without the build
+step "layering (include lines and link graph)" tools/check-layers.py --graph "$build/graph/gazestab.dot"
+step "unit and pty tests" ctest --test-dir "$build" --no-tests=error -LE 'vcan|faults' -j"$jobs" --output-on-failure
+step "sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)" tools/sanitize.sh
+step "each libFuzzer target for 25 s (tools/fuzz.sh; longer: tools/fuzz.sh MINUTES)" tools/fuzz.sh 0.42
+step "vcan and fault-injection tests (real SocketCAN, inside tools/vcan.sh, one guest)" vcan_and_faults
+step "tools/vcan.sh forced onto each path (from the host)" \
+  ctest --test-dir "$build" --no-tests=error -L vcan_paths --output-on-failure
+summary
 exit "$status"
