@@ -5,7 +5,8 @@
 #      the unit tests (ctest label unit) with any finding fatal.
 #   2. TSan (build-tsan/): only what runs threads: the daemon on the simulated head (the loop
 #      thread and the log thread: `gazestab run --duration 3`, `gazestab bench-loop`) and the
-#      unit tests that start threads (tsan_tests below).
+#      unit tests that start threads (tsan_tests below: the SPSC ring, the IMU port supervisor
+#      against gazestab-mtx on a pty).
 # Prints each step's wall time; exits 1 when a build, a test or a sanitizer fails.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -36,8 +37,8 @@ asan_excluded='^(heaptrack_|AllocationDeathTest\.|AllocationCounter\.|Modes/Allo
 
 build_asan() { configure_asan_tree && cmake --build "$asan_tree" -j"$clang_jobs" >/dev/null; }
 # The unit tests that start threads (their targets, and the ctest names they give).
-tsan_targets=(loop_spsc_ring_test)
-tsan_tests='^SpscRing\.'
+tsan_targets=(loop_spsc_ring_test app_imu_port_test)
+tsan_tests='^(SpscRing|ImuPort)\.'
 build_tsan() {
   configure_tsan_tree &&
     cmake --build "$tsan_tree" -j"$clang_jobs" --target gazestab "${tsan_targets[@]}" >/dev/null
