@@ -10,8 +10,8 @@
 //
 // handshaking sends GET_FIRMWARE_VERSION and waits for its reply: a board that answers is up and
 // has the protocol ack it needs to leave idle (icub-can-protocol.md §2.3). enabling then sends
-// SET_VEL_SHIFT, SET_VEL_TIMEOUT and SET_CONTROL_MODE(velocity), one frame at a time as the caller
-// grants slots (the boards lose frames sent back to back). The protocol has no command that
+// SET_VEL_SHIFT, SET_VEL_TIMEOUT, SET_BCAST_POLICY and SET_CONTROL_MODE(velocity), one frame at a
+// time as the caller grants slots (the boards lose frames sent back to back). The protocol has no command that
 // reads the velocity shift or the watchdog timeout back (no GET_VEL_SHIFT / GET_VEL_TIMEOUT), so
 // only the mode is confirmed; the scale is checked by the motion plausibility monitor
 // (motion_plausibility.hpp), which compares the joint's motion with our commands. In confirming,
@@ -74,7 +74,8 @@ class BoardLifecycle {
  public:
   enum class State : std::uint8_t { handshaking, enabling, confirming, streaming, failed };
   enum class Frame : std::uint8_t {
-    none, firmware_version, vel_shift, vel_timeout, control_mode_velocity, get_control_mode,
+    none, firmware_version, vel_shift, vel_timeout, bcast_policy, control_mode_velocity,
+    get_control_mode,
   };
   /// Why the enable sequence started over (the last restart).
   enum class Restart : std::uint8_t {
@@ -90,8 +91,11 @@ class BoardLifecycle {
   };
   static constexpr int kRestartKinds = 9;
   /// The enable sequence, in order (the first is answered before the others go out).
-  static constexpr std::array<Frame, 4> kEnableSequence{
-      Frame::firmware_version, Frame::vel_shift, Frame::vel_timeout, Frame::control_mode_velocity};
+  /// The broadcast policy too: a reset, another host or a stray frame may have turned off the
+  /// POSITION or STATUS broadcasts, and a board that stays silent is re-enabled for ever.
+  static constexpr std::array<Frame, 5> kEnableSequence{Frame::firmware_version, Frame::vel_shift,
+                                                        Frame::vel_timeout, Frame::bcast_policy,
+                                                        Frame::control_mode_velocity};
 
   explicit BoardLifecycle(const BoardLifecycleParams& params = {}) noexcept
       : params_(params), backoff_ns_(params.backoff_ns) {}

@@ -282,6 +282,7 @@ hal::CanFrame HeadIo::setup_frame(int i, BoardLifecycle::Frame frame) const noex
     case F::vel_timeout:
       return icub_can::encode_set_vel_timeout(
           axis, static_cast<std::int16_t>(params_.board_velocity_timeout_ms));
+    case F::bcast_policy: return icub_can::encode_set_bcast_policy(axis, icub_can::BCAST_HEAD_DEFAULT);
     case F::control_mode_velocity:
       return icub_can::encode_set_control_mode(axis, icub_can::ControlMode::velocity);
     case F::get_control_mode: return icub_can::encode_get_control_mode(axis);

@@ -61,7 +61,12 @@ TEST(HeadIo, EnablesTheBoardsFromTheFirstCyclesPaced) {
   int setup_frames = 0;
   int max_per_cycle = 0;
   int this_cycle = 0;
-  rig.faulty.on_send = [&](const hal::CanFrame& f) { this_cycle += command_of(f) != kVelocityMove; };
+  int head_bcast_policies = 0;  // POSITION and STATUS back on, whatever turned them off
+  rig.faulty.on_send = [&](const hal::CanFrame& f) {
+    this_cycle += command_of(f) != kVelocityMove;
+    const std::uint32_t mask = f.data[1] | f.data[2] << 8U | f.data[3] << 16U | f.data[4] << 24U;
+    head_bcast_policies += command_of(f) == 73 && f.dlc == 5 && mask == icub_can::BCAST_HEAD_DEFAULT;
+  };
   int cycles = 0;
   while (!rig.streaming()) {
     this_cycle = 0;
@@ -71,7 +76,9 @@ TEST(HeadIo, EnablesTheBoardsFromTheFirstCyclesPaced) {
     ASSERT_LT(++cycles, 100) << "not streaming after 1 s";
   }
   EXPECT_LE(max_per_cycle, rig.s.controller.setup_frames_per_cycle);
-  EXPECT_EQ(setup_frames, kNumHeadJoints * 4);  // no retry, no query: every STATUS arrived
+  // No retry, no query: every STATUS arrived.
+  EXPECT_EQ(setup_frames, kNumHeadJoints * static_cast<int>(BoardLifecycle::kEnableSequence.size()));
+  EXPECT_EQ(head_bcast_policies, kNumHeadJoints);
   // One sequence pass plus the last board's STATUS and one cycle to see it.
   EXPECT_LE(cycles, rig.sequence_cycles() + 2);
   std::printf("[ start-up ] streaming after %d cycles (%.0f ms)\n", cycles,
