@@ -14,6 +14,7 @@ option(GAZESTAB_BUILD_TESTS "Build the test suite" ON)
 
 include(cmake/Warnings.cmake)
 include(cmake/Sanitizers.cmake)
+include(cmake/Version.cmake)
 
 # The control core (hal/, drivers/, src/) links only these and the C/C++ runtime.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -43,3 +44,5 @@ if(GAZESTAB_BUILD_TESTS)
   include(GoogleTest)
   add_subdirectory(tests)
 endif()
+
+include(cmake/Install.cmake)

@@ -7,3 +7,11 @@ add_subdirectory(boards)
 add_subdirectory(sim)
 add_subdirectory(identify)
 add_subdirectory(faults)
+
+# Every program of the project: linked with the version header (--version) and installed in bin.
+set(GAZESTAB_PROGRAMS gazestab gazestab-kin gazestab-mtx gazestab-imu gazestab-can gazestab-boards
+  gazestab-sim gazestab-slip gazestab-adapt gazestab-render gazestab-identify-sweep gazestab-faults)
+foreach(program IN LISTS GAZESTAB_PROGRAMS)
+  target_link_libraries(${program} PRIVATE gazestab_version)
+endforeach()
+set(GAZESTAB_PROGRAMS ${GAZESTAB_PROGRAMS} PARENT_SCOPE)

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "common/message.hpp"
+
 namespace gazestab::app {
 namespace {
 
@@ -41,7 +43,7 @@ CycleLog::CycleLog(const std::string& csv_path, double summary_period_s, bool pr
                    est::Source configured_source)
     : ring_(std::make_unique<Ring>()),
       summary_period_s_(summary_period_s),
-      print_summaries_(print_summaries),
+      print_summaries_(print_summaries && summary_period_s > 0.0),
       configured_(configured_source) {
   if (!csv_path.empty()) {
     csv_ = std::fopen(csv_path.c_str(), "w");
@@ -93,18 +95,18 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
     first_t_ns_ = r.t_ns;
     next_summary_ns_ = r.t_ns + static_cast<std::int64_t>(summary_period_s_ * 1e9);
   }
-  if (first_ || r.phase != last_.phase) fmt::print("gazestab: {}\n", loop::to_string(r.phase));
+  if (first_ || r.phase != last_.phase) say(Priority::info, "gazestab: {}", loop::to_string(r.phase));
   // last_ starts as a default report (safe = starting), so a loop that stabilizes from its very
   // first cycle (kFF needs no IMU calibration) still says so.
   if (r.safe != last_.safe && r.phase == loop::Phase::running) {
     if (r.safe == loop::SafeReason::none) {
-      fmt::print("gazestab: stabilizing ({})\n", est::to_string(r.source));
+      say(Priority::info, "gazestab: stabilizing ({})", est::to_string(r.source));
     } else {
-      fmt::print("gazestab: every velocity reference zero: {}\n", loop::to_string(r.safe));
+      say(Priority::warning, "gazestab: every velocity reference zero: {}", loop::to_string(r.safe));
     }
   }
   if (!first_ && r.source != last_.source && r.safe == loop::SafeReason::none) {
-    fmt::print("gazestab: estimation source {} (configured {}){}\n", est::to_string(r.source),
+    say(r.source == configured_ ? Priority::info : Priority::warning, "gazestab: estimation source {} (configured {}){}", est::to_string(r.source),
                est::to_string(configured_), fallback_reason(r, configured_));
   }
   report_guard(r.guard);
@@ -113,16 +115,15 @@ void CycleLog::report_changes(const loop::CycleReport& r) {
   report_imu(r.sensors);
   first_ = false;
   last_ = r;
-  std::fflush(stdout);
 }
 
 void CycleLog::report_guard(const est::GuardStatus& g) const {
   if (g.trips != last_.guard.trips) {
-    fmt::print("gazestab: stability guard: the neck is in a limit cycle (trip {}): {}\n", g.trips,
+    say(Priority::warning, "gazestab: stability guard: the neck is in a limit cycle (trip {}): {}", g.trips,
                guard_action(g.state));
   }
   if (g.retries != last_.guard.retries) {
-    fmt::print("gazestab: stability guard: retry {} with the latency horizon x{:.2f}\n", g.retries,
+    say(Priority::info, "gazestab: stability guard: retry {} with the latency horizon x{:.2f}", g.retries,
                g.horizon_scale);
   }
 }
@@ -133,18 +134,18 @@ void CycleLog::report_boards(const loop::CycleReport& r) const {
     const auto& was = last_.boards[static_cast<std::size_t>(i)];
     const auto joint = name(static_cast<Joint>(kNumTorsoJoints + i));
     if (b.resets != was.resets) {
-      fmt::print("gazestab: head board {}: {}: re-enabling\n", joint, loop::to_string(b.last_restart));
+      say(Priority::warning, "gazestab: head board {}: {}: re-enabling", joint, loop::to_string(b.last_restart));
     }
     if (b.failures > 0 && was.failures == 0) {
-      fmt::print("gazestab: head board {}: no velocity mode within its enable retries: retrying after "
-                 "a back-off while it is heard\n", joint);
+      say(Priority::warning, "gazestab: head board {}: no velocity mode within its enable retries: retrying after "
+                 "a back-off while it is heard", joint);
     }
-    if (b.reenables != was.reenables) fmt::print("gazestab: head board {}: streaming again\n", joint);
+    if (b.reenables != was.reenables) say(Priority::info, "gazestab: head board {}: streaming again", joint);
   }
   if (r.implausible.trips != last_.implausible.trips) {
     const auto& m = r.implausible;
-    fmt::print("gazestab: head joint {} moves at {:.1f} deg/s where our commands give {:.1f} deg/s: "
-               "re-enabling its board (scale check)\n",
+    say(Priority::warning, "gazestab: head joint {} moves at {:.1f} deg/s where our commands give {:.1f} deg/s: "
+               "re-enabling its board (scale check)",
                name(static_cast<Joint>(kNumTorsoJoints + m.head_joint)), m.measured_deg_s, m.expected_deg_s);
   }
   for (int g = 0; g < loop::kNumHeadGroups; ++g) {
@@ -152,10 +153,10 @@ void CycleLog::report_boards(const loop::CycleReport& r) const {
     const auto group = loop::to_string(static_cast<loop::HeadGroup>(g));
     if (r.foreign_active[k] && !last_.foreign_active[k]) {
       const auto& f = r.foreign[k];
-      fmt::print("gazestab: another host commands the {} ({} to {}): not commanding it until its "
-                 "frames stop\n", group, icub_can::command_name(f.command), name(static_cast<Joint>(f.joint)));
+      say(Priority::warning, "gazestab: another host commands the {} ({} to {}): not commanding it until its "
+                 "frames stop", group, icub_can::command_name(f.command), name(static_cast<Joint>(f.joint)));
     } else if (!r.foreign_active[k] && last_.foreign_active[k]) {
-      fmt::print("gazestab: the {}'s foreign commands stopped: commanding it again\n", group);
+      say(Priority::info, "gazestab: the {}'s foreign commands stopped: commanding it again", group);
     }
   }
 }
@@ -167,13 +168,13 @@ void CycleLog::report_encoders(const loop::CycleReport& r) const {
     if ((changed & (1U << j)) == 0) continue;
     const auto joint = kJointNames[static_cast<std::size_t>(j)];
     if ((h.implausible_encoders & (1U << j)) != 0) {
-      fmt::print("gazestab: encoder {}: positions implausible (outside the limits or jumping), rejected\n", joint);
+      say(Priority::warning, "gazestab: encoder {}: positions implausible (outside the limits or jumping), rejected", joint);
     } else {
-      fmt::print("gazestab: encoder {}: positions plausible again\n", joint);
+      say(Priority::info, "gazestab: encoder {}: positions plausible again", joint);
     }
   }
   if (h.encoder_reanchors != last_.sensors.encoder_reanchors) {
-    fmt::print("gazestab: encoder {}: re-anchored at {:.2f} deg (a jump that stayed consistent for the settle time)\n",
+    say(Priority::warning, "gazestab: encoder {}: re-anchored at {:.2f} deg (a jump that stayed consistent for the settle time)",
                kJointNames[h.reanchored_joint], r.q_deg[h.reanchored_joint]);
   }
 }
@@ -182,48 +183,50 @@ void CycleLog::report_imu(const loop::SensorHealth& h) const {
   const auto& was = last_.sensors;
   if (h.imu_port_open != was.imu_port_open) {
     if (h.imu_port_open) {
-      fmt::print("gazestab: IMU: port open\n");
+      say(Priority::info, "gazestab: IMU: port open");
     } else {
-      fmt::print("gazestab: IMU: port not open; waiting for it ({} {})\n", est::to_string(configured_),
+      say(Priority::warning, "gazestab: IMU: port not open; waiting for it ({} {})", est::to_string(configured_),
                  needs_imu(configured_) ? "needs it" : "runs without it");
     }
   }
   if (h.imu_config_failures != was.imu_config_failures) {
-    fmt::print("gazestab: IMU: configuration failed at {}: {} (failure {}); retrying in {:.1f} s\n",
+    say(Priority::warning, "gazestab: IMU: configuration failed at {}: {} (failure {}); retrying in {:.1f} s",
                xsens::step_name(h.imu_failed_step), xsens::failure_text(h.imu_failure, h.imu_device_error),
                h.imu_config_failures, static_cast<double>(h.imu_retry_ns) * 1e-9);
   }
   if (h.gyro_implausible != was.gyro_implausible) {
-    fmt::print("{}", h.gyro_implausible
-                         ? "gazestab: IMU: gyro sample rejected (beyond the range or not finite); the IMU counts as stale\n"
-                         : "gazestab: IMU: gyro samples plausible again\n");
+    if (h.gyro_implausible) {
+      say(Priority::warning, "gazestab: IMU: gyro sample rejected (beyond the range or not finite); the IMU counts as stale");
+    } else {
+      say(Priority::info, "gazestab: IMU: gyro samples plausible again");
+    }
   }
   if (h.imu_garbled && !was.imu_garbled) {
-    fmt::print("gazestab: IMU: bytes arrive but only checksum failures, no valid message for {:.0f} s: "
-               "is the baud rate ([imu] baud) the MTx's?\n",
+    say(Priority::warning, "gazestab: IMU: bytes arrive but only checksum failures, no valid message for {:.0f} s: "
+               "is the baud rate ([imu] baud) the MTx's?",
                static_cast<double>(loop::kImuGarbledNs) * 1e-9);
   }
-  if (!h.imu_garbled && was.imu_garbled) fmt::print("gazestab: IMU: valid messages again\n");
+  if (!h.imu_garbled && was.imu_garbled) say(Priority::info, "gazestab: IMU: valid messages again");
 }
 
 void CycleLog::summarize(const LogRecord& r) {
+  if (!print_summaries_) return;
   window_max_wake_ns_ = std::max(window_max_wake_ns_, r.wake_latency_ns);
   window_max_compute_ns_ = std::max(window_max_compute_ns_, r.compute_ns);
   ++window_cycles_;
   if (r.report.t_ns < next_summary_ns_) return;
-  if (print_summaries_) {
+  {
     const auto& c = r.report;
-    fmt::print(
+    say(Priority::info,
         "t {:6.1f} s  cycles {:5}  overruns {}  wake max {:6.1f} us  compute max {:5.1f} us  "
         "{} / {}  x_fp ({:.3f} {:.3f} {:.3f})  cmd neck ({:.1f} {:.1f} {:.1f}) eyes ({:.1f} "
-        "{:.1f} {:.1f}) deg/s  guard {} (trips {}, retries {})  log dropped {}\n",
+        "{:.1f} {:.1f}) deg/s  guard {} (trips {}, retries {})  log dropped {}",
         static_cast<double>(c.t_ns - first_t_ns_) * 1e-9, window_cycles_, r.overruns,
         window_max_wake_ns_ / 1e3, window_max_compute_ns_ / 1e3, loop::to_string(c.phase),
         c.safe == loop::SafeReason::none ? est::to_string(c.source) : loop::to_string(c.safe),
         c.x_fp[0], c.x_fp[1], c.x_fp[2], c.cmd_deg_s[0], c.cmd_deg_s[1], c.cmd_deg_s[2],
         c.cmd_deg_s[3], c.cmd_deg_s[4], c.cmd_deg_s[5], est::to_string(c.guard.state),
         c.guard.trips, c.guard.retries, ring_->dropped());
-    std::fflush(stdout);
   }
   next_summary_ns_ += static_cast<std::int64_t>(summary_period_s_ * 1e9);
   window_max_wake_ns_ = 0;

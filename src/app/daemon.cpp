@@ -7,7 +7,9 @@
 
 #include "app/cycle_log.hpp"
 #include "app/hardware_transport.hpp"
+#include "app/service_notifier.hpp"
 #include "app/supervisor.hpp"
+#include "common/message.hpp"
 #include "sim/sim_transport.hpp"
 #include "os/clock.hpp"
 
@@ -69,7 +71,11 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate));
   const std::uint64_t max_cycles =
       options.duration_s ? static_cast<std::uint64_t>(std::llround(*options.duration_s * rate)) : 0;
+  // The service manager hears READY=1 and WATCHDOG=1 while this counter moves.
+  std::atomic<std::uint32_t> cycles_done{0};
+  ServiceNotifier notifier(hal::NotifySocket::from_environment(), hal::watchdog_interval_us(), cycles_done);
   auto body = [&](const loop::CycleClock& clock) {
+    cycles_done.store(static_cast<std::uint32_t>(clock.index + 1), std::memory_order_relaxed);
     transport->advance_to(clock.wake_ns);
     LogRecord record;
     record.report = controller.cycle(*transport, clock.wake_ns);
@@ -80,9 +86,10 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   };
   hal::run_rt_thread(settings.rt, rt, [&] {
     // What the OS refused (memory lock, SCHED_FIFO, affinity) is said once, before the first cycle.
-    for (const auto& warning : rt.warnings) fmt::print(stderr, "gazestab: warning: {}\n", warning);
+    for (const auto& warning : rt.warnings) say_to_stderr(Priority::warning, "gazestab: warning: {}", warning);
     loop::run_fixed_rate(period_ns, stop, max_cycles, result.timing, body);
   });
+  notifier.stopping();
 
   shut_down(controller, *transport);
   log.stop();

@@ -1,7 +1,6 @@
 #include "app/imu_port.hpp"
 
-#include <fmt/format.h>
-
+#include "common/message.hpp"
 #include "os/clock.hpp"
 
 namespace gazestab::app {
@@ -12,7 +11,7 @@ void ImuPort::service() {
   if (!port_.open(path_, config_)) {
     if (port_.error() != last_error_) {
       last_error_ = port_.error();
-      fmt::print(stderr, "gazestab: IMU: {}; retried in the background\n", last_error_);
+      say_to_stderr(Priority::warning, "gazestab: IMU: {}; retried in the background", last_error_);
     }
     return;
   }

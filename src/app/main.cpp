@@ -1,5 +1,6 @@
 // gazestab: the gaze-stabilization daemon.
-//   gazestab run [--config FILE] [--duration S]
+//   gazestab run [--config FILE] [--duration S]   (FILE: /etc/gazestab/gazestab.toml installed,
+//                                                  the simulated head in the build tree: app/settings_paths.hpp)
 //   gazestab check-config FILE
 //   gazestab config-reference [FILE]
 //   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT
@@ -19,10 +20,17 @@
 #include "app/daemon.hpp"
 #include "app/identify.hpp"
 #include "app/settings.hpp"
+#include "app/settings_paths.hpp"
 #include "app/settings_schema.hpp"
+#include "common/message.hpp"
+#include "common/version.hpp"
 #include "config/config_error.hpp"
 
 namespace {
+
+using gazestab::Priority;
+using gazestab::say;
+using gazestab::say_to_stderr;
 
 std::atomic<bool> g_stop{false};
 
@@ -43,7 +51,7 @@ void install_signal_handlers() {
 /// 4 (and why on stderr) when the configured source needed an IMU that never became ready.
 int imu_exit_status(const gazestab::app::RunResult& result) {
   if (result.imu_requirement_met) return 0;
-  fmt::print(stderr, "gazestab: the IMU the configured source needs never became ready\n");
+  say_to_stderr(Priority::error, "gazestab: the IMU the configured source needs never became ready");
   return 4;
 }
 
@@ -53,23 +61,23 @@ int run(const std::string& config, std::optional<double> duration) {
   gazestab::app::RunOptions options;
   options.duration_s = duration;
   const auto result = gazestab::app::run_daemon(settings, options, g_stop);
-  fmt::print("gazestab: stopped; velocity references zero, head boards in position mode\n{}\n",
-             gazestab::app::describe(result.timing));
+  say(Priority::info, "gazestab: stopped; velocity references zero, head boards in position mode\n{}",
+      gazestab::app::describe(result.timing));
   const auto& io = result.counters.io;
-  fmt::print("log records dropped {}, CAN sends refused (queue full) {}, failed {}, CAN frames "
-             "dropped by the kernel {}, CAN error frames {}, safe cycles {}\n",
+  say(Priority::info, "log records dropped {}, CAN sends refused (queue full) {}, failed {}, CAN frames "
+             "dropped by the kernel {}, CAN error frames {}, safe cycles {}",
              result.log_dropped, io.can_tx_full, io.can_tx_errors, result.can.rx_dropped,
              result.can.error_frames, result.counters.safe_cycles);
-  fmt::print("head boards: enable retries {}, given up {}, mode queries {}, handshake timeouts {}, "
+  say(Priority::info, "head boards: enable retries {}, given up {}, mode queries {}, handshake timeouts {}, "
              "confirm timeouts {}, resets detected {}, back-off retries {}, re-enable requests {}, "
-             "re-enabled {}; foreign head commands {} in {} episodes\n",
+             "re-enabled {}; foreign head commands {} in {} episodes",
              io.board_retries, io.boards_failed, io.mode_queries, io.board_handshake_timeouts,
              io.board_confirm_timeouts, io.board_resets_detected, io.board_backoff_retries,
              io.board_reenable_requests, io.board_reenables, io.foreign_command_frames,
              io.foreign_command_episodes);
-  fmt::print("sensors: encoder positions rejected outside the limits {}, jumping {}, re-anchored {}; "
+  say(Priority::info, "sensors: encoder positions rejected outside the limits {}, jumping {}, re-anchored {}; "
              "gyro samples rejected {}; IMU checksum failures {}, garbled episodes {}, configuration "
-             "failures {}, reconnects {}\n",
+             "failures {}, reconnects {}",
              io.encoder_out_of_limits, io.encoder_jumps, io.encoder_reanchors, io.gyro_rejected,
              io.imu_bad_checksums, io.imu_garbled, io.imu_config_failures, io.imu_reconnects);
   return imu_exit_status(result);
@@ -89,7 +97,7 @@ int bench_loop(const std::string& config, double rate_hz, double duration, const
   options.print_summary_lines = false;
   const auto result = gazestab::app::run_daemon(settings, options, g_stop);
   std::ofstream(json) << gazestab::app::timing_json(result.timing);
-  fmt::print("{}\nwrote {}\n", gazestab::app::describe(result.timing), json);
+  say(Priority::info, "{}\nwrote {}", gazestab::app::describe(result.timing), json);
   return imu_exit_status(result);
 }
 
@@ -99,15 +107,15 @@ int identify(const std::string& config, const std::string& out) {
   install_signal_handlers();
   try {
     const auto report = gazestab::app::identify_to_file(settings, out, g_stop);
-    fmt::print("{}", gazestab::app::describe(report));
+    say(Priority::info, "{}", gazestab::app::describe(report));
     if (report.distrust.empty()) {
-      fmt::print("wrote {}\n", out);
+      say(Priority::info, "wrote {}", out);
       return 0;
     }
-    for (const auto& why : report.distrust) fmt::print(stderr, "gazestab identify: not trusted: {}\n", why);
-    fmt::print(stderr, "gazestab identify: refused: {} not written\n", out);
+    for (const auto& why : report.distrust) say_to_stderr(Priority::warning, "gazestab identify: not trusted: {}", why);
+    say_to_stderr(Priority::error, "gazestab identify: refused: {} not written", out);
   } catch (const gazestab::app::IdentifyRefused& e) {
-    fmt::print(stderr, "gazestab identify: refused: {}; {} not written\n", e.what(), out);
+    say_to_stderr(Priority::error, "gazestab identify: refused: {}; {} not written", e.what(), out);
   }
   return 3;
 }
@@ -116,12 +124,13 @@ int identify(const std::string& config, const std::string& out) {
 
 int main(int argc, char** argv) {
   CLI::App app{"gazestab: hard real-time gaze stabilization for the iCub head"};
+  app.set_version_flag("--version", gazestab::version_line("gazestab"));
   app.require_subcommand(1);
 
-  std::string run_config = GAZESTAB_DEFAULT_CONFIG;
+  std::string run_config = gazestab::app::default_settings_file("gazestab.toml").string();
   std::optional<double> duration;
   auto* run_cmd = app.add_subcommand("run", "run the stabilizer (default: the simulated head)");
-  run_cmd->add_option("--config", run_config, "runtime settings (TOML)")->check(CLI::ExistingFile);
+  run_cmd->add_option("--config", run_config, "runtime settings (TOML)")->check(CLI::ExistingFile)->capture_default_str();
   run_cmd->add_option("--duration", duration, "stop after S seconds")->check(CLI::PositiveNumber);
 
   std::string check_file;
@@ -161,13 +170,13 @@ int main(int argc, char** argv) {
       return 0;
     }
     gazestab::app::load_settings(check_file);
-    fmt::print("{}: ok\n", check_file);
+    say(Priority::info, "{}: ok", check_file);
     return 0;
   } catch (const gazestab::ConfigError& e) {
-    fmt::print(stderr, "gazestab: refused: {}\n", e.what());
+    say_to_stderr(Priority::error, "gazestab: refused: {}", e.what());
     return 2;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "gazestab: {}\n", e.what());
+    say_to_stderr(Priority::error, "gazestab: {}", e.what());
     return 1;
   }
 }

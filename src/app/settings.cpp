@@ -128,6 +128,12 @@ void check_bus_load(const TableReader& loop, const Settings& s) {
   }
 }
 
+/// A summary line more often than every 0.1 s would flood the journal: 0 (none) or 0.1..60.
+void check_log(const TableReader& t, const Settings& s) {
+  const double period = s.log.summary_period_s;
+  if (period > 0.0 && period < 0.1) t.fail("summary_period_s", "0 (no summary line) or 0.1..60 s");
+}
+
 void check_sim_plant(const TableReader& t, const Settings& s) {
   const auto& phase = s.sim.plant.imu_sample_phase_s;
   const double period_s = s.controller.imu.period / static_cast<double>(xsens::PERIOD_CLOCK_HZ);
@@ -189,6 +195,7 @@ Settings load_settings(const std::filesystem::path& file) {
     if (section.name == "can.boards") check_boards(t, s);
     if (section.name == "imu") check_imu(t, s);
     if (section.name == "estimation") check_estimation(t, s);
+    if (section.name == "log") check_log(t, s);
     if (section.name == "sim.plant") check_sim_plant(t, s);
     readers.emplace(section.name, std::move(t));
   }

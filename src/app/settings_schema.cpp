@@ -8,6 +8,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "app/settings_paths.hpp"
 #include "config/toml_reader.hpp"
 
 namespace gazestab::app::schema {
@@ -154,8 +155,8 @@ std::vector<Row> sim_plant_rows() {
 std::vector<Section> make_sections() {
   std::vector<Section> out;
   out.push_back(Section{"", "", {
-      text("robot", "robot description, relative to the file that names it",
-           [](Settings& s, const Value& v) { s.robot_file = v.origin.parent_path() / v.text; }),
+      text("robot", "robot description, relative to the file that names it (else to /etc/gazestab)",
+           [](Settings& s, const Value& v) { s.robot_file = robot_description_file(v.origin, v.text); }),
       choice("transport", kTransportNames,
              "hardware: SocketCAN + serial; sim: the in-process simulated head",
              [](Settings& s, const Value& v) { s.transport = as<TransportKind>(v); }),
@@ -425,7 +426,7 @@ std::vector<Section> make_sections() {
   out.push_back(Section{"log", "", {
       text("file", "per-cycle timing log (docs/timing-log.md); \"\" = none",
            [](Settings& s, const Value& v) { s.log.file = v.text; }),
-      number("summary_period_s", "s", 0.1, 60.0, "one summary line this often",
+      number("summary_period_s", "s", 0.0, 60.0, "one summary line this often; 0 = none (below 0.1 s only 0)",
              [](Settings& s, const Value& v) { s.log.summary_period_s = v.number; }),
   }});
 

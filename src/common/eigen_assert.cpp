@@ -1,12 +1,12 @@
-#include <cstdio>
 #include <cstdlib>
 
 #include "common/eigen_config.hpp"
+#include "common/message.hpp"
 
 namespace gazestab {
 
 void eigen_assert_failed(const char* condition, const char* file, int line) noexcept {
-  std::fprintf(stderr, "gazestab: Eigen check failed at %s:%d: %s\n", file, line, condition);
+  say_to_stderr(Priority::error, "gazestab: Eigen check failed at {}:{}: {}", file, line, condition);
   std::abort();
 }
 

@@ -17,10 +17,11 @@ std::size_t count(const std::string& text, const std::string& what) {
 }
 
 /// The log's stdout for `reports`, one record each, 10 ms apart.
-std::string log_of(const std::vector<loop::CycleReport>& reports, est::Source source) {
+std::string log_of(const std::vector<loop::CycleReport>& reports, est::Source source,
+                   double summary_period_s = 60.0, bool print_summaries = false) {
   testing::internal::CaptureStdout();
   {
-    CycleLog log("", 60.0, false, source);
+    CycleLog log("", summary_period_s, print_summaries, source);
     std::int64_t t = 0;
     for (auto r : reports) {
       r.t_ns = t += 10'000'000;
@@ -93,6 +94,15 @@ TEST(CycleLog, ImuFaultsAreSaidOncePerEpisode) {
   EXPECT_EQ(count(out, "gazestab: IMU: valid messages again\n"), 1U);
   EXPECT_EQ(count(out, "gazestab: IMU: gyro sample rejected (beyond the range or not finite); the IMU counts as stale\n"), 1U);
   EXPECT_EQ(count(out, "gazestab: IMU: gyro samples plausible again\n"), 1U);
+}
+
+TEST(CycleLog, ASummaryLineEachPeriodAndNoneWithPeriodZero) {
+  const std::vector<loop::CycleReport> reports(350, running());  // 3.5 s
+  const auto every_second = log_of(reports, est::Source::kff, 1.0, true);
+  EXPECT_EQ(count(every_second, "\nt "), 3U) << every_second;
+  const auto off = log_of(reports, est::Source::kff, 0.0, true);
+  EXPECT_EQ(count(off, "\nt "), 0U) << off;
+  EXPECT_EQ(count(off, "gazestab: stabilizing (kff)\n"), 1U) << "the event lines stay";
 }
 
 }  // namespace

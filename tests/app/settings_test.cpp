@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "app/settings.hpp"
+#include "app/settings_paths.hpp"
 #include "config/config_error.hpp"
 #include "loop/bus_load.hpp"
 #include "common/read_text.hpp"
@@ -128,6 +129,22 @@ TEST(Settings, RefusesMissingKey) {
 TEST(Settings, RefusesABrokenRobotDescriptionNamingIt) {
   const auto e = refusal("gazestab.toml", "robot = \"robots/icub-v2.toml\"", "robot = \"robots/none.toml\"");
   EXPECT_EQ(e.key(), "robot");
+}
+
+TEST(Settings, SummaryPeriodZeroTurnsTheLineOffBelowATenthOnlyZero) {
+  std::string text = read_text(kConfig / "gazestab.toml");
+  const std::string from = "summary_period_s = 1.0";
+  ASSERT_NE(text.find(from), std::string::npos);
+  const TempConfig off("summary-off.toml", text.replace(text.find(from), from.size(), "summary_period_s = 0"));
+  EXPECT_EQ(load_settings(off.path).log.summary_period_s, 0.0);
+  EXPECT_EQ(refusal("gazestab.toml", from, "summary_period_s = 0.05").key(), "log.summary_period_s");
+  EXPECT_EQ(refusal("gazestab.toml", from, "summary_period_s = -1").key(), "log.summary_period_s");
+}
+
+TEST(SettingsPaths, TheSettingsDirectoryFollowsTheExecutablesPrefix) {
+  EXPECT_EQ(settings_dir_of("/usr/bin/gazestab"), "/etc/gazestab");
+  EXPECT_EQ(settings_dir_of("/usr/local/bin/gazestab"), "/usr/local/etc/gazestab");
+  EXPECT_EQ(settings_dir_of("/tmp/p/bin/gazestab-slip"), "/tmp/p/etc/gazestab");
 }
 
 TEST(Settings, RefusesCommandsSlowerThanTheBoardWatchdog) {

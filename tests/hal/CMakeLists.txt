@@ -1,1 +1,2 @@
 add_subdirectory(can)
+add_subdirectory(os)

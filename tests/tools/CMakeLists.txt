@@ -1,3 +1,3 @@
-foreach(dir common can boards kin sim layers vcan)
+foreach(dir common can boards kin sim layers vcan deploy)
   add_subdirectory(${dir})
 endforeach()

@@ -31,6 +31,7 @@
 #include "config/config_error.hpp"
 #include "config/robot_loader.hpp"
 #include "icub_can/icub_can_codec.hpp"
+#include "common/version.hpp"
 
 namespace {
 
@@ -160,6 +161,7 @@ int run(const RobotDescription& robot, const std::string& iface, const boards::E
 
 int main(int argc, char** argv) {
   CLI::App app{"Emulates the robot's head and torso motor boards on a SocketCAN interface", "gazestab-boards"};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-boards"));
   std::string robot_file;
   std::string iface;
   std::vector<std::string> home;

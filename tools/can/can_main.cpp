@@ -24,6 +24,7 @@
 #include "frame_text.hpp"
 #include "icub_can/icub_can_codec.hpp"
 #include "robot/joint_map.hpp"
+#include "common/version.hpp"
 
 namespace {
 
@@ -96,6 +97,7 @@ int decode_file(const RobotDescription& robot, const std::string& file) {
 
 int main(int argc, char** argv) {
   CLI::App app{"iCub motor-control CAN frames as text (candump/cansend format)", "gazestab-can"};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-can"));
   app.require_subcommand(1);
   std::string robot_file;
   std::string joint;

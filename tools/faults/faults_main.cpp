@@ -10,9 +10,11 @@
 
 #include "config/config_error.hpp"
 #include "soak.hpp"
+#include "common/version.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Fault injection against the gazestab daemon on vcan0", "gazestab-faults"};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-faults"));
   app.require_subcommand(1);
   gazestab::faults::SoakOptions o;
   std::string kinds;

@@ -3,6 +3,4 @@
 add_executable(gazestab-identify-sweep sweep_main.cpp)
 gazestab_warnings(gazestab-identify-sweep)
 target_link_libraries(gazestab-identify-sweep PRIVATE gazestab_app CLI11::CLI11)
-target_compile_definitions(gazestab-identify-sweep PRIVATE
-  GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
 set_target_properties(gazestab-identify-sweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -21,6 +21,8 @@
 #include "app/identify.hpp"
 #include "app/settings.hpp"
 #include "sim/sim_transport.hpp"
+#include "app/settings_paths.hpp"
+#include "common/version.hpp"
 
 namespace {
 
@@ -86,7 +88,8 @@ void write_configs(const std::filesystem::path& dir, std::uint64_t seed, const s
 
 int main(int argc, char** argv) {
   CLI::App app{"gazestab identify on simulated plants drawn per seed: identified vs drawn"};
-  std::string config = GAZESTAB_DEFAULT_CONFIG, seeds = "1-10", out_dir;
+  app.set_version_flag("--version", gazestab::version_line("gazestab-identify-sweep"));
+  std::string config = gazestab::app::default_settings_file("sim.toml").string(), seeds = "1-10", out_dir;
   double spread = 0.3;
   app.add_option("--config", config, "runtime settings (transport = \"sim\")")->check(CLI::ExistingFile);
   app.add_option("--spread", spread, "draw_plant's spread")->check(CLI::Range(0.0, 0.5));

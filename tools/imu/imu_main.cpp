@@ -23,6 +23,7 @@
 #include "xsens_mt/mt_config.hpp"
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_parser.hpp"
+#include "common/version.hpp"
 
 namespace {
 
@@ -166,6 +167,7 @@ int dump(const DumpOptions& options) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Xsens MTx command-line tool: dump a live device or decode a raw capture."};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-imu"));
   app.require_subcommand(1);
 
   DumpOptions dump_options;

@@ -16,6 +16,7 @@
 
 #include "config/robot_loader.hpp"
 #include "kinematics/head_kinematics.hpp"
+#include "common/version.hpp"
 
 namespace {
 
@@ -41,6 +42,7 @@ std::string matrix_json(const Eigen::MatrixBase<Derived>& m) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Kinematics of the iCub torso, neck and eyes at one pose, as JSON."};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-kin"));
   std::string robot_file;
   std::vector<double> torso_deg{0.0, 0.0, 0.0};
   std::vector<double> head_deg;

@@ -40,6 +40,7 @@
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_frame.hpp"
 #include "xsens_mt/mt_parser.hpp"
+#include "common/version.hpp"
 
 namespace {
 
@@ -304,6 +305,7 @@ class MtxEmulator {
 
 int main(int argc, char** argv) {
   CLI::App app{"Emulates an Xsens MTx on a pseudo-terminal; prints the slave path first."};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-mtx"));
   std::vector<float> gyro{0.0F, 0.0F, 0.0F};
   std::string gyro_file;
   Faults faults;

@@ -13,7 +13,5 @@ foreach(tool sim slip adapt)
   add_executable(gazestab-${tool} ${tool}_main.cpp)
   gazestab_warnings(gazestab-${tool})
   target_link_libraries(gazestab-${tool} PRIVATE gazestab_experiments CLI11::CLI11)
-  target_compile_definitions(gazestab-${tool} PRIVATE
-    GAZESTAB_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.toml")
   set_target_properties(gazestab-${tool} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endforeach()

@@ -16,11 +16,14 @@
 
 #include "app/settings.hpp"
 #include "sim/lockstep.hpp"
+#include "app/settings_paths.hpp"
+#include "common/version.hpp"
 
 int main(int argc, char** argv) {
   namespace gs = gazestab;
   CLI::App app{"The neck model's online adaptation against time (CSV on stdout)."};
-  std::string config = GAZESTAB_DEFAULT_CONFIG;
+  app.set_version_flag("--version", gazestab::version_line("gazestab-adapt"));
+  std::string config = gazestab::app::default_settings_file("sim.toml").string();
   std::string source = "ifb";
   double seconds = 40.0;
   std::uint64_t seed = 1;

@@ -16,20 +16,19 @@
 
 #include "experiments.hpp"
 #include "report.hpp"
-
-#ifndef GAZESTAB_DEFAULT_CONFIG
-#define GAZESTAB_DEFAULT_CONFIG "config/sim.toml"
-#endif
+#include "app/settings_paths.hpp"
+#include "common/version.hpp"
 
 int main(int argc, char** argv) {
   namespace ex = gazestab::experiments;
   CLI::App app{"Run one of the paper's experiments (A, B) or C in lockstep simulation."};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-sim"));
   std::string exp_name;
   std::uint64_t seed = 1;
   std::string out_dir;
   std::string json_file;
   bool ideal = false;
-  std::string config = GAZESTAB_DEFAULT_CONFIG;
+  std::string config = gazestab::app::default_settings_file("sim.toml").string();
   int threads = 2;
   int supersample = 2;
   double noise = 1.0;
@@ -57,7 +56,7 @@ int main(int argc, char** argv) {
     ex::RunOptions options;
     options.settings = gazestab::app::load_settings(config);
     if (const std::string why = ex::ignored_setting(
-            options.settings, gazestab::app::load_settings(GAZESTAB_DEFAULT_CONFIG));
+            options.settings, gazestab::app::load_settings(gazestab::app::default_settings_file("sim.toml").string()));
         !why.empty()) {
       std::fprintf(stderr, "gazestab-sim: %s: %s\n", config.c_str(), why.c_str());
       return 1;

@@ -13,6 +13,8 @@
 #include <string>
 
 #include "experiments.hpp"
+#include "app/settings_paths.hpp"
+#include "common/version.hpp"
 
 namespace ex = gazestab::experiments;
 
@@ -41,11 +43,12 @@ std::string seed_json(std::uint64_t seed, const ex::RunOptions& options,
 
 int main(int argc, char** argv) {
   CLI::App app{"Experiments A, B, C without the camera: image motion of wall points per condition."};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-slip"));
   std::string exp_name;
   std::string seeds_text = "1";
   bool ideal = false;
   double plant_spread = 0.0;
-  std::string config = GAZESTAB_DEFAULT_CONFIG;
+  std::string config = gazestab::app::default_settings_file("sim.toml").string();
   std::string json_file;
   app.add_option("--exp", exp_name, "experiment: A | B | C")->required();
   app.add_option("--seeds", seeds_text, "seeds: N, N-M, or a comma list of them (1,3,5 or 1-10,20)");
@@ -66,7 +69,7 @@ int main(int argc, char** argv) {
     ex::RunOptions options;
     options.settings = gazestab::app::load_settings(config);
     if (const std::string why = ex::ignored_setting(
-            options.settings, gazestab::app::load_settings(GAZESTAB_DEFAULT_CONFIG));
+            options.settings, gazestab::app::load_settings(gazestab::app::default_settings_file("sim.toml").string()));
         !why.empty()) {
       return refuse(config + ": " + why);
     }

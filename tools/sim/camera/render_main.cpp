@@ -26,10 +26,12 @@
 #include "camera/camera.hpp"
 #include "camera/optical_flow.hpp"
 #include "camera/scene.hpp"
+#include "common/version.hpp"
 
 int main(int argc, char** argv) {
   namespace cam = gazestab::camera;
   CLI::App app{"Render a frame pair of the simulated left camera and its optical flow."};
+  app.set_version_flag("--version", gazestab::version_line("gazestab-render"));
   double yaw_deg = 0.0;
   double pitch_deg = 0.0;
   std::vector<double> move_mm{0.0, 0.0, 0.0};
