@@ -28,7 +28,7 @@ endforeach()
 install(TARGETS ${installed_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
-install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md" PATTERN results EXCLUDE)
 install(FILES tools/deploy/cpu-affinity.conf DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 install(FILES tools/deploy/60-gazestab-ftdi-latency.rules DESTINATION lib/udev/rules.d)
 
@@ -46,10 +46,12 @@ set(CPACK_PACKAGE_NAME gazestab)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_CONTACT "gazestab maintainers <gazestab@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "hard real-time gaze stabilization for the iCub head")
-set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 # The install scripts see CMAKE_INSTALL_PREFIX = /usr (and DESTDIR = the staging directory), so
 # the settings land in /etc/gazestab and the unit names /usr/bin/gazestab.
 set(CPACK_SET_DESTDIR ON)
+set(CPACK_INSTALL_PREFIX /usr)
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_STRIP_FILES ON)
 # The architecture of the target, not of the host's dpkg: a cross build (toolchain's
 # CMAKE_SYSTEM_PROCESSOR) makes that architecture's package.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
