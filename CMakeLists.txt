@@ -11,6 +11,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(GAZESTAB_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(GAZESTAB_BUILD_TESTS "Build the test suite" ON)
+# Off in the cross presets (CMakePresets.json aarch64, armhf): what runs only on the development
+# host and needs libraries tools/cross-setup.sh does not install for the target: the simulator
+# tools with the camera (OpenCV), the benchmarks (Google Benchmark), the independent kinematics
+# check (Orocos KDL), the heaptrack, vcan-runner and layering tests.
+option(GAZESTAB_HOST_TOOLS "Build the development host's tools and their tests" ON)
 
 include(cmake/Warnings.cmake)
 include(cmake/Sanitizers.cmake)

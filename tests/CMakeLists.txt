@@ -9,11 +9,38 @@ function(gazestab_add_test name)
   target_compile_definitions(${name} PRIVATE
     GAZESTAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GAZESTAB_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 30)
+  if(T_LABEL STREQUAL "unit")
+    set_property(GLOBAL APPEND PROPERTY gazestab_unit_targets ${name})
+  endif()
 endfunction()
 
-foreach(dir hal drivers config kinematics estimation stabilization sim identification loop app tools bench)
+# gazestab_target_exe(<var> <target>): what a test spawns to run <target>: its file or, when
+# cross-compiling, a script running it under CMAKE_CROSSCOMPILING_EMULATOR (a test under
+# qemu-user cannot exec a target binary itself without binfmt_misc).
+function(gazestab_target_exe var target)
+  if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
+    set(script ${PROJECT_BINARY_DIR}/emulated/${target})
+    file(GENERATE OUTPUT ${script}
+         CONTENT "#!/bin/sh\nexec ${emulator} \"$<TARGET_FILE:${target}>\" \"$@\"\n"
+         FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+    set(${var} ${script} PARENT_SCOPE)
+  else()
+    set(${var} $<TARGET_FILE:${target}> PARENT_SCOPE)
+  endif()
+endfunction()
+
+foreach(dir hal drivers config kinematics estimation stabilization sim identification loop app tools)
   add_subdirectory(${dir})
 endforeach()
+if(GAZESTAB_HOST_TOOLS)
+  add_subdirectory(bench)
+endif()
 if(GAZESTAB_FUZZ)
   add_subdirectory(fuzz)
 endif()
+# unit_tests: every executable of the unit tests (and what they run), nothing else: what the
+# cross presets build (cmake --build --preset aarch64).
+get_property(unit_targets GLOBAL PROPERTY gazestab_unit_targets)
+add_custom_target(unit_tests)
+add_dependencies(unit_tests ${unit_targets})

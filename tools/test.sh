@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every gazestab test on a fresh Debian 12 machine: installs missing packages, builds into
 # build/ (warnings as errors), checks the layering (tools/check-layers.py), runs the unit and pty
-# tests with ctest, the clang sanitizer builds (tools/sanitize.sh) and each fuzzer briefly
+# tests with ctest, the aarch64 cross build and its unit tests under qemu-user (CMakePresets.json),
+# the clang sanitizer builds (tools/sanitize.sh) and each fuzzer briefly
 # (tools/fuzz.sh), then the vcan and the fault-injection (faults) tests with ctest inside one
 # tools/vcan.sh guest (the host's vcan, user-mode Linux or QEMU: real SocketCAN, vcan0), then
 # tools/vcan.sh's own tests of each path from the host.
@@ -22,6 +23,19 @@ tools/check-layers.py --graph "$build/graph/gazestab.dot" || status=1
 
 echo "== unit and pty tests"
 ctest --test-dir "$build" --no-tests=error -LE 'vcan|faults' -j"$jobs" --output-on-failure || status=1
+
+echo "== aarch64: cross build (tools/cross-setup.sh arm64, preset aarch64), unit tests under qemu-user"
+tools/cross-setup.sh arm64
+cross_start=$SECONDS
+if cmake --preset aarch64 >/dev/null && cmake --build --preset aarch64 -j"$jobs" >/dev/null; then
+  echo "   (aarch64 configure + build: $((SECONDS - cross_start)) s)"
+  qemu_start=$SECONDS
+  ctest --preset aarch64 -j"$jobs" || status=1
+  echo "   (aarch64 unit tests under qemu: $((SECONDS - qemu_start)) s)"
+else
+  echo "test.sh: the aarch64 cross build failed" >&2
+  status=1
+fi
 
 echo "== sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)"
 tools/sanitize.sh || status=1

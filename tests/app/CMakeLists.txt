@@ -1,7 +1,9 @@
-add_test(NAME heaptrack_same_allocations_2s_8s
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/heaptrack_allocations.sh $<TARGET_FILE:gazestab>
-          ${PROJECT_SOURCE_DIR}/config/sim.toml)
-set_tests_properties(heaptrack_same_allocations_2s_8s PROPERTIES LABELS unit TIMEOUT 120)
+if(GAZESTAB_HOST_TOOLS)
+  add_test(NAME heaptrack_same_allocations_2s_8s
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/heaptrack_allocations.sh $<TARGET_FILE:gazestab>
+            ${PROJECT_SOURCE_DIR}/config/sim.toml)
+  set_tests_properties(heaptrack_same_allocations_2s_8s PROPERTIES LABELS unit TIMEOUT 120)
+endif()
 gazestab_add_test(app_settings_test LABEL unit SOURCES settings_test.cpp settings_schema_test.cpp LIBS gazestab_app)
 gazestab_add_test(app_cycle_log_test LABEL unit SOURCES cycle_log_test.cpp LIBS gazestab_app)
 
@@ -25,7 +27,8 @@ foreach(t daemon_vcan daemon_faults)
   add_dependencies(${t}_test gazestab gazestab-boards gazestab-mtx)
 endforeach()
 gazestab_add_test(app_identify_test LABEL unit SOURCES identify_test.cpp LIBS gazestab_app)
-target_compile_definitions(app_identify_test PRIVATE GAZESTAB_EXE="$<TARGET_FILE:gazestab>")
+gazestab_target_exe(gazestab_exe gazestab)
+target_compile_definitions(app_identify_test PRIVATE GAZESTAB_EXE="${gazestab_exe}")
 add_dependencies(app_identify_test gazestab)
 gazestab_add_test(app_imu_port_test LABEL pty SOURCES imu_port_test.cpp LIBS gazestab_app)
 target_compile_definitions(app_imu_port_test PRIVATE GAZESTAB_MTX_EXE="$<TARGET_FILE:gazestab-mtx>")
