@@ -1,4 +1,4 @@
-add_library(gazestab_hal_os STATIC clock.cpp rt_thread.cpp)
+add_library(gazestab_hal_os STATIC clock.cpp rt_thread.cpp system_probe.cpp)
 gazestab_warnings(gazestab_hal_os)
 target_include_directories(gazestab_hal_os PUBLIC ${PROJECT_SOURCE_DIR}/hal)
 target_link_libraries(gazestab_hal_os PUBLIC Threads::Threads)

@@ -7,11 +7,13 @@
 
 namespace gazestab::hal {
 
-/// Settings keys, ranges and defaults of priority, cpu, lock_memory: settings schema, [loop].
+/// Settings keys, ranges and defaults of priority, cpu, lock_memory, require_realtime: settings
+/// schema, [loop].
 struct RtSettings {
   int priority = 80;         ///< SCHED_FIFO priority; 0 = SCHED_OTHER
   int cpu = -1;              ///< CPU the control thread is pinned to; -1 = any
   bool lock_memory = true;   ///< mlockall, malloc trim/mmap off, heap and stack prefault
+  bool require_realtime = true;  ///< refuse to start when SCHED_FIFO or mlockall is refused
   std::size_t prefault_heap_bytes = 8u << 20;
   std::size_t prefault_stack_bytes = 512u << 10;
 };

@@ -1,4 +1,4 @@
-add_library(gazestab_app STATIC settings.cpp settings_schema.cpp hardware_transport.cpp imu_port.cpp cycle_log.cpp daemon.cpp identify.cpp)
+add_library(gazestab_app STATIC settings.cpp settings_schema.cpp hardware_transport.cpp imu_port.cpp cycle_log.cpp daemon.cpp identify.cpp system_check.cpp)
 gazestab_warnings(gazestab_app)
 target_include_directories(gazestab_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(gazestab_app PUBLIC gazestab_loop gazestab_sim gazestab_identification gazestab_config

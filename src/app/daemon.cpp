@@ -8,6 +8,7 @@
 #include "app/cycle_log.hpp"
 #include "app/hardware_transport.hpp"
 #include "app/supervisor.hpp"
+#include "app/system_check.hpp"
 #include "sim/sim_transport.hpp"
 #include "os/clock.hpp"
 
@@ -53,6 +54,9 @@ std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::i
 }
 
 RunResult run_daemon(const Settings& settings, const RunOptions& options, std::atomic<bool>& stop) {
+  if (settings.rt.require_realtime) {
+    if (const auto why = realtime_refusal(settings.rt, hal::probe_realtime(settings.rt))) throw RealtimeRefused(*why);
+  }
   RunResult result;
   const auto transport = make_transport(settings, hal::monotonic_ns());
   loop::GazeController controller(settings.robot, settings.controller);

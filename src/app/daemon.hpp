@@ -32,7 +32,9 @@ std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::i
 
 /// Runs the stabilizer until `stop` is set or the duration ends, then zeroes every velocity
 /// reference and leaves the head boards in position mode. Throws std::runtime_error when the
-/// CAN interface cannot be opened; the IMU port is (re)opened by a supervisor thread.
+/// CAN interface cannot be opened; the IMU port is (re)opened by a supervisor thread. Throws
+/// RealtimeRefused (app/system_check.hpp), before opening anything, when [loop] require_realtime
+/// and SCHED_FIFO or mlockall is refused.
 RunResult run_daemon(const Settings& settings, const RunOptions& options, std::atomic<bool>& stop);
 
 /// "cycles 300, overruns 0; wake-up latency min .. max us; compute ..." in plain words.

@@ -4,10 +4,13 @@
 //   gazestab config-reference [FILE]
 //   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT
 //   gazestab identify --config FILE --out MODEL.toml
+//   gazestab check-system [--config FILE]
 // Exit status: 0 done; 1 an error (a device that cannot be opened, ...); 2 a refused
 // configuration; 3 identify refused or distrusted its fit; 4 run or bench-loop ended without
 // the IMU the configured source (ifb, fused) needs ever becoming ready (port never open, its
-// configuration never succeeded, or no gyro sample after it).
+// configuration never succeeded, or no gyro sample after it); 5 the system lacks a must:
+// check-system found one missing, or run / bench-loop refused to start under [loop]
+// require_realtime (SCHED_FIFO or mlockall refused).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -20,6 +23,7 @@
 #include "app/identify.hpp"
 #include "app/settings.hpp"
 #include "app/settings_schema.hpp"
+#include "app/system_check.hpp"
 #include "config/config_error.hpp"
 
 namespace {
@@ -112,6 +116,14 @@ int identify(const std::string& config, const std::string& out) {
   return 3;
 }
 
+/// One line per check; exit 5 when a must is missing.
+int check_system(const std::string& config) {
+  const auto settings = gazestab::app::load_settings(config);
+  const auto lines = gazestab::app::check_system(settings, gazestab::app::read_system(settings));
+  fmt::print("{}", gazestab::app::render(lines));
+  return gazestab::app::musts_met(lines) ? 0 : gazestab::app::kExitSystemRefused;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -149,11 +161,17 @@ int main(int argc, char** argv) {
   identify_cmd->add_option("--config", identify_config, "runtime settings (TOML)")->required()->check(CLI::ExistingFile);
   identify_cmd->add_option("--out", identify_out, "the model file to write (TOML)")->required();
 
+  std::string system_config = GAZESTAB_DEFAULT_CONFIG;
+  auto* system_cmd = app.add_subcommand(
+      "check-system", "check what the configured real-time setup, CPU, CAN interface and serial port need");
+  system_cmd->add_option("--config", system_config, "runtime settings (TOML)")->check(CLI::ExistingFile);
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run_cmd) return run(run_config, duration);
     if (*identify_cmd) return identify(identify_config, identify_out);
     if (*bench_cmd) return bench_loop(bench_config, bench_rate, bench_duration, bench_json);
+    if (*system_cmd) return check_system(system_config);
     if (*reference_cmd) {
       fmt::print("{}", reference_file.empty()
                            ? gazestab::app::schema::render_reference()
@@ -163,6 +181,9 @@ int main(int argc, char** argv) {
     gazestab::app::load_settings(check_file);
     fmt::print("{}: ok\n", check_file);
     return 0;
+  } catch (const gazestab::app::RealtimeRefused& e) {
+    fmt::print(stderr, "gazestab: refused to start: {} ([loop] require_realtime = true)\n", e.what());
+    return gazestab::app::kExitSystemRefused;
   } catch (const gazestab::ConfigError& e) {
     fmt::print(stderr, "gazestab: refused: {}\n", e.what());
     return 2;

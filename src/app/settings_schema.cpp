@@ -172,6 +172,9 @@ std::vector<Section> make_sections() {
               [](Settings& s, const Value& v) { s.rt.cpu = static_cast<int>(v.integer); }),
       boolean("lock_memory", true, "mlockall + heap and stack prefault",
               [](Settings& s, const Value& v) { s.rt.lock_memory = v.boolean; }),
+      boolean("require_realtime", true,
+              "refuse to start (exit 5, saying why) when SCHED_FIFO or mlockall is refused; false = run on, warned",
+              [](Settings& s, const Value& v) { s.rt.require_realtime = v.boolean; }),
   }});
 
   out.push_back(Section{"can", "", {

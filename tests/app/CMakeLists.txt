@@ -33,3 +33,7 @@ add_dependencies(app_identify_test gazestab)
 gazestab_add_test(app_imu_port_test LABEL pty SOURCES imu_port_test.cpp LIBS gazestab_app)
 target_compile_definitions(app_imu_port_test PRIVATE GAZESTAB_MTX_EXE="$<TARGET_FILE:gazestab-mtx>")
 add_dependencies(app_imu_port_test gazestab-mtx)
+# gazestab check-system's judging and [loop] require_realtime's refusal (a child denied SCHED_FIFO).
+gazestab_add_test(app_system_check_test LABEL unit SOURCES system_check_test.cpp LIBS gazestab_app)
+target_compile_definitions(app_system_check_test PRIVATE GAZESTAB_EXE="${gazestab_exe}")
+add_dependencies(app_system_check_test gazestab)
