@@ -5,7 +5,8 @@
 #      the unit tests (ctest label unit) with any finding fatal.
 #   2. TSan (build-tsan/): only what runs threads: the daemon on the simulated head (the loop
 #      thread and the log thread: `gazestab run --duration 3`, `gazestab bench-loop`) and the
-#      unit tests that start threads (tsan_tests below).
+#      unit tests that start threads (tsan_tests below: the SPSC ring, the IMU port supervisor
+#      against gazestab-mtx on a pty).
 # Prints each step's wall time; exits 1 when a build, a test or a sanitizer fails.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -28,12 +29,16 @@ step() {  # NAME COMMAND...: runs it, prints its wall time, records a failure
 # the allocation-counting tests replace malloc/new (and the Eigen guard aborts), which ASan's
 # own allocator takes over: they abort or count nothing there (seen in the first full run).
 # The gcc build runs them all.
-asan_excluded='^(heaptrack_|AllocationDeathTest\.|AllocationCounter\.|Modes/Allocation\.)'
+# Nor the whole simulated experiments and identification runs (Experiments.Short*, Identify*,
+# Robustness, JointIdentification.Distrusts*): minutes of the same controller, simulator and fit
+# code the shorter tests run under ASan too; they took 575 of the 773 test-seconds of the ASan
+# run (fresh clone, 2026-12-15) and test.sh has a time budget. The gcc build runs them.
+asan_excluded='^(heaptrack_|AllocationDeathTest\.|AllocationCounter\.|Modes/Allocation\.|Experiments\.Short|Identify\.|IdentifyCli\.|Robustness\.|JointIdentification\.Distrusts)'
 
 build_asan() { configure_asan_tree && cmake --build "$asan_tree" -j"$clang_jobs" >/dev/null; }
 # The unit tests that start threads (their targets, and the ctest names they give).
-tsan_targets=(loop_spsc_ring_test)
-tsan_tests='^SpscRing\.'
+tsan_targets=(loop_spsc_ring_test app_imu_port_test)
+tsan_tests='^(SpscRing|ImuPort)\.'
 build_tsan() {
   configure_tsan_tree &&
     cmake --build "$tsan_tree" -j"$clang_jobs" --target gazestab "${tsan_targets[@]}" >/dev/null

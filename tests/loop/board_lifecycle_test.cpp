@@ -195,6 +195,7 @@ TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
     b.sent(Frame::firmware_version, 0);
     b.update(firmware_reply(kMs), 2 * kMs);
     ASSERT_EQ(b.state(), State::enabling);
+    b.update(firmware_reply(kMs), kMs + gap);  // a cycle that sees it silent
     b.update(report(kIdle, kMs + gap), kMs + gap);
     EXPECT_EQ(b.state(), State::handshaking);
     EXPECT_EQ(b.last_restart(), R::broadcast_gap);
@@ -211,6 +212,8 @@ TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
     BoardLifecycle b(p);
     const std::int64_t set = send_sequence(b, 0);
     ASSERT_EQ(b.state(), State::confirming);
+    // A cycle that sees it silent since the firmware reply (1 ms), before the confirm timeout.
+    b.update(AxisObservation{}, p.silent_timeout_ns + 2 * kMs);
     b.update(report(kIdle, set + gap), set + gap);
     EXPECT_EQ(b.state(), State::handshaking);
     EXPECT_EQ(b.last_restart(), R::broadcast_gap);
@@ -218,9 +221,17 @@ TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
   {  // streaming: a gap, even with every board silent meanwhile (all of them rebooted)
     BoardLifecycle b(p);
     const std::int64_t t = stream(b);
+    b.update(report(kVelocity, t), t + gap);
     b.update(report(kVelocity, t + gap), t + gap);
     EXPECT_EQ(b.state(), State::handshaking);
     EXPECT_EQ(b.last_restart(), R::broadcast_gap);
+  }
+  {  // streaming: a stalled loop reads the queued frames late, with no silent cycle: no reset
+    BoardLifecycle b(p);
+    const std::int64_t t = stream(b);
+    b.update(report(kVelocity, t + 10 * gap), t + 10 * gap);
+    EXPECT_TRUE(b.streaming());
+    EXPECT_EQ(b.last_restart(), R::none);
   }
   {  // streaming: back in idle (a reboot) without a gap we saw
     BoardLifecycle b(p);
@@ -252,6 +263,26 @@ TEST(BoardLifecycle, AResetIsSeenInEveryStateAndRestartsTheSequence) {
     EXPECT_EQ(b.retries(), 1U);  // the timeout, not a reset
     EXPECT_EQ(b.last_restart(), R::handshake_timeout);
   }
+}
+
+TEST(BoardLifecycle, ALateReplyToARetriedHandshakeIsNoReset) {
+  const BoardLifecycleParams p;
+  BoardLifecycle b(p);
+  b.sent(Frame::firmware_version, 0);
+  const std::int64_t retry = p.handshake_timeout_ns;
+  b.update(AxisObservation{}, retry);  // unanswered: asked again
+  ASSERT_EQ(b.pending(retry), Frame::firmware_version);
+  b.sent(Frame::firmware_version, retry + kMs);
+  // A starved loop reads both replies late, one cycle apart.
+  b.update(firmware_reply(retry + 50 * kMs), retry + 50 * kMs);
+  ASSERT_EQ(b.state(), State::enabling);
+  b.update(firmware_reply(retry + 60 * kMs), retry + 60 * kMs);
+  EXPECT_EQ(b.state(), State::enabling);
+  EXPECT_EQ(b.restarts(BoardLifecycle::Restart::firmware_reply), 0U);
+  // Every request is answered now: the next reply is another host's, a reset.
+  b.update(firmware_reply(retry + 70 * kMs), retry + 70 * kMs);
+  EXPECT_EQ(b.state(), State::handshaking);
+  EXPECT_EQ(b.last_restart(), BoardLifecycle::Restart::firmware_reply);
 }
 
 TEST(BoardLifecycle, ARequestedRestartIsANewEpisode) {
