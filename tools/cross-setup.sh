@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # tools/cross-setup.sh ARCH (arm64 | armhf): sets this Debian 12 machine up to cross-build gazestab
 # for the head controller board (tools/toolchains/*.cmake, CMakePresets.json presets aarch64 and
-# armhf) and to run its unit tests under qemu-user. Idempotent like tools/install-deps.sh: adds
-# the dpkg architecture only when missing and runs apt-get only for packages not installed.
+# armhf) and to run its unit tests under qemu-user. Idempotent: adds the dpkg architecture only
+# when missing, then tools/install-deps.sh with the packages below (apt-get only for missing ones).
 #   host:   the cross g++ and qemu-user (no --add-architecture needed for libc/libstdc++: the
 #           *-cross packages carry them in /usr/<triplet>).
 #   ARCH:   the libraries the build links, Debian multiarch (dpkg --add-architecture ARCH):
@@ -23,20 +23,11 @@ esac
 host_packages=("g++-$triplet" qemu-user)
 target_packages=(libfmt-dev libtomlplusplus-dev libgtest-dev libgmock-dev)
 
-sudo=""
-[ "$(id -u)" -eq 0 ] || sudo="sudo"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 if ! grep -qx "$arch" <<<"$(dpkg --print-foreign-architectures)"; then
   echo "cross-setup: dpkg --add-architecture $arch"
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
   $sudo dpkg --add-architecture "$arch"
 fi
-missing=()
-for pkg in "${host_packages[@]}" "${target_packages[@]/%/:$arch}"; do
-  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")
-done
-if [ ${#missing[@]} -eq 0 ]; then
-  echo "cross-setup: $arch: all $((${#host_packages[@]} + ${#target_packages[@]})) packages present"
-  exit 0
-fi
-echo "cross-setup: installing ${missing[*]}"
-$sudo apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+exec "$here/install-deps.sh" "${host_packages[@]}" "${target_packages[@]/%/:$arch}"

@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
-# Installs whatever in tools/debian-packages.txt is missing (idempotent; apt-get only when needed).
+# Installs whatever in tools/debian-packages.txt (or the PACKAGEs given: tools/cross-setup.sh) is
+# missing (idempotent; apt-get only when needed).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-mapfile -t wanted < <(grep -Ev '^\s*(#|$)' "$here/debian-packages.txt")
+if [ $# -gt 0 ]; then
+  wanted=("$@")
+else
+  mapfile -t wanted < <(grep -Ev '^\s*(#|$)' "$here/debian-packages.txt")
+fi
 missing=()
 for pkg in "${wanted[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")

@@ -209,11 +209,18 @@ std::pair<int, std::string> run_without_fifo(const std::filesystem::path& config
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
 }
 
-TEST(RealtimeRequirement, RunRefusesToStartWithoutFifo) {
+/// run_without_fifo on config/sim.toml with priority 80 and `require_realtime`.
+std::pair<int, std::string> run_at_priority_80(bool require_realtime) {
   const auto config = kConfig / (".test-" + std::to_string(::getpid()) + "-require-rt.toml");
-  std::ofstream(config) << "include = \"sim.toml\"\n[loop]\npriority = 80\nrequire_realtime = true\n";
-  const auto [status, err] = run_without_fifo(config);
+  std::ofstream(config) << "include = \"sim.toml\"\n[loop]\npriority = 80\nrequire_realtime = "
+                        << (require_realtime ? "true" : "false") << "\n";
+  auto result = run_without_fifo(config);
   std::filesystem::remove(config);
+  return result;
+}
+
+TEST(RealtimeRequirement, RunRefusesToStartWithoutFifo) {
+  const auto [status, err] = run_at_priority_80(true);
   EXPECT_EQ(status, kExitSystemRefused) << err;
   EXPECT_NE(err.find("gazestab: refused to start: SCHED_FIFO priority 80 refused (Operation not permitted): "
                      "RLIMIT_RTPRIO is 0 and no CAP_SYS_NICE: LimitRTPRIO=80"),
@@ -221,10 +228,7 @@ TEST(RealtimeRequirement, RunRefusesToStartWithoutFifo) {
 }
 
 TEST(RealtimeRequirement, WithoutItRunGoesOnAsAnOrdinaryThread) {
-  const auto config = kConfig / (".test-" + std::to_string(::getpid()) + "-no-rt.toml");
-  std::ofstream(config) << "include = \"sim.toml\"\n[loop]\npriority = 80\nrequire_realtime = false\n";
-  const auto [status, err] = run_without_fifo(config);
-  std::filesystem::remove(config);
+  const auto [status, err] = run_at_priority_80(false);
   EXPECT_NE(status, kExitSystemRefused) << err;
   EXPECT_NE(err.find("refused (need CAP_SYS_NICE / LimitRTPRIO); running as an ordinary thread"), std::string::npos) << err;
 }
