@@ -17,7 +17,7 @@ class Histogram {
     const std::int64_t v = std::max<std::int64_t>(ns, 0);
     const auto bin = static_cast<std::uint64_t>(v / 1000);
     if (bin < Bins) {
-      ++bins_[bin];
+      ++bins_[static_cast<std::size_t>(bin)];  // below Bins: fits a 32-bit size_t (armhf)
     } else {
       ++overflow_;
     }
