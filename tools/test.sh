@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every gazestab test on a fresh Debian 12 machine: installs missing packages, builds into
 # build/ (warnings as errors), checks the layering (tools/check-layers.py), runs the unit and pty
-# tests with ctest, the clang sanitizer builds (tools/sanitize.sh) and each fuzzer briefly
+# tests with ctest, the aarch64 cross build and its unit tests under qemu-user (CMakePresets.json),
+# the clang sanitizer builds (tools/sanitize.sh) and each fuzzer briefly
 # (tools/fuzz.sh), then the vcan and the fault-injection (faults) tests with ctest inside one
 # tools/vcan.sh guest (the host's vcan, user-mode Linux or QEMU: real SocketCAN, vcan0), then
 # tools/vcan.sh's own tests of each path from the host.
@@ -28,6 +29,10 @@ build_gcc() {
     --graphviz="$build/graph/gazestab.dot" >/dev/null && cmake --build "$build" -j"$jobs"
 }
 
+build_aarch64() {  # the daemon and the unit tests' executables only (build preset aarch64)
+  tools/cross-setup.sh arm64 && cmake --preset aarch64 >/dev/null && cmake --build --preset aarch64 -j"$jobs" >/dev/null
+}
+
 vcan_and_faults() {  # inside one tools/vcan.sh guest; refuses to pass when either label is empty
   local vcan_count faults_count rc=0
   vcan_count=$(ctest --test-dir "$build" -N -L '^vcan$' | sed -n 's/^Total Tests: //p')
@@ -49,7 +54,7 @@ summary() {  # the last lines CI shows: skips, step times, what failed
   echo "test.sh: $((SECONDS / 60)) min $((SECONDS % 60)) s in all"
   if [ "$status" -ne 0 ]; then
     printf 'test.sh: FAILED: %s\n' "${failed_steps[@]}" >&2
-    for tree in "$build" "$root/build-san" "$root/build-tsan"; do
+    for tree in "$build" "$root/build-aarch64" "$root/build-san" "$root/build-tsan"; do
       for log in "$tree"/Testing/Temporary/LastTestsFailed*.log; do
         [ "$log" -nt "$started" ] && sed "s|^|test.sh: failed in $tree: |" "$log" >&2
       done
@@ -63,6 +68,8 @@ step "gcc build (warnings as errors)" build_gcc
 [ "$status" -eq 0 ] || { summary; exit 1; }  # nothing to test without the build
 step "layering (include lines and link graph)" tools/check-layers.py --graph "$build/graph/gazestab.dot"
 step "unit and pty tests" ctest --test-dir "$build" --no-tests=error -LE 'vcan|faults' -j"$jobs" --output-on-failure
+step "aarch64 cross build (tools/cross-setup.sh arm64, preset aarch64)" build_aarch64
+step "aarch64 unit tests under qemu-user (ctest --preset aarch64)" ctest --preset aarch64 -j"$jobs"
 step "sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)" tools/sanitize.sh
 step "each libFuzzer target for 25 s (tools/fuzz.sh; longer: tools/fuzz.sh MINUTES)" tools/fuzz.sh 0.42
 step "vcan and fault-injection tests (real SocketCAN, inside tools/vcan.sh, one guest)" vcan_and_faults

@@ -9,6 +9,7 @@
 #include "app/hardware_transport.hpp"
 #include "app/service_notifier.hpp"
 #include "app/supervisor.hpp"
+#include "app/system_check.hpp"
 #include "common/message.hpp"
 #include "sim/sim_transport.hpp"
 #include "os/clock.hpp"
@@ -55,6 +56,9 @@ std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::i
 }
 
 RunResult run_daemon(const Settings& settings, const RunOptions& options, std::atomic<bool>& stop) {
+  if (settings.rt.require_realtime) {
+    if (const auto why = realtime_refusal(settings.rt, hal::probe_realtime(settings.rt))) throw RealtimeRefused(*why);
+  }
   RunResult result;
   const auto transport = make_transport(settings, hal::monotonic_ns());
   loop::GazeController controller(settings.robot, settings.controller);
