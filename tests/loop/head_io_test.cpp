@@ -212,6 +212,23 @@ TEST(HeadIo, ABoardSwitchedAwayMidRunIsZeroedAndReEnabled) {
   EXPECT_NE(rig.controller().report().cmd_deg_s[kNeckYaw], 0.0f);
 }
 
+// Seen in the soak: a random frame (or another host) turned a board's POSITION broadcasts off;
+// re-enabling without SET_BCAST_POLICY left it silent, re-enabled about once a second for ever.
+TEST(HeadIo, ABoardWhosePositionBroadcastsWereTurnedOffGetsThemBack) {
+  Rig rig;
+  rig.sim.run_until(1.5);
+  ASSERT_TRUE(rig.streaming());
+  rig.sim.transport().can_send(icub_can::encode_set_bcast_policy(
+      rig.address(Joint::neck_yaw), icub_can::bcast_bit(icub_can::PeriodicType::STATUS)));
+  rig.sim.run_until(3.0);  // the silence seen, the board re-enabled
+  const auto& yaw = rig.controller().io().board(kNeckYaw);
+  EXPECT_EQ(yaw.restarts(BoardLifecycle::Restart::silent), 1U);
+  const auto retries = yaw.retries();
+  rig.sim.run_until(5.0);
+  EXPECT_EQ(yaw.retries(), retries) << "silent again: its broadcasts were not restored";
+  EXPECT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
+}
+
 TEST(HeadIo, BoardsPowerCycledMidRunAreReEnabledWithTheirScale) {
   Rig rig([](sim::SimParams& p) { p.boards.require_protocol_ack = true; });
   rig.sim.run_until(1.5);
