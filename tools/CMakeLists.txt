@@ -12,7 +12,10 @@ add_subdirectory(faults)
 
 # Every program of the project: linked with the version header (--version) and installed in bin.
 set(GAZESTAB_PROGRAMS gazestab gazestab-kin gazestab-mtx gazestab-imu gazestab-can gazestab-boards
-  gazestab-sim gazestab-slip gazestab-adapt gazestab-render gazestab-identify-sweep gazestab-faults)
+  gazestab-identify-sweep gazestab-faults)
+if(GAZESTAB_HOST_TOOLS)  # the simulator tools (OpenCV)
+  list(APPEND GAZESTAB_PROGRAMS gazestab-sim gazestab-slip gazestab-adapt gazestab-render)
+endif()
 foreach(program IN LISTS GAZESTAB_PROGRAMS)
   target_link_libraries(${program} PRIVATE gazestab_version)
 endforeach()
