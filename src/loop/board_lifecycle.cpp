@@ -41,6 +41,7 @@ const char* to_string(BoardLifecycle::Restart why) noexcept {
 
 void BoardLifecycle::update(const AxisObservation& obs, std::int64_t now_ns) noexcept {
   const Restart sign = reset_sign(obs, now_ns);
+  if (unanswered_ > 0 && now_ns - last_request_ns_ > kLateReplyNs) unanswered_ = 0;  // forgotten
   if (obs.firmware_stamp_ns > firmware_seen_ns_ && unanswered_ > 0) --unanswered_;
   // A gap counts only when a cycle saw the silence: after a stalled loop the frames queued in the
   // socket are read at once, stamped with the late read time, and no board has reset.

@@ -97,6 +97,9 @@ class BoardLifecycle {
                                                         Frame::vel_timeout, Frame::bcast_policy,
                                                         Frame::control_mode_velocity};
 
+  /// Requests unanswered this long are forgotten: a reply after that is another host's.
+  static constexpr std::int64_t kLateReplyNs = 1'000'000'000;
+
   explicit BoardLifecycle(const BoardLifecycleParams& params = {}) noexcept
       : params_(params), backoff_ns_(params.backoff_ns) {}
 
@@ -139,8 +142,6 @@ class BoardLifecycle {
   /// A firmware reply now may answer a request of ours: one that timed out, answered late (a
   /// starved loop, a busy bus) after its retry was answered, is no reset.
   bool reply_expected(std::int64_t now_ns) const noexcept;
-  /// Requests unanswered this long are forgotten: a reply after that is another host's.
-  static constexpr std::int64_t kLateReplyNs = 1'000'000'000;
 
   BoardLifecycleParams params_;
   State state_ = State::handshaking;

@@ -285,6 +285,29 @@ TEST(BoardLifecycle, ALateReplyToARetriedHandshakeIsNoReset) {
   EXPECT_EQ(b.last_restart(), BoardLifecycle::Restart::firmware_reply);
 }
 
+TEST(BoardLifecycle, UnansweredRequestsAreForgottenAfterASecond) {
+  const BoardLifecycleParams p;
+  BoardLifecycle b(p);
+  b.sent(Frame::firmware_version, 0);
+  b.update(AxisObservation{}, p.handshake_timeout_ns);  // never answered: asked again
+  const std::int64_t set = send_sequence(b, p.handshake_timeout_ns + kMs);
+  b.update(report(kVelocity, set + kMs), set + 2 * kMs);
+  ASSERT_TRUE(b.streaming());
+  // Seconds later (the first request long forgotten) a new handshake, answered at once.
+  const std::int64_t t = set + 3 * BoardLifecycle::kLateReplyNs;
+  b.update(report(kVelocity, t), t);
+  b.restart(BoardLifecycle::Restart::requested);
+  const std::int64_t set2 = send_sequence(b, t + kMs);
+  AxisObservation o = report(kVelocity, set2 + kMs);
+  b.update(o, set2 + 2 * kMs);
+  ASSERT_TRUE(b.streaming());
+  // Another host's handshake soon after is a reset, not the old request's late answer.
+  o.heard_ns = o.head_heard_ns = o.firmware_stamp_ns = set2 + 100 * kMs;
+  b.update(o, set2 + 100 * kMs);
+  EXPECT_EQ(b.state(), State::handshaking);
+  EXPECT_EQ(b.last_restart(), BoardLifecycle::Restart::firmware_reply);
+}
+
 TEST(BoardLifecycle, ARequestedRestartIsANewEpisode) {
   BoardLifecycle b;
   stream(b);
