@@ -30,20 +30,24 @@ std::string with_priority(Priority priority, std::string_view text, bool journal
 /// the journal is found once per stream) in one write, and flushes.
 void write_message(std::FILE* stream, Priority priority, std::string_view text);
 
+/// `format`ted, written to `stream` by write_message().
+template <typename... Args>
+void say_on(std::FILE* stream, Priority priority, fmt::format_string<Args...> format, Args&&... args) {
+  fmt::basic_memory_buffer<char, 1024> text;
+  fmt::format_to(std::back_inserter(text), format, std::forward<Args>(args)...);
+  write_message(stream, priority, std::string_view(text.data(), text.size()));
+}
+
 /// One event of the running daemon on stdout.
 template <typename... Args>
 void say(Priority priority, fmt::format_string<Args...> format, Args&&... args) {
-  fmt::basic_memory_buffer<char, 1024> text;
-  fmt::format_to(std::back_inserter(text), format, std::forward<Args>(args)...);
-  write_message(stdout, priority, std::string_view(text.data(), text.size()));
+  say_on(stdout, priority, format, std::forward<Args>(args)...);
 }
 
 /// A command's error (or a warning about how it runs) on stderr.
 template <typename... Args>
 void say_to_stderr(Priority priority, fmt::format_string<Args...> format, Args&&... args) {
-  fmt::basic_memory_buffer<char, 1024> text;
-  fmt::format_to(std::back_inserter(text), format, std::forward<Args>(args)...);
-  write_message(stderr, priority, std::string_view(text.data(), text.size()));
+  say_on(stderr, priority, format, std::forward<Args>(args)...);
 }
 
 }  // namespace gazestab
