@@ -146,7 +146,7 @@ class DaemonFaults : public DaemonFixture {
       if (!c.velocity) continue;
       const double limit = c.joint < 3 ? kNeckLimitDegS : kEyeLimitDegS;
       const auto& can = joint_map().can(faults::head_joint_at(c.joint));
-      const double unit = icub_can::velocity_from_can(1.0, can);
+      const double unit = std::fabs(icub_can::velocity_from_can(1.0, can));  // negative on an inverted joint
       ASSERT_LE(std::fabs(c.deg_s), limit + unit) << name(faults::head_joint_at(c.joint)) << " commanded beyond its limit";
     }
     for (const auto& r : bus_.log()) {
