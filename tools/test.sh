@@ -2,6 +2,7 @@
 # Runs every gazestab test on a fresh Debian 12 machine: installs missing packages, builds into
 # build/ (warnings as errors), checks the layering (tools/check-layers.py), runs the unit and pty
 # tests with ctest, the aarch64 cross build and its unit tests under qemu-user (CMakePresets.json),
+# the amd64 and arm64 Debian packages (tools/deploy/check-package.sh),
 # the clang sanitizer builds (tools/sanitize.sh) and each fuzzer briefly
 # (tools/fuzz.sh), then the vcan and the fault-injection (faults) tests with ctest inside one
 # tools/vcan.sh guest (the host's vcan, user-mode Linux or QEMU: real SocketCAN, vcan0), then
@@ -48,12 +49,25 @@ vcan_and_faults() {  # inside one tools/vcan.sh guest; refuses to pass when eith
   return "$rc"
 }
 
+packages() {  # both, even when the first fails
+  local rc=0
+  tools/deploy/check-package.sh "$build" || rc=1
+  tools/deploy/check-package.sh "$root/build-aarch64" || rc=1
+  return "$rc"
+}
+
+sanitizers() {  # tools/sanitize.sh, its output kept so that the summary names the sub-step that failed
+  tools/sanitize.sh 2>&1 | tee "$build/sanitize.log"
+  return "${PIPESTATUS[0]}"
+}
+
 summary() {  # the last lines CI shows: skips, step times, what failed
   grep -h '^SKIP:' "$build/Testing/Temporary/LastTest.log" 2>/dev/null | sort -u | sed 's/^/test.sh: /'
   printf 'test.sh: %s\n' "${times[@]}"
   echo "test.sh: $((SECONDS / 60)) min $((SECONDS % 60)) s in all"
   if [ "$status" -ne 0 ]; then
     printf 'test.sh: FAILED: %s\n' "${failed_steps[@]}" >&2
+    [ "$build/sanitize.log" -nt "$started" ] && grep -h '^sanitize: FAILED' "$build/sanitize.log" | sed 's/^/test.sh: /' >&2
     for tree in "$build" "$root/build-aarch64" "$root/build-san" "$root/build-tsan"; do
       for log in "$tree"/Testing/Temporary/LastTestsFailed*.log; do
         [ "$log" -nt "$started" ] && sed "s|^|test.sh: failed in $tree: |" "$log" >&2
@@ -70,7 +84,8 @@ step "layering (include lines and link graph)" tools/check-layers.py --graph "$b
 step "unit and pty tests" ctest --test-dir "$build" --no-tests=error -LE 'vcan|faults' -j"$jobs" --output-on-failure
 step "aarch64 cross build (tools/cross-setup.sh arm64, preset aarch64)" build_aarch64
 step "aarch64 unit tests under qemu-user (ctest --preset aarch64)" ctest --preset aarch64 -j"$jobs"
-step "sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)" tools/sanitize.sh
+step "Debian packages: amd64 and arm64 (tools/deploy/check-package.sh)" packages
+step "sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)" sanitizers
 step "each libFuzzer target for 25 s (tools/fuzz.sh; longer: tools/fuzz.sh MINUTES)" tools/fuzz.sh 0.42
 step "vcan and fault-injection tests (real SocketCAN, inside tools/vcan.sh, one guest)" vcan_and_faults
 step "tools/vcan.sh forced onto each path (from the host)" \
