@@ -26,6 +26,8 @@ foreach(program IN LISTS GAZESTAB_PROGRAMS)
   endif()
 endforeach()
 install(TARGETS ${installed_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+string(REPLACE ";" "\n" programs_lines "${installed_programs}")
+file(WRITE ${PROJECT_BINARY_DIR}/programs.txt "${programs_lines}\n")  # tools/deploy/check-package.sh
 
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md" PATTERN results EXCLUDE)

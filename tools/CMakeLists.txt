@@ -19,4 +19,7 @@ endif()
 foreach(program IN LISTS GAZESTAB_PROGRAMS)
   target_link_libraries(${program} PRIVATE gazestab_version)
 endforeach()
+# `programs`: what the package installs, without the tests (the cross presets build it, then cpack).
+add_custom_target(programs)
+add_dependencies(programs ${GAZESTAB_PROGRAMS})
 set(GAZESTAB_PROGRAMS ${GAZESTAB_PROGRAMS} PARENT_SCOPE)
