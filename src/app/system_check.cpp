@@ -64,15 +64,22 @@ CheckLine mlock_line(const hal::RtSettings& rt, const hal::RtProbe& p) {
   return must(true, "mlockall: permitted");
 }
 
+/// Debian's real-time kernel package for the architecture this was built for.
+constexpr const char* kRtKernelPackage =
+#if defined(__aarch64__)
+    "linux-image-rt-arm64";
+#elif defined(__arm__)
+    "linux-image-rt-armmp";
+#else
+    "linux-image-rt-amd64";
+#endif
+
 CheckLine kernel_line(const hal::KernelInfo& k) {
-  const bool rt = k.realtime.value_or(false) || k.version.find("PREEMPT_RT") != std::string::npos;
-  if (rt) return should(true, fmt::format("kernel {}: PREEMPT_RT", k.release));
-  const char* model = k.version.find("PREEMPT_DYNAMIC") != std::string::npos ? "PREEMPT_DYNAMIC"
-                      : k.version.find("PREEMPT") != std::string::npos     ? "PREEMPT"
-                                                                            : "no forced preemption";
+  const std::string model = preemption_model(k);
+  if (model == "PREEMPT_RT") return should(true, fmt::format("kernel {}: PREEMPT_RT", k.release));
   return should(false, fmt::format("kernel {}: not PREEMPT_RT ({}): wake-up latencies of milliseconds "
-                                   "are possible (linux-image-rt-arm64)",
-                                   k.release, model));
+                                   "are possible ({})",
+                                   k.release, model, kRtKernelPackage));
 }
 
 void add_cpu_lines(int cpu, const hal::CpuInfo& c, std::vector<CheckLine>& out) {
@@ -142,6 +149,13 @@ void add_serial_lines(const std::string& port, const hal::SerialDeviceInfo& s, s
 }
 
 }  // namespace
+
+std::string preemption_model(const hal::KernelInfo& k) {
+  if (k.realtime.value_or(false) || k.version.find("PREEMPT_RT") != std::string::npos) return "PREEMPT_RT";
+  if (k.version.find("PREEMPT_DYNAMIC") != std::string::npos) return "PREEMPT_DYNAMIC";
+  if (k.version.find("PREEMPT") != std::string::npos) return "PREEMPT";
+  return "no forced preemption";
+}
 
 SystemReadings read_system(const Settings& settings) {
   SystemReadings r;

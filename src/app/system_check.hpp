@@ -50,6 +50,10 @@ bool musts_met(const std::vector<CheckLine>& lines);
 /// (and why), or nothing.
 std::optional<std::string> realtime_refusal(const hal::RtSettings& rt, const hal::RtProbe& probe);
 
+/// "PREEMPT_RT", "PREEMPT_DYNAMIC", "PREEMPT" or "no forced preemption" (from /sys/kernel/realtime
+/// and uname -v).
+std::string preemption_model(const hal::KernelInfo& kernel);
+
 /// `cpu` in a sysfs CPU list ("0-3,6,8-9").
 bool cpu_listed(const std::string& list, int cpu);
 
