@@ -8,6 +8,9 @@ namespace gazestab::hal {
 /// CLOCK_MONOTONIC in ns. Real-time safe (vDSO, no syscall on x86-64/aarch64).
 std::int64_t monotonic_ns() noexcept;
 
+/// CPU time the calling thread has used, in ns (CLOCK_THREAD_CPUTIME_ID).
+std::int64_t thread_cpu_ns() noexcept;
+
 /// Sleeps until CLOCK_MONOTONIC reaches `deadline_ns` (clock_nanosleep TIMER_ABSTIME, resumed on
 /// EINTR). Unlike std::this_thread::sleep_until, a preemption before the call cannot lengthen
 /// the period. Real-time safe.

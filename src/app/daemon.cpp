@@ -31,18 +31,6 @@ void shut_down(loop::GazeController& controller, loop::Transport& transport) {
   }
 }
 
-std::string percentiles(const loop::LatencyHistogram& h) {
-  return fmt::format("min {:.1f}, p50 {:.1f}, p99 {:.1f}, p99.9 {:.1f}, max {:.1f} us", h.min_us(),
-                     h.percentile_us(0.5), h.percentile_us(0.99), h.percentile_us(0.999),
-                     h.max_us());
-}
-
-std::string percentiles_json(const loop::LatencyHistogram& h) {
-  return fmt::format(R"({{"min": {:.1f}, "p50": {:.1f}, "p99": {:.1f}, "p999": {:.1f}, "max": {:.1f}}})",
-                     h.min_us(), h.percentile_us(0.5), h.percentile_us(0.99),
-                     h.percentile_us(0.999), h.max_us());
-}
-
 }  // namespace
 
 std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::int64_t start_ns) {
@@ -65,7 +53,7 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   CycleLog log(settings.log.file, settings.log.summary_period_s, options.print_summary_lines,
                settings.controller.estimation.source);
 
-  hal::RtReport rt;
+  hal::RtReport& rt = result.rt;
   hal::lock_process_memory(settings.rt, rt);
   const Supervisor supervisor(*transport, kSupervisorPeriod);
 
@@ -91,7 +79,10 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   hal::run_rt_thread(settings.rt, rt, [&] {
     // What the OS refused (memory lock, SCHED_FIFO, affinity) is said once, before the first cycle.
     for (const auto& warning : rt.warnings) say_to_stderr(Priority::warning, "gazestab: warning: {}", warning);
+    const std::int64_t wall0 = hal::monotonic_ns(), cpu0 = hal::thread_cpu_ns();
     loop::run_fixed_rate(period_ns, stop, max_cycles, result.timing, body);
+    result.loop_cpu_ns = hal::thread_cpu_ns() - cpu0;
+    result.loop_wall_ns = hal::monotonic_ns() - wall0;
   });
   notifier.stopping();
 
@@ -103,19 +94,6 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   result.final_phase = controller.phase();
   result.imu_requirement_met = controller.imu_requirement_met();
   return result;
-}
-
-std::string describe(const loop::LoopTiming& timing) {
-  return fmt::format(
-      "cycles {}, overruns (missed periods) {}\nwake-up latency: {}\ncompute time:    {}",
-      timing.cycles, timing.overruns, percentiles(timing.wakeup), percentiles(timing.compute));
-}
-
-std::string timing_json(const loop::LoopTiming& timing) {
-  return fmt::format(
-      R"({{"wakeup_latency_us": {}, "compute_us": {}, "overruns": {}, "cycles": {}}})" "\n",
-      percentiles_json(timing.wakeup), percentiles_json(timing.compute), timing.overruns,
-      timing.cycles);
 }
 
 }  // namespace gazestab::app

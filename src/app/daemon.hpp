@@ -25,6 +25,10 @@ struct RunResult {
   hal::CanBusStatus can{};            ///< the bus at exit: error frames, drops, TX refusals
   loop::Phase final_phase = loop::Phase::configuring_imu;
   bool imu_requirement_met = true;    ///< false: the source needs the IMU and it was never ready
+  hal::RtReport rt;                   ///< what the OS granted: memory lock, SCHED_FIFO, affinity
+  std::int64_t loop_wall_ns = 0;      ///< from the control thread's first cycle to its last
+  std::int64_t loop_cpu_ns = 0;       ///< CPU time of the control thread over that span (with a
+                                      ///< simulated head, the plant's step is part of it)
 };
 
 /// Builds the configured transport (hardware or the in-process simulated head).
@@ -36,10 +40,5 @@ std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::i
 /// RealtimeRefused (app/system_check.hpp), before opening anything, when [loop] require_realtime
 /// and SCHED_FIFO or mlockall is refused.
 RunResult run_daemon(const Settings& settings, const RunOptions& options, std::atomic<bool>& stop);
-
-/// "cycles 300, overruns 0; wake-up latency min .. max us; compute ..." in plain words.
-std::string describe(const loop::LoopTiming& timing);
-/// The bench-loop JSON: {"wakeup_latency_us": {...}, "compute_us": {...}, "overruns", "cycles"}.
-std::string timing_json(const loop::LoopTiming& timing);
 
 }  // namespace gazestab::app

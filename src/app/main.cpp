@@ -3,7 +3,7 @@
 //                                                  the simulated head in the build tree: app/settings_paths.hpp)
 //   gazestab check-config FILE
 //   gazestab config-reference [FILE]
-//   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT
+//   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT [--histogram FILE]
 //   gazestab identify --config FILE --out MODEL.toml
 //   gazestab check-system [--config FILE]
 // Exit status: 0 done; 1 an error (a device that cannot be opened, ...); 2 a refused
@@ -17,8 +17,10 @@
 
 #include <atomic>
 #include <cmath>
+#include <cerrno>
 #include <csignal>
-#include <fstream>
+#include <cstdio>
+#include <cstring>
 
 #include "app/daemon.hpp"
 #include "app/identify.hpp"
@@ -26,6 +28,7 @@
 #include "app/settings_paths.hpp"
 #include "app/settings_schema.hpp"
 #include "app/system_check.hpp"
+#include "app/timing_report.hpp"
 #include "common/message.hpp"
 #include "common/version.hpp"
 #include "config/config_error.hpp"
@@ -37,6 +40,12 @@ using gazestab::say;
 using gazestab::say_to_stderr;
 
 std::atomic<bool> g_stop{false};
+
+std::string command_line(int argc, char** argv) {
+  std::string line = argv[0];
+  for (int i = 1; i < argc; ++i) line += fmt::format(" {}", argv[i]);
+  return line;
+}
 
 void on_signal(int /*signal*/) { g_stop.store(true); }
 
@@ -87,21 +96,44 @@ int run(const std::string& config, std::optional<double> duration) {
   return imu_exit_status(result);
 }
 
+/// Writes `text` to `path`; false, and why on stderr, when it cannot (a missing directory, a
+/// full disk: the error of the close counts too).
+bool write_file(const std::string& path, const std::string& text) {
+  std::FILE* f = std::fopen(path.c_str(), "we");
+  bool ok = f != nullptr && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (f != nullptr && std::fclose(f) != 0) ok = false;
+  if (!ok) say_to_stderr(Priority::error, "gazestab: cannot write {}: {}", path, std::strerror(errno));
+  return ok;
+}
+
+struct BenchOptions {
+  std::string config, json, histogram;
+  double rate_hz = 1000.0, duration_s = 10.0;
+};
+
 /// The loop at `rate_hz`, commands still at the configured command rate (the divider grows
-/// with the loop rate, so the bus load the configuration was checked for holds).
-int bench_loop(const std::string& config, double rate_hz, double duration, const std::string& json) {
-  auto settings = gazestab::app::load_settings(config);
+/// with the loop rate, so the bus load the configuration was checked for holds). Exit 1 when a
+/// file cannot be written.
+int bench_loop(const BenchOptions& bench, const std::string& command_line) {
+  auto settings = gazestab::app::load_settings(bench.config);
   auto& c = settings.controller;
   const double command_rate = c.rate_hz / c.command_divider;
-  c.rate_hz = rate_hz;
-  c.command_divider = std::max(1, static_cast<int>(std::lround(rate_hz / command_rate)));
+  c.rate_hz = bench.rate_hz;
+  c.command_divider = std::max(1, static_cast<int>(std::lround(bench.rate_hz / command_rate)));
   install_signal_handlers();
   gazestab::app::RunOptions options;
-  options.duration_s = duration;
+  options.duration_s = bench.duration_s;
   options.print_summary_lines = false;
   const auto result = gazestab::app::run_daemon(settings, options, g_stop);
-  std::ofstream(json) << gazestab::app::timing_json(result.timing);
-  say(Priority::info, "{}\nwrote {}", gazestab::app::describe(result.timing), json);
+  say(Priority::info, "{}\ncontrol thread CPU {:.1f} ms per second", gazestab::app::describe(result.timing),
+      result.loop_wall_ns > 0 ? 1e3 * static_cast<double>(result.loop_cpu_ns) / static_cast<double>(result.loop_wall_ns) : 0.0);
+  const gazestab::app::BenchContext context{command_line, bench.rate_hz, gazestab::hal::read_kernel()};
+  if (!write_file(bench.json, gazestab::app::bench_json(result, context))) return 1;
+  say(Priority::info, "wrote {}", bench.json);
+  if (!bench.histogram.empty()) {
+    if (!write_file(bench.histogram, gazestab::app::cyclictest_histogram(result.timing))) return 1;
+    say(Priority::info, "wrote {}", bench.histogram);
+  }
   return imu_exit_status(result);
 }
 
@@ -156,13 +188,16 @@ int main(int argc, char** argv) {
       "(config/gazestab.toml is exactly that for itself)");
   reference_cmd->add_option("FILE", reference_file, "runtime settings (TOML)")->check(CLI::ExistingFile);
 
-  std::string bench_config, bench_json;
-  double bench_rate = 1000.0, bench_duration = 10.0;
+  BenchOptions bench;
   auto* bench_cmd = app.add_subcommand("bench-loop", "run the loop and write its timing as JSON");
-  bench_cmd->add_option("--config", bench_config, "runtime settings (TOML)")->required();
-  bench_cmd->add_option("--rate", bench_rate, "loop rate, Hz")->required()->check(CLI::Range(10.0, 10000.0));
-  bench_cmd->add_option("--duration", bench_duration, "seconds")->required()->check(CLI::PositiveNumber);
-  bench_cmd->add_option("--json", bench_json, "output file")->required();
+  bench_cmd->add_option("--config", bench.config, "runtime settings (TOML)")->required();
+  bench_cmd->add_option("--rate", bench.rate_hz, "loop rate, Hz")
+      ->required()
+      ->check(CLI::Range(gazestab::app::kMinLoopRateHz, gazestab::app::kMaxLoopRateHz));
+  bench_cmd->add_option("--duration", bench.duration_s, "seconds")->required()->check(CLI::PositiveNumber);
+  bench_cmd->add_option("--json", bench.json, "output file")->required();
+  bench_cmd->add_option("--histogram", bench.histogram,
+                        "also write the wake-up and compute histograms here, in cyclictest's -h format");
 
   std::string identify_config, identify_out;
   auto* identify_cmd = app.add_subcommand(
@@ -179,7 +214,7 @@ int main(int argc, char** argv) {
   try {
     if (*run_cmd) return run(run_config, duration);
     if (*identify_cmd) return identify(identify_config, identify_out);
-    if (*bench_cmd) return bench_loop(bench_config, bench_rate, bench_duration, bench_json);
+    if (*bench_cmd) return bench_loop(bench, command_line(argc, argv));
     if (*system_cmd) return check_system(system_config);
     if (*reference_cmd) {
       fmt::print("{}", reference_file.empty()

@@ -19,6 +19,11 @@ namespace gazestab::app {
 
 enum class TransportKind { hardware, sim };
 /// Names of TransportKind, by value (the top-level `transport` key).
+/// [loop] rate_hz and `gazestab bench-loop --rate`: the range both accept (4 kHz is the highest
+/// rate docs/performance.md measures the loop at).
+inline constexpr double kMinLoopRateHz = 10.0;
+inline constexpr double kMaxLoopRateHz = 4000.0;
+
 inline constexpr std::array<std::string_view, 2> kTransportNames{"hardware", "sim"};
 /// The simulated torso host's motions (SimSettings::torso_motion).
 inline constexpr std::array<std::string_view, 2> kTorsoMotionNames{"none", "exp_a"};

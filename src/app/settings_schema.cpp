@@ -163,7 +163,7 @@ std::vector<Section> make_sections() {
   }});
 
   out.push_back(Section{"loop", "", {
-      number("rate_hz", "Hz", 10.0, 2000.0, "control loop rate; the original stabilizer ran at 100 Hz",
+      number("rate_hz", "Hz", kMinLoopRateHz, kMaxLoopRateHz, "control loop rate; the original stabilizer ran at 100 Hz",
              [](Settings& s, const Value& v) { s.controller.rate_hz = v.number; }),
       integer("command_divider", "", 1, 100, "VELOCITY_MOVE every N cycles",
               [](Settings& s, const Value& v) { s.controller.command_divider = static_cast<int>(v.integer); }),

@@ -107,7 +107,7 @@ TEST(SettingsSchema, TheReferenceListsEveryKeyWithItsRangeAndDefault) {
       EXPECT_NE(ref.find("| `" + std::string(row.key) + "` |"), std::string::npos) << row.key;
     }
   }
-  EXPECT_NE(ref.find("| `rate_hz` | number | Hz | 10..2000 | required |"), std::string::npos);
+  EXPECT_NE(ref.find("| `rate_hz` | number | Hz | 10..4000 | required |"), std::string::npos);
   EXPECT_NE(ref.find("| `lock_memory` | boolean |  |  | true |"), std::string::npos);
   EXPECT_NE(ref.find("none \\| kff \\| ifb \\| fused"), std::string::npos);
 }

@@ -1,0 +1,84 @@
+#include "app/timing_report.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "app/system_check.hpp"
+
+namespace gazestab::app {
+namespace {
+
+std::string percentiles(const loop::LatencyHistogram& h) {
+  return fmt::format("min {:.1f}, p50 {:.1f}, p99 {:.1f}, p99.9 {:.1f}, max {:.1f} us", h.min_us(),
+                     h.percentile_us(0.5), h.percentile_us(0.99), h.percentile_us(0.999),
+                     h.max_us());
+}
+
+std::string percentiles_json(const loop::LatencyHistogram& h) {
+  return fmt::format(
+      R"({{"min": {:.1f}, "mean": {:.1f}, "p50": {:.1f}, "p99": {:.1f}, "p999": {:.1f}, "max": {:.1f}}})",
+      h.min_us(), h.mean_us(), h.percentile_us(0.5), h.percentile_us(0.99), h.percentile_us(0.999),
+      h.max_us());
+}
+
+std::string json_string(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      out += fmt::format("\\u{:04x}", static_cast<unsigned>(c));
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+/// Whole microseconds, truncated like cyclictest's (and like the 1-us bins).
+long whole_us(double us) { return static_cast<long>(std::floor(us)); }
+
+}  // namespace
+
+std::string describe(const loop::LoopTiming& timing) {
+  return fmt::format(
+      "cycles {}, overruns (missed periods) {}\nwake-up latency: {}\ncompute time:    {}",
+      timing.cycles, timing.overruns, percentiles(timing.wakeup), percentiles(timing.compute));
+}
+
+std::string bench_json(const RunResult& result, const BenchContext& context) {
+  const double cpu_share = result.loop_wall_ns > 0 ? static_cast<double>(result.loop_cpu_ns) /
+                                                         static_cast<double>(result.loop_wall_ns)
+                                                   : 0.0;
+  return fmt::format(
+      R"({{"wakeup_latency_us": {}, "compute_us": {}, "overruns": {}, "cycles": {}, "rate_hz": {}, )"
+      R"("cpu_share": {:.5f}, "sched_fifo": {}, "mlockall": {}, "pinned": {}, "kernel_release": {}, )"
+      R"("preemption": {}, "command_line": {}}})"
+      "\n",
+      percentiles_json(result.timing.wakeup), percentiles_json(result.timing.compute),
+      result.timing.overruns, result.timing.cycles, context.rate_hz, cpu_share, result.rt.fifo,
+      result.rt.memory_locked, result.rt.pinned, json_string(context.kernel.release),
+      json_string(preemption_model(context.kernel)), json_string(context.command_line));
+}
+
+std::string cyclictest_histogram(const loop::LoopTiming& timing) {
+  const auto& wake = timing.wakeup;
+  const auto& compute = timing.compute;
+  std::string out = "# gazestab bench-loop: column 1 wake-up latency, column 2 compute time (us)\n# Histogram\n";
+  out.reserve(out.size() + wake.bins().size() * 21 + 256);
+  for (std::size_t i = 0; i < wake.bins().size(); ++i) {
+    fmt::format_to(std::back_inserter(out), "{:06d} {:06d} {:06d}\n", i, wake.bins()[i], compute.bins()[i]);
+  }
+  const auto in_bins = [](const loop::LatencyHistogram& h) { return h.count() - h.overflow(); };
+  fmt::format_to(std::back_inserter(out),
+                 "# Total: {:09d} {:09d}\n# Min Latencies: {:05d} {:05d}\n# Avg Latencies: {:05d} {:05d}\n"
+                 "# Max Latencies: {:05d} {:05d}\n# Histogram Overflows: {:05d} {:05d}\n",
+                 in_bins(wake), in_bins(compute), whole_us(wake.min_us()), whole_us(compute.min_us()),
+                 whole_us(wake.mean_us()), whole_us(compute.mean_us()), whole_us(wake.max_us()),
+                 whole_us(compute.max_us()), wake.overflow(), compute.overflow());
+  return out;
+}
+
+}  // namespace gazestab::app
