@@ -8,6 +8,9 @@ namespace gazestab::hal {
 /// CLOCK_MONOTONIC in ns. Real-time safe (vDSO, no syscall on x86-64/aarch64).
 std::int64_t monotonic_ns() noexcept;
 
+/// CLOCK_REALTIME in ns: wall-clock time, only to anchor logs (it jumps; the loop never uses it).
+std::int64_t realtime_ns() noexcept;
+
 /// CPU time the calling thread has used, in ns (CLOCK_THREAD_CPUTIME_ID).
 std::int64_t thread_cpu_ns() noexcept;
 

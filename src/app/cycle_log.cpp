@@ -39,24 +39,18 @@ constexpr const char* kCsvHeader =
 
 }  // namespace
 
-CycleLog::CycleLog(const std::string& csv_path, double summary_period_s, bool print_summaries,
-                   est::Source configured_source)
+CycleLog::CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std::string about,
+                   double summary_period_s, bool print_summaries, est::Source configured_source)
     : ring_(std::make_unique<Ring>()),
+      anchor_ns_(anchor.monotonic_ns),
       summary_period_s_(summary_period_s),
       print_summaries_(print_summaries && summary_period_s > 0.0),
       configured_(configured_source) {
-  if (!csv_path.empty()) {
-    csv_ = std::fopen(csv_path.c_str(), "w");
-    if (csv_ == nullptr) throw std::runtime_error(csv_path + ": cannot open the timing log");
-    std::fputs(kCsvHeader, csv_);
-  }
+  if (!file.file.empty()) csv_ = std::make_unique<TimingLogFile>(file, anchor, std::move(about), kCsvHeader);
   thread_ = std::thread([this] { drain_loop(); });
 }
 
-CycleLog::~CycleLog() {
-  stop();
-  if (csv_ != nullptr) std::fclose(csv_);
-}
+CycleLog::~CycleLog() { stop(); }
 
 void CycleLog::stop() {
   stopping_.store(true);
@@ -71,23 +65,25 @@ void CycleLog::drain_loop() {
     if (last_pass) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  if (csv_ != nullptr) std::fflush(csv_);
+  if (csv_) csv_->flush();
 }
 
 void CycleLog::write(const LogRecord& r) {
   const auto& c = r.report;
   report_changes(c);
   summarize(r);
-  if (csv_ == nullptr) return;
-  fmt::print(csv_, "{},{:.6f},{:.1f},{:.1f},{},{},{},{},", c.cycle,
-             static_cast<double>(c.t_ns - first_t_ns_) * 1e-9, r.wake_latency_ns / 1e3,
-             r.compute_ns / 1e3, r.overruns, static_cast<int>(c.phase), static_cast<int>(c.safe),
-             est::to_string(c.source));
-  fmt::print(csv_, "{:.5f},{:.5f},{:.5f},", c.x_fp[0], c.x_fp[1], c.x_fp[2]);
-  for (const float v : c.x_fp_dot) fmt::print(csv_, "{:.5f},", v);
-  for (const float v : c.cmd_deg_s) fmt::print(csv_, "{:.4f},", v);
-  for (const float v : c.q_deg) fmt::print(csv_, "{:.4f},", v);
-  fmt::print(csv_, "{},{}\n", c.can_frames, c.imu_samples);
+  if (!csv_) return;
+  row_.clear();
+  auto out = std::back_inserter(row_);
+  fmt::format_to(out, "{},{:.6f},{:.1f},{:.1f},{},{},{},{},", c.cycle,
+                 static_cast<double>(c.t_ns - anchor_ns_) * 1e-9, r.wake_latency_ns / 1e3, r.compute_ns / 1e3,
+                 r.overruns, static_cast<int>(c.phase), static_cast<int>(c.safe), est::to_string(c.source));
+  fmt::format_to(out, "{:.5f},{:.5f},{:.5f},", c.x_fp[0], c.x_fp[1], c.x_fp[2]);
+  for (const float v : c.x_fp_dot) fmt::format_to(out, "{:.5f},", v);
+  for (const float v : c.cmd_deg_s) fmt::format_to(out, "{:.4f},", v);
+  for (const float v : c.q_deg) fmt::format_to(out, "{:.4f},", v);
+  fmt::format_to(out, "{},{}\n", c.can_frames, c.imu_samples);
+  csv_->write(std::string_view(row_.data(), row_.size()));
 }
 
 void CycleLog::report_changes(const loop::CycleReport& r) {

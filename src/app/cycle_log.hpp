@@ -4,11 +4,14 @@
 // change of phase, safe state or estimation source.
 #pragma once
 
+#include <fmt/format.h>
+
 #include <atomic>
-#include <cstdio>
+#include <memory>
 #include <string>
 #include <thread>
 
+#include "app/timing_log_file.hpp"
 #include "loop/controller.hpp"
 #include "loop/spsc_ring.hpp"
 
@@ -26,9 +29,11 @@ class CycleLog {
   static constexpr std::size_t kCapacity = 8192;  ///< 8 s at 1 kHz
   using Ring = loop::SpscRing<LogRecord, kCapacity>;
 
-  /// Opens `csv_path` (empty: no file) and starts the drain thread. Throws std::runtime_error.
-  CycleLog(const std::string& csv_path, double summary_period_s, bool print_summaries,
-           est::Source configured_source);
+  /// Opens the timing log (`file.file` empty: none; its header anchors t_s at `anchor` and says
+  /// `about`: the settings and the version) and starts the drain thread. Throws
+  /// std::runtime_error.
+  CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std::string about,
+           double summary_period_s, bool print_summaries, est::Source configured_source);
   ~CycleLog();
   CycleLog(const CycleLog&) = delete;
   CycleLog& operator=(const CycleLog&) = delete;
@@ -53,7 +58,8 @@ class CycleLog {
   void summarize(const LogRecord& r);
 
   std::unique_ptr<Ring> ring_;
-  std::FILE* csv_ = nullptr;
+  std::unique_ptr<TimingLogFile> csv_;
+  std::int64_t anchor_ns_;  ///< t_s = CLOCK_MONOTONIC - this
   double summary_period_s_;
   bool print_summaries_;
   est::Source configured_;
@@ -67,6 +73,7 @@ class CycleLog {
   std::int32_t window_max_wake_ns_ = 0;
   std::int32_t window_max_compute_ns_ = 0;
   std::uint64_t window_cycles_ = 0;
+  fmt::memory_buffer row_;  ///< one CSV row, reused
 };
 
 }  // namespace gazestab::app

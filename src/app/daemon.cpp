@@ -50,8 +50,10 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   RunResult result;
   const auto transport = make_transport(settings, hal::monotonic_ns());
   loop::GazeController controller(settings.robot, settings.controller);
-  CycleLog log(settings.log.file, settings.log.summary_period_s, options.print_summary_lines,
-               settings.controller.estimation.source);
+  const ClockAnchor anchor{hal::realtime_ns(), hal::monotonic_ns()};
+  CycleLog log(settings.log, anchor,
+               fmt::format("settings {} fnv1a64 {:016x}", settings.file.string(), settings.digest),
+               settings.log.summary_period_s, options.print_summary_lines, settings.controller.estimation.source);
 
   hal::RtReport& rt = result.rt;
   hal::lock_process_memory(settings.rt, rt);

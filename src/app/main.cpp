@@ -222,7 +222,10 @@ int main(int argc, char** argv) {
                            : gazestab::app::schema::render_settings_file(reference_file));
       return 0;
     }
-    gazestab::app::load_settings(check_file);
+    const auto checked = gazestab::app::load_settings(check_file);
+    for (const auto& warning : gazestab::app::settings_warnings(checked)) {
+      say_to_stderr(Priority::warning, "gazestab: warning: {}", warning);
+    }
     say(Priority::info, "{}: ok", check_file);
     return 0;
   } catch (const gazestab::app::RealtimeRefused& e) {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <map>
+#include <sstream>
 
 #include "app/settings_schema.hpp"
 #include "config/robot_loader.hpp"
@@ -134,6 +135,19 @@ void check_log(const TableReader& t, const Settings& s) {
   if (period > 0.0 && period < 0.1) t.fail("summary_period_s", "0 (no summary line) or 0.1..60 s");
 }
 
+/// FNV-1a (64 bit) of the table printed as TOML: the same for the same effective settings,
+/// whatever the comments, the layout or the split into included files.
+std::uint64_t digest_of(const toml::table& table) {
+  std::ostringstream text;
+  text << table;
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : text.str()) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
 void check_sim_plant(const TableReader& t, const Settings& s) {
   const auto& phase = s.sim.plant.imu_sample_phase_s;
   const double period_s = s.controller.imu.period / static_cast<double>(xsens::PERIOD_CLOCK_HZ);
@@ -176,6 +190,7 @@ Settings load_settings(const std::filesystem::path& file) {
 
   Settings s;
   s.file = file;
+  s.digest = digest_of(table);
   read_rows(sections.front(), root, s);
   try {
     s.robot = load_robot_description(s.robot_file);
@@ -201,6 +216,20 @@ Settings load_settings(const std::filesystem::path& file) {
   }
   check_bus_load(readers.at("loop"), s);
   return s;
+}
+
+std::vector<std::string> settings_warnings(const Settings& s) {
+  std::vector<std::string> out;
+  if (!s.log.file.empty()) {
+    const auto dir = std::filesystem::absolute(s.log.file).parent_path();
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) {
+      out.push_back(fmt::format("log.file: the directory {} does not exist: run cannot open the timing log "
+                                "until it does (the unit's LogsDirectory= creates /var/log/gazestab)",
+                                dir.string()));
+    }
+  }
+  return out;
 }
 
 sim::SimParams to_sim_params(const Settings& s, std::int64_t start_ns) {

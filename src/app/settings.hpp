@@ -9,7 +9,9 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
+#include "app/timing_log_file.hpp"
 #include "robot/robot_description.hpp"
 #include "loop/controller.hpp"
 #include "os/rt_thread.hpp"
@@ -34,8 +36,8 @@ struct SerialSettings {
   int stop_bits = 1;
 };
 
-struct LogSettings {
-  std::string file;           ///< timing log (CSV); empty = none
+/// The timing log's file, size limit and rotation, and the once-a-second line.
+struct LogSettings : TimingLogSettings {
   double summary_period_s = 1.0;
 };
 
@@ -57,6 +59,7 @@ struct SimSettings {
 
 struct Settings {
   std::filesystem::path file;
+  std::uint64_t digest = 0;  ///< FNV-1a of the effective settings (includes merged), as TOML
   std::filesystem::path robot_file;
   RobotDescription robot;
   TransportKind transport = TransportKind::hardware;
@@ -74,6 +77,10 @@ struct Settings {
 /// `include = "BASE.toml"` (relative to it; config/sim.toml over config/gazestab.toml): its keys
 /// replace the base's, and a refusal names the file where the key is written.
 Settings load_settings(const std::filesystem::path& file);
+
+/// What a valid configuration may still trip over when it runs here (check-config prints them):
+/// a timing log in a directory that does not exist yet.
+std::vector<std::string> settings_warnings(const Settings& settings);
 
 /// The simulated head's parameters for these settings: the [sim] section, and an MTx that
 /// streams what [imu] configures (waiting for the configuration sequence when imu.configure).

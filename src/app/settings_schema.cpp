@@ -431,6 +431,14 @@ std::vector<Section> make_sections() {
            [](Settings& s, const Value& v) { s.log.file = v.text; }),
       number("summary_period_s", "s", 0.0, 60.0, "one summary line this often; 0 = none (below 0.1 s only 0)",
              [](Settings& s, const Value& v) { s.log.summary_period_s = v.number; }),
+      with_default(number("max_file_mb", "MB", 0.0, 100000.0,
+                          "the timing log is rotated (FILE -> FILE.1 -> ...) when it passes this size; 0 = only at start",
+                          [](Settings& s, const Value& v) { s.log.max_file_mb = v.number; }),
+                   100.0),
+      with_default(integer("keep_files", "", 1, 1000,
+                           "rotated timing logs kept (FILE.1 the newest); the oldest beyond is removed",
+                           [](Settings& s, const Value& v) { s.log.keep_files = static_cast<int>(v.integer); }),
+                   std::int64_t{5}),
   }});
 
   out.push_back(Section{"sim", "Only with transport = \"sim\": the simulated head (src/sim).", {

@@ -6,7 +6,7 @@ if(GAZESTAB_HOST_TOOLS)
 endif()
 gazestab_add_test(app_settings_test LABEL unit SOURCES settings_test.cpp settings_schema_test.cpp LIBS gazestab_app)
 gazestab_add_test(app_cycle_log_test LABEL unit SOURCES cycle_log_test.cpp LIBS gazestab_app)
-gazestab_add_test(app_timing_report_test LABEL unit SOURCES timing_report_test.cpp LIBS gazestab_app)
+gazestab_add_test(app_timing_report_test LABEL unit SOURCES timing_report_test.cpp timing_log_file_test.cpp LIBS gazestab_app)
 
 # The daemon end to end on vcan: gazestab run against gazestab-boards on vcan0 and gazestab-mtx
 # on a pty, the test process acting as the torso host (daemon_fixture.hpp). Label vcan: the

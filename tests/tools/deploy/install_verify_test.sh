@@ -36,7 +36,8 @@ done
 
 help=$("$T/bin/gazestab" run --help 2>&1)
 echo "$help" | grep -q "$T/etc/gazestab/gazestab.toml" || fail "the default settings file is not $T/etc/gazestab/gazestab.toml: $help"
-out=$("$T/bin/gazestab" check-config "$T/etc/gazestab/gazestab.toml" 2>&1) || fail "check-config: $out"
+# stdout only: a missing /var/log/gazestab is a warning on stderr (the unit's LogsDirectory= makes it).
+out=$("$T/bin/gazestab" check-config "$T/etc/gazestab/gazestab.toml" 2>"$T/check.err") || fail "check-config: $out $(cat "$T/check.err")"
 [ "$out" = "$T/etc/gazestab/gazestab.toml: ok" ] || fail "check-config printed: $out"
 # A settings file elsewhere naming robots/icub-v2.toml: the installed robots/ serves it.
 mkdir "$T/elsewhere"
