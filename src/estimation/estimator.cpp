@@ -59,6 +59,17 @@ void Estimator::reset_motion() noexcept {
   q_T_dot_.setZero();
 }
 
+void Estimator::set_source(Source source) noexcept {
+  params_.source = source;
+  guard_ = StabilityGuard(guard_params(params_));
+  model_.set_horizon_scale(guard_.status().horizon_scale);
+  reset_motion();
+  status_.configured = source;
+  status_.active = source;
+  status_.fallback = false;
+  status_.guard = guard_.status();
+}
+
 BiasStatus Estimator::calibrate_bias(const Eigen::Vector3d& w_S, double dt) noexcept {
   status_.bias = bias_.calibrate(w_S, dt);
   return status_.bias;

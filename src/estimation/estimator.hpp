@@ -103,6 +103,10 @@ class Estimator {
   void reset() noexcept;
   /// Clears the motion history (differentiator, internal model) but keeps the calibrated bias.
   void reset_motion() noexcept;
+  /// Another source from the next update on (a switch at run time): the motion history cleared,
+  /// the stability guard started again for it, the bias kept (a gyro source without one falls
+  /// back until it is calibrated).
+  void set_source(Source source) noexcept;
 
   /// One start-up calibration sample (head at rest). \return the bias status.
   BiasStatus calibrate_bias(const Eigen::Vector3d& w_S, double dt) noexcept;

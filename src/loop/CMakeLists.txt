@@ -1,4 +1,4 @@
-add_library(gazestab_loop STATIC bus_load.cpp joint_feedback.cpp encoder_plausibility.cpp board_lifecycle.cpp motion_plausibility.cpp head_io.cpp controller.cpp)
+add_library(gazestab_loop STATIC bus_load.cpp joint_feedback.cpp encoder_plausibility.cpp board_lifecycle.cpp motion_plausibility.cpp head_io.cpp controller.cpp control_channel.cpp)
 gazestab_warnings(gazestab_loop)
 target_include_directories(gazestab_loop PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(gazestab_loop PUBLIC

@@ -66,6 +66,7 @@ const char* to_string(SafeReason reason) noexcept {
     case SafeReason::foreign_commands: return "another host commands the head";
     case SafeReason::implausible_encoders:
       return "encoder positions implausible (outside the limits or jumping)";
+    case SafeReason::disabled: return "disabled (control command; head boards in position mode)";
   }
   return "?";
 }
@@ -123,7 +124,20 @@ void GazeController::advance_phase(const HeadState& head) noexcept {
   }
 }
 
+void GazeController::set_source(est::Source source) noexcept {
+  if (source == params_.estimation.source) return;
+  params_.estimation.source = source;
+  estimator_.set_source(source);
+  if (!needs_imu(source)) return;
+  if (params_.configure_imu && io_.start_imu_configuration()) {
+    phase_ = Phase::configuring_imu;
+  } else if (estimator_.bias().status() != est::BiasStatus::calibrated && phase_ != Phase::configuring_imu) {
+    phase_ = Phase::waiting_for_sensors;
+  }
+}
+
 SafeReason GazeController::safe_reason(const HeadState& head) const noexcept {
+  if (!io_.enabled()) return SafeReason::disabled;
   // A configuration that fails while running (after a reconnect) only keeps the IMU stale.
   if (head.imu_config_failed && phase_ == Phase::configuring_imu) return SafeReason::imu_config_failed;
   if (phase_ != Phase::running) return SafeReason::starting;
@@ -193,6 +207,7 @@ void GazeController::fill_report(const HeadState& head, bool commands_sent) noex
   report_.phase = phase_;
   report_.safe = safe_;
   report_.source = estimator_.status().active;
+  report_.configured = estimator_.status().configured;
   report_.kin = kin_status_;
   report_.stab = command_.status;
   report_.commands_sent = commands_sent;

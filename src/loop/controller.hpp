@@ -60,6 +60,7 @@ enum class SafeReason : std::uint8_t {
   implausible_motion,  ///< a head joint does not move as commanded (the plausibility monitor)
   foreign_commands,    ///< another host sends VELOCITY_MOVE / SET_CONTROL_MODE to a head joint
   implausible_encoders,  ///< a joint's positions are rejected (encoder_plausibility.hpp)
+  disabled,              ///< by a control command (head boards in position mode)
 };
 
 const char* to_string(Phase phase) noexcept;
@@ -72,6 +73,7 @@ struct CycleReport {
   Phase phase = Phase::configuring_imu;
   SafeReason safe = SafeReason::starting;
   est::Source source = est::Source::none;  ///< active source after any fall-back
+  est::Source configured = est::Source::none;  ///< the source asked for (settings or a command)
   kin::KinStatus kin = kin::KinStatus::ok;
   stab::StabStatus stab = stab::StabStatus::ok;
   bool commands_sent = false;
@@ -108,12 +110,24 @@ class GazeController {
   /// false when done. Not real-time safe in that the caller sleeps between calls.
   bool shutdown_step(Transport& transport) noexcept { return io_.shutdown_step(transport); }
 
+  // Operator commands (the control socket), applied between cycles. Real-time safe.
+  /// Disabled: zero references, the head boards to position mode, the sensors still read (see
+  /// HeadIo::set_enabled); enabled again: the boards' enable sequence, then stabilization.
+  void set_enabled(bool enabled) noexcept { io_.set_enabled(enabled); }
+  bool enabled() const noexcept { return io_.enabled(); }
+  /// Another estimation source. One that reads the IMU configures it first if it was not, and
+  /// calibrates the gyro bias if it is not yet (the start-up phases again; references zero).
+  void set_source(est::Source source) noexcept;
+  /// Captures the fixation point of now as the one the position hold pulls back to.
+  void hold() noexcept { stabilizer_.set_reference(kin_data_.x_fp); }
+
   Phase phase() const noexcept { return phase_; }
   const CycleReport& report() const noexcept { return report_; }
   ControllerCounters counters() const noexcept { return {safe_cycles_, io_.counters()}; }
   const HeadIo& io() const noexcept { return io_; }
   const ImuInput& imu() const noexcept { return io_.imu(); }
   const est::Estimator& estimator() const noexcept { return estimator_; }
+  const stab::Stabilizer& stabilizer() const noexcept { return stabilizer_; }
   const kin::HeadKinematicsData& kinematics() const noexcept { return kin_data_; }
   const xsens::MtConfigurator& imu_configurator() const noexcept { return io_.imu_configurator(); }
   const ControllerParams& params() const noexcept { return params_; }

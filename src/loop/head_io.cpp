@@ -62,8 +62,12 @@ const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcep
   state_.encoders_fresh = positions_fresh(state_.joints, now_ns, params_.encoder_timeout_ns);
   state_.bus_off = transport.can_status().bus_off;
   update_foreign(now_ns);
-  update_boards(now_ns);
-  check_motion();
+  // Disabled, the boards are in position mode by our own command: no reset to look for, no
+  // motion of ours to check.
+  if (enabled_) {
+    update_boards(now_ns);
+    check_motion();
+  }
   return state_;
 }
 
@@ -233,9 +237,14 @@ void HeadIo::update_foreign(std::int64_t now_ns) noexcept {
 }
 
 bool HeadIo::write(Transport& transport, const HeadCommand& command, std::int64_t now_ns) noexcept {
-  const bool due = write_index_++ % static_cast<std::uint64_t>(params_.command_divider) == 0;
-  if (due) send_references(transport, command);
-  send_setup_frames(transport, now_ns);
+  bool due = write_index_++ % static_cast<std::uint64_t>(params_.command_divider) == 0;
+  if (enabled_) {
+    if (due) send_references(transport, command);
+    send_setup_frames(transport, now_ns);
+  } else {
+    due = park_next_ == 0;
+    park(transport);
+  }
   if (imu_config_.in_progress() || imu_config_.failed()) {
     const auto request = imu_config_.poll(now_ns);
     if (!request.empty() && !transport.imu_write(request)) ++counters_.imu_write_errors;
@@ -272,6 +281,48 @@ void HeadIo::send_setup_frames(Transport& transport, std::int64_t now_ns) noexce
   }
 }
 
+void HeadIo::park(Transport& transport) noexcept {
+  if (park_next_ == 0) {
+    send_references(transport, HeadCommand{});
+    park_next_ = 1;
+    return;
+  }
+  for (int budget = params_.setup_frames_per_cycle; budget > 0 && park_next_ <= kNumHeadJoints; --budget) {
+    const int i = park_next_ - 1;
+    // A refused frame is sent again next cycle; another host's group is left alone.
+    if (foreign_joint(i) || send(transport, position_mode_frame(i))) ++park_next_;
+  }
+}
+
+void HeadIo::set_enabled(bool enabled) noexcept {
+  if (enabled == enabled_) return;
+  enabled_ = enabled;
+  park_next_ = 0;
+  if (!enabled) return;
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    auto& board = boards_[static_cast<std::size_t>(i)];
+    board.restart(BoardLifecycle::Restart::requested);
+    state_.boards[static_cast<std::size_t>(i)] = board.state();
+  }
+  count_boards();
+}
+
+bool HeadIo::start_imu_configuration() noexcept {
+  if (params_.configure_imu) return false;
+  params_.configure_imu = true;
+  if (imu_opens_ != 0) {
+    imu_.restart_stream();
+    imu_config_.start();
+  }
+  state_.imu_configured = false;
+  return true;
+}
+
+hal::CanFrame HeadIo::position_mode_frame(int i) const noexcept {
+  return icub_can::encode_set_control_mode(icub_can::axis_address(map_.can(head_joint(i))),
+                                           icub_can::ControlMode::position);
+}
+
 hal::CanFrame HeadIo::setup_frame(int i, BoardLifecycle::Frame frame) const noexcept {
   const auto& can = map_.can(head_joint(i));
   const auto axis = icub_can::axis_address(can);
@@ -294,11 +345,8 @@ hal::CanFrame HeadIo::setup_frame(int i, BoardLifecycle::Frame frame) const noex
 bool HeadIo::shutdown_step(Transport& transport) noexcept {
   if (shutdown_next_ >= 2 * kNumHeadJoints) return false;
   const int i = shutdown_next_ / 2;
-  const auto& can = map_.can(head_joint(i));
-  send(transport, shutdown_next_ % 2 == 0
-                      ? icub_can::velocity_move(can, 0.0)
-                      : icub_can::encode_set_control_mode(icub_can::axis_address(can),
-                                                          icub_can::ControlMode::position));
+  send(transport, shutdown_next_ % 2 == 0 ? icub_can::velocity_move(map_.can(head_joint(i)), 0.0)
+                                          : position_mode_frame(i));
   ++shutdown_next_;
   return shutdown_next_ < 2 * kNumHeadJoints;
 }

@@ -174,6 +174,15 @@ class HeadIo {
   /// for every head joint. Returns false when all are out; the caller paces the calls (1-2 ms
   /// apart). Not real-time: called once, after the loop.
   bool shutdown_step(Transport& transport) noexcept;
+  /// Disabled (false): zero references to every head joint at the next write, then each board
+  /// to position mode, one per setup slot, as at exit; then nothing is sent to them, the bus and
+  /// the IMU are still read, and the boards' lifecycles wait (their position mode is ours).
+  /// Enabled again: every board's enable sequence is run again. Real-time safe.
+  void set_enabled(bool enabled) noexcept;
+  bool enabled() const noexcept { return enabled_; }
+  /// Runs the MT configuration from now on when it was not (a source that needs the IMU chosen
+  /// at run time); true if it started one. Real-time safe.
+  bool start_imu_configuration() noexcept;
 
   const HeadState& state() const noexcept { return state_; }
   const HeadIoCounters& counters() const noexcept { return counters_; }
@@ -199,6 +208,9 @@ class HeadIo {
   }
   void send_references(Transport& transport, const HeadCommand& command) noexcept;
   void send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept;
+  /// While disabled: the zero references, then the position-mode frames (setup slots).
+  void park(Transport& transport) noexcept;
+  hal::CanFrame position_mode_frame(int head_joint) const noexcept;
   hal::CanFrame setup_frame(int head_joint, BoardLifecycle::Frame frame) const noexcept;
   /// Sends one frame and counts a refusal or a failure; true if it went out.
   bool send(Transport& transport, const hal::CanFrame& frame) noexcept;
@@ -218,6 +230,8 @@ class HeadIo {
   std::uint64_t write_index_ = 0;
   int next_setup_joint_ = 0;  ///< round-robin start of the setup slots
   int shutdown_next_ = 0;
+  bool enabled_ = true;
+  int park_next_ = 0;  ///< 0: zero references due; 1 + i: head joint i's position mode next
 };
 
 }  // namespace gazestab::loop
