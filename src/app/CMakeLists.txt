@@ -1,4 +1,4 @@
-add_library(gazestab_app STATIC settings.cpp settings_schema.cpp hardware_transport.cpp imu_port.cpp cycle_log.cpp daemon.cpp
+add_library(gazestab_app STATIC settings.cpp settings_schema.cpp hardware_transport.cpp imu_port.cpp cycle_log.cpp control_protocol.cpp control_server.cpp daemon.cpp
   identify.cpp service_notifier.cpp settings_paths.cpp system_check.cpp)
 gazestab_warnings(gazestab_app)
 target_include_directories(gazestab_app PUBLIC ${PROJECT_SOURCE_DIR}/src)

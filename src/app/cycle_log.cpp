@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <stdexcept>
+#include <utility>
 
 #include "common/message.hpp"
 
@@ -42,20 +45,50 @@ constexpr const char* kCsvHeader =
 CycleLog::CycleLog(const std::string& csv_path, double summary_period_s, bool print_summaries,
                    est::Source configured_source)
     : ring_(std::make_unique<Ring>()),
+      timing_(std::make_unique<loop::LoopTiming>()),
       summary_period_s_(summary_period_s),
       print_summaries_(print_summaries && summary_period_s > 0.0),
       configured_(configured_source) {
-  if (!csv_path.empty()) {
-    csv_ = std::fopen(csv_path.c_str(), "w");
-    if (csv_ == nullptr) throw std::runtime_error(csv_path + ": cannot open the timing log");
-    std::fputs(kCsvHeader, csv_);
-  }
+  if (!csv_path.empty()) start_file(csv_path);
   thread_ = std::thread([this] { drain_loop(); });
 }
 
 CycleLog::~CycleLog() {
   stop();
   if (csv_ != nullptr) std::fclose(csv_);
+}
+
+void CycleLog::start_file(const std::string& csv_path) {
+  const std::lock_guard lock(mutex_);
+  if (csv_ != nullptr) throw std::runtime_error("a timing log is open already: " + csv_path_);
+  csv_ = std::fopen(csv_path.c_str(), "w");
+  if (csv_ == nullptr) {
+    throw std::runtime_error(csv_path + ": cannot open the timing log: " + std::strerror(errno));
+  }
+  csv_path_ = csv_path;
+  std::fputs(kCsvHeader, csv_);
+}
+
+void CycleLog::stop_file(const std::string& csv_path) {
+  const std::lock_guard lock(mutex_);
+  if (csv_ == nullptr) throw std::runtime_error("no timing log is open");
+  if (!csv_path.empty() && csv_path != csv_path_) {
+    throw std::runtime_error("the open timing log is " + csv_path_ + ", not " + csv_path);
+  }
+  const bool closed = std::fclose(csv_) == 0;
+  csv_ = nullptr;
+  const std::string path = std::exchange(csv_path_, {});
+  if (!closed) throw std::runtime_error(path + ": closing the timing log: " + std::strerror(errno));
+}
+
+std::string CycleLog::file() const {
+  const std::lock_guard lock(mutex_);
+  return csv_path_;
+}
+
+void CycleLog::copy_timing(loop::LoopTiming& out) const {
+  const std::lock_guard lock(mutex_);
+  out = *timing_;
 }
 
 void CycleLog::stop() {
@@ -67,17 +100,26 @@ void CycleLog::drain_loop() {
   LogRecord record;
   for (;;) {
     const bool last_pass = stopping_.load();
-    while (ring_->pop(record)) write(record);
+    {
+      const std::lock_guard lock(mutex_);
+      while (ring_->pop(record)) write(record);
+    }
     if (last_pass) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  const std::lock_guard lock(mutex_);
   if (csv_ != nullptr) std::fflush(csv_);
 }
 
 void CycleLog::write(const LogRecord& r) {
   const auto& c = r.report;
+  configured_ = c.configured;
   report_changes(c);
   summarize(r);
+  timing_->wakeup.record_ns(r.wake_latency_ns);
+  timing_->compute.record_ns(r.compute_ns);
+  ++timing_->cycles;
+  timing_->overruns = r.overruns;
   if (csv_ == nullptr) return;
   fmt::print(csv_, "{},{:.6f},{:.1f},{:.1f},{},{},{},{},", c.cycle,
              static_cast<double>(c.t_ns - first_t_ns_) * 1e-9, r.wake_latency_ns / 1e3,

@@ -6,10 +6,13 @@
 
 #include <atomic>
 #include <cstdio>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
 #include "loop/controller.hpp"
+#include "loop/fixed_rate.hpp"
 #include "loop/spsc_ring.hpp"
 
 namespace gazestab::app {
@@ -39,6 +42,19 @@ class CycleLog {
   void stop();
   std::uint64_t dropped() const noexcept { return ring_->dropped(); }
 
+  // From any thread but the control thread (the control socket's `log` and `status`).
+  /// Starts the timing log in `csv_path` (created or truncated, the header first). Throws
+  /// std::runtime_error (the path and the errno text) when it cannot, or while a log is open.
+  void start_file(const std::string& csv_path);
+  /// Closes the timing log; `csv_path`, when not empty, must be the open one. Throws
+  /// std::runtime_error when no log (or another) is open.
+  void stop_file(const std::string& csv_path);
+  /// The open timing log's path; empty when none.
+  std::string file() const;
+  /// The wake-up latency and compute time of every record drained so far, their cycles and
+  /// the overruns of the last.
+  void copy_timing(loop::LoopTiming& out) const;
+
  private:
   void drain_loop();
   void write(const LogRecord& r);
@@ -53,7 +69,10 @@ class CycleLog {
   void summarize(const LogRecord& r);
 
   std::unique_ptr<Ring> ring_;
+  mutable std::mutex mutex_;  ///< csv_, csv_path_, timing_: the drain thread and a control client
   std::FILE* csv_ = nullptr;
+  std::string csv_path_;
+  std::unique_ptr<loop::LoopTiming> timing_;
   double summary_period_s_;
   bool print_summaries_;
   est::Source configured_;

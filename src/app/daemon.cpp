@@ -4,7 +4,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
+#include "app/control_server.hpp"
 #include "app/cycle_log.hpp"
 #include "app/hardware_transport.hpp"
 #include "app/service_notifier.hpp"
@@ -65,14 +67,18 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   CycleLog log(settings.log.file, settings.log.summary_period_s, options.print_summary_lines,
                settings.controller.estimation.source);
 
-  hal::RtReport rt;
-  hal::lock_process_memory(settings.rt, rt);
-  const Supervisor supervisor(*transport, kSupervisorPeriod);
-
   // The head boards are enabled by the controller's I/O layer from the first cycles, paced
   // inside the cycle (loop/head_io.hpp).
   const double rate = settings.controller.rate_hz;
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate));
+  loop::ControlChannel control({true, settings.controller.estimation.source, 0, 0});
+  std::optional<ControlServer> server;
+  if (!settings.control.socket.empty()) server.emplace(settings.control.socket, control, log, period_ns);
+
+  hal::RtReport rt;
+  hal::lock_process_memory(settings.rt, rt);
+  const Supervisor supervisor(*transport, kSupervisorPeriod);
+
   const std::uint64_t max_cycles =
       options.duration_s ? static_cast<std::uint64_t>(std::llround(*options.duration_s * rate)) : 0;
   // The service manager hears READY=1 and WATCHDOG=1 while this counter moves.
@@ -81,8 +87,10 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   auto body = [&](const loop::CycleClock& clock) {
     cycles_done.store(static_cast<std::uint32_t>(clock.index + 1), std::memory_order_relaxed);
     transport->advance_to(clock.wake_ns);
+    control.apply(controller);  // the operator's commands take effect at the cycle boundary
     LogRecord record;
     record.report = controller.cycle(*transport, clock.wake_ns);
+    control.publish(controller);
     record.wake_latency_ns = static_cast<std::int32_t>(clock.wake_ns - clock.deadline_ns);
     record.compute_ns = static_cast<std::int32_t>(hal::monotonic_ns() - clock.wake_ns);
     record.overruns = result.timing.overruns;
@@ -94,6 +102,7 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
     loop::run_fixed_rate(period_ns, stop, max_cycles, result.timing, body);
   });
   notifier.stopping();
+  server.reset();
 
   shut_down(controller, *transport);
   log.stop();
@@ -113,7 +122,7 @@ std::string describe(const loop::LoopTiming& timing) {
 
 std::string timing_json(const loop::LoopTiming& timing) {
   return fmt::format(
-      R"({{"wakeup_latency_us": {}, "compute_us": {}, "overruns": {}, "cycles": {}}})" "\n",
+      R"({{"wakeup_latency_us": {}, "compute_us": {}, "overruns": {}, "cycles": {}}})",
       percentiles_json(timing.wakeup), percentiles_json(timing.compute), timing.overruns,
       timing.cycles);
 }

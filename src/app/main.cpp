@@ -1,6 +1,9 @@
 // gazestab: the gaze-stabilization daemon.
-//   gazestab run [--config FILE] [--duration S]   (FILE: /etc/gazestab/gazestab.toml installed,
+//   gazestab run [--config FILE] [--duration S] [--control-socket PATH]
+//                                                 (FILE: /etc/gazestab/gazestab.toml installed,
 //                                                  the simulated head in the build tree: app/settings_paths.hpp)
+//   gazestab ctl SOCKET CMD...                     (docs/control.md; exit 0 ok, 1 runtime failure
+//                                                  or the daemon's error reply, 2 bad usage)
 //   gazestab check-config FILE
 //   gazestab config-reference [FILE]
 //   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT
@@ -15,11 +18,15 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <fstream>
+#include <string>
+#include <vector>
 
+#include "app/control_protocol.hpp"
 #include "app/daemon.hpp"
 #include "app/identify.hpp"
 #include "app/settings.hpp"
@@ -29,6 +36,7 @@
 #include "common/message.hpp"
 #include "common/version.hpp"
 #include "config/config_error.hpp"
+#include "os/unix_stream.hpp"
 
 namespace {
 
@@ -59,8 +67,10 @@ int imu_exit_status(const gazestab::app::RunResult& result) {
   return 4;
 }
 
-int run(const std::string& config, std::optional<double> duration) {
-  const auto settings = gazestab::app::load_settings(config);
+int run(const std::string& config, std::optional<double> duration,
+        const std::optional<std::string>& control_socket) {
+  auto settings = gazestab::app::load_settings(config);
+  if (control_socket) settings.control.socket = *control_socket;
   install_signal_handlers();
   gazestab::app::RunOptions options;
   options.duration_s = duration;
@@ -95,12 +105,13 @@ int bench_loop(const std::string& config, double rate_hz, double duration, const
   const double command_rate = c.rate_hz / c.command_divider;
   c.rate_hz = rate_hz;
   c.command_divider = std::max(1, static_cast<int>(std::lround(rate_hz / command_rate)));
+  settings.control.socket.clear();  // the loop alone is measured
   install_signal_handlers();
   gazestab::app::RunOptions options;
   options.duration_s = duration;
   options.print_summary_lines = false;
   const auto result = gazestab::app::run_daemon(settings, options, g_stop);
-  std::ofstream(json) << gazestab::app::timing_json(result.timing);
+  std::ofstream(json) << gazestab::app::timing_json(result.timing) << '\n';
   say(Priority::info, "{}\nwrote {}", gazestab::app::describe(result.timing), json);
   return imu_exit_status(result);
 }
@@ -124,6 +135,39 @@ int identify(const std::string& config, const std::string& out) {
   return 3;
 }
 
+/// One request to a running daemon's control socket; the reply's detail on stdout (status: its
+/// JSON object). Exit 2: a request the protocol refuses (not sent); 1: no daemon there, no reply,
+/// or its error reply.
+int ctl(const std::string& socket, const std::vector<std::string>& words) {
+  constexpr int kReplyTimeoutMs = 5000;
+  std::string line;
+  for (const auto& w : words) line += (line.empty() ? "" : " ") + w;
+  const auto parsed = gazestab::app::parse_command(line);
+  if (!parsed.command) {
+    say_to_stderr(Priority::error, "gazestab ctl: {}", parsed.error);
+    return 2;
+  }
+  const auto stream = gazestab::hal::connect_unix(socket);
+  if (!stream.write_all(gazestab::app::format_command(*parsed.command) + "\n", kReplyTimeoutMs)) {
+    throw std::runtime_error(socket + ": the request could not be sent");
+  }
+  std::string reply;
+  std::array<char, 4096> buffer{};
+  while (reply.find('\n') == std::string::npos) {
+    if (!stream.wait_readable(kReplyTimeoutMs)) throw std::runtime_error(socket + ": no reply within 5 s");
+    const auto n = stream.read(buffer);
+    if (n <= 0) throw std::runtime_error(socket + ": the daemon closed the connection without a reply");
+    reply.append(buffer.data(), static_cast<std::size_t>(n));
+  }
+  const auto answer = gazestab::app::parse_reply(reply.substr(0, reply.find('\n')));
+  if (!answer.ok) {
+    say_to_stderr(Priority::error, "gazestab ctl: {}", answer.text);
+    return 1;
+  }
+  if (!answer.text.empty()) fmt::print("{}\n", answer.text);
+  return 0;
+}
+
 /// One line per check; exit 5 when a must is missing.
 int check_system(const std::string& config) {
   const auto settings = gazestab::app::load_settings(config);
@@ -144,6 +188,17 @@ int main(int argc, char** argv) {
   auto* run_cmd = app.add_subcommand("run", "run the stabilizer (default: the simulated head)");
   run_cmd->add_option("--config", run_config, "runtime settings (TOML)")->check(CLI::ExistingFile)->capture_default_str();
   run_cmd->add_option("--duration", duration, "stop after S seconds")->check(CLI::PositiveNumber);
+  std::optional<std::string> control_socket;
+  run_cmd->add_option("--control-socket", control_socket,
+                      "the control socket's path, instead of [control] socket (\"\" = none)");
+
+  std::string ctl_socket;
+  std::vector<std::string> ctl_words;
+  auto* ctl_cmd = app.add_subcommand(
+      "ctl", "one request to a running daemon: status | enable | disable | source kff|ifb|fused|none | "
+             "hold | log start FILE | log stop [FILE] (docs/control.md)");
+  ctl_cmd->add_option("SOCKET", ctl_socket, "the daemon's control socket ([control] socket)")->required();
+  ctl_cmd->add_option("CMD", ctl_words, "the request and its arguments")->required();
 
   std::string check_file;
   auto* check_cmd = app.add_subcommand("check-config", "validate a settings file and exit");
@@ -175,9 +230,15 @@ int main(int argc, char** argv) {
       "check-system", "check what the configured real-time setup, CPU, CAN interface and serial port need");
   system_cmd->add_option("--config", system_config, "runtime settings (TOML)")->check(CLI::ExistingFile);
 
-  CLI11_PARSE(app, argc, argv);
   try {
-    if (*run_cmd) return run(run_config, duration);
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int status = app.exit(e);
+    return *ctl_cmd && status != 0 ? 2 : status;  // ctl: 2 for bad usage (docs/control.md)
+  }
+  try {
+    if (*run_cmd) return run(run_config, duration, control_socket);
+    if (*ctl_cmd) return ctl(ctl_socket, ctl_words);
     if (*identify_cmd) return identify(identify_config, identify_out);
     if (*bench_cmd) return bench_loop(bench_config, bench_rate, bench_duration, bench_json);
     if (*system_cmd) return check_system(system_config);

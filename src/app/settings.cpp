@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <map>
 
 #include "app/settings_schema.hpp"
@@ -142,14 +143,16 @@ void check_sim_plant(const TableReader& t, const Settings& s) {
   }
 }
 
-/// The reader of a section: a top-level table (required), or a child section's table inside its
-/// parent's (optional: every row of a child has a default, so an absent table reads as empty).
+/// The reader of a section: its table, which may be left out when every row has a default (a
+/// child section's always have) and then reads as empty.
 TableReader section_reader(TableReader& root, std::map<std::string_view, TableReader>& readers,
-                           std::string_view name) {
+                           const schema::Section& section) {
+  const std::string_view name = section.name;
   const std::string_view parent = parent_of(name);
-  if (parent.empty()) return root.table(name);
-  TableReader& up = readers.at(parent);
-  if (up.has(leaf_of(name))) return up.table(leaf_of(name));
+  TableReader& up = parent.empty() ? root : readers.at(parent);
+  const bool optional = std::none_of(section.rows.begin(), section.rows.end(),
+                                     [](const schema::Row& r) { return r.required; });
+  if (up.has(leaf_of(name)) || !optional) return up.table(leaf_of(name));
   static const toml::table kEmpty;
   return TableReader(kEmpty, up.file(), std::string(name));
 }
@@ -189,7 +192,7 @@ Settings load_settings(const std::filesystem::path& file) {
       if (root.has(section.name)) root.fail(section.name, "only allowed with transport = \"sim\"");
       continue;
     }
-    TableReader t = section_reader(root, readers, section.name);
+    TableReader t = section_reader(root, readers, section);
     read_rows(section, t, s);
     if (section.name == "can") check_can(t, s);
     if (section.name == "can.boards") check_boards(t, s);

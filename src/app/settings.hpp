@@ -34,6 +34,10 @@ struct LogSettings {
   double summary_period_s = 1.0;
 };
 
+struct ControlSettings {
+  std::string socket;  ///< the control socket's path; empty = none
+};
+
 /// The simulated plant ([sim.plant]); the controller's model stays [estimation] model_*.
 struct SimPlantSettings {
   sim::JointDynamics neck = sim::kNeckDynamics;
@@ -61,6 +65,7 @@ struct Settings {
   double max_bus_load = 0.5;
   SerialSettings imu_port;
   LogSettings log;
+  ControlSettings control;
   SimSettings sim;
 };
 

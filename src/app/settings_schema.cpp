@@ -89,6 +89,13 @@ Row or_words(Row r, std::span<const std::string_view> words) {
   return r;
 }
 
+/// An optional text row, "" when the file leaves it out.
+Row optional_text(Row r) {
+  r.required = false;
+  r.fallback.text.clear();
+  return r;
+}
+
 Row with_note(Row r, std::string_view note) {
   r.note = note;
   return r;
@@ -431,6 +438,11 @@ std::vector<Section> make_sections() {
            [](Settings& s, const Value& v) { s.log.file = v.text; }),
       number("summary_period_s", "s", 0.0, 60.0, "one summary line this often; 0 = none (below 0.1 s only 0)",
              [](Settings& s, const Value& v) { s.log.summary_period_s = v.number; }),
+  }});
+
+  out.push_back(Section{"control", "The runtime control socket (docs/control.md); `gazestab run --control-socket PATH` overrides it.", {
+      optional_text(text("socket", "Unix-domain socket of `gazestab ctl` (status, enable, disable, source, hold, log), mode 0660; \"\" = none",
+                         [](Settings& s, const Value& v) { s.control.socket = v.text; })),
   }});
 
   out.push_back(Section{"sim", "Only with transport = \"sim\": the simulated head (src/sim).", {

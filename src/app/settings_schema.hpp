@@ -67,7 +67,7 @@ struct Section {
   bool sim_only = false;
 };
 
-/// Every section in file order: root, loop, can, imu, estimation, stabilization, log, sim,
+/// Every section in file order: root, loop, can, imu, estimation, stabilization, log, control, sim,
 /// sim.plant.
 const std::vector<Section>& sections();
 
