@@ -40,3 +40,8 @@ add_dependencies(app_service_notifier_test gazestab)
 gazestab_add_test(app_system_check_test LABEL unit SOURCES system_check_test.cpp LIBS gazestab_app)
 target_compile_definitions(app_system_check_test PRIVATE GAZESTAB_EXE="${gazestab_exe}")
 add_dependencies(app_system_check_test gazestab)
+gazestab_add_test(app_control_protocol_test LABEL unit SOURCES control_protocol_test.cpp LIBS gazestab_app)
+# The control socket end to end: gazestab run on the simulated head, commanded by gazestab ctl.
+gazestab_add_test(app_control_socket_test LABEL pty SOURCES control_socket_test.cpp LIBS gazestab_app)
+target_compile_definitions(app_control_socket_test PRIVATE GAZESTAB_EXE="${gazestab_exe}")
+add_dependencies(app_control_socket_test gazestab)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "common/allocation_counter.hpp"
+#include "loop/control_channel.hpp"
 #include "lockstep_support.hpp"
 
 namespace gazestab::test {
@@ -38,6 +39,40 @@ INSTANTIATE_TEST_SUITE_P(
                       std::pair{est::Source::ifb, stab::Law::decoupled},
                       std::pair{est::Source::fused, stab::Law::full},
                       std::pair{est::Source::fused, stab::Law::eyes_only}));
+
+// The control socket's side of the cycle: the requests applied (disable, enable, each source,
+// hold) and the state published, every cycle.
+TEST(Allocation, OperatorCommandsAllocateNothing) {
+  auto s = sim_settings();  // fused
+  sim::TorsoScript script;
+  script.self_motion = true;
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 4, script);
+  sim.run_until(4.2);
+  ASSERT_EQ(sim.controller().phase(), loop::Phase::running);
+  loop::ControlRequest wanted{true, est::Source::fused, 0, 0};
+  loop::ControlChannel channel(wanted);
+
+  Eigen::internal::set_is_malloc_allowed(false);
+  const AllocationCounter allocations;
+  for (int i = 0; i < 10000; ++i) {
+    if (i % 1000 == 0) {
+      const int step = i / 1000;
+      wanted.enabled = step != 1;
+      wanted.source = static_cast<est::Source>(step % 4);
+      wanted.holds += step % 2;
+      channel.post(wanted);
+    }
+    channel.apply(sim.controller());
+    sim.step();
+    channel.publish(sim.controller());
+  }
+  const auto count = allocations.count();
+  Eigen::internal::set_is_malloc_allowed(true);
+
+  EXPECT_EQ(count, 0u);
+  EXPECT_TRUE(sim.controller().enabled());
+  EXPECT_EQ(sim.controller().report().configured, est::Source::kff);  // step 9: 9 % 4
+}
 
 TEST(AllocationCounter, SeesAnAllocation) {
   const AllocationCounter allocations;
