@@ -9,6 +9,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +19,7 @@
 #include <vector>
 
 #include "common/child_process.hpp"
+#include "common/read_text.hpp"
 #include "os/unix_stream.hpp"
 
 namespace gazestab::test {
@@ -81,10 +84,7 @@ class ControlSocket : public ::testing::Test {
     EXPECT_NE(r.out.find("applied at cycle"), std::string::npos) << r.out;
     return ctl({socket_, "status"}).out;
   }
-  std::string daemon_output() {
-    std::ifstream in(dir_ / "daemon.out");
-    return {std::istreambuf_iterator<char>(in), {}};
-  }
+  std::string daemon_output() { return read_text(dir_ / "daemon.out"); }
 
   fs::path dir_;
   std::string socket_;
@@ -171,10 +171,11 @@ TEST_F(ControlSocket, TheClientsExitCodesAndTheTimingLog) {
 
   const std::string log = (dir_ / "timing.csv").string();
   EXPECT_EQ(ctl({socket_, "log", "stop"}).status, 1);  // none open: the daemon's error
+  const auto missing = ctl({socket_, "log", "start", (dir_ / "no" / "dir.csv").string()});
+  EXPECT_EQ(missing.status, 1);
   EXPECT_EQ(ctl({socket_, "log", "start", log}).status, 0);
   EXPECT_TRUE(has(ctl({socket_, "status"}).out, "\"log\": \"" + log + "\""));
   EXPECT_EQ(ctl({socket_, "log", "start", log}).status, 1);  // one at a time
-  EXPECT_EQ(ctl({socket_, "log", "start", (dir_ / "no" / "dir.csv").string()}).status, 1);
   status_until(R"("never")", 0.5);  // some cycles into the log
   EXPECT_EQ(ctl({socket_, "log", "stop", log}).status, 0);
   std::ifstream in(log);

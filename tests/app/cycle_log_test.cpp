@@ -25,6 +25,7 @@ std::string log_of(const std::vector<loop::CycleReport>& reports, est::Source so
     std::int64_t t = 0;
     for (auto r : reports) {
       r.t_ns = t += 10'000'000;
+      r.configured = source;  // as the controller reports it
       LogRecord record;
       record.report = r;
       log.push(record);

@@ -56,10 +56,10 @@ TEST(Allocation, OperatorCommandsAllocateNothing) {
   const AllocationCounter allocations;
   for (int i = 0; i < 10000; ++i) {
     if (i % 1000 == 0) {
-      const int step = i / 1000;
-      wanted.enabled = step != 1;
-      wanted.source = static_cast<est::Source>(step % 4);
-      wanted.holds += step % 2;
+      const auto step = static_cast<unsigned>(i / 1000);
+      wanted.enabled = step != 1U;
+      wanted.source = static_cast<est::Source>(step % 4U);
+      wanted.holds += step % 2U;
       channel.post(wanted);
     }
     channel.apply(sim.controller());
