@@ -8,6 +8,7 @@
 #include <random>
 
 #include "kinematics/kdl_reference.hpp"
+#include "loop/control_channel.hpp"
 #include "sim/lockstep.hpp"
 #include "app/settings.hpp"
 #include "xsens_mt/mt_data.hpp"
@@ -68,6 +69,23 @@ void BM_Cycle_ControllerAndPlant(benchmark::State& state) {
   state.counters["controller_bytes"] = sizeof(loop::GazeController);
 }
 BENCHMARK(BM_Cycle_ControllerAndPlant);
+
+/// What the control socket adds to each cycle in the control thread: the requests applied (none
+/// changed, as in nearly every cycle) and the state published.
+void BM_ControlChannel_ApplyAndPublish(benchmark::State& state) {
+  const auto s = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
+  sim::TorsoScript script;
+  script.self_motion = true;
+  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 1, script);
+  sim.run_until(4.5);
+  loop::ControlChannel channel({true, s.controller.estimation.source, 0, 0});
+  for (auto _ : state) {
+    channel.apply(sim.controller());
+    channel.publish(sim.controller());
+  }
+  state.counters["state_bytes"] = sizeof(loop::ControlState);
+}
+BENCHMARK(BM_ControlChannel_ApplyAndPublish);
 
 /// The plant alone over the same period, to separate the controller's share.
 void BM_Cycle_PlantOnly(benchmark::State& state) {
@@ -155,9 +173,13 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks(&collector);
   // Measured on the 2-core development VM: KDL + least squares 4.4x slower. The target keeps a
   // margin for shared machines.
+  // The control channel's apply + publish: 71 ns of CPU against an 8.3 us cycle (116x) on the
+  // 2-core development VM at load 5-6.
   const Target targets[] = {
       {"fixed-size analytic kinematics vs KDL + dynamic least squares", "BM_Kinematics_Gazestab",
        "BM_Kinematics_Kdl", 2.0},
+      {"a cycle vs the control channel's apply + publish (under 5 % of a cycle)",
+       "BM_ControlChannel_ApplyAndPublish", "BM_Cycle_ControllerAndPlant", 20.0},
   };
   int passed = 0, failed = 0;
   for (const auto& t : targets) {
