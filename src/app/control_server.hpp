@@ -32,9 +32,6 @@ class ControlServer {
   ControlServer& operator=(const ControlServer&) = delete;
   ~ControlServer();
 
-  /// The reply line to one request line (what a connection gets). Server thread only.
-  std::string respond(const LineSplitter::Line& line);
-
  private:
   struct Client {
     hal::UnixStream stream;
@@ -44,6 +41,8 @@ class ControlServer {
   void accept_clients();
   /// Reads what `client` sent and answers each complete line; false when it is to be closed.
   bool serve_client(Client& client);
+  /// The reply line to one request line.
+  std::string respond(const LineSplitter::Line& line);
   std::string handle(const ControlCommand& command);
   std::string status();
   /// Posts wanted_ and waits until the loop applied it.
