@@ -37,10 +37,9 @@ Parsed refuse(std::string error) { return Parsed{std::nullopt, std::move(error)}
 
 Parsed accept(ControlCommand command) { return Parsed{std::move(command), {}}; }
 
-/// The verb takes exactly `wanted` arguments (words after it), or at most `wanted` if `optional_last`.
-bool arity_ok(const std::vector<std::string_view>& words, std::size_t wanted, bool optional_last = false) {
-  const std::size_t args = words.size() - 1;
-  return args == wanted || (optional_last && args + 1 == wanted);
+/// The verb has exactly `wanted` arguments (words after it).
+bool arity_ok(const std::vector<std::string_view>& words, std::size_t wanted) {
+  return words.size() - 1 == wanted;
 }
 
 Parsed parse_log(const std::vector<std::string_view>& words) {
