@@ -23,8 +23,9 @@ class SnapshotCell {
     std::memcpy(words.data(), &value, sizeof(T));
     const std::uint64_t seq = seq_.load(std::memory_order_relaxed);
     seq_.store(seq + 1, std::memory_order_relaxed);  // odd: a write in progress
-    std::atomic_thread_fence(std::memory_order_release);
-    for (std::size_t i = 0; i < kWords; ++i) words_[i].store(words[i], std::memory_order_relaxed);
+    // Release stores, not a fence (which ThreadSanitizer does not model): a reader that sees a
+    // new word sees the odd count too, and reads again.
+    for (std::size_t i = 0; i < kWords; ++i) words_[i].store(words[i], std::memory_order_release);
     seq_.store(seq + 2, std::memory_order_release);
   }
 
@@ -35,8 +36,7 @@ class SnapshotCell {
       const std::uint64_t before = seq_.load(std::memory_order_acquire);
       if (before == 0) return false;
       if (before % 2 != 0) continue;
-      for (std::size_t i = 0; i < kWords; ++i) words[i] = words_[i].load(std::memory_order_relaxed);
-      std::atomic_thread_fence(std::memory_order_acquire);
+      for (std::size_t i = 0; i < kWords; ++i) words[i] = words_[i].load(std::memory_order_acquire);
       if (seq_.load(std::memory_order_relaxed) == before) break;
     }
     std::memcpy(static_cast<void*>(&out), words.data(), sizeof(T));
