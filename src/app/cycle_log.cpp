@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <stdexcept>
+#include <utility>
 
 #include "common/message.hpp"
 
@@ -42,15 +45,50 @@ constexpr const char* kCsvHeader =
 CycleLog::CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std::string about,
                    double summary_period_s, bool print_summaries, est::Source configured_source)
     : ring_(std::make_unique<Ring>()),
-      anchor_ns_(anchor.monotonic_ns),
+      timing_(std::make_unique<loop::LoopTiming>()),
+      file_settings_(file),
+      anchor_(anchor),
+      about_(std::move(about)),
       summary_period_s_(summary_period_s),
       print_summaries_(print_summaries && summary_period_s > 0.0),
       configured_(configured_source) {
-  if (!file.file.empty()) csv_ = std::make_unique<TimingLogFile>(file, anchor, std::move(about), kCsvHeader);
+  if (!file.file.empty()) start_file(file.file);
   thread_ = std::thread([this] { drain_loop(); });
 }
 
 CycleLog::~CycleLog() { stop(); }
+
+void CycleLog::start_file(const std::string& csv_path) {
+  const std::lock_guard lock(mutex_);
+  if (csv_) throw std::runtime_error("a timing log is open already: " + csv_path_);
+  TimingLogSettings settings = file_settings_;
+  settings.file = csv_path;
+  csv_ = std::make_unique<TimingLogFile>(settings, anchor_, about_, kCsvHeader);
+  csv_path_ = csv_path;
+}
+
+void CycleLog::stop_file(const std::string& csv_path) {
+  const std::lock_guard lock(mutex_);
+  if (!csv_) throw std::runtime_error("no timing log is open");
+  if (!csv_path.empty() && csv_path != csv_path_) {
+    throw std::runtime_error("the open timing log is " + csv_path_ + ", not " + csv_path);
+  }
+  csv_->flush();
+  const bool failed = csv_->write_errors() > 0;
+  csv_.reset();
+  const std::string path = std::exchange(csv_path_, {});
+  if (failed) throw std::runtime_error(path + ": the timing log had write errors (said when they happened)");
+}
+
+std::string CycleLog::file() const {
+  const std::lock_guard lock(mutex_);
+  return csv_path_;
+}
+
+void CycleLog::copy_timing(loop::LoopTiming& out) const {
+  const std::lock_guard lock(mutex_);
+  out = *timing_;
+}
 
 void CycleLog::stop() {
   stopping_.store(true);
@@ -61,22 +99,31 @@ void CycleLog::drain_loop() {
   LogRecord record;
   for (;;) {
     const bool last_pass = stopping_.load();
-    while (ring_->pop(record)) write(record);
+    {
+      const std::lock_guard lock(mutex_);
+      while (ring_->pop(record)) write(record);
+    }
     if (last_pass) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  const std::lock_guard lock(mutex_);
   if (csv_) csv_->flush();
 }
 
 void CycleLog::write(const LogRecord& r) {
   const auto& c = r.report;
+  configured_ = c.configured;
   report_changes(c);
   summarize(r);
+  timing_->wakeup.record_ns(r.wake_latency_ns);
+  timing_->compute.record_ns(r.compute_ns);
+  ++timing_->cycles;
+  timing_->overruns = r.overruns;
   if (!csv_) return;
   row_.clear();
   auto out = std::back_inserter(row_);
   fmt::format_to(out, "{},{:.6f},{:.1f},{:.1f},{},{},{},{},", c.cycle,
-                 static_cast<double>(c.t_ns - anchor_ns_) * 1e-9, r.wake_latency_ns / 1e3, r.compute_ns / 1e3,
+                 static_cast<double>(c.t_ns - anchor_.monotonic_ns) * 1e-9, r.wake_latency_ns / 1e3, r.compute_ns / 1e3,
                  r.overruns, static_cast<int>(c.phase), static_cast<int>(c.safe), est::to_string(c.source));
   fmt::format_to(out, "{:.5f},{:.5f},{:.5f},", c.x_fp[0], c.x_fp[1], c.x_fp[2]);
   for (const float v : c.x_fp_dot) fmt::format_to(out, "{:.5f},", v);

@@ -8,11 +8,13 @@
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
 #include "app/timing_log_file.hpp"
 #include "loop/controller.hpp"
+#include "loop/fixed_rate.hpp"
 #include "loop/spsc_ring.hpp"
 
 namespace gazestab::app {
@@ -44,6 +46,20 @@ class CycleLog {
   void stop();
   std::uint64_t dropped() const noexcept { return ring_->dropped(); }
 
+  // From any thread but the control thread (the control socket's `log` and `status`).
+  /// Starts the timing log in `csv_path` (an existing one rotated away, the header first; the
+  /// size limit and rotation of the settings). Throws std::runtime_error (the path and the errno
+  /// text) when it cannot, or while a log is open.
+  void start_file(const std::string& csv_path);
+  /// Closes the timing log; `csv_path`, when not empty, must be the open one. Throws
+  /// std::runtime_error when no log (or another) is open.
+  void stop_file(const std::string& csv_path);
+  /// The open timing log's path; empty when none.
+  std::string file() const;
+  /// The wake-up latency and compute time of every record drained so far, their cycles and
+  /// the overruns of the last.
+  void copy_timing(loop::LoopTiming& out) const;
+
  private:
   void drain_loop();
   void write(const LogRecord& r);
@@ -58,8 +74,13 @@ class CycleLog {
   void summarize(const LogRecord& r);
 
   std::unique_ptr<Ring> ring_;
+  mutable std::mutex mutex_;  ///< csv_, csv_path_, timing_: the drain thread and a control client
   std::unique_ptr<TimingLogFile> csv_;
-  std::int64_t anchor_ns_;  ///< t_s = CLOCK_MONOTONIC - this
+  std::string csv_path_;
+  std::unique_ptr<loop::LoopTiming> timing_;
+  TimingLogSettings file_settings_;  ///< the size limit and rotation of every log started
+  ClockAnchor anchor_;               ///< t_s = CLOCK_MONOTONIC - anchor_.monotonic_ns
+  std::string about_;
   double summary_period_s_;
   bool print_summaries_;
   est::Source configured_;

@@ -89,6 +89,13 @@ Row or_words(Row r, std::span<const std::string_view> words) {
   return r;
 }
 
+/// An optional text row, "" when the file leaves it out.
+Row optional_text(Row r) {
+  r.required = false;
+  r.fallback.text.clear();
+  return r;
+}
+
 Row with_note(Row r, std::string_view note) {
   r.note = note;
   return r;
@@ -439,6 +446,11 @@ std::vector<Section> make_sections() {
                            "rotated timing logs kept (FILE.1 the newest); the oldest beyond is removed",
                            [](Settings& s, const Value& v) { s.log.keep_files = static_cast<int>(v.integer); }),
                    std::int64_t{5}),
+  }});
+
+  out.push_back(Section{"control", "The runtime control socket (docs/control.md); `gazestab run --control-socket PATH` overrides it.", {
+      optional_text(text("socket", "Unix-domain socket of `gazestab ctl` (status, enable, disable, source, hold, log), mode 0660; \"\" = none",
+                         [](Settings& s, const Value& v) { s.control.socket = v.text; })),
   }});
 
   out.push_back(Section{"sim", "Only with transport = \"sim\": the simulated head (src/sim).", {

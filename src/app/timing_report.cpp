@@ -37,6 +37,11 @@ std::string json_string(const std::string& text) {
   return out + "\"";
 }
 
+std::string timing_fields(const loop::LoopTiming& t) {
+  return fmt::format(R"("wakeup_latency_us": {}, "compute_us": {}, "overruns": {}, "cycles": {})",
+                     percentiles_json(t.wakeup), percentiles_json(t.compute), t.overruns, t.cycles);
+}
+
 /// Whole microseconds, truncated like cyclictest's (and like the 1-us bins).
 long whole_us(double us) { return static_cast<long>(std::floor(us)); }
 
@@ -48,19 +53,19 @@ std::string describe(const loop::LoopTiming& timing) {
       timing.cycles, timing.overruns, percentiles(timing.wakeup), percentiles(timing.compute));
 }
 
+std::string timing_json(const loop::LoopTiming& timing) { return fmt::format("{{{}}}", timing_fields(timing)); }
+
 std::string bench_json(const RunResult& result, const BenchContext& context) {
   const double cpu_share = result.loop_wall_ns > 0 ? static_cast<double>(result.loop_cpu_ns) /
                                                          static_cast<double>(result.loop_wall_ns)
                                                    : 0.0;
   return fmt::format(
-      R"({{"wakeup_latency_us": {}, "compute_us": {}, "overruns": {}, "cycles": {}, "rate_hz": {}, )"
-      R"("cpu_share": {:.5f}, "sched_fifo": {}, "mlockall": {}, "pinned": {}, "kernel_release": {}, )"
-      R"("preemption": {}, "command_line": {}}})"
+      R"({{{}, "rate_hz": {}, "cpu_share": {:.5f}, "sched_fifo": {}, "mlockall": {}, "pinned": {}, )"
+      R"("kernel_release": {}, "preemption": {}, "command_line": {}}})"
       "\n",
-      percentiles_json(result.timing.wakeup), percentiles_json(result.timing.compute),
-      result.timing.overruns, result.timing.cycles, context.rate_hz, cpu_share, result.rt.fifo,
-      result.rt.memory_locked, result.rt.pinned, json_string(context.kernel.release),
-      json_string(preemption_model(context.kernel)), json_string(context.command_line));
+      timing_fields(result.timing), context.rate_hz, cpu_share, result.rt.fifo, result.rt.memory_locked,
+      result.rt.pinned, json_string(context.kernel.release), json_string(preemption_model(context.kernel)),
+      json_string(context.command_line));
 }
 
 std::string cyclictest_histogram(const loop::LoopTiming& timing) {

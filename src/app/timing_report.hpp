@@ -12,6 +12,10 @@ namespace gazestab::app {
 /// "cycles 300, overruns (missed periods) 0\nwake-up latency: min .. max us\ncompute time: ..."
 std::string describe(const loop::LoopTiming& timing);
 
+/// {"wakeup_latency_us": {min, mean, p50, p99, p999, max}, "compute_us": {...}, "overruns",
+/// "cycles"}, one line without a newline (the control socket's status carries it).
+std::string timing_json(const loop::LoopTiming& timing);
+
 /// Where a bench-loop ran: what its JSON says besides the timing.
 struct BenchContext {
   std::string command_line;
@@ -19,8 +23,7 @@ struct BenchContext {
   hal::KernelInfo kernel;
 };
 
-/// {"wakeup_latency_us": {min, mean, p50, p99, p999, max}, "compute_us": {...}, "overruns",
-///  "cycles", "rate_hz", "cpu_share" (control thread CPU time / wall time), "sched_fifo",
+/// timing_json's keys, "rate_hz", "cpu_share" (control thread CPU time / wall time), "sched_fifo",
 ///  "mlockall", "pinned", "kernel_release", "preemption", "command_line"}, one line.
 std::string bench_json(const RunResult& result, const BenchContext& context);
 
