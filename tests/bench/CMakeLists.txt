@@ -1,7 +1,7 @@
 # Benchmarks (Google Benchmark): speed targets as ratios within one run; ctest label `bench`.
 find_package(benchmark REQUIRED)
 find_package(orocos_kdl REQUIRED)
-add_executable(gazestab_bench bench_main.cpp)
+add_executable(gazestab_bench bench_main.cpp cycle_replay.cpp)
 gazestab_warnings(gazestab_bench)
 target_link_libraries(gazestab_bench PRIVATE gazestab_app benchmark::benchmark fmt::fmt
   ${orocos_kdl_LIBRARIES})

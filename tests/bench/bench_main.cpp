@@ -7,6 +7,7 @@
 #include <map>
 #include <random>
 
+#include "cycle_replay.hpp"
 #include "kinematics/kdl_reference.hpp"
 #include "sim/lockstep.hpp"
 #include "app/settings.hpp"
@@ -68,6 +69,26 @@ void BM_Cycle_ControllerAndPlant(benchmark::State& state) {
   state.counters["controller_bytes"] = sizeof(loop::GazeController);
 }
 BENCHMARK(BM_Cycle_ControllerAndPlant);
+
+/// One controller cycle alone (decode, estimation, stabilizer, encode; no plant) on 5 s of
+/// recorded inputs of a stabilizing fused neck+eyes run (cycle_replay.hpp).
+void BM_Cycle_Controller(benchmark::State& state) {
+  bench::CycleReplay replay(4.5, 500);
+  if (replay.stabilizing_cycles() != replay.cycles() || !replay.replay_matches()) {
+    state.SkipWithError("the recorded window is not stabilizing, or its replay differs");
+    return;
+  }
+  for (auto _ : state) {
+    if (replay.at_window_end()) {
+      state.PauseTiming();
+      replay.restart();
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(replay.cycle());
+  }
+  state.counters["controller_bytes"] = sizeof(loop::GazeController);
+}
+BENCHMARK(BM_Cycle_Controller);
 
 /// The plant alone over the same period, to separate the controller's share.
 void BM_Cycle_PlantOnly(benchmark::State& state) {
