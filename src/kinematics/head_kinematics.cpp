@@ -54,6 +54,51 @@ Vector3d d_x_fp(const RayPair& rp, const Vector3d& z_l, const Vector3d& z_r,
                 rp.tau_r * d_z_r);
 }
 
+/// cos and sin of one angle, and of its sum and difference with another.
+struct SinCos {
+  double c = 1.0, s = 0.0;
+  SinCos() = default;
+  explicit SinCos(double angle) noexcept : c(std::cos(angle)), s(std::sin(angle)) {}
+  SinCos(double cos_angle, double sin_angle) noexcept : c(cos_angle), s(sin_angle) {}
+  SinCos plus(const SinCos& b) const noexcept { return {c * b.c - s * b.s, s * b.c + c * b.s}; }
+  SinCos minus(const SinCos& b) const noexcept { return {c * b.c + s * b.s, s * b.c - c * b.s}; }
+};
+
+HeadKinematics::Link prepare(const DhLink& row) noexcept {
+  return {std::cos(row.offset), std::sin(row.offset), row.A, row.D, std::cos(row.alpha),
+          std::sin(row.alpha)};
+}
+
+bool same_link(const DhLink& a, const DhLink& b) noexcept {
+  return a.A == b.A && a.D == b.D && a.alpha == b.alpha && a.offset == b.offset;
+}
+
+/// out = H Rz(q + offset) Tz(D) Tx(A) Rx(alpha) (dh_transform's matrix), column by column: the
+/// joint turns H's x and y axes, D and A move the origin along z and the new x, alpha turns the
+/// new y and z. H affine; out is not H.
+void append_link(const Matrix4d& H, const HeadKinematics::Link& link, const SinCos& q,
+                 Matrix4d& out) noexcept {
+  const SinCos theta = q.plus({link.cos_offset, link.sin_offset});
+  const Vector3d x = H.block<3, 1>(0, 0);
+  const Vector3d y = H.block<3, 1>(0, 1);
+  const Vector3d z = H.block<3, 1>(0, 2);
+  const Vector3d x1 = theta.c * x + theta.s * y;
+  const Vector3d y1 = theta.c * y - theta.s * x;
+  out.block<3, 1>(0, 0) = x1;
+  out.block<3, 1>(0, 1) = link.cos_alpha * y1 + link.sin_alpha * z;
+  out.block<3, 1>(0, 2) = link.cos_alpha * z - link.sin_alpha * y1;
+  out.block<3, 1>(0, 3) = H.block<3, 1>(0, 3) + link.D * z + link.A * x1;
+  out.row(3) << 0.0, 0.0, 0.0, 1.0;
+}
+
+/// out = a b for affine a, b (the last rows are not multiplied out).
+void compose(const Matrix4d& a, const Matrix4d& b, Matrix4d& out) noexcept {
+  out.topLeftCorner<3, 3>().noalias() = a.topLeftCorner<3, 3>() * b.topLeftCorner<3, 3>();
+  out.topRightCorner<3, 1>().noalias() = a.topLeftCorner<3, 3>() * b.topRightCorner<3, 1>();
+  out.topRightCorner<3, 1>() += a.topRightCorner<3, 1>();
+  out.row(3) << 0.0, 0.0, 0.0, 1.0;
+}
+
 void reset(HeadKinematicsData& data) noexcept {
   for (auto& H : data.oMi) H.setIdentity();
   data.H_left.setIdentity();
@@ -95,66 +140,82 @@ KinStatus fixation_point(const Vector3d& o_left, const Vector3d& z_left, const V
   return KinStatus::ok;
 }
 
+HeadKinematics::HeadKinematics(const HeadKinematicsModel& model,
+                               const TorsoChainMap& torso_chain_from_part) noexcept
+    : H0_(model.H0),
+      eye_HN_(model.eye_HN),
+      imu_HN_(model.imu_HN),
+      torso_chain_from_part_(torso_chain_from_part) {
+  for (std::size_t i = 0; i < 3; ++i) eigen_assert(torso_chain_from_part[i] < kNumTorsoJoints);
+  for (std::size_t k = 0; k < 6; ++k) {
+    const DhLink& row = k < 3 ? model.torso[k] : model.neck[k - 3];
+    torso_neck_[k] = prepare(row);
+    imu_[k] = prepare(model.imu[k]);
+    if (imu_shared_ == k && same_link(row, model.imu[k])) ++imu_shared_;
+  }
+  for (std::size_t k = 0; k < 2; ++k) {
+    left_eye_[k] = prepare(model.left_eye[k]);
+    right_eye_[k] = prepare(model.right_eye[k]);
+  }
+}
+
+HeadKinematics::HeadKinematics(const RobotDescription& robot) noexcept
+    : HeadKinematics(robot.kin, robot.torso_chain_from_part) {}
+
 KinStatus compute(const HeadKinematicsModel& model, const TorsoChainMap& torso_chain_from_part,
                   const JointVector& q_part_rad, HeadKinematicsData& data) noexcept {
+  return compute(HeadKinematics(model, torso_chain_from_part), q_part_rad, data);
+}
+
+KinStatus compute(const HeadKinematics& kin, const JointVector& q_part_rad,
+                  HeadKinematicsData& data) noexcept {
   if (!q_part_rad.allFinite()) {
     reset(data);
     return KinStatus::non_finite_joints;
   }
 
-  // Joint angles in chain order: torso (as mapped), neck, then the eyes' tilt and pans (eq 6).
-  std::array<double, 6> q_TN{};
+  // One sin/cos pair per joint, in chain order: torso (as mapped), neck, then the eyes' tilt,
+  // version and half the vergence (the pans, eq 6, by the angle sums).
+  std::array<SinCos, 6> q_TN;
   for (std::size_t i = 0; i < 3; ++i) {
-    const std::uint8_t part = torso_chain_from_part[i];
-    eigen_assert(part < kNumTorsoJoints);
-    q_TN[i] = q_part_rad(part);
+    q_TN[i] = SinCos(q_part_rad(kin.torso_chain_from_part()[i]));
+    q_TN[i + 3] = SinCos(q_part_rad(index(Joint::neck_pitch) + static_cast<int>(i)));
   }
-  q_TN[3] = q_part_rad(index(Joint::neck_pitch));
-  q_TN[4] = q_part_rad(index(Joint::neck_roll));
-  q_TN[5] = q_part_rad(index(Joint::neck_yaw));
-  const double t_c = q_part_rad(index(Joint::eyes_tilt));
-  const double v_s = q_part_rad(index(Joint::eyes_version));
-  const double v_g = q_part_rad(index(Joint::eyes_vergence));
-  const double p_l = v_s + 0.5 * v_g;
-  const double p_r = v_s - 0.5 * v_g;
+  const SinCos tilt(q_part_rad(index(Joint::eyes_tilt)));
+  const SinCos version(q_part_rad(index(Joint::eyes_version)));
+  const SinCos half_vergence(0.5 * q_part_rad(index(Joint::eyes_vergence)));
+  const SinCos pan_l = version.plus(half_vergence);
+  const SinCos pan_r = version.minus(half_vergence);
 
   // Torso and neck frames.
-  Matrix4d H_link;
-  data.oMi[0] = model.H0;
-  for (std::size_t k = 0; k < 6; ++k) {
-    dh_transform(k < 3 ? model.torso[k] : model.neck[k - 3], q_TN[k], H_link);
-    data.oMi[k + 1].noalias() = data.oMi[k] * H_link;
-  }
+  data.oMi[0] = kin.H0();
+  for (std::size_t k = 0; k < 6; ++k) append_link(data.oMi[k], kin.torso_neck()[k], q_TN[k], data.oMi[k + 1]);
   const Matrix4d& H_head = data.oMi[6];
 
   // Cameras: tilt then pan, then the camera end transform.
   Matrix4d H_tilt_l;
   Matrix4d H_tilt_r;
-  Matrix4d H_tmp;
-  dh_transform(model.left_eye[0], t_c, H_link);
-  H_tilt_l.noalias() = H_head * H_link;
-  dh_transform(model.left_eye[1], p_l, H_link);
-  H_tmp.noalias() = H_tilt_l * H_link;
-  data.H_left.noalias() = H_tmp * model.eye_HN;
-  dh_transform(model.right_eye[0], t_c, H_link);
-  H_tilt_r.noalias() = H_head * H_link;
-  dh_transform(model.right_eye[1], p_r, H_link);
-  H_tmp.noalias() = H_tilt_r * H_link;
-  data.H_right.noalias() = H_tmp * model.eye_HN;
+  Matrix4d H_pan;
+  append_link(H_head, kin.left_eye()[0], tilt, H_tilt_l);
+  append_link(H_tilt_l, kin.left_eye()[1], pan_l, H_pan);
+  compose(H_pan, kin.eye_HN(), data.H_left);
+  append_link(H_head, kin.right_eye()[0], tilt, H_tilt_r);
+  append_link(H_tilt_r, kin.right_eye()[1], pan_r, H_pan);
+  compose(H_pan, kin.eye_HN(), data.H_right);
 
   data.o_left = origin(data.H_left);
   data.o_right = origin(data.H_right);
   data.z_left = z_axis(data.H_left);
   data.z_right = z_axis(data.H_right);
 
-  // IMU chain (own DH rows, same joints as the torso+neck chain).
-  H_tmp = model.H0;
-  for (std::size_t k = 0; k < 6; ++k) {
-    dh_transform(model.imu[k], q_TN[k], H_link);
-    data.H_imu.noalias() = H_tmp * H_link;
-    H_tmp = data.H_imu;
+  // IMU chain: its own rows after those it shares with the torso+neck chain (same joints).
+  Matrix4d H_imu = data.oMi[kin.imu_shared()];
+  for (std::size_t k = kin.imu_shared(); k < 6; ++k) {
+    Matrix4d H_next;
+    append_link(H_imu, kin.imu()[k], q_TN[k], H_next);
+    H_imu = H_next;
   }
-  data.H_imu.noalias() = H_tmp * model.imu_HN;
+  compose(H_imu, kin.imu_HN(), data.H_imu);
   data.x_imu = origin(data.H_imu);
   data.R_root_imu = data.H_imu.block<3, 3>(0, 0);
 
@@ -173,7 +234,7 @@ KinStatus compute(const HeadKinematicsModel& model, const TorsoChainMap& torso_c
 
   // Rotational rows of J_TN: the joint axes, placed in robot-part columns.
   auto part_column = [&](std::size_t k) -> Eigen::Index {
-    return k < 3 ? static_cast<Eigen::Index>(torso_chain_from_part[k])
+    return k < 3 ? static_cast<Eigen::Index>(kin.torso_chain_from_part()[k])
                  : static_cast<Eigen::Index>(k);
   };
   for (std::size_t k = 0; k < 6; ++k) {
@@ -223,7 +284,7 @@ KinStatus compute(const HeadKinematicsModel& model, const TorsoChainMap& torso_c
 
 KinStatus compute(const RobotDescription& robot, const JointVector& q_part_rad,
                   HeadKinematicsData& data) noexcept {
-  return compute(robot.kin, robot.torso_chain_from_part, q_part_rad, data);
+  return compute(HeadKinematics(robot), q_part_rad, data);
 }
 
 void assemble_J_TNE(const HeadKinematicsData& data, Matrix6x9d& J_TNE) noexcept {

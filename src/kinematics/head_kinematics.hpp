@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "robot/robot_description.hpp"
@@ -81,21 +82,66 @@ struct HeadKinematicsData {
 /// \param[out] H     4x4 homogeneous transform of the link.
 void dh_transform(const DhLink& link, double q, Eigen::Matrix4d& H) noexcept;
 
+/// The chains prepared once for compute() (the Pinocchio "Model"): each link's constant part,
+/// the twist alpha and the offset as cosines and sines, and how many of the IMU chain's leading
+/// rows are the torso+neck chain's own (their frames are read off it instead of recomputed).
+/// Built outside the loop; compute() then takes one sin/cos pair per joint.
+class HeadKinematics {
+ public:
+  /// One DH link, H = Rz(q + offset) Tz(D) Tx(A) Rx(alpha), its constants evaluated.
+  struct Link {
+    double cos_offset = 1.0, sin_offset = 0.0;
+    double A = 0.0, D = 0.0;
+    double cos_alpha = 1.0, sin_alpha = 0.0;
+  };
+
+  HeadKinematics(const HeadKinematicsModel& model, const TorsoChainMap& torso_chain_from_part) noexcept;
+  /// The chains and torso order of a loaded robot description.
+  explicit HeadKinematics(const RobotDescription& robot) noexcept;
+
+  const Eigen::Matrix4d& H0() const noexcept { return H0_; }
+  /// Torso (chain order) then neck.
+  const std::array<Link, 6>& torso_neck() const noexcept { return torso_neck_; }
+  const std::array<Link, 2>& left_eye() const noexcept { return left_eye_; }
+  const std::array<Link, 2>& right_eye() const noexcept { return right_eye_; }
+  const Eigen::Matrix4d& eye_HN() const noexcept { return eye_HN_; }
+  const std::array<Link, 6>& imu() const noexcept { return imu_; }
+  const Eigen::Matrix4d& imu_HN() const noexcept { return imu_HN_; }
+  /// The IMU chain's first imu_shared() rows equal the torso+neck chain's.
+  std::size_t imu_shared() const noexcept { return imu_shared_; }
+  const TorsoChainMap& torso_chain_from_part() const noexcept { return torso_chain_from_part_; }
+
+ private:
+  Eigen::Matrix4d H0_;
+  std::array<Link, 6> torso_neck_{};
+  std::array<Link, 2> left_eye_{};
+  std::array<Link, 2> right_eye_{};
+  Eigen::Matrix4d eye_HN_;
+  std::array<Link, 6> imu_{};
+  Eigen::Matrix4d imu_HN_;
+  std::size_t imu_shared_ = 0;
+  TorsoChainMap torso_chain_from_part_{};
+};
+
 /// Forward kinematics, both camera frames, the fixation point (paper eqs 2-4), its analytic eye
 /// Jacobian J_E (eqs 7-12: chain rule through the geometric Jacobians of o_l, o_r and the
 /// analytic Jacobians of z_l, z_r w.r.t. tilt and pans), J_TN and the IMU pose.
 /// Pans: left = version + vergence/2, right = version - vergence/2 (eq 6).
-/// \param[in]  model                  kinematic chains (chain order).
-/// \param[in]  torso_chain_from_part  torso part index of each torso chain link.
+/// \param[in]  kinematics             the prepared chains.
 /// \param[in]  q_part_rad             joint angles, robot-part order, rad.
 /// \param[out] data                   preallocated workspace and outputs.
 /// \return ok, parallel_axes (x_fp, tau_*, J_E and the translational rows of J_TN zeroed; the
 ///         frames, J_E_w and the rotational rows of J_TN stay valid), or non_finite_joints
 ///         (all outputs zeroed, rotations identity).
+KinStatus compute(const HeadKinematics& kinematics, const JointVector& q_part_rad,
+                  HeadKinematicsData& data) noexcept;
+
+/// compute() on chains prepared for this one call (off the loop: tools, tests).
 KinStatus compute(const HeadKinematicsModel& model, const TorsoChainMap& torso_chain_from_part,
                   const JointVector& q_part_rad, HeadKinematicsData& data) noexcept;
 
-/// compute() with the chains and torso order of a loaded robot description.
+/// compute() with the chains and torso order of a loaded robot description, prepared for this
+/// one call (off the loop: tools, tests).
 KinStatus compute(const RobotDescription& robot, const JointVector& q_part_rad,
                   HeadKinematicsData& data) noexcept;
 

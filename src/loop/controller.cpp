@@ -76,7 +76,8 @@ GazeController::GazeController(const RobotDescription& robot, const ControllerPa
       dt_(1.0 / params.rate_hz),
       io_(robot, head_io_params(params)),
       estimator_(params.estimation),
-      stabilizer_(robot, params.stabilization) {
+      stabilizer_(robot, params.stabilization),
+      kinematics_(robot) {
   if (!head_io_params(params_).configure_imu) phase_ = Phase::waiting_for_sensors;
 }
 
@@ -155,7 +156,7 @@ void GazeController::update_kinematics(const HeadState& head) noexcept {
   kin::JointVector q_kin = q_;
   auto& vergence = q_kin(index(Joint::eyes_vergence));
   vergence = std::max(vergence, params_.kinematics_vergence_min_rad);
-  kin_status_ = kin::compute(robot_, q_kin, kin_data_);
+  kin_status_ = kin::compute(kinematics_, q_kin, kin_data_);
 }
 
 void GazeController::stabilize(const HeadState& head) noexcept {

@@ -138,6 +138,7 @@ class GazeController {
   HeadIo io_;
   est::Estimator estimator_;
   stab::Stabilizer stabilizer_;
+  kin::HeadKinematics kinematics_;
   kin::HeadKinematicsData kin_data_;
   kin::KinStatus kin_status_ = kin::KinStatus::ok;
   kin::JointVector q_ = kin::JointVector::Zero();

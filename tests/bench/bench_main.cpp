@@ -6,6 +6,8 @@
 
 #include <map>
 #include <random>
+#include <string>
+#include <string_view>
 
 #include "cycle_replay.hpp"
 #include "kinematics/kdl_reference.hpp"
@@ -37,10 +39,11 @@ std::vector<kin::JointVector> poses(std::size_t n) {
 
 void BM_Kinematics_Gazestab(benchmark::State& state) {
   const auto qs = poses(256);
+  const kin::HeadKinematics kinematics(robot());
   kin::HeadKinematicsData data;
   std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(kin::compute(robot(), qs[i++ & 255], data));
+    benchmark::DoNotOptimize(kin::compute(kinematics, qs[i++ & 255], data));
     benchmark::ClobberMemory();
   }
 }
@@ -169,8 +172,32 @@ struct Target {
 }  // namespace
 }  // namespace gazestab
 
+namespace gazestab {
+namespace {
+
+/// `--replay-cycles=N`: N cycles of BM_Cycle_Controller's replay and nothing else, for an
+/// instruction count per cycle under callgrind (tools/perf/callgrind-cycle.sh).
+int replay_cycles(std::uint64_t n) {
+  bench::CycleReplay replay(4.5, 500);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    if (replay.at_window_end()) replay.restart();
+    benchmark::DoNotOptimize(replay.cycle());
+  }
+  fmt::print("replayed cycles {} (stabilizing {} of {}, replay {})\n", replay.replayed(),
+             replay.stabilizing_cycles(), replay.cycles(),
+             replay.replay_matches() ? "matches the recording" : "DIFFERS from the recording");
+  return replay.replay_matches() ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace gazestab
+
 int main(int argc, char** argv) {
   using namespace gazestab;
+  const std::string_view replay_flag = "--replay-cycles=";
+  if (argc == 2 && std::string_view(argv[1]).starts_with(replay_flag)) {
+    return replay_cycles(std::stoull(argv[1] + replay_flag.size()));
+  }
   benchmark::Initialize(&argc, argv);
   Collector collector;
   benchmark::RunSpecifiedBenchmarks(&collector);

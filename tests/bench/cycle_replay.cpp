@@ -81,6 +81,7 @@ CycleReplay::CycleReplay(double warmup_s, std::size_t cycles)
 
 const loop::CycleReport& CycleReplay::cycle() noexcept {
   const std::size_t i = next_++;
+  ++replayed_;
   transport_.select(i);
   return controller_->cycle(transport_, recording_.cycles[i].t_ns);
 }

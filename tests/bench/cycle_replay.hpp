@@ -87,6 +87,8 @@ class CycleReplay {
   }
 
   std::size_t cycles() const noexcept { return recording_.cycles.size(); }
+  /// Calls of cycle() so far, the construction's check included.
+  std::uint64_t replayed() const noexcept { return replayed_; }
   /// Cycles of the recording that were stabilizing (no safe reason).
   std::size_t stabilizing_cycles() const noexcept { return stabilizing_; }
   /// Replayed commands equal to the recorded ones (checked over one pass at construction).
@@ -100,6 +102,7 @@ class CycleReplay {
   std::optional<loop::GazeController> controller_;
   ReplayTransport transport_{recording_};
   std::size_t next_ = 0;
+  std::uint64_t replayed_ = 0;
   std::size_t stabilizing_ = 0;
   bool matches_ = false;
 };
