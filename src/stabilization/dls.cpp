@@ -1,9 +1,42 @@
 #include "stabilization/dls.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 
 namespace gazestab::stab {
+
+namespace {
+
+/// The well-conditioned case without the SVD: when 1/|J^-1|_F (a lower bound of sigma_min)
+/// reaches the threshold there is no damping, x = J^-1 b, and sigma_min comes from the
+/// eigenvalues of J^T J in closed form (accurate there: sigma_min is not small). False when J
+/// may be near the threshold or singular (the SVD decides).
+template <int N>
+bool solve_undamped(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<double, N, 1>& b,
+                    const DlsParams& params, Eigen::Matrix<double, N, 1>& x,
+                    DlsResult& result) noexcept {
+  if constexpr (N != 3) {
+    return false;
+  } else {
+    Eigen::Matrix3d J_inv;
+    bool invertible = false;
+    J.computeInverseWithCheck(J_inv, invertible, 0.0);
+    if (!invertible || !J_inv.allFinite()) return false;
+    const double threshold = std::max(params.sigma_threshold, 0.0);
+    if (J_inv.squaredNorm() * threshold * threshold > 1.0) return false;
+    x.noalias() = J_inv * b;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+    eigen.computeDirect((J.transpose() * J).eval(), Eigen::EigenvaluesOnly);
+    result.sigma_min = std::sqrt(std::max(eigen.eigenvalues()(0), 0.0));  // increasing order
+    result.lambda = 0.0;
+    return true;
+  }
+}
+
+}  // namespace
 
 template <int N>
 DlsResult dls_solve(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<double, N, 1>& b,
@@ -11,6 +44,7 @@ DlsResult dls_solve(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<do
   DlsResult result;
   x.setZero();
   if (!J.allFinite() || !b.allFinite()) return result;
+  if (solve_undamped(J, b, params, x, result)) return result;
   // Square fixed-size input: no QR preconditioner needed. GCC's -Wmaybe-uninitialized fires
   // inside Eigen's JacobiSVD on fixed sizes (a known false positive: the SVD writes every
   // singular value before returning).

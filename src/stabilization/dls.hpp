@@ -1,5 +1,6 @@
 // Damped least squares for the small square Jacobians of the stabilizer (3x3 J_Nw and J_E,
-// 6x6 J_NE): x = J^T (J J^T + lambda^2 I)^-1 b, through a fixed-size SVD.
+// 6x6 J_NE): x = J^T (J J^T + lambda^2 I)^-1 b, through a fixed-size SVD (a 3x3 J far enough from
+// singular for no damping: its inverse, the SVD skipped).
 #pragma once
 
 #include <Eigen/Core>
