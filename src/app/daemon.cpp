@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "app/cycle_log.hpp"
 #include "app/hardware_transport.hpp"
@@ -43,6 +44,21 @@ std::string percentiles_json(const loop::LatencyHistogram& h) {
                      h.percentile_us(0.999), h.max_us());
 }
 
+/// The process's and the calling thread's page faults at one moment.
+struct FaultMarks {
+  hal::PageFaults process;
+  hal::PageFaults thread;
+  static FaultMarks now() noexcept { return {hal::process_page_faults(), hal::thread_page_faults()}; }
+};
+
+hal::PageFaults since(const hal::PageFaults& from, const hal::PageFaults& to) noexcept {
+  return {to.minor - from.minor, to.major - from.major};
+}
+
+std::string mib(const std::optional<std::uint64_t>& kib) {
+  return kib ? fmt::format("{:.1f} MiB", static_cast<double>(*kib) / 1024.0) : "unknown";
+}
+
 }  // namespace
 
 std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::int64_t start_ns) {
@@ -78,7 +94,11 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   // The service manager hears READY=1 and WATCHDOG=1 while this counter moves.
   std::atomic<std::uint32_t> cycles_done{0};
   ServiceNotifier notifier(hal::NotifySocket::from_environment(), hal::watchdog_interval_us(), cycles_done);
+  // Page faults from the first second on (one getrusage pair then, in the control thread).
+  const auto first_second = static_cast<std::uint64_t>(std::llround(rate));
+  std::optional<FaultMarks> at_1s;
   auto body = [&](const loop::CycleClock& clock) {
+    if (!at_1s && clock.index >= first_second) at_1s = FaultMarks::now();
     cycles_done.store(static_cast<std::uint32_t>(clock.index + 1), std::memory_order_relaxed);
     transport->advance_to(clock.wake_ns);
     LogRecord record;
@@ -92,7 +112,13 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
     // What the OS refused (memory lock, SCHED_FIFO, affinity) is said once, before the first cycle.
     for (const auto& warning : rt.warnings) say_to_stderr(Priority::warning, "gazestab: warning: {}", warning);
     loop::run_fixed_rate(period_ns, stop, max_cycles, result.timing, body);
+    if (at_1s) {
+      const FaultMarks end = FaultMarks::now();
+      result.memory.process_faults_after_1s = since(at_1s->process, end.process);
+      result.memory.control_faults_after_1s = since(at_1s->thread, end.thread);
+    }
   });
+  result.memory.resident = hal::read_resident_set();
   notifier.stopping();
 
   shut_down(controller, *transport);
@@ -116,6 +142,19 @@ std::string timing_json(const loop::LoopTiming& timing) {
       R"({{"wakeup_latency_us": {}, "compute_us": {}, "overruns": {}, "cycles": {}}})" "\n",
       percentiles_json(timing.wakeup), percentiles_json(timing.compute), timing.overruns,
       timing.cycles);
+}
+
+std::string describe(const MemoryReport& memory) {
+  std::string faults = "not counted (the run was shorter than 1 s)";
+  if (memory.process_faults_after_1s && memory.control_faults_after_1s) {
+    faults = fmt::format("minor {} (control thread {}), major {} (control thread {})",
+                         memory.process_faults_after_1s->minor, memory.control_faults_after_1s->minor,
+                         memory.process_faults_after_1s->major, memory.control_faults_after_1s->major);
+  }
+  return fmt::format("memory: VmRSS {}, VmHWM {}; controller state {} bytes\n"
+                     "page faults after the first second: {}",
+                     mib(memory.resident.rss_kib), mib(memory.resident.hwm_kib),
+                     memory.controller_bytes, faults);
 }
 
 }  // namespace gazestab::app

@@ -10,12 +10,22 @@
 #include "app/settings.hpp"
 #include "loop/controller.hpp"
 #include "loop/fixed_rate.hpp"
+#include "os/process_memory.hpp"
 
 namespace gazestab::app {
 
 struct RunOptions {
   std::optional<double> duration_s;   ///< stop after this long; none = until SIGINT/SIGTERM
   bool print_summary_lines = true;    ///< the once-a-second line
+};
+
+/// Memory at the loop's end, and the page faults after its first second (none for a shorter
+/// run): the loop touches no new page once running.
+struct MemoryReport {
+  hal::ResidentSet resident;
+  std::optional<hal::PageFaults> process_faults_after_1s;  ///< every thread of the process
+  std::optional<hal::PageFaults> control_faults_after_1s;  ///< the control thread alone
+  std::size_t controller_bytes = sizeof(loop::GazeController);  ///< the controller's state
 };
 
 struct RunResult {
@@ -25,6 +35,7 @@ struct RunResult {
   hal::CanBusStatus can{};            ///< the bus at exit: error frames, drops, TX refusals
   loop::Phase final_phase = loop::Phase::configuring_imu;
   bool imu_requirement_met = true;    ///< false: the source needs the IMU and it was never ready
+  MemoryReport memory;
 };
 
 /// Builds the configured transport (hardware or the in-process simulated head).
@@ -39,6 +50,9 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
 
 /// "cycles 300, overruns 0; wake-up latency min .. max us; compute ..." in plain words.
 std::string describe(const loop::LoopTiming& timing);
+/// "memory: VmRSS .. MiB, VmHWM .. MiB; controller state .. bytes" and the page faults after the
+/// first second, two lines.
+std::string describe(const MemoryReport& memory);
 /// The bench-loop JSON: {"wakeup_latency_us": {...}, "compute_us": {...}, "overruns", "cycles"}.
 std::string timing_json(const loop::LoopTiming& timing);
 

@@ -84,6 +84,7 @@ int run(const std::string& config, std::optional<double> duration) {
              "failures {}, reconnects {}",
              io.encoder_out_of_limits, io.encoder_jumps, io.encoder_reanchors, io.gyro_rejected,
              io.imu_bad_checksums, io.imu_garbled, io.imu_config_failures, io.imu_reconnects);
+  say(Priority::info, "{}", gazestab::app::describe(result.memory));
   return imu_exit_status(result);
 }
 

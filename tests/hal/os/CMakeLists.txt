@@ -1,2 +1,3 @@
 # hal/os tests (unit): the service manager's notify socket, watchdog interval and journal stream.
 gazestab_add_test(service_manager_test LABEL unit SOURCES service_manager_test.cpp LIBS gazestab_hal_os)
+gazestab_add_test(process_memory_test LABEL unit SOURCES process_memory_test.cpp LIBS gazestab_hal_os)
