@@ -72,14 +72,16 @@ void JointResponseModel::discretize(double dt) noexcept {
   n_ = static_cast<int>(std::floor(D / dt + 1e-9));
   f_ = D - static_cast<double>(n_) * dt;
   if (f_ < 1e-12 * dt) f_ = 0.0;
-  Eigen::Matrix2d Phi_rest, unused;
-  Eigen::Vector2d Gamma_f;
-  lti::zoh_discretize(A_, B_, dt, Phi_, Gamma0_);  // Gamma0 recomputed below when f > 0
   if (f_ > 0.0) {
+    // Two exponentials, not three: Phi = e^{A (dt-f)} e^{A f}.
+    Eigen::Matrix2d Phi_rest, Phi_f;
+    Eigen::Vector2d Gamma_f;
     lti::zoh_discretize(A_, B_, dt - f_, Phi_rest, Gamma0_);
-    lti::zoh_discretize(A_, B_, f_, unused, Gamma_f);
-    Gamma1_ = Phi_rest * Gamma_f;
+    lti::zoh_discretize(A_, B_, f_, Phi_f, Gamma_f);
+    Phi_.noalias() = Phi_rest * Phi_f;
+    Gamma1_.noalias() = Phi_rest * Gamma_f;
   } else {
+    lti::zoh_discretize(A_, B_, dt, Phi_, Gamma0_);
     Gamma1_.setZero();
   }
   dt_ = dt;
