@@ -201,11 +201,10 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   Collector collector;
   benchmark::RunSpecifiedBenchmarks(&collector);
-  // Measured on the 2-core development VM: KDL + least squares 4.4x slower. The target keeps a
-  // margin for shared machines.
+  // Measured on the 2-core development VM (loaded): KDL 10x slower than the prepared chains
+  // (issue 14's goal; 4.4x before them). The asserted target keeps a margin for shared machines.
   const Target targets[] = {
-      {"fixed-size analytic kinematics vs KDL + dynamic least squares", "BM_Kinematics_Gazestab",
-       "BM_Kinematics_Kdl", 2.0},
+      {"fixed-size analytic kinematics vs KDL", "BM_Kinematics_Gazestab", "BM_Kinematics_Kdl", 6.0},
   };
   int passed = 0, failed = 0;
   for (const auto& t : targets) {
@@ -221,6 +220,14 @@ int main(int argc, char** argv) {
   fmt::print("controller share of a 10 ms cycle: {:.1f} us of compute ({:.2f} % of the period); "
              "GazeController is {} bytes\n",
              (cycle - plant) / 1e3, (cycle - plant) / 1e7 * 100.0, sizeof(loop::GazeController));
+  // Issue 14's goals, reported and not asserted (the machines are shared): 10x (15x) KDL, and
+  // one controller cycle alone within 1 us (the kinematics + 30 %).
+  const double kin = collector.best_ns["BM_Kinematics_Gazestab"];
+  const double controller = collector.best_ns["BM_Cycle_Controller"];
+  fmt::print("goals: kinematics {:.2f}x faster than KDL (goal 10x, aim 15x); one controller cycle "
+             "{:.0f} ns (goal 1000 ns), {:.2f}x the kinematics (aim 1.3x)\n",
+             kin > 0 ? collector.best_ns["BM_Kinematics_Kdl"] / kin : 0.0, controller,
+             kin > 0 ? controller / kin : 0.0);
   fmt::print("{} passed, {} failed\n", passed, failed);
   return failed == 0 ? 0 : 1;
 }
