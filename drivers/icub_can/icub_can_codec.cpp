@@ -29,7 +29,11 @@ Int saturate_round(double x) {
   return static_cast<Int>(std::clamp(std::round(x), -hi, hi));
 }
 
-double scale(const JointCan& c) { return std::ldexp(1.0, c.vel_shift); }
+/// 2^vel_shift (a shift, not ldexp: this runs for every joint's command every cycle).
+double scale(const JointCan& c) {
+  return c.vel_shift < 64 ? static_cast<double>(std::uint64_t{1} << c.vel_shift)
+                          : std::ldexp(1.0, c.vel_shift);
+}
 
 CanFrame polling(AxisAddress a, Cmd cmd, std::uint8_t dlc) {
   CanFrame f;

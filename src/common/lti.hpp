@@ -35,12 +35,14 @@ inline void zoh_discretize(const Eigen::Matrix<double, N, N>& A, const Eigen::Ma
   M.template topLeftCorner<N, N>() = A * T;
   M.template topRightCorner<N, 1>() = B * T;
   int squarings = 0;
+  double scale = 1.0;  // 2^-squarings
   double norm = M.cwiseAbs().rowwise().sum().maxCoeff();
   while (norm > 0.5 && squarings < 60) {
     norm *= 0.5;
+    scale *= 0.5;
     ++squarings;
   }
-  const Augmented Ms = M * std::ldexp(1.0, -squarings);
+  const Augmented Ms = M * scale;
   Augmented E = Augmented::Identity();
   Augmented term = Augmented::Identity();
   for (int k = 1; k <= 18; ++k) {

@@ -58,7 +58,7 @@ Vector3d d_x_fp(const RayPair& rp, const Vector3d& z_l, const Vector3d& z_r,
 struct SinCos {
   double c = 1.0, s = 0.0;
   SinCos() = default;
-  explicit SinCos(double angle) noexcept : c(std::cos(angle)), s(std::sin(angle)) {}
+  explicit SinCos(double angle) noexcept { sin_cos(angle, s, c); }
   SinCos(double cos_angle, double sin_angle) noexcept : c(cos_angle), s(sin_angle) {}
   SinCos plus(const SinCos& b) const noexcept { return {c * b.c - s * b.s, s * b.c + c * b.s}; }
   SinCos minus(const SinCos& b) const noexcept { return {c * b.c + s * b.s, s * b.c - c * b.s}; }
@@ -119,6 +119,34 @@ void reset(HeadKinematicsData& data) noexcept {
 }
 
 }  // namespace
+
+void sin_cos(double angle, double& sin_angle, double& cos_angle) noexcept {
+  if (!(std::abs(angle) <= 1e5)) {
+    sin_angle = std::sin(angle);
+    cos_angle = std::cos(angle);
+    return;
+  }
+  // angle = n pi/2 + z, pi/2 subtracted in three parts (Cody-Waite) so z keeps its digits.
+  constexpr double kTwoOverPi = 0.63661977236758134308;
+  constexpr double kPiOver2[3] = {2 * 7.85398125648498535156e-1, 2 * 3.77489470793079817668e-8,
+                                  2 * 2.69515142907905952645e-15};
+  const double n = std::nearbyint(angle * kTwoOverPi);
+  const double z = ((angle - n * kPiOver2[0]) - n * kPiOver2[1]) - n * kPiOver2[2];
+  const double zz = z * z;
+  const double s = z + z * zz * (((((1.58962301576546568060e-10 * zz - 2.50507477628578072866e-8) * zz +
+                                     2.75573136213857245213e-6) * zz - 1.98412698295895385996e-4) * zz +
+                                   8.33333333332211858878e-3) * zz - 1.66666666666666307295e-1);
+  const double c = 1.0 - 0.5 * zz +
+                   zz * zz * (((((-1.13585365213876817300e-11 * zz + 2.08757008419747316778e-9) * zz -
+                                 2.75573141792967388112e-7) * zz + 2.48015872888517045348e-5) * zz -
+                               1.38888888888730564116e-3) * zz + 4.16666666666665929218e-2);
+  switch (static_cast<long>(n) & 3) {  // the quadrant
+    case 0: sin_angle = s; cos_angle = c; return;
+    case 1: sin_angle = c; cos_angle = -s; return;
+    case 2: sin_angle = -s; cos_angle = -c; return;
+    default: sin_angle = -c; cos_angle = s; return;
+  }
+}
 
 void dh_transform(const DhLink& link, double q, Matrix4d& H) noexcept {
   const double theta = q + link.offset;

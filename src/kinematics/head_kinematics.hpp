@@ -76,6 +76,11 @@ struct HeadKinematicsData {
   Eigen::Matrix3d R_root_imu = Eigen::Matrix3d::Identity();    ///< IMU orientation in root
 };
 
+/// sin and cos of `angle` together, for the joint angles: one reduction to [-pi/4, pi/4] and two
+/// short polynomials (Cephes' sin/cos coefficients), within 3e-16 of std::sin / std::cos for
+/// |angle| <= 1e5 (std::sin / std::cos beyond).
+void sin_cos(double angle, double& sin_angle, double& cos_angle) noexcept;
+
 /// One standard-DH link transform, H = Rz(q + offset) Tz(D) Tx(A) Rx(alpha).
 /// \param[in]  link  DH parameters.
 /// \param[in]  q     joint angle, rad.

@@ -351,5 +351,23 @@ TEST(HeadKinematics, NoHeapAllocation) {
   }
 }
 
+TEST(HeadKinematics, SinCosWithinAnUlpOrTwoOfTheLibrary) {
+  double worst = 0.0;
+  for (double a = -20.0; a <= 20.0; a += 1.0 / 4096.0 + 1e-9) {  // every quadrant, off the grid
+    double s = 0.0;
+    double c = 0.0;
+    sin_cos(a, s, c);
+    worst = std::max({worst, std::abs(s - std::sin(a)), std::abs(c - std::cos(a))});
+  }
+  EXPECT_LE(worst, 3e-16);
+  for (const double a : {0.0, -0.0, 1e-300, 1e5, -1e5, 3e7, -1e300}) {  // ends, and beyond the range
+    double s = 0.0;
+    double c = 0.0;
+    sin_cos(a, s, c);
+    EXPECT_NEAR(s, std::sin(a), 3e-16 * std::max(1.0, std::abs(a) * 1e-5)) << a;
+    EXPECT_NEAR(c, std::cos(a), 3e-16 * std::max(1.0, std::abs(a) * 1e-5)) << a;
+  }
+}
+
 }  // namespace
 }  // namespace gazestab::kin::test

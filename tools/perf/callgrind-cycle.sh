@@ -25,4 +25,4 @@ callgrind_annotate --threshold=90 "$out/callgrind.out" 2>/dev/null |
   awk -v n="$replayed" '/^ *[0-9,]+ +\([ 0-9.]+%\) +[^ ]/ && !/PROGRAM TOTALS/ {
       ir = $1; gsub(",", "", ir); $1 = ""; $2 = ""; sub(/^ +/, "");
       gsub(/\(anonymous namespace\)/, "{anon}"); sub(/\(.*$/, ""); sub(/^[^:]*:/, "");
-      printf "  %8.0f  %s\n", ir / n, $0 }' | head -15
+      printf "  %8.0f  %s\n", ir / n, $0 }' | head -25
