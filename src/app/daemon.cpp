@@ -33,6 +33,17 @@ void shut_down(loop::GazeController& controller, loop::Transport& transport) {
   }
 }
 
+/// The process's and the calling thread's page faults at one moment.
+struct FaultMarks {
+  hal::PageFaults process;
+  hal::PageFaults thread;
+  static FaultMarks now() noexcept { return {hal::process_page_faults(), hal::thread_page_faults()}; }
+};
+
+hal::PageFaults since(const hal::PageFaults& from, const hal::PageFaults& to) noexcept {
+  return {to.minor - from.minor, to.major - from.major};
+}
+
 }  // namespace
 
 std::unique_ptr<loop::Transport> make_transport(const Settings& settings, std::int64_t start_ns) {
@@ -74,7 +85,11 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   // The service manager hears READY=1 and WATCHDOG=1 while this counter moves.
   std::atomic<std::uint32_t> cycles_done{0};
   ServiceNotifier notifier(hal::NotifySocket::from_environment(), hal::watchdog_interval_us(), cycles_done);
+  // Page faults from the first second on (one getrusage pair then, in the control thread).
+  const auto first_second = static_cast<std::uint64_t>(std::llround(rate));
+  std::optional<FaultMarks> at_1s;
   auto body = [&](const loop::CycleClock& clock) {
+    if (!at_1s && clock.index >= first_second) at_1s = FaultMarks::now();
     cycles_done.store(static_cast<std::uint32_t>(clock.index + 1), std::memory_order_relaxed);
     transport->advance_to(clock.wake_ns);
     control.apply(controller);  // the operator's commands take effect at the cycle boundary
@@ -93,7 +108,13 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
     loop::run_fixed_rate(period_ns, stop, max_cycles, result.timing, body);
     result.loop_cpu_ns = hal::thread_cpu_ns() - cpu0;
     result.loop_wall_ns = hal::monotonic_ns() - wall0;
+    if (at_1s) {
+      const FaultMarks end = FaultMarks::now();
+      result.memory.process_faults_after_1s = since(at_1s->process, end.process);
+      result.memory.control_faults_after_1s = since(at_1s->thread, end.thread);
+    }
   });
+  result.memory.resident = hal::read_resident_set();
   notifier.stopping();
   server.reset();
 

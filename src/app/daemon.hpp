@@ -10,12 +10,22 @@
 #include "app/settings.hpp"
 #include "loop/controller.hpp"
 #include "loop/fixed_rate.hpp"
+#include "os/process_memory.hpp"
 
 namespace gazestab::app {
 
 struct RunOptions {
   std::optional<double> duration_s;   ///< stop after this long; none = until SIGINT/SIGTERM
   bool print_summary_lines = true;    ///< the once-a-second line
+};
+
+/// Memory at the loop's end, and the page faults after its first second (none for a shorter
+/// run): the loop touches no new page once running.
+struct MemoryReport {
+  hal::ResidentSet resident;
+  std::optional<hal::PageFaults> process_faults_after_1s;  ///< every thread of the process
+  std::optional<hal::PageFaults> control_faults_after_1s;  ///< the control thread alone
+  std::size_t controller_bytes = sizeof(loop::GazeController);  ///< the controller's state
 };
 
 struct RunResult {
@@ -29,6 +39,7 @@ struct RunResult {
   std::int64_t loop_wall_ns = 0;      ///< from the control thread's first cycle to its last
   std::int64_t loop_cpu_ns = 0;       ///< CPU time of the control thread over that span (with a
                                       ///< simulated head, the plant's step is part of it)
+  MemoryReport memory;
 };
 
 /// Builds the configured transport (hardware or the in-process simulated head).

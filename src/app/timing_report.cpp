@@ -45,12 +45,28 @@ std::string timing_fields(const loop::LoopTiming& t) {
 /// Whole microseconds, truncated like cyclictest's (and like the 1-us bins).
 long whole_us(double us) { return static_cast<long>(std::floor(us)); }
 
+std::string mib(const std::optional<std::uint64_t>& kib) {
+  return kib ? fmt::format("{:.1f} MiB", static_cast<double>(*kib) / 1024.0) : "unknown";
+}
+
 }  // namespace
 
 std::string describe(const loop::LoopTiming& timing) {
   return fmt::format(
       "cycles {}, overruns (missed periods) {}\nwake-up latency: {}\ncompute time:    {}",
       timing.cycles, timing.overruns, percentiles(timing.wakeup), percentiles(timing.compute));
+}
+
+std::string describe(const MemoryReport& memory) {
+  std::string faults = "not counted (the run was shorter than 1 s)";
+  if (memory.process_faults_after_1s && memory.control_faults_after_1s) {
+    faults = fmt::format("minor {} (control thread {}), major {} (control thread {})",
+                         memory.process_faults_after_1s->minor, memory.control_faults_after_1s->minor,
+                         memory.process_faults_after_1s->major, memory.control_faults_after_1s->major);
+  }
+  return fmt::format("memory: VmRSS {}, VmHWM {}; controller state {} bytes\n"
+                     "page faults after the first second: {}",
+                     mib(memory.resident.rss_kib), mib(memory.resident.hwm_kib), memory.controller_bytes, faults);
 }
 
 std::string timing_json(const loop::LoopTiming& timing) { return fmt::format("{{{}}}", timing_fields(timing)); }

@@ -12,6 +12,10 @@ namespace gazestab::app {
 /// "cycles 300, overruns (missed periods) 0\nwake-up latency: min .. max us\ncompute time: ..."
 std::string describe(const loop::LoopTiming& timing);
 
+/// "memory: VmRSS .. MiB, VmHWM .. MiB; controller state .. bytes" and the page faults after the
+/// first second, two lines.
+std::string describe(const MemoryReport& memory);
+
 /// {"wakeup_latency_us": {min, mean, p50, p99, p999, max}, "compute_us": {...}, "overruns",
 /// "cycles"}, one line without a newline (the control socket's status carries it).
 std::string timing_json(const loop::LoopTiming& timing);

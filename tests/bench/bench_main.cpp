@@ -6,7 +6,10 @@
 
 #include <map>
 #include <random>
+#include <string>
+#include <string_view>
 
+#include "cycle_replay.hpp"
 #include "kinematics/kdl_reference.hpp"
 #include "loop/control_channel.hpp"
 #include "sim/lockstep.hpp"
@@ -37,10 +40,11 @@ std::vector<kin::JointVector> poses(std::size_t n) {
 
 void BM_Kinematics_Gazestab(benchmark::State& state) {
   const auto qs = poses(256);
+  const kin::HeadKinematics kinematics(robot());
   kin::HeadKinematicsData data;
   std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(kin::compute(robot(), qs[i++ & 255], data));
+    benchmark::DoNotOptimize(kin::compute(kinematics, qs[i++ & 255], data));
     benchmark::ClobberMemory();
   }
 }
@@ -86,6 +90,25 @@ void BM_ControlChannel_ApplyAndPublish(benchmark::State& state) {
   state.counters["state_bytes"] = sizeof(loop::ControlState);
 }
 BENCHMARK(BM_ControlChannel_ApplyAndPublish);
+/// One controller cycle alone (decode, estimation, stabilizer, encode; no plant) on 5 s of
+/// recorded inputs of a stabilizing fused neck+eyes run (cycle_replay.hpp).
+void BM_Cycle_Controller(benchmark::State& state) {
+  bench::CycleReplay replay(4.5, 500);
+  if (replay.stabilizing_cycles() != replay.cycles() || !replay.replay_matches()) {
+    state.SkipWithError("the recorded window is not stabilizing, or its replay differs");
+    return;
+  }
+  for (auto _ : state) {
+    if (replay.at_window_end()) {
+      state.PauseTiming();
+      replay.restart();
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(replay.cycle());
+  }
+  state.counters["controller_bytes"] = sizeof(loop::GazeController);
+}
+BENCHMARK(BM_Cycle_Controller);
 
 /// The plant alone over the same period, to separate the controller's share.
 void BM_Cycle_PlantOnly(benchmark::State& state) {
@@ -166,18 +189,41 @@ struct Target {
 }  // namespace
 }  // namespace gazestab
 
+namespace gazestab {
+namespace {
+
+/// `--replay-cycles=N`: N cycles of BM_Cycle_Controller's replay and nothing else, for an
+/// instruction count per cycle under callgrind (tools/perf/callgrind-cycle.sh).
+int replay_cycles(std::uint64_t n) {
+  bench::CycleReplay replay(4.5, 500);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    if (replay.at_window_end()) replay.restart();
+    benchmark::DoNotOptimize(replay.cycle());
+  }
+  fmt::print("replayed cycles {} (stabilizing {} of {}, replay {})\n", replay.replayed(),
+             replay.stabilizing_cycles(), replay.cycles(),
+             replay.replay_matches() ? "matches the recording" : "DIFFERS from the recording");
+  return replay.replay_matches() ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace gazestab
+
 int main(int argc, char** argv) {
   using namespace gazestab;
+  const std::string_view replay_flag = "--replay-cycles=";
+  if (argc == 2 && std::string_view(argv[1]).starts_with(replay_flag)) {
+    return replay_cycles(std::stoull(argv[1] + replay_flag.size()));
+  }
   benchmark::Initialize(&argc, argv);
   Collector collector;
   benchmark::RunSpecifiedBenchmarks(&collector);
-  // Measured on the 2-core development VM: KDL + least squares 4.4x slower. The target keeps a
-  // margin for shared machines.
-  // The control channel's apply + publish: 71 ns of CPU against an 8.3 us cycle (116x) on the
-  // 2-core development VM at load 5-6.
+  // Measured on the 2-core development VM (loaded): KDL 12.5x slower than the prepared chains
+  // (issue 14's goal 10x; 4.4x before them). The control channel's apply + publish: 71 ns of CPU
+  // against an 8.3 us cycle (116x) at load 5-6. The asserted targets keep a margin for shared
+  // machines.
   const Target targets[] = {
-      {"fixed-size analytic kinematics vs KDL + dynamic least squares", "BM_Kinematics_Gazestab",
-       "BM_Kinematics_Kdl", 2.0},
+      {"fixed-size analytic kinematics vs KDL", "BM_Kinematics_Gazestab", "BM_Kinematics_Kdl", 6.0},
       {"a cycle vs the control channel's apply + publish (under 5 % of a cycle)",
        "BM_ControlChannel_ApplyAndPublish", "BM_Cycle_ControllerAndPlant", 20.0},
   };
@@ -195,6 +241,14 @@ int main(int argc, char** argv) {
   fmt::print("controller share of a 10 ms cycle: {:.1f} us of compute ({:.2f} % of the period); "
              "GazeController is {} bytes\n",
              (cycle - plant) / 1e3, (cycle - plant) / 1e7 * 100.0, sizeof(loop::GazeController));
+  // Issue 14's goals, reported and not asserted (the machines are shared): 10x (15x) KDL, and
+  // one controller cycle alone within 1 us (the kinematics + 30 %).
+  const double kin = collector.best_ns["BM_Kinematics_Gazestab"];
+  const double controller = collector.best_ns["BM_Cycle_Controller"];
+  fmt::print("goals: kinematics {:.2f}x faster than KDL (goal 10x, aim 15x); one controller cycle "
+             "{:.0f} ns (goal 1000 ns), {:.2f}x the kinematics (aim 1.3x)\n",
+             kin > 0 ? collector.best_ns["BM_Kinematics_Kdl"] / kin : 0.0, controller,
+             kin > 0 ? controller / kin : 0.0);
   fmt::print("{} passed, {} failed\n", passed, failed);
   return failed == 0 ? 0 : 1;
 }
