@@ -62,14 +62,23 @@ void BM_Kinematics_Kdl(benchmark::State& state) {
 }
 BENCHMARK(BM_Kinematics_Kdl);
 
-/// One control period of the loop against the simulated head (plant + transport + controller).
-void BM_Cycle_ControllerAndPlant(benchmark::State& state) {
-  const auto s = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
+sim::TorsoScript exp_a_torso() {
   sim::TorsoScript script;
   script.self_motion = true;
-  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 1, script);
-  sim.run_until(4.5);
-  for (auto _ : state) benchmark::DoNotOptimize(sim.step());
+  return script;
+}
+
+/// The simulated head (config/sim.toml) 4.5 s into Exp A's torso motion: stabilizing.
+struct StabilizingHead {
+  app::Settings s = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
+  sim::LockstepSim sim{s.robot, s.controller, app::to_sim_params(s, 0), 1, exp_a_torso()};
+  StabilizingHead() { sim.run_until(4.5); }
+};
+
+/// One control period of the loop against the simulated head (plant + transport + controller).
+void BM_Cycle_ControllerAndPlant(benchmark::State& state) {
+  StabilizingHead head;
+  for (auto _ : state) benchmark::DoNotOptimize(head.sim.step());
   state.counters["controller_bytes"] = sizeof(loop::GazeController);
 }
 BENCHMARK(BM_Cycle_ControllerAndPlant);
@@ -77,15 +86,11 @@ BENCHMARK(BM_Cycle_ControllerAndPlant);
 /// What the control socket adds to each cycle in the control thread: the requests applied (none
 /// changed, as in nearly every cycle) and the state published.
 void BM_ControlChannel_ApplyAndPublish(benchmark::State& state) {
-  const auto s = app::load_settings(GAZESTAB_SOURCE_DIR "/config/sim.toml");
-  sim::TorsoScript script;
-  script.self_motion = true;
-  sim::LockstepSim sim(s.robot, s.controller, app::to_sim_params(s, 0), 1, script);
-  sim.run_until(4.5);
-  loop::ControlChannel channel({true, s.controller.estimation.source, 0, 0});
+  StabilizingHead head;
+  loop::ControlChannel channel({true, head.s.controller.estimation.source, 0, 0});
   for (auto _ : state) {
-    channel.apply(sim.controller());
-    channel.publish(sim.controller());
+    channel.apply(head.sim.controller());
+    channel.publish(head.sim.controller());
   }
   state.counters["state_bytes"] = sizeof(loop::ControlState);
 }

@@ -86,7 +86,7 @@ def cyclictest(doc, png, runs):
         seen[program] = seen.get(program, 0) + 1
         cells = " | ".join(str(v) for v in latency_row(path))
         rows.append(f"| {seen[program]} | {program} | {cells} |")
-    p99 = {prog: sorted(latency_row(r.split(":", 1)[1])[3] for r in runs if r.startswith(prog + ":"))
+    p99 = {prog: sorted(latency_row(r.split(":", 1)[1])[2] for r in runs if r.startswith(prog + ":"))
            for prog in seen}
     medians = {prog: v[len(v) // 2] for prog, v in p99.items()}
     ratio = medians["gazestab"] / medians["cyclictest"] if medians.get("cyclictest") else float("nan")

@@ -3,13 +3,7 @@
 # writes its JSON and its cyclictest-format histogram; tools/timing/perf_report.py reads that file
 # and a real cyclictest's with one parser and writes the tables and the plot; a write that fails
 # (a missing directory, a full disk) is an error naming the reason, exit 1, never "wrote".
-set -u
-gazestab=$1
-src=$2
-status=0
-fail() { echo "FAIL: $*"; status=1; }
-T=$(mktemp -d "${TMPDIR:-/tmp}/gazestab-bench-outputs.XXXXXX")
-trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/prologue.sh"
 
 "$gazestab" bench-loop --config "$src/config/sim.toml" --rate 1000 --duration 0.5 --json "$T/b.json" \
   --histogram "$T/g.txt" >"$T/out" 2>&1 || fail "bench-loop: $(cat "$T/out")"
@@ -38,7 +32,10 @@ printf '# t\n<!-- rates: begin -->\nold\n<!-- rates: end -->\n<!-- cyclictest: b
 "$src/tools/timing/perf_report.py" rates "$T/doc.md" "$T/b.json" || fail "perf_report rates"
 grep -Eq '^\| 1 \| cyclictest \| [0-9]+ \| [0-9]+ \| [0-9]+ \| [0-9]+ \| [0-9]+ \|$' "$T/doc.md" || fail "no cyclictest row: $(cat "$T/doc.md")"
 grep -Eq '^\| 1 \| gazestab \| [0-9]+ \|' "$T/doc.md" || fail "no gazestab row"
-grep -Eq '^\| 1000 \| [0-9.]+ \| [0-9.]+ \| [0-9]+ \| 500 \|' "$T/doc.md" || fail "no rates row: $(cat "$T/doc.md")"
+# One run each: the medians are the rows' p99 (the 6th |-field: run, program, min, p50, p99).
+p99=$(awk -F' [|] ' '$2 == "gazestab" {print $5}' "$T/doc.md")
+grep -q "p99 wake-up latency (us): gazestab $p99, " "$T/doc.md" || fail "the median is not the row's p99 ($p99)"
+grep -Eq '^\| 1000 \| [0-9.]+ \| [0-9.]+ \| [0-9]+ \| [0-9]+ \|' "$T/doc.md" || fail "no rates row: $(cat "$T/doc.md")"
 ! grep -q old "$T/doc.md" && grep -q kept "$T/doc.md" || fail "blocks not replaced, or the rest lost"
 [ "$(head -c 4 "$T/p.png" | tail -c 3)" = PNG ] || fail "no PNG written"
 "$src/tools/timing/perf_report.py" cyclictest "$T/doc.md" "$T/p.png" "cyclictest:$T/b.json" >"$T/bad" 2>&1 &&

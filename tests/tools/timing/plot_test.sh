@@ -2,13 +2,7 @@
 # plot_test.sh GAZESTAB SOURCE_DIR: a timing log of `gazestab run` on the simulated head, started
 # twice into one file (the first rotated to .1, both with the anchor line), turned into a PNG by
 # tools/timing/plot.py; a file that is not a timing log is refused with the reason.
-set -u
-gazestab=$1
-src=$2
-status=0
-fail() { echo "FAIL: $*"; status=1; }
-T=$(mktemp -d "${TMPDIR:-/tmp}/gazestab-plot.XXXXXX")
-trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/prologue.sh"
 printf 'include = "%s/config/sim.toml"\n[log]\nfile = "%s/timing.csv"\nsummary_period_s = 0\n' "$src" "$T" >"$T/s.toml"
 for run in 1 2; do
   "$gazestab" run --config "$T/s.toml" --duration 1.5 >"$T/run.out" 2>&1 || fail "run $run: $(cat "$T/run.out")"
