@@ -26,6 +26,8 @@ step() {  # NAME COMMAND...: runs it, prints its wall time, records a failure
 }
 
 # Not run under ASan: heaptrack preloads its own allocator hooks, which ASan's runtime refuses;
+# ASan's shadow memory and quarantine touch new pages for as long as the program allocates, so
+# memory_no_page_faults_after_1s would count ASan's pages, not the loop's;
 # the allocation-counting tests replace malloc/new (and the Eigen guard aborts), which ASan's
 # own allocator takes over: they abort or count nothing there (seen in the first full run).
 # The gcc build runs them all.
@@ -35,7 +37,7 @@ step() {  # NAME COMMAND...: runs it, prints its wall time, records a failure
 # run (fresh clone, 2026-12-15) and test.sh has a time budget. The gcc build runs them.
 # Nor Deploy.* (cmake --install and systemd-analyze: packaging, no code of ours to sanitize; in the
 # ASan tree it failed on a bin/gazestab missing at install time, not yet understood).
-asan_excluded='^(heaptrack_|AllocationDeathTest\.|AllocationCounter\.|Modes/Allocation\.|Experiments\.Short|Identify\.|IdentifyCli\.|Robustness\.|JointIdentification\.Distrusts|Deploy\.)'
+asan_excluded='^(heaptrack_|memory_no_page_faults|AllocationDeathTest\.|AllocationCounter\.|Modes/Allocation\.|Experiments\.Short|Identify\.|IdentifyCli\.|Robustness\.|JointIdentification\.Distrusts|Deploy\.)'
 
 build_asan() { configure_asan_tree && cmake --build "$asan_tree" -j"$clang_jobs" >/dev/null; }
 # The unit tests that start threads (their targets, and the ctest names they give).

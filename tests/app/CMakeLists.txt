@@ -1,14 +1,16 @@
+# Host only: both run the daemon for seconds of wall time and read what the kernel counts for
+# it (heaptrack's hooks, page faults), which qemu-user neither runs fast enough nor counts alike.
 if(GAZESTAB_HOST_TOOLS)
   add_test(NAME heaptrack_same_allocations_2s_8s
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/heaptrack_allocations.sh $<TARGET_FILE:gazestab>
             ${PROJECT_SOURCE_DIR}/config/sim.toml)
   set_tests_properties(heaptrack_same_allocations_2s_8s PROPERTIES LABELS unit TIMEOUT 120)
+  # The exit summary's memory lines, and no page fault after the first second (pages touched once).
+  add_test(NAME memory_no_page_faults_after_1s
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/memory_summary.sh $<TARGET_FILE:gazestab>
+            ${PROJECT_SOURCE_DIR}/config/sim.toml)
+  set_tests_properties(memory_no_page_faults_after_1s PROPERTIES LABELS unit TIMEOUT 60)
 endif()
-# The exit summary's memory lines, and no page fault after the first second (pages touched once).
-add_test(NAME memory_no_page_faults_after_1s
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/memory_summary.sh $<TARGET_FILE:gazestab>
-          ${PROJECT_SOURCE_DIR}/config/sim.toml)
-set_tests_properties(memory_no_page_faults_after_1s PROPERTIES LABELS unit TIMEOUT 60)
 gazestab_add_test(app_settings_test LABEL unit SOURCES settings_test.cpp settings_schema_test.cpp LIBS gazestab_app)
 gazestab_add_test(app_cycle_log_test LABEL unit SOURCES cycle_log_test.cpp LIBS gazestab_app)
 gazestab_add_test(app_timing_report_test LABEL unit SOURCES timing_report_test.cpp timing_log_file_test.cpp LIBS gazestab_app)

@@ -14,11 +14,17 @@ build="$(cd "${1:?usage: tools/deploy/check-package.sh BUILD_DIR}" && pwd)"
 status=0
 fail() { echo "check-package: FAIL: $*" >&2; status=1; }
 
-cache_value() { sed -n "s/^$1:[A-Z]*=//p" "$build/CMakeCache.txt"; }
 arch="$(sed -n 's/^set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE "\(.*\)")$/\1/p' "$build/CPackConfig.cmake")"
 version="$(sed -n 's/^set(CPACK_PACKAGE_VERSION "\(.*\)")$/\1/p' "$build/CPackConfig.cmake")"
 deb="$build/packages/gazestab_${version}_${arch}.deb"
-emulator="$(cache_value CMAKE_CROSSCOMPILING_EMULATOR)"
+emulator=""  # another architecture's daemon runs under qemu-user (tools/cross-setup.sh installs it)
+if [ "$arch" != "$(dpkg --print-architecture)" ]; then
+  case "$arch" in
+    arm64) emulator=qemu-aarch64 ;;
+    armhf) emulator=qemu-arm ;;
+    *) echo "check-package: no qemu-user known for $arch" >&2; exit 1 ;;
+  esac
+fi
 
 # dpkg-shlibdeps looks the libraries up for DEB_HOST_ARCH (the multiarch paths of cross-setup.sh).
 rm -f "$deb"

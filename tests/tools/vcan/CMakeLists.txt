@@ -45,3 +45,8 @@ foreach(path native uml uml+shim kvm tcg)
       ENVIRONMENT XSTATE_SIZE_EXE=$<TARGET_FILE:vcan_xstate_size> TIMEOUT 120)
   endforeach()
 endforeach()
+
+# tools/vcan-demo.sh with config/vcan.toml, commanded through the control socket (vcan: inside a guest).
+add_test(NAME VcanDemo.BusDaemonAndControlSocket
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_demo_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:gazestab>)
+set_tests_properties(VcanDemo.BusDaemonAndControlSocket PROPERTIES LABELS vcan TIMEOUT 120)
