@@ -223,15 +223,18 @@ Settings load_settings(const std::filesystem::path& file) {
 
 std::vector<std::string> settings_warnings(const Settings& s) {
   std::vector<std::string> out;
-  if (!s.log.file.empty()) {
-    const auto dir = std::filesystem::absolute(s.log.file).parent_path();
+  const auto missing_directory = [&](const std::string& path, const char* key, const char* what,
+                                     const char* unit_directive) {
+    if (path.empty()) return;
+    const auto dir = std::filesystem::absolute(path).parent_path();
     std::error_code ec;
-    if (!std::filesystem::is_directory(dir, ec)) {
-      out.push_back(fmt::format("log.file: the directory {} does not exist: run cannot open the timing log "
-                                "until it does (the unit's LogsDirectory= creates /var/log/gazestab)",
-                                dir.string()));
-    }
-  }
+    if (std::filesystem::is_directory(dir, ec)) return;
+    out.push_back(fmt::format("{}: the directory {} does not exist: run cannot create {} until it does "
+                              "(the unit's {} creates it)",
+                              key, dir.string(), what, unit_directive));
+  };
+  missing_directory(s.log.file, "log.file", "the timing log", "LogsDirectory=");
+  missing_directory(s.control.socket, "control.socket", "the control socket", "RuntimeDirectory=");
   return out;
 }
 

@@ -175,6 +175,7 @@ class DaemonFixture : public ::testing::Test {
         {"can", "encoder_timeout_ms", std::to_string(kSensorTimeoutMs)},
         {"imu", "timeout_ms", std::to_string(kSensorTimeoutMs)},
         {"log", "file", toml_string((dir_ / "timing.csv").string())},
+        {"control", "socket", toml_string((dir_ / "ctl.sock").string())},
     };
     overrides.insert(overrides.end(), extra.begin(), extra.end());
     const std::string base = read_file(kSourceDir + "/config/gazestab.toml");

@@ -153,6 +153,7 @@ bool Soak::write_settings(std::string& file) {
       {"estimation", "bias_samples", "100"},
       {"log", "file", "\"\""},
       {"log", "summary_period_s", "60.0"},
+      {"control", "socket", "\"\""},
   };
   std::vector<std::string> missing;
   const std::string text = override_settings(read_text(o_.base_settings), overrides, "soak", missing);
