@@ -10,6 +10,7 @@ that is not a timing log is refused with the reason.
 import csv
 import math
 import sys
+import textwrap
 
 
 def read_log(path):
@@ -68,7 +69,8 @@ def main(argv):
         ax[3].plot(t, column(rows, name), lw=0.8, label=name[4:])
     ax[3].set(xlabel="t (s)", ylabel="deg/s", title="velocity references sent")
     ax[3].legend(ncol=3, fontsize=8)
-    fig.suptitle(f"{path}: {len(rows)} cycles, {len(missed)} with missed periods\n{anchor}", fontsize=8)
+    title = f"{path}: {len(rows)} cycles, {len(missed)} with missed periods\n" + "\n".join(textwrap.wrap(anchor, 130))
+    fig.suptitle(title, fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=90)
     print(f"plot.py: wrote {out}")
