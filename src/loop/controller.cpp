@@ -72,8 +72,7 @@ const char* to_string(SafeReason reason) noexcept {
 }
 
 GazeController::GazeController(const RobotDescription& robot, const ControllerParams& params)
-    : robot_(robot),
-      params_(params),
+    : params_(params),
       dt_(1.0 / params.rate_hz),
       io_(robot, head_io_params(params)),
       estimator_(params.estimation),

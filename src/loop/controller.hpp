@@ -146,7 +146,6 @@ class GazeController {
   /// MTx sampling period: SetPeriod counts 1/115200 s.
   double imu_period_s() const noexcept { return params_.imu.period / 115200.0; }
 
-  const RobotDescription& robot_;
   ControllerParams params_;
   double dt_;
   HeadIo io_;
