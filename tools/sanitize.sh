@@ -37,7 +37,7 @@ step() {  # NAME COMMAND...: runs it, prints its wall time, records a failure
 # run (fresh clone, 2026-12-15) and test.sh has a time budget. The gcc build runs them.
 # Nor Deploy.* (cmake --install and systemd-analyze: packaging, no code of ours to sanitize; in the
 # ASan tree it failed on a bin/gazestab missing at install time, not yet understood).
-asan_excluded='^(heaptrack_|memory_no_page_faults|AllocationDeathTest\.|AllocationCounter\.|Modes/Allocation\.|Experiments\.Short|Identify\.|IdentifyCli\.|Robustness\.|JointIdentification\.Distrusts|Deploy\.)'
+asan_excluded='^(heaptrack_|memory_no_page_faults|AllocationDeathTest\.|AllocationCounter\.|(Modes/)?Allocation\.|Experiments\.Short|Identify\.|IdentifyCli\.|Robustness\.|JointIdentification\.Distrusts|Deploy\.)'
 
 build_asan() { configure_asan_tree && cmake --build "$asan_tree" -j"$clang_jobs" >/dev/null; }
 # The unit tests that start threads (their targets, and the ctest names they give).

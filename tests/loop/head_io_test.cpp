@@ -64,7 +64,8 @@ TEST(HeadIo, EnablesTheBoardsFromTheFirstCyclesPaced) {
   int head_bcast_policies = 0;  // POSITION and STATUS back on, whatever turned them off
   rig.faulty.on_send = [&](const hal::CanFrame& f) {
     this_cycle += command_of(f) != kVelocityMove;
-    const std::uint32_t mask = f.data[1] | f.data[2] << 8U | f.data[3] << 16U | f.data[4] << 24U;
+    const std::uint32_t mask = std::uint32_t{f.data[1]} | std::uint32_t{f.data[2]} << 8U |
+                               std::uint32_t{f.data[3]} << 16U | std::uint32_t{f.data[4]} << 24U;
     head_bcast_policies += command_of(f) == 73 && f.dlc == 5 && mask == icub_can::BCAST_HEAD_DEFAULT;
   };
   int cycles = 0;
