@@ -138,7 +138,7 @@ int bench_loop(const BenchOptions& bench, const std::string& command_line) {
   options.print_summary_lines = false;
   const auto result = gazestab::app::run_daemon(settings, options, g_stop);
   say(Priority::info, "{}\ncontrol thread CPU {:.1f} ms per second", gazestab::app::describe(result.timing),
-      result.loop_wall_ns > 0 ? 1e3 * static_cast<double>(result.loop_cpu_ns) / static_cast<double>(result.loop_wall_ns) : 0.0);
+      1e3 * gazestab::app::cpu_share(result));
   const gazestab::app::BenchContext context{command_line, bench.rate_hz, gazestab::hal::read_kernel()};
   if (!write_file(bench.json, gazestab::app::bench_json(result, context))) return 1;
   say(Priority::info, "wrote {}", bench.json);

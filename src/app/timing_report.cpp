@@ -71,15 +71,17 @@ std::string describe(const MemoryReport& memory) {
 
 std::string timing_json(const loop::LoopTiming& timing) { return fmt::format("{{{}}}", timing_fields(timing)); }
 
+double cpu_share(const RunResult& result) {
+  if (result.loop_wall_ns <= 0) return 0.0;
+  return static_cast<double>(result.loop_cpu_ns) / static_cast<double>(result.loop_wall_ns);
+}
+
 std::string bench_json(const RunResult& result, const BenchContext& context) {
-  const double cpu_share = result.loop_wall_ns > 0 ? static_cast<double>(result.loop_cpu_ns) /
-                                                         static_cast<double>(result.loop_wall_ns)
-                                                   : 0.0;
   return fmt::format(
       R"({{{}, "rate_hz": {}, "cpu_share": {:.5f}, "sched_fifo": {}, "mlockall": {}, "pinned": {}, )"
       R"("kernel_release": {}, "preemption": {}, "command_line": {}}})"
       "\n",
-      timing_fields(result.timing), context.rate_hz, cpu_share, result.rt.fifo, result.rt.memory_locked,
+      timing_fields(result.timing), context.rate_hz, cpu_share(result), result.rt.fifo, result.rt.memory_locked,
       result.rt.pinned, json_string(context.kernel.release), json_string(preemption_model(context.kernel)),
       json_string(context.command_line));
 }

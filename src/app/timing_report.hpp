@@ -20,6 +20,9 @@ std::string describe(const MemoryReport& memory);
 /// "cycles"}, one line without a newline (the control socket's status carries it).
 std::string timing_json(const loop::LoopTiming& timing);
 
+/// The control thread's CPU time over the wall time of its loop (0 without cycles).
+double cpu_share(const RunResult& result);
+
 /// Where a bench-loop ran: what its JSON says besides the timing.
 struct BenchContext {
   std::string command_line;
