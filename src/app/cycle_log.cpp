@@ -60,29 +60,28 @@ CycleLog::~CycleLog() { stop(); }
 
 void CycleLog::start_file(const std::string& csv_path) {
   const std::lock_guard lock(mutex_);
-  if (csv_) throw std::runtime_error("a timing log is open already: " + csv_path_);
+  if (csv_) throw std::runtime_error("a timing log is open already: " + csv_->path());
   TimingLogSettings settings = file_settings_;
   settings.file = csv_path;
   csv_ = std::make_unique<TimingLogFile>(settings, anchor_, about_, kCsvHeader);
-  csv_path_ = csv_path;
 }
 
 void CycleLog::stop_file(const std::string& csv_path) {
   const std::lock_guard lock(mutex_);
   if (!csv_) throw std::runtime_error("no timing log is open");
-  if (!csv_path.empty() && csv_path != csv_path_) {
-    throw std::runtime_error("the open timing log is " + csv_path_ + ", not " + csv_path);
+  if (!csv_path.empty() && csv_path != csv_->path()) {
+    throw std::runtime_error("the open timing log is " + csv_->path() + ", not " + csv_path);
   }
   csv_->flush();
   const bool failed = csv_->write_errors() > 0;
+  const std::string path = csv_->path();
   csv_.reset();
-  const std::string path = std::exchange(csv_path_, {});
   if (failed) throw std::runtime_error(path + ": the timing log had write errors (said when they happened)");
 }
 
 std::string CycleLog::file() const {
   const std::lock_guard lock(mutex_);
-  return csv_path_;
+  return csv_ ? csv_->path() : std::string();
 }
 
 void CycleLog::copy_timing(loop::LoopTiming& out) const {

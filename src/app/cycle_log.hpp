@@ -74,9 +74,8 @@ class CycleLog {
   void summarize(const LogRecord& r);
 
   std::unique_ptr<Ring> ring_;
-  mutable std::mutex mutex_;  ///< csv_, csv_path_, timing_: the drain thread and a control client
+  mutable std::mutex mutex_;  ///< csv_, timing_: the drain thread and a control client
   std::unique_ptr<TimingLogFile> csv_;
-  std::string csv_path_;
   std::unique_ptr<loop::LoopTiming> timing_;
   TimingLogSettings file_settings_;  ///< the size limit and rotation of every log started
   ClockAnchor anchor_;               ///< t_s = CLOCK_MONOTONIC - anchor_.monotonic_ns

@@ -43,6 +43,7 @@ class TimingLogFile {
   void flush();
   std::uint64_t write_errors() const noexcept { return write_errors_; }
   int part() const noexcept { return part_; }
+  const std::string& path() const noexcept { return settings_.file; }
 
  private:
   void open();
