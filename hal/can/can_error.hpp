@@ -13,7 +13,10 @@ namespace gazestab::hal {
 /// <linux/can/error.h>, repeated here so protocol code need not include kernel headers;
 /// can_socket.cpp static_asserts that they match).
 namespace can_err {
+inline constexpr std::uint32_t kEffFlag = 0x80000000U;      ///< CAN_EFF_FLAG (29-bit identifier)
+inline constexpr std::uint32_t kRtrFlag = 0x40000000U;      ///< CAN_RTR_FLAG (remote request)
 inline constexpr std::uint32_t kErrFlag = 0x20000000U;      ///< CAN_ERR_FLAG
+inline constexpr std::uint32_t kEffMask = 0x1FFFFFFFU;      ///< CAN_EFF_MASK
 inline constexpr std::uint32_t kErrMask = 0x1FFFFFFFU;      ///< CAN_ERR_MASK
 inline constexpr std::uint32_t kTxTimeout = 0x00000001U;    ///< CAN_ERR_TX_TIMEOUT
 inline constexpr std::uint32_t kLostArb = 0x00000002U;      ///< CAN_ERR_LOSTARB

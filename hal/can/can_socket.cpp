@@ -24,6 +24,8 @@
 namespace gazestab::hal {
 
 static_assert(can_err::kErrFlag == CAN_ERR_FLAG);
+static_assert(can_err::kEffFlag == CAN_EFF_FLAG && can_err::kRtrFlag == CAN_RTR_FLAG);
+static_assert(can_err::kEffMask == CAN_EFF_MASK);
 static_assert(can_err::kErrMask == CAN_ERR_MASK);
 static_assert(can_err::kCrtl == CAN_ERR_CRTL && can_err::kBusOff == CAN_ERR_BUSOFF);
 static_assert(can_err::kRestarted == CAN_ERR_RESTARTED && can_err::kBusError == CAN_ERR_BUSERROR);

@@ -24,6 +24,23 @@ void check_frame(std::string_view text) {
   if (n == 0 || !tools::parse_frame({printed.data(), n}, again) || !same(frame, again)) std::abort();
 }
 
+bool same(const tools::TextFrame& a, const tools::TextFrame& b) {
+  return a.can_id == b.can_id && a.dlc == b.dlc && a.data == b.data;
+}
+
+/// Every kind of frame text (extended, remote, error) prints back to a text of the same frame.
+void check_frame_text(std::string_view text) {
+  tools::TextFrame frame;
+  if (tools::parse_frame_text(text, frame) != tools::TextError::none) return;
+  std::array<char, tools::kFrameTextMax> printed{};
+  const std::size_t n = tools::print_frame_text(frame, printed);
+  tools::TextFrame again;
+  if (n == 0 || tools::parse_frame_text({printed.data(), n}, again) != tools::TextError::none ||
+      !same(frame, again)) {
+    std::abort();
+  }
+}
+
 void check_log_line(std::string_view line) {
   tools::LogLine parsed;
   if (!tools::parse_log_line(line, parsed)) return;
@@ -46,6 +63,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::string_view line = text.substr(0, end);
     check_log_line(line);
     check_frame(line);
+    check_frame_text(line);
     if (end == std::string_view::npos) break;
     text.remove_prefix(end + 1);
   }

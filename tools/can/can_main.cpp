@@ -6,13 +6,18 @@
 //   gazestab-can mode --robot R JOINT MODE        (idle, position, velocity, ...)  ->  003#0902
 //   gazestab-can decode --robot R [FILE|-]
 //       reads a candump -L log (or plain ID#DATA lines) and prints one line per frame:
-//       "0.012345 POSITION neck_pitch=1.234 neck_roll=-0.500" (seconds since the first frame).
+//       "0.012345 POSITION neck_pitch=1.234 neck_roll=-0.500" (seconds since the first frame);
+//       extended, remote and error frames in candump's notation ("EXTENDED 1F334455#1122",
+//       "ERRORFRAME 20000040#... bus-off"). On stderr: each skipped line with its number and
+//       reason, then the counts. Exit 2 when no line decoded or the file cannot be read.
 //
-// Exit status 0 on success, 1 on a refused argument or unreadable input.
+// Exit status 0 on success, 1 on a refused argument, 2 on unreadable or undecodable input.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -62,35 +67,72 @@ int print_mode(const RobotDescription& robot, const std::string& joint, const st
   return 0;
 }
 
-int decode_stream(const RobotDescription& robot, std::istream& in) {
+/// What decode saw, printed on stderr at the end.
+struct DecodeCounts {
+  std::size_t lines = 0;
+  std::size_t decoded = 0;
+  std::size_t extended = 0;
+  std::size_t remote = 0;
+  std::size_t error = 0;
+  std::size_t skipped = 0;
+
+  void count(const tools::TextFrame& f) {
+    ++decoded;
+    extended += f.extended() && !f.remote() ? 1U : 0U;
+    remote += f.remote() ? 1U : 0U;
+    error += f.error() ? 1U : 0U;
+  }
+};
+
+/// One line: a candump -L line (printed with its time since the first frame) or a bare ID#DATA.
+/// Returns the reason it was skipped, TextError::none if decoded.
+tools::TextError decode_line(std::string_view line, const JointMap& map, std::optional<std::int64_t>& t0,
+                             DecodeCounts& counts) {
+  line = line.substr(0, line.find_last_not_of(" \t\r") + 1);
+  tools::LogFields fields;
+  const bool logged = tools::split_log_line(line, fields) == tools::TextError::none;
+  tools::TextFrame f;
+  if (const auto e = tools::parse_frame_text(logged ? fields.frame : line, f); e != tools::TextError::none) {
+    return logged || line.front() != '(' ? e : tools::TextError::not_log_line;
+  }
+  if (logged) {
+    if (!t0) t0 = fields.time_ns;
+    fmt::print("{:.6f} ", static_cast<double>(fields.time_ns - *t0) * 1e-9);
+  }
+  fmt::print("{}\n", tools::describe_frame(f, map));
+  counts.count(f);
+  return tools::TextError::none;
+}
+
+/// Exit 0 if a frame decoded, 2 if none did (nothing a candump log holds: bad input).
+int decode_stream(const RobotDescription& robot, std::istream& in, const std::string& name) {
   const JointMap map(robot);
   std::optional<std::int64_t> t0;
+  DecodeCounts counts;
   std::string line;
-  std::size_t skipped = 0;
   while (std::getline(in, line)) {
-    tools::LogLine l;
-    if (tools::parse_log_line(line, l)) {
-      if (!t0) t0 = l.frame.rx_time_ns;
-      const double t = static_cast<double>(l.frame.rx_time_ns - *t0) * 1e-9;
-      fmt::print("{:.6f} {}\n", t, tools::describe_frame(l.frame, map));
-    } else if (hal::CanFrame f; tools::parse_frame(line, f)) {
-      fmt::print("{}\n", tools::describe_frame(f, map));
-    } else if (!line.empty()) {
-      ++skipped;
+    ++counts.lines;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (const auto e = decode_line(line, map, t0, counts); e != tools::TextError::none) {
+      ++counts.skipped;
+      fmt::print(stderr, "gazestab-can: {}:{}: skipped: {}: {}\n", name, counts.lines, tools::describe(e), line);
     }
   }
-  if (skipped != 0) fmt::print(stderr, "gazestab-can: skipped {} unparsable line(s)\n", skipped);
-  return 0;
+  fmt::print(stderr, "gazestab-can: {}: {} lines, {} frames decoded ({} extended, {} remote requests, {} error frames), {} skipped\n",
+             name, counts.lines, counts.decoded, counts.extended, counts.remote, counts.error, counts.skipped);
+  if (counts.decoded != 0) return 0;
+  fmt::print(stderr, "gazestab-can: {}: no frame decoded\n", name);
+  return 2;
 }
 
 int decode_file(const RobotDescription& robot, const std::string& file) {
-  if (file == "-") return decode_stream(robot, std::cin);
+  if (file == "-") return decode_stream(robot, std::cin, "stdin");
   std::ifstream in(file);
   if (!in) {
-    fmt::print(stderr, "gazestab-can: cannot open {}\n", file);
-    return 1;
+    fmt::print(stderr, "gazestab-can: {}: {}\n", file, std::strerror(errno));
+    return 2;
   }
-  return decode_stream(robot, in);
+  return decode_stream(robot, in, file);
 }
 
 }  // namespace

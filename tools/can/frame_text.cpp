@@ -86,7 +86,52 @@ std::string describe_status(const StatusBroadcast& st, const JointMap& map) {
   return s;
 }
 
+std::string text_of(const TextFrame& f) {
+  std::array<char, kFrameTextMax> buf{};
+  return std::string(buf.data(), print_frame_text(f, buf));
+}
+
+/// Names of the bits set in `bits`, can-utils' order and spelling, comma-separated.
+template <std::size_t N>
+std::string bit_names(std::uint32_t bits, const std::array<std::string_view, N>& names) {
+  std::string s;
+  for (std::size_t i = 0; i < N; ++i) {
+    if ((bits & (1U << i)) != 0U) s.append(s.empty() ? "" : ",").append(names[i]);
+  }
+  return s;
+}
+
+/// candump -e's reading of an error frame: its classes, the controller's problems in braces
+/// after controller-problem, the error counters when given.
+std::string error_classes(const TextFrame& f) {
+  static constexpr std::array<std::string_view, 9> kClasses = {
+      "tx-timeout", "lost-arbitration", "controller-problem", "protocol-violation", "transceiver-status",
+      "no-acknowledgement-on-tx", "bus-off", "bus-error", "restarted-after-bus-off"};
+  static constexpr std::array<std::string_view, 7> kControllerProblems = {
+      "rx-overflow", "tx-overflow", "rx-error-warning", "tx-error-warning", "rx-error-passive",
+      "tx-error-passive", "back-to-error-active"};
+  constexpr std::uint32_t kCrtl = hal::can_err::kCrtl;
+  std::string s = bit_names(f.id() & (kCrtl - 1U), kClasses);  // the classes before controller-problem
+  if ((f.id() & kCrtl) != 0U) {
+    s += fmt::format("{}controller-problem{{{}}}", s.empty() ? "" : ",", bit_names(f.data[1], kControllerProblems));
+  }
+  if (const std::string rest = bit_names(f.id() & ~((kCrtl << 1U) - 1U), kClasses); !rest.empty()) {
+    s += (s.empty() ? "" : ",") + rest;
+  }
+  if (f.data[6] != 0 || f.data[7] != 0) {
+    s += fmt::format("{}error-counter-tx-rx{{{{{}}}{{{}}}}}", s.empty() ? "" : ",", f.data[6], f.data[7]);
+  }
+  return s.empty() ? "no error class" : s;
+}
+
 }  // namespace
+
+std::string describe_frame(const TextFrame& f, const JointMap& map) {
+  if (f.error()) return fmt::format("ERRORFRAME {} {}", text_of(f), error_classes(f));
+  if (f.remote()) return "REMOTE_REQUEST " + text_of(f);
+  if (f.extended()) return "EXTENDED " + text_of(f);
+  return describe_frame(to_can_frame(f), map);
+}
 
 std::string describe_frame(const hal::CanFrame& f, const JointMap& map) {
   if (const auto m = decode_polling(f)) return describe_polling(f, *m, map);

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "candump_format.hpp"
 #include "icub_can/icub_can_codec.hpp"
 #include "robot/joint_map.hpp"
 
@@ -14,5 +15,11 @@ namespace gazestab::tools {
 ///      "STATUS eyes_version=velocity eyes_vergence=idle", "REPLY GET_FIRMWARE_VERSION ...".
 /// Frames of other classes or types are described by their ID fields and raw bytes.
 std::string describe_frame(const hal::CanFrame& f, const JointMap& map);
+
+/// Any frame a candump log can hold: 11-bit data frames as describe_frame(); the others in
+/// candump's notation after a label, e.g. "EXTENDED 1F334455#1122", "REMOTE_REQUEST 123#R3",
+/// "ERRORFRAME 20000044#0004000000000000 controller-problem{rx-error-passive},bus-off"
+/// (the class and controller-problem names of can-utils' candump -e).
+std::string describe_frame(const TextFrame& f, const JointMap& map);
 
 }  // namespace gazestab::tools

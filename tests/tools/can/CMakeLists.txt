@@ -13,3 +13,6 @@ add_test(NAME GazestabCan.UnknownJointMessage
   COMMAND sh -c "${can_exe} velocity --robot ${PROJECT_SOURCE_DIR}/config/robots/icub-v2.toml left_pan 10 2>&1; true")
 set_tests_properties(GazestabCan.UnknownJointMessage PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "unknown joint 'left_pan'; valid joints: torso_yaw, .*eyes_vergence")
+add_test(NAME GazestabCan.DecodeReportsEveryKindAndEverySkippedLine
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/decode_cli_test.sh ${can_exe} ${PROJECT_SOURCE_DIR}/config/robots/icub-v2.toml)
+set_tests_properties(GazestabCan.DecodeReportsEveryKindAndEverySkippedLine PROPERTIES LABELS unit)

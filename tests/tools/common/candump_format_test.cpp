@@ -57,6 +57,70 @@ TEST(CandumpFormat, LogLineRefusesControlCharactersInTheInterface) {
   EXPECT_TRUE(parse_log_line("(1436509052.251000) can0 113#0002", l));
 }
 
+// can-utils' notation for what hal::CanFrame cannot carry (lib.c parse_canframe/sprint_canframe).
+TEST(CandumpFormat, ParsesExtendedRemoteAndErrorFramesAsSuch) {
+  TextFrame f;
+  ASSERT_EQ(parse_frame_text("1f334455#11.22", f), TextError::none);
+  EXPECT_TRUE(f.extended());
+  EXPECT_FALSE(f.remote() || f.error());
+  EXPECT_EQ(f.id(), 0x1F334455U);
+  EXPECT_EQ(f.dlc, 2);
+  ASSERT_EQ(parse_frame_text("123#R3", f), TextError::none);
+  EXPECT_TRUE(f.remote());
+  EXPECT_FALSE(f.extended());
+  EXPECT_EQ(f.id(), 0x123U);
+  EXPECT_EQ(f.dlc, 3);
+  ASSERT_EQ(parse_frame_text("00000123#r", f), TextError::none);
+  EXPECT_TRUE(f.remote() && f.extended());
+  EXPECT_EQ(f.dlc, 0);
+  ASSERT_EQ(parse_frame_text("20000040#0000000000000000", f), TextError::none);
+  EXPECT_TRUE(f.error());
+  EXPECT_FALSE(f.extended());
+  EXPECT_EQ(f.id(), 0x40U);  // CAN_ERR_BUSOFF
+  hal::CanFrame data;
+  for (const char* not_data : {"1F334455#11", "123#R3", "20000040#00"}) {
+    EXPECT_FALSE(parse_frame(not_data, data)) << not_data;
+  }
+}
+
+TEST(CandumpFormat, NamesWhyATextIsNoFrame) {
+  TextFrame f;
+  EXPECT_EQ(parse_frame_text("hello", f), TextError::no_delimiter);
+  EXPECT_EQ(parse_frame_text("800#00", f), TextError::bad_id);
+  EXPECT_EQ(parse_frame_text("12#00", f), TextError::bad_id);
+  EXPECT_EQ(parse_frame_text("40000000#00", f), TextError::bad_id);  // an RTR flag in the digits
+  EXPECT_EQ(parse_frame_text("123#0", f), TextError::bad_data);
+  EXPECT_EQ(parse_frame_text("123#000102030405060708", f), TextError::bad_data);
+  EXPECT_EQ(parse_frame_text("123#R9", f), TextError::bad_remote);
+  EXPECT_EQ(parse_frame_text("123#R12", f), TextError::bad_remote);
+  EXPECT_EQ(parse_frame_text("20000040#R", f), TextError::bad_remote);
+  EXPECT_EQ(parse_frame_text("123##1AA", f), TextError::fd_frame);
+  LogFields fields;
+  EXPECT_EQ(split_log_line("(1.5) vcan0 123#00", fields), TextError::not_log_line);
+  ASSERT_EQ(split_log_line("(0000000002.000001) can1 1F334455#1122\r\n", fields), TextError::none);
+  EXPECT_EQ(fields.time_ns, 2'000'001'000);
+  EXPECT_EQ(fields.iface, "can1");
+  EXPECT_EQ(fields.frame, "1F334455#1122");
+  for (const TextError e : {TextError::no_delimiter, TextError::bad_id, TextError::bad_data,
+                            TextError::bad_remote, TextError::fd_frame, TextError::not_log_line}) {
+    EXPECT_NE(describe(e), describe(TextError::none));
+  }
+}
+
+TEST(CandumpFormat, PrintsEveryKindAsCandumpDoes) {
+  for (const std::string text : {"003#1CB0050100", "7FF#", "1F334455#1122", "00000001#", "123#R",
+                                 "123#R8", "1F334455#R2", "20000044#0010000000000A0B"}) {
+    TextFrame f;
+    ASSERT_EQ(parse_frame_text(text, f), TextError::none) << text;
+    std::array<char, kFrameTextMax> buf{};
+    EXPECT_EQ(std::string(buf.data(), print_frame_text(f, buf)), text);
+  }
+  TextFrame longest;
+  ASSERT_EQ(parse_frame_text("1FFFFFFF#0001020304050607", longest), TextError::none);
+  std::array<char, kFrameTextMax - 1> short_by_one{};
+  EXPECT_EQ(print_frame_text(longest, short_by_one), 0U);
+}
+
 TEST(CandumpFormat, PrintRefusesSmallBuffers) {
   hal::CanFrame f;
   f.id = 0x123;
