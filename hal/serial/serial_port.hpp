@@ -33,7 +33,7 @@ struct SerialResult {
 
 struct SerialConfig {
   std::uint32_t baud = 115200;  ///< 9600 .. 921600 (termios B* rates)
-  unsigned stop_bits = 2;       ///< 1 or 2; MTx made before 2008 need 2 ([UM] p-39 note 21)
+  unsigned stop_bits = 1;       ///< 1 (the MTx's default, [UM] p-39) or 2: MTx made before 2008 need 2 (note 21)
   bool low_latency = true;      ///< try ASYNC_LOW_LATENCY (TIOCSSERIAL)
 };
 

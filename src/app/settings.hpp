@@ -15,6 +15,7 @@
 #include "robot/robot_description.hpp"
 #include "loop/controller.hpp"
 #include "os/rt_thread.hpp"
+#include "serial/serial_port.hpp"
 #include "sim/sim_params.hpp"
 
 namespace gazestab::app {
@@ -32,8 +33,8 @@ inline constexpr std::array<std::string_view, 2> kTorsoMotionNames{"none", "exp_
 
 struct SerialSettings {
   std::string port;
-  int baud = 115200;
-  int stop_bits = 1;
+  int baud = static_cast<int>(hal::SerialConfig{}.baud);  ///< the port's defaults: gazestab-imu's too
+  int stop_bits = static_cast<int>(hal::SerialConfig{}.stop_bits);
 };
 
 /// The timing log's file, size limit and rotation, and the once-a-second line.

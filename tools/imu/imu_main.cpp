@@ -3,22 +3,29 @@
 //   gazestab-imu dump --port /dev/ttyUSB0 [--baud 115200] [--mode 0x0002 --settings 0x00000001]
 //                     [--period 1152] [--count N]
 //       configures the MTx (GoToConfig, SetOutputMode, SetOutputSettings, SetPeriod,
-//       GoToMeasurement) and prints its samples; reopens the port if the device is unplugged.
+//       GoToMeasurement) and prints its samples, each stamped when its bytes were read with
+//       CLOCK_MONOTONIC and CLOCK_REALTIME (the clocks of the timing log's anchor line):
+//       {"t_monotonic_s":2756.085215284,"t_realtime_s":1797911756.693873253,"counter":1234,...}
+//       reopens the port if the device is unplugged.
 //   gazestab-imu decode capture.bin [--mode 0x0002 --settings 0x00000001]
-//       decodes a raw capture ("-" = stdin): one line per MTData sample, then the counters:
+//       decodes a raw capture ("-" = stdin): one line per MTData sample:
 //       {"counter":1234,"acc":[0,0,9.81],"gyr":[0.01,-0.02,0.5],"mag":[0.3,0.1,-0.8]}
+//       exit 2 when no sample decoded (or the file cannot be read).
+// Both print the counters on stderr at the end:
 //       {"frames":N,"bad_checksum":N,"skipped_bytes":N,...,"counter_gaps":N,...}
-#include <time.h>
-
 #include <array>
+#include <cerrno>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "os/clock.hpp"
 #include "serial/serial_port.hpp"
 #include "xsens_mt/mt_config.hpp"
 #include "xsens_mt/mt_data.hpp"
@@ -29,10 +36,17 @@ namespace {
 
 using namespace gazestab;
 
-std::int64_t now_ns() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
+/// When a sample's bytes were read: both clocks of the timing log's anchor.
+struct Stamp {
+  std::int64_t monotonic_ns = 0;
+  std::int64_t realtime_ns = 0;
+};
+
+Stamp stamp_now() { return {hal::monotonic_ns(), hal::realtime_ns()}; }
+
+/// ns -> "2756.085215284" (exact: a double has too few digits for the wall clock's ns).
+std::string seconds_text(std::int64_t ns) {
+  return fmt::format("{}.{:09}", ns / hal::kNsPerSec, ns % hal::kNsPerSec);
 }
 
 template <typename Array>
@@ -40,9 +54,14 @@ void append_array(std::string& line, std::string_view name, const Array& values)
   fmt::format_to(std::back_inserter(line), ",\"{}\":[{}]", name, fmt::join(values, ","));
 }
 
-std::string sample_json(const xsens::MtSample& sample, const xsens::MtDataLayout& layout) {
+std::string sample_json(const xsens::MtSample& sample, const xsens::MtDataLayout& layout,
+                        const std::optional<Stamp>& stamp) {
   std::string line = "{";
-  if (layout.counter) fmt::format_to(std::back_inserter(line), "\"counter\":{}", sample.counter);
+  if (stamp) {
+    fmt::format_to(std::back_inserter(line), ",\"t_monotonic_s\":{},\"t_realtime_s\":{}",
+                   seconds_text(stamp->monotonic_ns), seconds_text(stamp->realtime_ns));
+  }
+  if (layout.counter) fmt::format_to(std::back_inserter(line), ",\"counter\":{}", sample.counter);
   if (layout.temp) fmt::format_to(std::back_inserter(line), ",\"temp\":{}", sample.temp);
   if (layout.acc) append_array(line, "acc", sample.acc);
   if (layout.gyr) append_array(line, "gyr", sample.gyr);
@@ -64,14 +83,15 @@ std::string stats_json(const xsens::MtParserStats& p, const xsens::MtDataStats& 
       d.length_mismatch, d.counter_gaps, d.lost_samples, d.device_errors, d.other_messages);
 }
 
-/// Feeds received bytes; prints the samples among the messages; returns how many.
+/// Feeds received bytes; prints the samples among the messages (with `stamp` if given); returns
+/// how many.
 std::size_t print_samples(xsens::MtParser& parser, xsens::MtDataDecoder& decoder,
-                          std::span<const std::uint8_t> bytes) {
+                          std::span<const std::uint8_t> bytes, const std::optional<Stamp>& stamp = {}) {
   std::size_t printed = 0;
   xsens::MtSample sample;
   parser.feed_all(bytes, [&](const xsens::MtMessage& message) {
     if (decoder.decode(message, sample) != xsens::MtDataDecoder::Result::sample) return;
-    fmt::print("{}\n", sample_json(sample, decoder.layout()));
+    fmt::print("{}\n", sample_json(sample, decoder.layout(), stamp));
     ++printed;
   });
   return printed;
@@ -80,20 +100,24 @@ std::size_t print_samples(xsens::MtParser& parser, xsens::MtDataDecoder& decoder
 int decode_capture(const std::string& path, std::uint16_t mode, std::uint32_t settings) {
   std::FILE* file = path == "-" ? stdin : std::fopen(path.c_str(), "rb");
   if (file == nullptr) {
-    std::perror(path.c_str());
-    return 1;
+    fmt::print(stderr, "gazestab-imu: {}: {}\n", path, std::strerror(errno));
+    return 2;
   }
   xsens::MtParser parser;
   xsens::MtDataDecoder decoder(xsens::mtdata_layout(mode, settings));
   std::array<std::uint8_t, 4096> chunk{};
+  std::size_t samples = 0;
   for (std::size_t n = 0; (n = std::fread(chunk.data(), 1, chunk.size(), file)) > 0;) {
-    print_samples(parser, decoder, std::span(chunk).first(n));
+    samples += print_samples(parser, decoder, std::span(chunk).first(n));
   }
   if (file != stdin) std::fclose(file);
   parser.end_of_input();
-  print_samples(parser, decoder, {});
-  fmt::print("{}\n", stats_json(parser.stats(), decoder.stats()));
-  return 0;
+  samples += print_samples(parser, decoder, {});
+  fmt::print(stderr, "{}\n", stats_json(parser.stats(), decoder.stats()));
+  if (samples != 0) return 0;
+  fmt::print(stderr, "gazestab-imu: {}: no MTData sample decoded ({} frames, {} bytes skipped)\n",
+             path == "-" ? "stdin" : path, parser.stats().frames, parser.stats().skipped_bytes);
+  return 2;
 }
 
 struct DumpOptions {
@@ -109,7 +133,7 @@ bool configure(hal::SerialPort& port, xsens::MtParser& parser, const xsens::MtCo
   configurator.start();
   std::array<std::uint8_t, 512> bytes{};
   while (configurator.in_progress()) {
-    const auto request = configurator.poll(now_ns());
+    const auto request = configurator.poll(hal::monotonic_ns());
     if (!request.empty() && port.write(request).error()) break;
     port.wait_readable(5);
     const hal::SerialResult got = port.read(bytes);
@@ -155,7 +179,7 @@ int dump(const DumpOptions& options) {
       if (!port.error().empty()) fmt::print(stderr, "gazestab-imu: {}\n", port.error());
       return 1;
     } else {
-      printed += print_samples(parser, decoder, std::span(bytes).first(got.bytes));
+      printed += print_samples(parser, decoder, std::span(bytes).first(got.bytes), stamp_now());
       std::fflush(stdout);
     }
   }
