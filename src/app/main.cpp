@@ -93,11 +93,11 @@ int run(const std::string& config, std::optional<double> duration,
              result.can.error_frames, result.counters.safe_cycles);
   say(Priority::info, "head boards: enable retries {}, given up {}, mode queries {}, handshake timeouts {}, "
              "confirm timeouts {}, resets detected {}, back-off retries {}, re-enable requests {}, "
-             "re-enabled {}; foreign head commands {} in {} episodes",
+             "re-enabled {}; foreign head commands {} in {} episodes; torso broadcast requests {}",
              io.board_retries, io.boards_failed, io.mode_queries, io.board_handshake_timeouts,
              io.board_confirm_timeouts, io.board_resets_detected, io.board_backoff_retries,
              io.board_reenable_requests, io.board_reenables, io.foreign_command_frames,
-             io.foreign_command_episodes);
+             io.foreign_command_episodes, io.torso_bcast_requests);
   say(Priority::info, "sensors: encoder positions rejected outside the limits {}, jumping {}, re-anchored {}; "
              "gyro samples rejected {}; IMU checksum failures {}, garbled episodes {}, configuration "
              "failures {}, reconnects {}",

@@ -51,6 +51,15 @@ HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
       imu_config_(params.imu),
       plausibility_(params.plausibility, robot) {
   boards_.fill(BoardLifecycle(params.boards));
+  for (int j = 0; j < kNumTorsoJoints; ++j) {  // one entry per board: a POSITION frame has both axes
+    const auto joint = static_cast<Joint>(j);
+    const auto address = map_.can(joint).address;
+    const auto first = torso_boards_.begin();
+    const auto end = first + num_torso_boards_;
+    if (std::none_of(first, end, [&](const TorsoBoard& t) { return map_.can(t.joint).address == address; })) {
+      torso_boards_[static_cast<std::size_t>(num_torso_boards_++)] = {joint, kNever};
+    }
+  }
 }
 
 const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcept {
@@ -245,6 +254,7 @@ bool HeadIo::write(Transport& transport, const HeadCommand& command, std::int64_
     due = park_next_ == 0;
     park(transport);
   }
+  request_torso_broadcasts(transport, now_ns);
   if (imu_config_.in_progress() || imu_config_.failed()) {
     const auto request = imu_config_.poll(now_ns);
     if (!request.empty() && !transport.imu_write(request)) ++counters_.imu_write_errors;
@@ -278,6 +288,22 @@ void HeadIo::send_setup_frames(Transport& transport, std::int64_t now_ns) noexce
     if (!send(transport, setup_frame(i, frame))) continue;
     board.sent(frame, now_ns);
     if (frame == BoardLifecycle::Frame::get_control_mode) ++counters_.mode_queries;
+  }
+}
+
+void HeadIo::request_torso_broadcasts(Transport& transport, std::int64_t now_ns) noexcept {
+  if (state_.bus_off) return;
+  for (int b = 0; b < num_torso_boards_; ++b) {
+    auto& board = torso_boards_[static_cast<std::size_t>(b)];
+    const std::int64_t heard = state_.joints.position_rx_ns[static_cast<std::size_t>(index(board.joint))];
+    if (board.asked_ns == kNever) board.asked_ns = now_ns;  // the first request a retry period after start
+    const bool silent = heard == kNever || now_ns - heard > params_.encoder_timeout_ns;
+    if (!silent || now_ns - board.asked_ns < kTorsoBcastRetryNs) continue;
+    board.asked_ns = now_ns;
+    const auto axis = icub_can::axis_address(map_.can(board.joint));
+    if (send(transport, icub_can::encode_set_bcast_policy(axis, icub_can::BCAST_HEAD_DEFAULT))) {
+      ++counters_.torso_bcast_requests;
+    }
   }
 }
 

@@ -129,6 +129,7 @@ struct HeadIoCounters {
   std::uint64_t board_backoff_retries = 0;   ///< episodes started after a back-off
   std::uint64_t board_reenable_requests = 0;  ///< re-enables asked by the loop (plausibility)
   std::uint64_t board_reenables = 0;         ///< streaming reached again after a restart
+  std::uint64_t torso_bcast_requests = 0;    ///< SET_BCAST_POLICY sent to a silent torso board
   std::uint64_t foreign_command_frames = 0;  ///< VELOCITY_MOVE / SET_CONTROL_MODE to a head joint from elsewhere
   std::uint64_t foreign_command_episodes = 0;  ///< a group taken over by another host (quiet -> commanded)
   std::uint64_t encoder_out_of_limits = 0;  ///< positions rejected: outside the limits + margin
@@ -158,6 +159,8 @@ class HeadIo {
   static constexpr int kMaxFramesPerCycle = 256;
   static constexpr int kImuReadChunk = 256;
   static constexpr int kMaxImuReadsPerCycle = 16;
+  /// A silent torso board is asked for its broadcasts at most this often.
+  static constexpr std::int64_t kTorsoBcastRetryNs = 1'000'000'000;
 
   /// Builds the workspaces. Not real-time safe (construction).
   HeadIo(const RobotDescription& robot, const HeadIoParams& params);
@@ -208,6 +211,10 @@ class HeadIo {
   }
   void send_references(Transport& transport, const HeadCommand& command) noexcept;
   void send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept;
+  /// The torso is another host's: we only listen. A torso board silent for the encoder timeout
+  /// (its broadcasts turned off by a stray SET_BCAST_POLICY, or never on) is sent SET_BCAST_POLICY
+  /// again, nothing else: without its encoders nothing can be stabilized.
+  void request_torso_broadcasts(Transport& transport, std::int64_t now_ns) noexcept;
   /// While disabled: the zero references, then the position-mode frames (setup slots).
   void park(Transport& transport) noexcept;
   hal::CanFrame position_mode_frame(int head_joint) const noexcept;
@@ -232,6 +239,12 @@ class HeadIo {
   int shutdown_next_ = 0;
   bool enabled_ = true;
   int park_next_ = 0;  ///< 0: zero references due; 1 + i: head joint i's position mode next
+  struct TorsoBoard {
+    Joint joint = Joint::torso_yaw;  ///< one of its joints
+    std::int64_t asked_ns = kNever;  ///< its last SET_BCAST_POLICY (the first write's time before any)
+  };
+  std::array<TorsoBoard, kNumTorsoJoints> torso_boards_{};
+  int num_torso_boards_ = 0;
 };
 
 }  // namespace gazestab::loop

@@ -230,6 +230,29 @@ TEST(HeadIo, ABoardWhosePositionBroadcastsWereTurnedOffGetsThemBack) {
   EXPECT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
 }
 
+// The soak's stall of 2026-12-22: a random burst turned a torso board's POSITION broadcasts off.
+// We only listen to the torso, but without its encoders nothing can be stabilized: the torso
+// boards are asked for their broadcasts again (and nothing else) while they are silent.
+TEST(HeadIo, ASniffedTorsoBoardWhoseBroadcastsWereTurnedOffGetsThemBack) {
+  Rig rig;
+  rig.sim.run_until(1.5);
+  ASSERT_TRUE(rig.streaming());
+  rig.sim.transport().can_send(icub_can::encode_set_bcast_policy(
+      rig.address(Joint::torso_yaw), icub_can::bcast_bit(icub_can::PeriodicType::STATUS)));
+  bool went_stale = false;
+  double back_s = 0.0;
+  while (rig.sim.time_s() < 4.0) {
+    const auto& r = rig.sim.step(rig.faulty);
+    went_stale |= r.safe == loop::SafeReason::stale_encoders;
+    if (went_stale && back_s == 0.0 && r.safe == loop::SafeReason::none) back_s = rig.sim.time_s();
+  }
+  EXPECT_TRUE(went_stale) << "the torso's broadcasts were not turned off";
+  EXPECT_GT(back_s, 1.5);
+  EXPECT_LT(back_s, 1.5 + 1.5) << "not back within a retry period and the encoder timeout";
+  EXPECT_TRUE(rig.streaming()) << loop::to_string(rig.controller().report().safe);
+  EXPECT_GE(rig.controller().io().counters().torso_bcast_requests, 1U);
+}
+
 TEST(HeadIo, BoardsPowerCycledMidRunAreReEnabledWithTheirScale) {
   Rig rig([](sim::SimParams& p) { p.boards.require_protocol_ack = true; });
   rig.sim.run_until(1.5);
