@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
@@ -105,6 +106,7 @@ void CycleLog::drain_loop() {
     if (last_pass) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  report_suppressed(std::numeric_limits<std::int64_t>::max());
   const std::lock_guard lock(mutex_);
   if (csv_) csv_->flush();
 }
@@ -170,19 +172,33 @@ void CycleLog::report_guard(const est::GuardStatus& g) const {
   }
 }
 
-void CycleLog::report_boards(const loop::CycleReport& r) const {
+void CycleLog::report_suppressed(std::int64_t t_ns) {
   for (int i = 0; i < kNumHeadJoints; ++i) {
-    const auto& b = r.boards[static_cast<std::size_t>(i)];
-    const auto& was = last_.boards[static_cast<std::size_t>(i)];
+    if (const auto n = board_lines_[static_cast<std::size_t>(i)].take_suppressed(t_ns)) {
+      say(Priority::warning, "gazestab: head board {}: {} more events within {} s of its last lines, not said one by one "
+                 "(its counters have them)", name(static_cast<Joint>(kNumTorsoJoints + i)), n,
+                 LineRateLimit::kWindowNs / 1'000'000'000);
+    }
+  }
+}
+
+void CycleLog::report_boards(const loop::CycleReport& r) {
+  report_suppressed(r.t_ns);
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const auto& b = r.boards[k];
+    const auto& was = last_.boards[k];
     const auto joint = name(static_cast<Joint>(kNumTorsoJoints + i));
-    if (b.resets != was.resets) {
+    if (b.resets != was.resets && board_lines_[k].allow(r.t_ns)) {
       say(Priority::warning, "gazestab: head board {}: {}: re-enabling", joint, loop::to_string(b.last_restart));
     }
-    if (b.failures > 0 && was.failures == 0) {
+    if (b.failures > 0 && was.failures == 0 && board_lines_[k].allow(r.t_ns)) {
       say(Priority::warning, "gazestab: head board {}: no velocity mode within its enable retries: retrying after "
                  "a back-off while it is heard", joint);
     }
-    if (b.reenables != was.reenables) say(Priority::info, "gazestab: head board {}: streaming again", joint);
+    if (b.reenables != was.reenables && board_lines_[k].allow(r.t_ns)) {
+      say(Priority::info, "gazestab: head board {}: streaming again", joint);
+    }
   }
   if (r.implausible.trips != last_.implausible.trips) {
     const auto& m = r.implausible;

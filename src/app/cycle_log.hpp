@@ -6,12 +6,14 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <atomic>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 
+#include "app/line_rate_limit.hpp"
 #include "app/timing_log_file.hpp"
 #include "loop/controller.hpp"
 #include "loop/fixed_rate.hpp"
@@ -66,9 +68,12 @@ class CycleLog {
   void report_changes(const loop::CycleReport& r);
   /// One line when the stability guard trips, one when it retries (against last_).
   void report_guard(const est::GuardStatus& g) const;
-  /// One line per head board event (a reset seen, given up, streaming again) and per foreign
-  /// commander appearing or going quiet.
-  void report_boards(const loop::CycleReport& r) const;
+  /// One line per head board event (a reset seen, given up, streaming again; at most
+  /// LineRateLimit's burst per board and window, then one line with how many more) and per
+  /// foreign commander appearing or going quiet.
+  void report_boards(const loop::CycleReport& r);
+  /// The board lines the rate limit held back in windows ended by t_ns, one line per board.
+  void report_suppressed(std::int64_t t_ns);
   void report_encoders(const loop::CycleReport& r) const;
   void report_imu(const loop::SensorHealth& h) const;
   void summarize(const LogRecord& r);
@@ -93,6 +98,7 @@ class CycleLog {
   std::int32_t window_max_wake_ns_ = 0;
   std::int32_t window_max_compute_ns_ = 0;
   std::uint64_t window_cycles_ = 0;
+  std::array<LineRateLimit, kNumHeadJoints> board_lines_{};
   fmt::memory_buffer row_;  ///< one CSV row, reused
 };
 

@@ -65,6 +65,36 @@ TEST(CycleLog, AnImplausibleEncoderIsSaidOnceNamingTheJointAndItsRecovery) {
   EXPECT_EQ(count(out, "gazestab: stabilizing (kff)\n"), 2U);
 }
 
+// A board resetting every 100 ms for 70 s: three lines per minute and board, and one with the count
+// of the rest, never a line per reset (the soak's episodes of a board re-enabled once a second).
+TEST(CycleLog, ABoardThatKeepsResettingIsSaidAtMostThreeTimesAMinute) {
+  std::vector<loop::CycleReport> reports(7000, running());
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    auto& board = reports[i].boards[static_cast<std::size_t>(index(Joint::neck_yaw) - kNumTorsoJoints)];
+    board.resets = static_cast<std::uint32_t>((i + 1) / 10);
+    board.last_restart = loop::BoardLifecycle::Restart::broadcast_gap;
+  }
+  const auto out = log_of(reports, est::Source::kff);
+  EXPECT_EQ(count(out, "gazestab: head board neck_yaw: its broadcasts stopped and came again (reset): re-enabling\n"), 6U) << out;
+  EXPECT_EQ(count(out, "gazestab: head board neck_yaw: 597 more events within 60 s of its last lines, not said one by one"), 1U) << out;
+  EXPECT_EQ(count(out, "gazestab: head board neck_yaw: 97 more events within 60 s of its last lines"), 1U) << out;
+  EXPECT_EQ(count(out, "head board neck_pitch"), 0U);
+}
+
+TEST(LineRateLimit, ABurstPerWindowThenTheCountOnceTheWindowEnds) {
+  LineRateLimit limit;
+  constexpr std::int64_t kS = 1'000'000'000;
+  EXPECT_TRUE(limit.allow(5 * kS));
+  EXPECT_TRUE(limit.allow(6 * kS));
+  EXPECT_TRUE(limit.allow(7 * kS));
+  EXPECT_FALSE(limit.allow(8 * kS));
+  EXPECT_FALSE(limit.allow(64 * kS));
+  EXPECT_EQ(limit.take_suppressed(64 * kS), 0U);  // the window (from 5 s) lasts until 65 s
+  EXPECT_EQ(limit.take_suppressed(65 * kS), 2U);
+  EXPECT_EQ(limit.take_suppressed(66 * kS), 0U);
+  EXPECT_TRUE(limit.allow(66 * kS));
+}
+
 TEST(CycleLog, ImuFaultsAreSaidOncePerEpisode) {
   std::vector<loop::CycleReport> reports;
   auto r = running();
