@@ -5,7 +5,8 @@
 #   P/etc/gazestab/              gazestab.toml, sim.toml, robots/*.toml (for P = /usr: /etc/gazestab,
 #                                the FHS rule GNUInstallDirs applies to sysconfdir)
 #   P/lib/systemd/system/        gazestab.service, its ExecStart and --config rewritten to P
-#   P/lib/udev/rules.d/          the FTDI latency-timer rule of the MTx's USB converter
+#   P/lib/udev/rules.d/          the FTDI latency-timer rule of the MTx's USB converter, the
+#                                CPU latency request's access for group gazestab
 #   P/share/doc/gazestab/        the docs, examples/ (a CPUAffinity= drop-in)
 # The settings directory and the unit's paths are decided at install time from the prefix the
 # install runs with (so the same build installs to /usr, /usr/local or a test's temporary prefix),
@@ -32,7 +33,8 @@ file(WRITE ${PROJECT_BINARY_DIR}/programs.txt "${programs_lines}\n")  # tools/de
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md" PATTERN results EXCLUDE)
 install(FILES tools/deploy/cpu-affinity.conf DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
-install(FILES tools/deploy/60-gazestab-ftdi-latency.rules DESTINATION lib/udev/rules.d)
+install(FILES tools/deploy/60-gazestab-ftdi-latency.rules tools/deploy/61-gazestab-cpu-latency.rules
+  DESTINATION lib/udev/rules.d)
 
 file(GLOB robot_descriptions RELATIVE ${PROJECT_SOURCE_DIR}/config ${PROJECT_SOURCE_DIR}/config/robots/*.toml)
 set(settings_files gazestab.toml sim.toml ${robot_descriptions})

@@ -14,6 +14,7 @@ struct RtSettings {
   int cpu = -1;              ///< CPU the control thread is pinned to; -1 = any
   bool lock_memory = true;   ///< mlockall, malloc trim/mmap off, heap and stack prefault
   bool require_realtime = true;  ///< refuse to start when SCHED_FIFO or mlockall is refused
+  int max_cpu_latency_us = 0;  ///< PM QoS CPU latency held while running (os/cpu_latency.hpp); -1 = none
   std::size_t prefault_heap_bytes = 8u << 20;
   std::size_t prefault_stack_bytes = 512u << 10;
 };
@@ -23,6 +24,7 @@ struct RtReport {
   bool memory_locked = false;
   bool fifo = false;
   bool pinned = false;
+  bool cpu_latency_held = false;  ///< the max_cpu_latency_us request is held
   std::vector<std::string> warnings;
 };
 

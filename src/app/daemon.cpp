@@ -15,6 +15,7 @@
 #include "common/message.hpp"
 #include "sim/sim_transport.hpp"
 #include "os/clock.hpp"
+#include "os/cpu_latency.hpp"
 
 namespace gazestab::app {
 namespace {
@@ -78,6 +79,11 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
 
   hal::RtReport& rt = result.rt;
   hal::lock_process_memory(settings.rt, rt);
+  hal::CpuLatencyRequest cpu_latency;
+  if (settings.rt.max_cpu_latency_us >= 0 && !cpu_latency.hold(settings.rt.max_cpu_latency_us)) {
+    rt.warnings.push_back("CPU latency request refused (idle states may add to wake-ups): " + cpu_latency.error());
+  }
+  rt.cpu_latency_held = cpu_latency.held();
   const Supervisor supervisor(*transport, kSupervisorPeriod);
 
   const std::uint64_t max_cycles =

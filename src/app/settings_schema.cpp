@@ -180,6 +180,11 @@ std::vector<Section> make_sections() {
               [](Settings& s, const Value& v) { s.rt.cpu = static_cast<int>(v.integer); }),
       boolean("lock_memory", true, "mlockall + heap and stack prefault",
               [](Settings& s, const Value& v) { s.rt.lock_memory = v.boolean; }),
+      with_default(integer("max_cpu_latency_us", "us", -1, 10000,
+                           "PM QoS CPU latency held while running (/dev/cpu_dma_latency, as cyclictest does): no idle "
+                           "state slower to leave; -1 = none",
+                           [](Settings& s, const Value& v) { s.rt.max_cpu_latency_us = static_cast<int>(v.integer); }),
+                   std::int64_t{0}),
       boolean("require_realtime", true,
               "refuse to start (exit 5, saying why) when SCHED_FIFO or mlockall is refused; false = run on, warned",
               [](Settings& s, const Value& v) { s.rt.require_realtime = v.boolean; }),

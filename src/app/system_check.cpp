@@ -6,6 +6,8 @@
 #include <cstring>
 #include <sstream>
 
+#include "os/cpu_latency.hpp"
+
 namespace gazestab::app {
 namespace {
 
@@ -62,6 +64,16 @@ CheckLine mlock_line(const hal::RtSettings& rt, const hal::RtProbe& p) {
                                    "out", memlock_reason(p)));
   }
   return must(true, "mlockall: permitted");
+}
+
+CheckLine cpu_latency_line(const hal::RtSettings& rt, int error) {
+  if (rt.max_cpu_latency_us < 0) return info("CPU latency request: not asked for ([loop] max_cpu_latency_us = -1)");
+  if (error == 0) {
+    return should(true, fmt::format("CPU latency request {} us: {} writable", rt.max_cpu_latency_us, hal::kCpuLatencyDevice));
+  }
+  return should(false, fmt::format("CPU latency request: {} not writable ({}): idle states' exit latency adds to "
+                                   "every wake-up; the package's udev rule gives the group gazestab write access",
+                                   hal::kCpuLatencyDevice, std::strerror(error)));
 }
 
 /// Debian's real-time kernel package for the architecture this was built for.
@@ -162,6 +174,7 @@ SystemReadings read_system(const Settings& settings) {
   r.rt = hal::probe_realtime(settings.rt);
   r.kernel = hal::read_kernel();
   r.cpus = hal::read_cpus();
+  r.cpu_latency_error = hal::cpu_latency_access_error();
   if (settings.transport == TransportKind::hardware) {
     r.can = hal::read_can_link(settings.can_iface);
     r.serial = hal::read_serial_device(settings.imu_port.port);
@@ -174,6 +187,7 @@ std::vector<CheckLine> check_system(const Settings& settings, const SystemReadin
   out.push_back(fifo_line(settings.rt, r.rt));
   out.push_back(mlock_line(settings.rt, r.rt));
   out.push_back(kernel_line(r.kernel));
+  out.push_back(cpu_latency_line(settings.rt, r.cpu_latency_error));
   add_cpu_lines(settings.rt.cpu, r.cpus, out);
   if (r.can) add_can_lines(settings.can_iface, *r.can, out);
   if (r.serial) add_serial_lines(settings.imu_port.port, *r.serial, out);

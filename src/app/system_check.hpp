@@ -33,6 +33,7 @@ struct SystemReadings {
   hal::CpuInfo cpus;
   std::optional<hal::CanLinkInfo> can;          ///< the hardware transport's only
   std::optional<hal::SerialDeviceInfo> serial;  ///< the hardware transport's only
+  int cpu_latency_error = 0;  ///< errno of /dev/cpu_dma_latency for writing; 0 = writable
 };
 
 /// Reads what the checks need (tries SCHED_FIFO and mlockall as `settings` configure them).

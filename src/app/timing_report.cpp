@@ -79,10 +79,10 @@ double cpu_share(const RunResult& result) {
 std::string bench_json(const RunResult& result, const BenchContext& context) {
   return fmt::format(
       R"({{{}, "rate_hz": {}, "cpu_share": {:.5f}, "sched_fifo": {}, "mlockall": {}, "pinned": {}, )"
-      R"("kernel_release": {}, "preemption": {}, "command_line": {}}})"
+      R"("cpu_latency_held": {}, "kernel_release": {}, "preemption": {}, "command_line": {}}})"
       "\n",
       timing_fields(result.timing), context.rate_hz, cpu_share(result), result.rt.fifo, result.rt.memory_locked,
-      result.rt.pinned, json_string(context.kernel.release), json_string(preemption_model(context.kernel)),
+      result.rt.pinned, result.rt.cpu_latency_held, json_string(context.kernel.release), json_string(preemption_model(context.kernel)),
       json_string(context.command_line));
 }
 

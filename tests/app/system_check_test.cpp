@@ -101,6 +101,18 @@ TEST_F(Fixture, KernelWithoutPreemptRtIsAWarning) {
   EXPECT_NE(text().find("ok       kernel 6.1.0-28-arm64: PREEMPT_RT"), std::string::npos) << text();
 }
 
+TEST_F(Fixture, ACpuLatencyRequestRefusedIsAWarningNamingTheUdevRule) {
+  EXPECT_NE(text().find("ok       CPU latency request 0 us: /dev/cpu_dma_latency writable\n"), std::string::npos) << text();
+  r.cpu_latency_error = EACCES;
+  EXPECT_TRUE(musts_met(lines()));
+  EXPECT_NE(text().find("warning  CPU latency request: /dev/cpu_dma_latency not writable (Permission denied): "),
+            std::string::npos) << text();
+  EXPECT_NE(text().find("udev rule"), std::string::npos);
+  settings.rt.max_cpu_latency_us = -1;
+  EXPECT_NE(text().find("info     CPU latency request: not asked for ([loop] max_cpu_latency_us = -1)"), std::string::npos)
+      << text();
+}
+
 TEST_F(Fixture, CpuOfflineIsMissingNotIsolatedAWarning) {
   r.cpus.isolated = "";
   EXPECT_TRUE(musts_met(lines()));

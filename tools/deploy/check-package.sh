@@ -38,6 +38,7 @@ for program in $(cat "$build/programs.txt"); do  # cmake/Install.cmake writes th
 done
 for f in /etc/gazestab/gazestab.toml /etc/gazestab/sim.toml /etc/gazestab/robots/icub-v2.toml \
          /usr/lib/systemd/system/gazestab.service /usr/lib/udev/rules.d/60-gazestab-ftdi-latency.rules \
+         /usr/lib/udev/rules.d/61-gazestab-cpu-latency.rules \
          /usr/share/doc/gazestab/deployment.md; do
   grep -qx "$f" <<<"$contents" || fail "$f not in the package"
 done

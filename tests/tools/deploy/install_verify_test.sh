@@ -29,7 +29,8 @@ for program in "$@"; do
 done
 for f in etc/gazestab/gazestab.toml etc/gazestab/sim.toml etc/gazestab/robots/icub-v2.toml \
          etc/gazestab/robots/icub-v1.toml lib/systemd/system/gazestab.service \
-         lib/udev/rules.d/60-gazestab-ftdi-latency.rules share/doc/gazestab/deployment.md \
+         lib/udev/rules.d/60-gazestab-ftdi-latency.rules lib/udev/rules.d/61-gazestab-cpu-latency.rules \
+         share/doc/gazestab/deployment.md \
          share/doc/gazestab/examples/cpu-affinity.conf; do
   [ -f "$T/$f" ] || fail "$T/$f not installed"
 done
