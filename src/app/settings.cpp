@@ -171,10 +171,21 @@ TableReader section_reader(TableReader& root, std::map<std::string_view, TableRe
   return TableReader(kEmpty, up.file(), std::string(name));
 }
 
+/// A robot description given where settings belong: its [kinematics] and [joints] are no
+/// settings' sections, and its unknown keys would say nothing of the mistake.
+void refuse_robot_description(const toml::table& table, const std::filesystem::path& file) {
+  if (table["kinematics"].is_table() && table["joints"].is_table()) {
+    throw ConfigError(file.string(), "",
+                      "this is a robot description (config/robots/*.toml), not settings: settings name "
+                      "it in their robot key (config/gazestab.toml)");
+  }
+}
+
 }  // namespace
 
 Settings load_settings(const std::filesystem::path& file) {
   const toml::table table = config::parse_file_with_includes(file);
+  refuse_robot_description(table, file);
   const auto& sections = schema::sections();
   TableReader root(table, file.string(), "");
 

@@ -20,6 +20,7 @@ void copy_name(std::array<char, N>& out, const std::string& in, config::TableRea
 }
 
 DhLink read_link(config::TableReader& row) {
+  row.refuse_unknown({"joint", "A", "D", "alpha_deg", "offset_deg", "min_deg", "max_deg"});
   DhLink link;
   link.A = row.number("A", -1.0, 1.0);
   link.D = row.number("D", -1.0, 1.0);
@@ -28,7 +29,6 @@ DhLink read_link(config::TableReader& row) {
   link.min = row.number("min_deg", -180.0, 180.0) * kDeg;
   link.max = row.number("max_deg", -180.0, 180.0) * kDeg;
   if (link.min >= link.max) row.fail("max_deg", "must be greater than min_deg");
-  row.done();
   return link;
 }
 
@@ -69,6 +69,7 @@ std::array<std::string_view, 3> read_torso_order(config::TableReader& kin,
 }
 
 HeadKinematicsModel read_kinematics(config::TableReader kin, RobotDescription& robot) {
+  kin.refuse_unknown({"H0", "eye_HN", "imu_HN", "torso", "neck", "left_eye", "right_eye", "imu"});
   const auto torso_chain = read_torso_order(kin, robot);
   HeadKinematicsModel m;
   m.H0 = kin.transform("H0");
@@ -81,7 +82,6 @@ HeadKinematicsModel read_kinematics(config::TableReader kin, RobotDescription& r
   m.imu = read_chain<6>(kin, "imu",
                         {torso_chain[0], torso_chain[1], torso_chain[2], "neck_pitch",
                          "neck_roll", "neck_yaw"});
-  kin.done();
   return m;
 }
 
@@ -97,6 +97,7 @@ void check_part(config::TableReader& parts, std::string_view key, std::size_t fi
 }
 
 JointSpec read_joint(config::TableReader j) {
+  j.refuse_unknown({"min_deg", "max_deg", "max_vel_deg_s", "can_address", "can_axis", "encoder", "zero_deg", "vel_shift"});
   JointSpec spec;
   spec.min_deg = j.number("min_deg", -180.0, 180.0);
   spec.max_deg = j.number("max_deg", -180.0, 180.0);
@@ -108,16 +109,15 @@ JointSpec read_joint(config::TableReader j) {
   if (std::abs(spec.can.encoder) < 1e-6) j.fail("encoder", "must not be zero");
   spec.can.zero_deg = j.number("zero_deg", -360.0, 360.0);
   spec.can.vel_shift = static_cast<std::uint8_t>(j.integer("vel_shift", 0, 16));
-  j.done();
   return spec;
 }
 
 void read_joints(config::TableReader joints, RobotDescription& robot) {
+  joints.refuse_unknown({kJointNames.begin(), kJointNames.end()});
   for (int i = 0; i < kNumJoints; ++i) {
     const auto key = kJointNames[static_cast<std::size_t>(i)];
     robot.joints[static_cast<std::size_t>(i)] = read_joint(joints.table(key));
   }
-  joints.done();
   for (int a = 0; a < kNumJoints; ++a) {
     for (int b = a + 1; b < kNumJoints; ++b) {
       const auto& ca = robot.joints[static_cast<std::size_t>(a)].can;
@@ -132,6 +132,7 @@ void read_joints(config::TableReader joints, RobotDescription& robot) {
 }
 
 void read_can(config::TableReader can, RobotDescription& robot) {
+  can.refuse_unknown({"bitrate", "boards"});
   robot.can_bitrate = static_cast<std::uint32_t>(can.integer("bitrate", 10000, 1000000));
   auto boards = can.tables("boards", 0);
   if (boards.size() > static_cast<std::size_t>(kMaxBoards)) {
@@ -139,14 +140,13 @@ void read_can(config::TableReader can, RobotDescription& robot) {
   }
   for (std::size_t i = 0; i < boards.size(); ++i) {
     BoardSpec& b = robot.boards[i];
+    boards[i].refuse_unknown({"address", "firmware", "position_period_ms"});
     b.address = static_cast<std::uint8_t>(boards[i].integer("address", 1, 14));
     copy_name(b.firmware, boards[i].string("firmware"), boards[i], "firmware");
     b.position_period_ms =
         static_cast<std::uint16_t>(boards[i].integer("position_period_ms", 1, 1000));
-    boards[i].done();
   }
   robot.num_boards = static_cast<int>(boards.size());
-  can.done();
   for (const auto& joint : robot.joints) {
     const auto end = robot.boards.cbegin() + robot.num_boards;
     if (std::none_of(robot.boards.cbegin(), end,
@@ -161,22 +161,29 @@ void read_can(config::TableReader can, RobotDescription& robot) {
 
 RobotDescription load_robot_description(const std::filesystem::path& file) {
   const toml::table root_table = config::parse_file(file);
+  if (root_table["robot"].is_string()) {
+    throw ConfigError(file.string(), "",
+                      "this is a settings file, not a robot description (config/robots/*.toml): its robot "
+                      "key names the robot description");
+  }
   config::TableReader root(root_table, file.string(), "");
+  // Unknown keys are refused before any key is read, table by table, so that a typo is named
+  // as itself (with the closest known key), not as the key it hides, missing.
+  root.refuse_unknown({"robot", "parts", "kinematics", "joints", "can"});
   RobotDescription robot;
 
   auto meta = root.table("robot");
+  meta.refuse_unknown({"name"});
   copy_name(robot.name, meta.string("name"), meta, "name");
-  meta.done();
 
   auto parts = root.table("parts");
+  parts.refuse_unknown({"torso", "head"});
   check_part(parts, "torso", 0, kNumTorsoJoints);
   check_part(parts, "head", kNumTorsoJoints, kNumHeadJoints);
-  parts.done();
 
   robot.kin = read_kinematics(root.table("kinematics"), robot);
   read_joints(root.table("joints"), robot);
   read_can(root.table("can"), robot);
-  root.done();
   return robot;
 }
 

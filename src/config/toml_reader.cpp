@@ -3,7 +3,9 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <fstream>
@@ -290,7 +292,7 @@ toml::table parse_text(std::string_view text, const std::string& file) {
 
 toml::table parse_file(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw ConfigError(file.string(), "file", "cannot be opened for reading");
+  if (!in) throw ConfigError(file.string(), "", fmt::format("cannot be opened for reading: {}", std::strerror(errno)));
   std::string text;
   std::array<char, 4096> chunk{};
   while (in.read(chunk.data(), chunk.size()) || in.gcount() > 0) {
@@ -412,14 +414,8 @@ bool TableReader::is_string(std::string_view key) const {
   return node != nullptr && node->is_string();
 }
 
-const toml::node* TableReader::find(std::string_view key) {
-  const toml::node* node = table_->get(key);
-  if (node != nullptr) read_.emplace(key);
-  return node;
-}
-
 const toml::node& TableReader::require(std::string_view key) {
-  const toml::node* node = find(key);
+  const toml::node* node = table_->get(key);
   if (node == nullptr) fail(key, "missing (required key)");
   return *node;
 }
@@ -552,15 +548,6 @@ std::string unknown_key(std::string_view key, const std::string& suggestion) {
                             : fmt::format("unknown key '{}' (did you mean '{}'?)", key, suggestion);
 }
 }  // namespace
-
-void TableReader::done() const {
-  for (const auto& [key, node] : *table_) {
-    if (read_.find(key.str()) == read_.end()) {
-      const std::vector<std::string_view> known(read_.begin(), read_.end());
-      fail(key.str(), unknown_key(key.str(), closest_key(key.str(), known)));
-    }
-  }
-}
 
 void TableReader::refuse_unknown(const std::vector<std::string_view>& known) const {
   for (const auto& [key, node] : *table_) {

@@ -1,11 +1,10 @@
-// Strict typed access to a TOML table: every key a caller reads is marked, and done() refuses
-// any key nobody read, so a misspelled key can never pass silently. Start-up only.
+// Strict typed access to a TOML table: refuse_unknown() refuses, before anything is read, every
+// key outside the table's known ones, so a misspelled key can never pass silently. Start-up only.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
-#include <set>
 #include <string>
 #include <string_view>
 #include <toml++/toml.h>
@@ -68,8 +67,6 @@ class TableReader {
   /// An array of exactly `count` tables (count 0 = any number >= 1).
   std::vector<TableReader> tables(std::string_view key, std::size_t count);
 
-  /// Refuses every key of the table that was not read.
-  void done() const;
   /// Refuses the first key of the table that is not in `known`, naming it and the closest known
   /// key: "unknown key 'rate_hx' (did you mean 'rate_hz'?)". Call before reading, so a typo is
   /// reported as itself and not as the key it was meant to be, missing.
@@ -85,14 +82,12 @@ class TableReader {
 
  private:
   const toml::node& require(std::string_view key);
-  const toml::node* find(std::string_view key);
   double as_number(std::string_view key, const toml::node& node) const;
   void check_range(std::string_view key, double value, double min, double max) const;
 
   const toml::table* table_;
   std::string file_;
   std::string prefix_;
-  std::set<std::string, std::less<>> read_;
 };
 
 }  // namespace gazestab::config

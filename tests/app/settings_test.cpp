@@ -98,6 +98,14 @@ TEST(Settings, NamesATypoAsItselfNotTheKeyItHidesAsMissing) {
   EXPECT_EQ(section.reason(), "unknown key 'stabilisation' (did you mean 'stabilization'?)");
 }
 
+TEST(Settings, RefusesARobotDescriptionSayingItIsNotSettings) {
+  const ConfigError e = refusal_of(kConfig / "robots/icub-v2.toml");
+  EXPECT_EQ(e.key(), "");
+  EXPECT_NE(e.reason().find("this is a robot description (config/robots/*.toml), not settings"), std::string::npos)
+      << e.reason();
+  EXPECT_TRUE(std::string(e.what()).ends_with("icub-v2.toml: " + e.reason())) << e.what();
+}
+
 TEST(Settings, RefusalsCarryTheLineOfTheKey) {
   const auto range = refusal("gazestab.toml", "priority = 80", "priority = 120");
   EXPECT_EQ(range.line(), line_of("gazestab.toml", "priority = 80"));

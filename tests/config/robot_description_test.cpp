@@ -66,10 +66,37 @@ TEST(RobotDescription, RefusesMissingKey) {
   EXPECT_NE(e.reason().find("missing"), std::string::npos);
 }
 
-TEST(RobotDescription, RefusesMisspelledKey) {
+TEST(RobotDescription, RefusesMisspelledKeyAsItselfBeforeTheKeyItHidesAsMissing) {
   const auto e = refusal("alpha_deg = 90.0,  offset_deg = 0.0,   min_deg = -22.0",
                          "alpha_deg = 90.0,  ofset_deg = 0.0,   min_deg = -22.0");
-  EXPECT_EQ(e.key(), "kinematics.torso[0].offset_deg");  // the missing one is named first
+  EXPECT_EQ(e.key(), "kinematics.torso[0].ofset_deg");
+  EXPECT_EQ(e.reason(), "unknown key 'ofset_deg' (did you mean 'offset_deg'?)");
+  EXPECT_GT(e.line(), 0);
+  const auto name = refusal("name = \"icub-v2\"", "nme = \"icub-v2\"");
+  EXPECT_EQ(name.key(), "robot.nme");
+  EXPECT_EQ(name.reason(), "unknown key 'nme' (did you mean 'name'?)");
+  const auto joint = refusal("neck_yaw      = {", "neck_yw      = {");
+  EXPECT_EQ(joint.reason(), "unknown key 'neck_yw' (did you mean 'neck_yaw'?)");
+}
+
+TEST(RobotDescription, RefusesSettingsGivenForARobotDescriptionSayingSo) {
+  try {
+    load_robot_description(std::filesystem::path(GAZESTAB_SOURCE_DIR) / "config/gazestab.toml");
+    ADD_FAILURE() << "settings accepted as a robot description";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("this is a settings file, not a robot description"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(RobotDescription, AnUnreadableFileIsRefusedWithTheErrnoText) {
+  try {
+    load_robot_description(kRobots / "no-such-robot.toml");
+    ADD_FAILURE() << "a missing file loaded";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.reason(), "cannot be opened for reading: No such file or directory");
+    EXPECT_NE(std::string(e.what()).find("no-such-robot.toml: cannot be opened"), std::string::npos) << e.what();
+  }
 }
 
 TEST(RobotDescription, RefusesUnknownKey) {
