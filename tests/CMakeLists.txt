@@ -30,7 +30,7 @@ function(gazestab_target_exe var target)
   endif()
 endfunction()
 
-foreach(dir hal drivers config kinematics estimation stabilization sim identification loop app tools)
+foreach(dir hal drivers common config kinematics estimation stabilization sim identification loop app tools)
   add_subdirectory(${dir})
 endforeach()
 if(GAZESTAB_HOST_TOOLS)

@@ -8,5 +8,5 @@ target_link_libraries(gazestab_app PUBLIC gazestab_loop gazestab_sim gazestab_id
 
 add_executable(gazestab main.cpp)
 gazestab_warnings(gazestab)
-target_link_libraries(gazestab PRIVATE gazestab_app CLI11::CLI11)
+target_link_libraries(gazestab PRIVATE gazestab_app gazestab_cli)
 set_target_properties(gazestab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

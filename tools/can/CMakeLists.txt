@@ -7,5 +7,5 @@ target_link_libraries(gazestab_can_text PUBLIC gazestab_icub_can gazestab_robot 
 # gazestab-can: VELOCITY_MOVE / SET_CONTROL_MODE frames for cansend, and candump log decoding.
 add_executable(gazestab-can can_main.cpp)
 gazestab_warnings(gazestab-can)
-target_link_libraries(gazestab-can PRIVATE gazestab_can_text gazestab_config fmt::fmt CLI11::CLI11)
+target_link_libraries(gazestab-can PRIVATE gazestab_can_text gazestab_config fmt::fmt)
 set_target_properties(gazestab-can PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -7,5 +7,5 @@ target_link_libraries(gazestab_faults PUBLIC gazestab_hal_can gazestab_icub_can 
 # gazestab-faults soak: the soak driver of tools/soak.sh.
 add_executable(gazestab-faults faults_main.cpp soak.cpp)
 gazestab_warnings(gazestab-faults)
-target_link_libraries(gazestab-faults PRIVATE gazestab_faults gazestab_config CLI11::CLI11)
+target_link_libraries(gazestab-faults PRIVATE gazestab_faults gazestab_config)
 set_target_properties(gazestab-faults PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -2,5 +2,5 @@
 # the identified model against the drawn plant; compare-models.sh runs gazestab-slip with both.
 add_executable(gazestab-identify-sweep sweep_main.cpp)
 gazestab_warnings(gazestab-identify-sweep)
-target_link_libraries(gazestab-identify-sweep PRIVATE gazestab_app CLI11::CLI11)
+target_link_libraries(gazestab-identify-sweep PRIVATE gazestab_app)
 set_target_properties(gazestab-identify-sweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

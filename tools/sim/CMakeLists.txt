@@ -12,6 +12,6 @@ target_link_libraries(gazestab_experiments PUBLIC gazestab_app gazestab_camera f
 foreach(tool sim slip adapt)
   add_executable(gazestab-${tool} ${tool}_main.cpp)
   gazestab_warnings(gazestab-${tool})
-  target_link_libraries(gazestab-${tool} PRIVATE gazestab_experiments CLI11::CLI11)
+  target_link_libraries(gazestab-${tool} PRIVATE gazestab_experiments)
   set_target_properties(gazestab-${tool} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endforeach()

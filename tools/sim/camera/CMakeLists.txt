@@ -15,5 +15,5 @@ target_link_libraries(gazestab_camera PUBLIC PkgConfig::OPENCV Eigen3::Eigen)
 
 add_executable(gazestab-render render_main.cpp)
 gazestab_warnings(gazestab-render)
-target_link_libraries(gazestab-render PRIVATE gazestab_camera fmt::fmt CLI11::CLI11)
+target_link_libraries(gazestab-render PRIVATE gazestab_camera fmt::fmt)
 set_target_properties(gazestab-render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -1,0 +1,3 @@
+# src/common: the command-line convention every program shares (the helpers beside this file are
+# the other tests' own).
+gazestab_add_test(common_cli_test LABEL unit SOURCES cli_test.cpp LIBS gazestab_cli gazestab_config)
