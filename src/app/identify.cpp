@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <numbers>
@@ -442,7 +444,7 @@ IdentifyReport identify_to_file(const Settings& settings, const std::filesystem:
   if (report.distrust.empty()) {
     std::ofstream file(out);
     file << model_toml(settings, report, out);
-    if (!file) throw IdentifyRefused(fmt::format("cannot write {}", out.string()));
+    if (!file) throw IdentifyRefused(fmt::format("cannot write {}: {}", out.string(), std::strerror(errno)));
   }
   return report;
 }

@@ -1,20 +1,21 @@
-// gazestab: the gaze-stabilization daemon.
-//   gazestab run [--config FILE] [--duration S] [--control-socket PATH]
-//                                                 (FILE: /etc/gazestab/gazestab.toml installed,
+// gazestab: the gaze-stabilization daemon. CONFIG (runtime settings) is positional or
+// --config CONFIG, before or after the subcommand (docs/cli.md, the convention of every tool):
+//   gazestab run [CONFIG] [--duration S] [--control-socket PATH]
+//                                                 (CONFIG: /etc/gazestab/gazestab.toml installed,
 //                                                  the simulated head in the build tree: app/settings_paths.hpp)
-//   gazestab ctl SOCKET CMD...                     (docs/control.md; exit 0 ok, 1 runtime failure
-//                                                  or the daemon's error reply, 2 bad usage)
-//   gazestab check-config FILE
-//   gazestab config-reference [FILE]
-//   gazestab bench-loop --config FILE --rate HZ --duration S --json OUT [--histogram FILE]
-//   gazestab identify --config FILE --out MODEL.toml
-//   gazestab check-system [--config FILE]
-// Exit status: 0 done; 1 an error (a device that cannot be opened, ...); 2 a refused
-// configuration; 3 identify refused or distrusted its fit; 4 run or bench-loop ended without
-// the IMU the configured source (ifb, fused) needs ever becoming ready (port never open, its
-// configuration never succeeded, or no gyro sample after it); 5 the system lacks a must:
-// check-system found one missing, or run / bench-loop refused to start under [loop]
-// require_realtime (SCHED_FIFO or mlockall refused).
+//   gazestab ctl SOCKET CMD...                     (docs/control.md)
+//   gazestab check-config CONFIG
+//   gazestab config-reference [CONFIG]
+//   gazestab bench-loop CONFIG --rate HZ --duration S --json OUT [--histogram FILE]
+//   gazestab identify CONFIG --out MODEL.toml
+//   gazestab check-system [CONFIG]
+// Exit status: 0 done; 1 a failure while running (a device that cannot be opened, no daemon at
+// the control socket or its error reply, ...); 2 bad usage or a refused configuration; 3
+// identify refused or distrusted its fit; 4 run or bench-loop ended without the IMU the
+// configured source (ifb, fused) needs ever becoming ready (port never open, its configuration
+// never succeeded, or no gyro sample after it); 5 the system lacks a must: check-system found
+// one missing, or run / bench-loop refused to start under [loop] require_realtime (SCHED_FIFO
+// or mlockall refused).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -36,9 +37,8 @@
 #include "app/settings_schema.hpp"
 #include "app/system_check.hpp"
 #include "app/timing_report.hpp"
+#include "common/cli.hpp"
 #include "common/message.hpp"
-#include "common/version.hpp"
-#include "config/config_error.hpp"
 #include "os/unix_stream.hpp"
 
 namespace {
@@ -209,18 +209,39 @@ int check_system(const std::string& config) {
   return gazestab::app::musts_met(lines) ? 0 : gazestab::app::kExitSystemRefused;
 }
 
+/// The settings' warnings on stderr, then "FILE: ok".
+int check_config(const std::string& file) {
+  const auto checked = gazestab::app::load_settings(file);
+  for (const auto& warning : gazestab::app::settings_warnings(checked)) {
+    say_to_stderr(Priority::warning, "gazestab: warning: {}", warning);
+  }
+  say(Priority::info, "{}: ok", file);
+  return 0;
+}
+
+/// The settings file of the subcommand that ran: the one given, else run's and check-system's
+/// default; "" when the subcommand needs one and none was given.
+std::string settings_file_for(const CLI::App& subcommand, const std::string& given) {
+  const bool has_default = subcommand.get_name() == "run" || subcommand.get_name() == "check-system";
+  return !given.empty() || !has_default ? given : gazestab::app::default_settings_file("gazestab.toml").string();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"gazestab: hard real-time gaze stabilization for the iCub head"};
-  app.set_version_flag("--version", gazestab::version_line("gazestab"));
+  CLI::App app{"gazestab: hard real-time gaze stabilization for the iCub head", "gazestab"};
+  gazestab::cli::apply(app, "gazestab");
   app.require_subcommand(1);
+  std::string config;
+  gazestab::cli::add_config(app, config,
+                            "runtime settings (TOML): required by check-config, bench-loop and identify; run and "
+                            "check-system default to " + gazestab::app::default_settings_file("gazestab.toml").string() +
+                            "; the file config-reference rewrites");
 
-  std::string run_config = gazestab::app::default_settings_file("gazestab.toml").string();
   std::optional<double> duration;
   auto* run_cmd = app.add_subcommand("run", "run the stabilizer (default: the simulated head)");
-  run_cmd->add_option("--config", run_config, "runtime settings (TOML)")->check(CLI::ExistingFile)->capture_default_str();
-  run_cmd->add_option("--duration", duration, "stop after S seconds")->check(CLI::PositiveNumber);
+  run_cmd->add_option("--duration", duration, "stop after S seconds (default: until SIGINT/SIGTERM/SIGHUP)")
+      ->check(gazestab::cli::positive());
   std::optional<std::string> control_socket;
   run_cmd->add_option("--control-socket", control_socket,
                       "the control socket's path, instead of [control] socket (\"\" = none)");
@@ -233,71 +254,57 @@ int main(int argc, char** argv) {
   ctl_cmd->add_option("SOCKET", ctl_socket, "the daemon's control socket ([control] socket)")->required();
   ctl_cmd->add_option("CMD", ctl_words, "the request and its arguments")->required();
 
-  std::string check_file;
-  auto* check_cmd = app.add_subcommand("check-config", "validate a settings file and exit");
-  check_cmd->add_option("FILE", check_file, "runtime settings (TOML)")->required();
+  app.add_subcommand("check-config", "validate a settings file and exit");
 
-  std::string reference_file;
   auto* reference_cmd = app.add_subcommand(
       "config-reference",
-      "print every settings key (Markdown); with FILE, FILE rewritten with the reference comments "
+      "print every settings key (Markdown); with CONFIG, CONFIG rewritten with the reference comments "
       "(config/gazestab.toml is exactly that for itself)");
-  reference_cmd->add_option("FILE", reference_file, "runtime settings (TOML)")->check(CLI::ExistingFile);
 
   BenchOptions bench;
   auto* bench_cmd = app.add_subcommand("bench-loop", "run the loop and write its timing as JSON");
-  bench_cmd->add_option("--config", bench.config, "runtime settings (TOML)")->required();
   bench_cmd->add_option("--rate", bench.rate_hz, "loop rate, Hz")
       ->required()
-      ->check(CLI::Range(gazestab::app::kMinLoopRateHz, gazestab::app::kMaxLoopRateHz));
-  bench_cmd->add_option("--duration", bench.duration_s, "seconds")->required()->check(CLI::PositiveNumber);
+      ->check(gazestab::cli::finite_in(gazestab::app::kMinLoopRateHz, gazestab::app::kMaxLoopRateHz, "Hz"));
+  bench_cmd->add_option("--duration", bench.duration_s, "run time, s")->required()->check(gazestab::cli::positive());
   bench_cmd->add_option("--json", bench.json, "output file")->required();
   bench_cmd->add_option("--histogram", bench.histogram,
                         "also write the wake-up and compute histograms here, in cyclictest's -h format");
 
-  std::string identify_config, identify_out;
+  std::string identify_out;
   auto* identify_cmd = app.add_subcommand(
       "identify", "measure the head's joint responses and the gyro's latency; write the model keys");
-  identify_cmd->add_option("--config", identify_config, "runtime settings (TOML)")->required()->check(CLI::ExistingFile);
   identify_cmd->add_option("--out", identify_out, "the model file to write (TOML)")->required();
 
-  std::string system_config = gazestab::app::default_settings_file("gazestab.toml").string();
   auto* system_cmd = app.add_subcommand(
       "check-system", "check what the configured real-time setup, CPU, CAN interface and serial port need");
-  system_cmd->add_option("--config", system_config, "runtime settings (TOML)")->check(CLI::ExistingFile);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int status = app.exit(e);
-    return *ctl_cmd && status != 0 ? 2 : status;  // ctl: 2 for bad usage (docs/control.md)
+  gazestab::cli::list_program_options(app);
+  if (const auto status = gazestab::cli::parse(app, argc, argv)) return *status;
+  const CLI::App& subcommand = *app.get_subcommands().front();
+  const std::string settings = settings_file_for(subcommand, config);
+  if (settings.empty() && &subcommand != ctl_cmd && &subcommand != reference_cmd) {
+    return gazestab::cli::refuse("gazestab", subcommand.get_name() + ": a settings file is required (CONFIG or --config CONFIG)");
   }
-  try {
-    if (*run_cmd) return run(run_config, duration, control_socket);
-    if (*ctl_cmd) return ctl(ctl_socket, ctl_words);
-    if (*identify_cmd) return identify(identify_config, identify_out);
-    if (*bench_cmd) return bench_loop(bench, command_line(argc, argv));
-    if (*system_cmd) return check_system(system_config);
-    if (*reference_cmd) {
-      fmt::print("{}", reference_file.empty()
-                           ? gazestab::app::schema::render_reference()
-                           : gazestab::app::schema::render_settings_file(reference_file));
-      return 0;
+  return gazestab::cli::run("gazestab", [&] {
+    try {
+      if (*run_cmd) return run(settings, duration, control_socket);
+      if (*ctl_cmd) return ctl(ctl_socket, ctl_words);
+      if (*identify_cmd) return identify(settings, identify_out);
+      if (*bench_cmd) {
+        bench.config = settings;
+        return bench_loop(bench, command_line(argc, argv));
+      }
+      if (*system_cmd) return check_system(settings);
+      if (*reference_cmd) {
+        fmt::print("{}", settings.empty() ? gazestab::app::schema::render_reference()
+                                          : gazestab::app::schema::render_settings_file(settings));
+        return 0;
+      }
+      return check_config(settings);
+    } catch (const gazestab::app::RealtimeRefused& e) {
+      say_to_stderr(Priority::error, "gazestab: refused to start: {} ([loop] require_realtime = true)", e.what());
+      return gazestab::app::kExitSystemRefused;
     }
-    const auto checked = gazestab::app::load_settings(check_file);
-    for (const auto& warning : gazestab::app::settings_warnings(checked)) {
-      say_to_stderr(Priority::warning, "gazestab: warning: {}", warning);
-    }
-    say(Priority::info, "{}: ok", check_file);
-    return 0;
-  } catch (const gazestab::app::RealtimeRefused& e) {
-    fmt::print(stderr, "gazestab: refused to start: {} ([loop] require_realtime = true)\n", e.what());
-    return gazestab::app::kExitSystemRefused;
-  } catch (const gazestab::ConfigError& e) {
-    say_to_stderr(Priority::error, "gazestab: refused: {}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    say_to_stderr(Priority::error, "gazestab: {}", e.what());
-    return 1;
-  }
+  });
 }
