@@ -239,8 +239,9 @@ TEST_F(DaemonVcan, UnpluggedImuWithZeroFallbackZeroesIfbCommands) {
   ASSERT_NO_FATAL_FAILURE(start_daemon(duration));
   ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (ifb)", 30000));
 
-  // The MTx now reports a head rotation (0.05 rad/s about each sensor axis): iFB counters it.
-  ASSERT_TRUE(mtx_->write_stdin("0 0.05 0.05 0.05\n"));
+  // The MTx now reports a head rotation (0.05 rad/s = 2.865 deg/s about each sensor axis): iFB
+  // counters it.
+  ASSERT_TRUE(mtx_->write_stdin("0 2.865 2.865 2.865\n"));
   const Span turning = host(std::nullopt, 0.8);
   const auto cmds_turning = head_commands();
   const auto during = stats(cmds_turning, turning.begin + 0.3, turning.end);

@@ -110,12 +110,12 @@ std::unique_ptr<test::ChildProcess> start_mtx(const std::vector<std::string>& ex
 TEST(ImuPort, AReplugAtTheSamePathIsOpenedAndConfiguredAgain) {
   Rig rig;
   const Supervisor supervisor(rig.via, std::chrono::milliseconds(20));
-  auto mtx = start_mtx({"--link", rig.link, "--gyro", "0.1", "0", "0"});
+  auto mtx = start_mtx({"--link", rig.link, "--gyro", "5.7", "0", "0"});  // deg/s: 0.1 rad/s
   ASSERT_TRUE(rig.run_until([&] { return rig.io.imu_configurator().done() && rig.samples > 10; }));
   EXPECT_EQ(rig.port.link().opens, 1U);
   mtx->stop();  // unplugged
   ASSERT_TRUE(rig.run_until([&] { return !rig.io.state().sensors.imu_port_open; }));
-  mtx = start_mtx({"--link", rig.link, "--gyro", "0.2", "0", "0"});  // re-plugged
+  mtx = start_mtx({"--link", rig.link, "--gyro", "11.5", "0", "0"});  // re-plugged, 0.2 rad/s
   ASSERT_TRUE(rig.run_until([&] { return rig.io.state().w_S.x() > 0.15; }));
   EXPECT_TRUE(rig.io.imu_configurator().done());
   EXPECT_EQ(rig.port.link().opens, 2U);

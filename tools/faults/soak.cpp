@@ -247,7 +247,8 @@ void Soak::inject(Fault& f) {
     trickle_left_ = f.kind == "garbage_encoders" ? 100 : 150;
     while (trickle_left_ > 0) tick();
   } else if (f.kind == "gyro_nan" || f.kind == "gyro_absurd") {
-    mtx_->write_stdin(f.kind == "gyro_nan" ? "0 nan nan nan\n" : "0 1000 -1000 1000\n");
+    // gazestab-mtx reads deg/s: 57296 deg/s is 1000 rad/s, beyond any [imu] gyro_range_deg_s.
+    mtx_->write_stdin(f.kind == "gyro_nan" ? "0 nan nan nan\n" : "0 57296 -57296 57296\n");
     hold();
     mtx_->write_stdin("0 0 0 0\n");
   }

@@ -6,9 +6,12 @@
 // Runs until SIGTERM or SIGINT (then removes its --link and closes the pty: an unplug).
 //
 // Examples:
-//   gazestab-mtx --gyro 0.1 0 -0.2                 # constant rate of turn, rad/s
-//   gen_signal | gazestab-mtx --gyro-file -        # lines "t gx gy gz", t in s since measuring;
-//                                                  # nan, inf, -inf and huge values (1e9) are sent as given
+// Rates of turn are typed in deg/s, as every angle of the tools (docs/cli.md); the MTx sends
+// rad/s.
+//   gazestab-mtx --gyro 5 0 -10                    # constant rate of turn, deg/s
+//   gen_signal | gazestab-mtx --gyro-file -        # lines "t gx gy gz", t in s since measuring,
+//                                                  # deg/s; nan, inf, -inf and huge values (1e9)
+//                                                  # are sent as given (fault tests)
 //   gazestab-mtx --corrupt-every 10 --stop-after 2 # flip a byte in every 10th frame, silent after 2 s
 //   gazestab-mtx --link /tmp/mtx0                  # /tmp/mtx0 -> the pty (made atomically, removed at
 //                                                  # exit): a restarted emulator is a re-plugged MTx
@@ -29,6 +32,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <deque>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -40,7 +44,7 @@
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_frame.hpp"
 #include "xsens_mt/mt_parser.hpp"
-#include "common/version.hpp"
+#include "common/cli.hpp"
 
 namespace {
 
@@ -62,11 +66,17 @@ void sleep_until(std::int64_t deadline_ns) {
   }
 }
 
-/// The gyro signal: a constant, or timed lines "t gx gy gz" read without blocking from a file
-/// or a pipe ("-" = stdin); the latest line with t <= elapsed time applies.
+/// deg/s -> the rad/s the MTx sends.
+Vec3 rad_s_of(double x_deg_s, double y_deg_s, double z_deg_s) {
+  constexpr double kRad = std::numbers::pi / 180.0;
+  return {static_cast<float>(x_deg_s * kRad), static_cast<float>(y_deg_s * kRad), static_cast<float>(z_deg_s * kRad)};
+}
+
+/// The gyro signal: a constant, or timed lines "t gx gy gz" (deg/s) read without blocking from a
+/// file or a pipe ("-" = stdin); the latest line with t <= elapsed time applies.
 class GyroSource {
  public:
-  explicit GyroSource(const Vec3& constant) : value_(constant) {}
+  explicit GyroSource(const Vec3& constant_rad_s) : value_(constant_rad_s) {}
 
   bool open(const std::string& path) {
     fd_ = path == "-" ? STDIN_FILENO : ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -85,7 +95,7 @@ class GyroSource {
  private:
   struct Point {
     double t;
-    Vec3 gyr;
+    Vec3 gyr;  ///< rad/s
   };
 
   void read_lines() {
@@ -95,10 +105,9 @@ class GyroSource {
       text_.append(chunk.data(), static_cast<std::size_t>(n));
     }
     for (std::size_t end = text_.find('\n'); end != std::string::npos; end = text_.find('\n')) {
-      Point point{};
-      if (std::sscanf(text_.c_str(), "%lf %f %f %f", &point.t, &point.gyr[0], &point.gyr[1],
-                      &point.gyr[2]) == 4) {
-        pending_.push_back(point);
+      double t = 0.0, x = 0.0, y = 0.0, z = 0.0;
+      if (std::sscanf(text_.c_str(), "%lf %lf %lf %lf", &t, &x, &y, &z) == 4) {
+        pending_.push_back({t, rad_s_of(x, y, z)});
       }
       text_.erase(0, end + 1);
     }
@@ -304,44 +313,45 @@ class MtxEmulator {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Emulates an Xsens MTx on a pseudo-terminal; prints the slave path first."};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-mtx"));
-  std::vector<float> gyro{0.0F, 0.0F, 0.0F};
+  CLI::App app{"Emulates an Xsens MTx on a pseudo-terminal; prints the slave path first.", "gazestab-mtx"};
+  cli::apply(app, "gazestab-mtx");
+  std::vector<double> gyro_deg_s{0.0, 0.0, 0.0};
   std::string gyro_file;
   Faults faults;
-  app.add_option("--gyro", gyro, "constant rate of turn X Y Z, rad/s")->expected(3);
-  app.add_option("--gyro-file", gyro_file, "lines 't gx gy gz' (t in s since GoToMeasurement), - = stdin");
-  app.add_option("--corrupt-every", faults.corrupt_every, "flip a byte in every Nth MTData frame");
-  app.add_option("--stop-after", faults.stop_after_s, "go silent S seconds after GoToMeasurement");
+  app.add_option("--gyro", gyro_deg_s, "constant rate of turn X Y Z, deg/s")->expected(3)->check(cli::finite());
+  app.add_option("--gyro-file", gyro_file,
+                 "lines 't gx gy gz' (t in s since GoToMeasurement, rates in deg/s), - = stdin");
+  app.add_option("--corrupt-every", faults.corrupt_every, "flip a byte in every Nth MTData frame (0 = never)");
+  app.add_option("--stop-after", faults.stop_after_s, "go silent S seconds after GoToMeasurement (0 = never)")
+      ->check(cli::finite_in(0.0, 1e6, "s"));
   std::string link;
   app.add_option("--link", link, "a symlink to the pty at this path (replaced atomically, removed at exit)");
   bool measuring = false;
   app.add_flag("--measuring", measuring, "stream calibrated data from the start, as a powered-up MTx");
   std::string baud_pair;
   app.add_option("--baud-mismatch", baud_pair,
-                 "MTX_BAUD:HOST_BAUD: bytes both ways as a UART at the other rate reads them");
-  CLI11_PARSE(app, argc, argv);
+                 "MTX_BAUD:HOST_BAUD, bit/s: bytes both ways as a UART at the other rate reads them");
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
   if (!baud_pair.empty()) {
     faults.baud_mismatch = parse_baud_pair(baud_pair);
     if (!faults.baud_mismatch) {
-      fmt::print(stderr, "gazestab-mtx: --baud-mismatch wants MTX_BAUD:HOST_BAUD, e.g. 115200:57600\n");
-      return 2;
+      return cli::refuse("gazestab-mtx", "--baud-mismatch wants MTX_BAUD:HOST_BAUD, e.g. 115200:57600");
     }
   }
 
-  GyroSource source({gyro[0], gyro[1], gyro[2]});
+  GyroSource source(rad_s_of(gyro_deg_s[0], gyro_deg_s[1], gyro_deg_s[2]));
   if (!gyro_file.empty() && !source.open(gyro_file)) {
-    std::perror(gyro_file.c_str());
-    return 1;
+    fmt::print(stderr, "gazestab-mtx: {}\n", cli::os_error("--gyro-file " + gyro_file));
+    return cli::kExitFailure;
   }
   gazestab::hal::PseudoTerminal pty;
   if (!pty.open()) {
     fmt::print(stderr, "gazestab-mtx: {}\n", pty.error());
-    return 1;
+    return cli::kExitFailure;
   }
   if (!link.empty() && !make_link(pty.slave_path(), link)) {
-    std::perror(link.c_str());
-    return 1;
+    fmt::print(stderr, "gazestab-mtx: {}\n", cli::os_error("--link " + link));
+    return cli::kExitFailure;
   }
   struct sigaction action {};
   action.sa_handler = &on_signal;

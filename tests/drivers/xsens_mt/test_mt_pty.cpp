@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 #include <string>
 
 #include "serial/serial_port.hpp"
@@ -25,6 +26,12 @@ namespace {
 using Vec3 = std::array<float, 3>;
 constexpr int LINE_TIMEOUT_MS = 10'000;
 constexpr std::int64_t GENEROUS_NS = 20'000'000'000LL;
+
+/// What gazestab-mtx sends for rates typed in deg/s: rad/s, computed as it does.
+Vec3 rad_s(double x_deg_s, double y_deg_s, double z_deg_s) {
+  constexpr double kRad = std::numbers::pi / 180.0;
+  return {static_cast<float>(x_deg_s * kRad), static_cast<float>(y_deg_s * kRad), static_cast<float>(z_deg_s * kRad)};
+}
 
 std::int64_t now_ns() {
   timespec ts{};
@@ -94,7 +101,7 @@ class MtHost {
 };
 
 TEST(XsensMtPty, ConfiguresTheEmulatorAndReceivesTheGivenGyro) {
-  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--gyro", "0.25", "-0.5", "1.5"}, gazestab::test::piped());
+  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--gyro", "14.5", "-30", "90"}, gazestab::test::piped());  // deg/s
   std::string path;
   ASSERT_TRUE(mtx.read_line(path, LINE_TIMEOUT_MS));
   MtConfig config;
@@ -105,17 +112,16 @@ TEST(XsensMtPty, ConfiguresTheEmulatorAndReceivesTheGivenGyro) {
   MtSample sample;
   for (int i = 0; i < 50; ++i) {
     ASSERT_TRUE(host.next_sample(sample));
-    EXPECT_EQ(sample.gyr, (Vec3{0.25F, -0.5F, 1.5F}));
+    EXPECT_EQ(sample.gyr, rad_s(14.5, -30.0, 90.0));
     EXPECT_EQ(sample.acc, (Vec3{0.0F, 0.0F, 9.81F}));
   }
   EXPECT_EQ(host.decoder().stats().counter_gaps, 0U);
   EXPECT_EQ(host.parser().stats().bad_checksum, 0U);
 }
 
-std::string fmt_line(const Vec3& gyr) {
+std::string fmt_line(const std::array<double, 3>& gyr_deg_s) {
   std::array<char, 96> line{};
-  std::snprintf(line.data(), line.size(), "0 %.9g %.9g %.9g\n", static_cast<double>(gyr[0]),
-                static_cast<double>(gyr[1]), static_cast<double>(gyr[2]));
+  std::snprintf(line.data(), line.size(), "0 %.17g %.17g %.17g\n", gyr_deg_s[0], gyr_deg_s[1], gyr_deg_s[2]);
   return line.data();
 }
 
@@ -128,8 +134,9 @@ TEST(XsensMtPty, GyroStreamedThroughAPipeReachesTheSamples) {
   MtHost host(config);
   ASSERT_TRUE(host.open(path));
   ASSERT_TRUE(host.configure()) << host.configurator().failure_text();
-  for (const Vec3& gyr : {Vec3{0.1F, 0.2F, 0.3F}, Vec3{-1.0F, -2.0F, -3.0F}}) {
-    ASSERT_TRUE(mtx.write_stdin(fmt_line(gyr)));
+  for (const std::array<double, 3>& deg_s : {std::array{5.5, 11.0, 17.25}, std::array{-57.0, -114.0, -171.5}}) {
+    const Vec3 gyr = rad_s(deg_s[0], deg_s[1], deg_s[2]);
+    ASSERT_TRUE(mtx.write_stdin(fmt_line(deg_s)));
     MtSample sample;
     do {
       ASSERT_TRUE(host.next_sample(sample));
@@ -138,7 +145,7 @@ TEST(XsensMtPty, GyroStreamedThroughAPipeReachesTheSamples) {
 }
 
 TEST(XsensMtPty, CorruptedFramesAreCountedAndTheRestDecoded) {
-  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--gyro", "1", "2", "3", "--corrupt-every", "4"}, gazestab::test::piped());
+  gazestab::test::ChildProcess mtx({GAZESTAB_MTX, "--gyro", "60", "120", "180", "--corrupt-every", "4"}, gazestab::test::piped());
   std::string path;
   ASSERT_TRUE(mtx.read_line(path, LINE_TIMEOUT_MS));
   MtConfig config;
@@ -150,7 +157,7 @@ TEST(XsensMtPty, CorruptedFramesAreCountedAndTheRestDecoded) {
   MtSample sample;
   for (int i = 0; i < 30; ++i) {
     ASSERT_TRUE(host.next_sample(sample));
-    EXPECT_EQ(sample.gyr, (Vec3{1.0F, 2.0F, 3.0F}));
+    EXPECT_EQ(sample.gyr, rad_s(60.0, 120.0, 180.0));
   }
   // Frames 4, 8, .., 36 of the first 39 were damaged: one lost sample per gap.
   EXPECT_EQ(host.decoder().stats().counter_gaps, 9U);
@@ -172,7 +179,7 @@ TEST(XsensMtPty, NonFiniteAndHugeGyroValuesAreSentAsGiven) {
     ASSERT_TRUE(host.next_sample(sample));
   } while (!std::isnan(sample.gyr[0]));
   EXPECT_TRUE(std::isinf(sample.gyr[1]) && sample.gyr[1] < 0.0F);
-  EXPECT_EQ(sample.gyr[2], 1e9F);
+  EXPECT_EQ(sample.gyr[2], rad_s(0.0, 0.0, 1e9)[2]);
 }
 
 TEST(XsensMtPty, LinkPointsAtThePtyAndGoesAtExit) {
