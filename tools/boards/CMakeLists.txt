@@ -2,5 +2,5 @@
 # interface with a 1 ms absolute-deadline loop.
 add_executable(gazestab-boards boards_main.cpp)
 gazestab_warnings(gazestab-boards)
-target_link_libraries(gazestab-boards PRIVATE gazestab_board_emulator gazestab_hal_can gazestab_config fmt::fmt CLI11::CLI11)
+target_link_libraries(gazestab-boards PRIVATE gazestab_board_emulator gazestab_hal_can gazestab_config gazestab_tools_common fmt::fmt)
 set_target_properties(gazestab-boards PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -15,7 +15,7 @@
 // "gazestab-boards: power cycle: every board silent for MS ms, then at firmware defaults" to
 // stderr. Try it:
 //   gazestab-boards --robot config/robots/icub-v2.toml --iface vcan0 &
-//   cansend vcan0 003#0902; cansend vcan0 $(gazestab-can velocity --robot ... eyes_version 10 --accel 1e6)
+//   cansend vcan0 003#0902; cansend vcan0 $(gazestab-can velocity --robot ... eyes_version 10 --accel 1e5)
 //   candump -L vcan0 | gazestab-can decode --robot config/robots/icub-v2.toml
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -28,10 +28,11 @@
 
 #include "sim/board_emulator.hpp"
 #include "can/can_socket.hpp"
-#include "config/config_error.hpp"
+#include "common/cli.hpp"
+#include "common/input_error.hpp"
 #include "config/robot_loader.hpp"
 #include "icub_can/icub_can_codec.hpp"
-#include "common/version.hpp"
+#include "joint_limits.hpp"
 
 namespace {
 
@@ -56,23 +57,21 @@ bool before(const timespec& a, const timespec& b) {
   return a.tv_sec < b.tv_sec || (a.tv_sec == b.tv_sec && a.tv_nsec < b.tv_nsec);
 }
 
-/// "neck_yaw=12.5" -> home_deg[neck_yaw] = 12.5.
-bool parse_home(const std::vector<std::string>& items, boards::EmulatorOptions& o) {
+/// "neck_yaw=12.5" -> home_deg[neck_yaw] = 12.5; an angle outside the joint's limits is refused.
+void parse_home(const RobotDescription& robot, const std::vector<std::string>& items, boards::EmulatorOptions& o) {
   for (const auto& item : items) {
     const auto eq = item.find('=');
     const auto j = joint_from_name(item.substr(0, eq));
     if (eq == std::string::npos || !j) {
-      fmt::print(stderr, "gazestab-boards: --home wants JOINT=DEG with a joint of the robot, got '{}'\n", item);
-      return false;
+      throw InputError(fmt::format("--home wants JOINT=DEG with a joint of the robot, got '{}'", item));
     }
-    try {
-      o.home_deg[static_cast<std::size_t>(index(*j))] = std::stod(item.substr(eq + 1));
-    } catch (const std::exception&) {
-      fmt::print(stderr, "gazestab-boards: bad degrees in --home '{}'\n", item);
-      return false;
+    double deg = 0.0;
+    if (!CLI::detail::lexical_cast(item.substr(eq + 1), deg)) {
+      throw InputError(fmt::format("--home: bad degrees in '{}'", item));
     }
+    tools::check_joint_angle(robot, *j, deg, "--home");
+    o.home_deg[static_cast<std::size_t>(index(*j))] = deg;
   }
-  return true;
 }
 
 struct LoopStats {
@@ -161,7 +160,7 @@ int run(const RobotDescription& robot, const std::string& iface, const boards::E
 
 int main(int argc, char** argv) {
   CLI::App app{"Emulates the robot's head and torso motor boards on a SocketCAN interface", "gazestab-boards"};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-boards"));
+  cli::apply(app, "gazestab-boards");
   std::string robot_file;
   std::string iface;
   std::vector<std::string> home;
@@ -170,19 +169,20 @@ int main(int argc, char** argv) {
   std::uint32_t reset_silence_ms = 500;
   app.add_option("--robot", robot_file, "robot description (config/robots/*.toml)")->required();
   app.add_option("--iface", iface, "CAN interface, e.g. vcan0")->required();
-  app.add_option("--home", home, "start pose JOINT=DEG (repeatable; default: every joint at 0 deg)");
+  app.add_option("--home", home, "start pose JOINT=DEG within the joint's limits (repeatable; default: every joint at 0 deg)");
   app.add_flag("--firmware-defaults", options.firmware_defaults,
                "power-on vel shift 4 and timeout 2000 ms instead of the configured ones");
   app.add_flag("--require-handshake", options.require_protocol_ack,
                "refuse leaving idle before GET_FIRMWARE_VERSION 1.6");
-  app.add_option("--status-every", status_every_s, "print the joint positions to stderr every S seconds");
+  app.add_option("--status-every", status_every_s, "print the joint positions to stderr every S seconds (0 = never)")
+      ->check(cli::finite_in(0.0, 3600.0, "s"));
   app.add_option("--reset-silence-ms", reset_silence_ms,
-                 "on SIGUSR1 every board is silent this long, then at its firmware power-on defaults")
+                 "on SIGUSR1 every board is silent this long (ms), then at its firmware power-on defaults")
       ->check(CLI::Range(0U, 60000U));
-  CLI11_PARSE(app, argc, argv);
-  if (!parse_home(home, options)) return 1;
-  try {
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
+  return cli::run("gazestab-boards", [&] {
     const RobotDescription robot = load_robot_description(robot_file);
+    parse_home(robot, home, options);
     struct sigaction sa{};
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
@@ -193,8 +193,5 @@ int main(int argc, char** argv) {
     sigemptyset(&reset.sa_mask);
     sigaction(SIGUSR1, &reset, nullptr);
     return run(robot, iface, options, status_every_s, reset_silence_ms);
-  } catch (const ConfigError& e) {
-    fmt::print(stderr, "gazestab-boards: {}\n", e.what());
-    return 1;
-  }
+  });
 }
