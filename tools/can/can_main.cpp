@@ -1,17 +1,23 @@
-// gazestab-can: iCub motor-control CAN frames as text, for cansend/candump pipelines.
+// gazestab-can: iCub motor-control CAN frames as text, for cansend/candump pipelines. --robot
+// is the program's option: before or after the subcommand (docs/cli.md).
 //
-//   gazestab-can velocity --robot R JOINT DEG_PER_S [--accel DEG_PER_S2]
+//   gazestab-can --robot R velocity JOINT DEG_PER_S [--accel DEG_PER_S2]
 //       prints the joint's VELOCITY_MOVE frame as cansend reads it, e.g.
 //       gazestab-can velocity --robot config/robots/icub-v2.toml eyes_version 10   ->  003#1CB0050100
-//   gazestab-can mode --robot R JOINT MODE        (idle, position, velocity, ...)  ->  003#0902
-//   gazestab-can decode --robot R [FILE|-]
+//       A speed beyond the joint's max_vel_deg_s or what the frame carries (32767 units of
+//       2^-vel_shift ticks/ms), an acceleration beyond what it carries, or a non-finite number is
+//       refused (exit 2).
+//   gazestab-can --robot R mode JOINT MODE        (idle, position, velocity, ...)  ->  003#0902
+//   gazestab-can --robot R decode [FILE|-]
 //       reads a candump -L log (or plain ID#DATA lines) and prints one line per frame:
 //       "0.012345 POSITION neck_pitch=1.234 neck_roll=-0.500" (seconds since the first frame).
 //
-// Exit status 0 on success, 1 on a refused argument or unreadable input.
+// Exit status 0 on success, 1 on unreadable input, 2 on a refused argument or robot description.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -19,12 +25,12 @@
 #include <string>
 
 #include "candump_format.hpp"
-#include "config/config_error.hpp"
+#include "common/cli.hpp"
+#include "common/input_error.hpp"
 #include "config/robot_loader.hpp"
 #include "frame_text.hpp"
 #include "icub_can/icub_can_codec.hpp"
 #include "robot/joint_map.hpp"
-#include "common/version.hpp"
 
 namespace {
 
@@ -36,28 +42,45 @@ std::string joint_list() {
   return s;
 }
 
-std::optional<Joint> parse_joint(const std::string& text) {
+Joint parse_joint(const std::string& text) {
   const auto j = joint_from_name(text);
-  if (!j) fmt::print(stderr, "gazestab-can: unknown joint '{}'; valid joints: {}\n", text, joint_list());
-  return j;
+  if (!j) throw InputError(fmt::format("JOINT: unknown joint '{}'; valid joints: {}", text, joint_list()));
+  return *j;
+}
+
+/// Refuses a speed the joint cannot reach (max_vel_deg_s) or the frame cannot carry, and an
+/// acceleration the frame cannot carry: either would be sent saturated, not as asked.
+void check_velocity(const RobotDescription& robot, Joint j, double v, double a) {
+  const JointSpec& spec = robot.joint(j);
+  constexpr double kMaxUnits = 32767.0;  // the frame's int16
+  const double frame_max = std::abs(icub_can::velocity_from_can(kMaxUnits, spec.can));
+  const double max = std::min(spec.max_vel_deg_s, frame_max);
+  if (std::abs(v) > max) {
+    throw InputError(fmt::format("DEG_PER_S: {:g} deg/s is beyond {}'s {:g} deg/s ({})", v, name(j), max,
+                                 max == frame_max ? "what VELOCITY_MOVE carries" : "max_vel_deg_s"));
+  }
+  // The acceleration's unit is the speed's per millisecond (icub_can_codec.hpp).
+  const double accel_max = 1000.0 * frame_max;
+  if (a > accel_max) {
+    throw InputError(fmt::format("--accel: {:g} deg/s^2 is beyond what VELOCITY_MOVE carries for {} ({:g} deg/s^2)",
+                                 a, name(j), accel_max));
+  }
 }
 
 int print_velocity(const RobotDescription& robot, const std::string& joint, double v, double a) {
-  const auto j = parse_joint(joint);
-  if (!j) return 1;
-  fmt::print("{}\n", tools::frame_to_string(icub_can::velocity_move(robot.joint(*j).can, v, a)));
+  const Joint j = parse_joint(joint);
+  check_velocity(robot, j, v, a);
+  fmt::print("{}\n", tools::frame_to_string(icub_can::velocity_move(robot.joint(j).can, v, a)));
   return 0;
 }
 
 int print_mode(const RobotDescription& robot, const std::string& joint, const std::string& mode_text) {
-  const auto j = parse_joint(joint);
-  if (!j) return 1;
+  const Joint j = parse_joint(joint);
   const auto mode = icub_can::control_mode_from_name(mode_text);
   if (!mode) {
-    fmt::print(stderr, "gazestab-can: unknown control mode '{}' (idle, position, velocity, direct, ...)\n", mode_text);
-    return 1;
+    throw InputError(fmt::format("MODE: unknown control mode '{}' (idle, position, velocity, direct, ...)", mode_text));
   }
-  const auto f = icub_can::encode_set_control_mode(icub_can::axis_address(robot.joint(*j).can), *mode);
+  const auto f = icub_can::encode_set_control_mode(icub_can::axis_address(robot.joint(j).can), *mode);
   fmt::print("{}\n", tools::frame_to_string(f));
   return 0;
 }
@@ -97,7 +120,7 @@ int decode_file(const RobotDescription& robot, const std::string& file) {
 
 int main(int argc, char** argv) {
   CLI::App app{"iCub motor-control CAN frames as text (candump/cansend format)", "gazestab-can"};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-can"));
+  cli::apply(app, "gazestab-can");
   app.require_subcommand(1);
   std::string robot_file;
   std::string joint;
@@ -105,30 +128,29 @@ int main(int argc, char** argv) {
   double accel = icub_can::kNoAccel;
   std::string mode;
   std::string file = "-";
+  app.add_option("--robot", robot_file, "robot description (config/robots/*.toml)")->required();
 
   auto* vel = app.add_subcommand("velocity", "print a joint's VELOCITY_MOVE frame");
-  vel->add_option("--robot", robot_file, "robot description (config/robots/*.toml)")->required();
   vel->add_option("JOINT", joint, "joint name (neck_pitch ... eyes_vergence, torso_yaw ...)")->required();
-  vel->add_option("DEG_PER_S", speed, "joint speed, deg/s")->required();
-  vel->add_option("--accel", accel, "acceleration limit, deg/s^2 (default: none, sent as 1)");
+  vel->add_option("DEG_PER_S", speed, "joint speed, deg/s (at most the joint's max_vel_deg_s)")
+      ->required()
+      ->check(cli::finite());
+  vel->add_option("--accel", accel, "acceleration limit, deg/s^2 (0: none, sent as 1)")
+      ->check(cli::finite_in(0.0, 1e12, "deg/s^2"));
 
   auto* mod = app.add_subcommand("mode", "print a joint's SET_CONTROL_MODE frame");
-  mod->add_option("--robot", robot_file, "robot description")->required();
   mod->add_option("JOINT", joint, "joint name")->required();
   mod->add_option("MODE", mode, "idle, position, velocity, direct, forceIdle, ...")->required();
 
   auto* dec = app.add_subcommand("decode", "describe the frames of a candump -L log, one line each");
-  dec->add_option("--robot", robot_file, "robot description")->required();
-  dec->add_option("FILE", file, "log file, - for stdin (default)");
+  dec->add_option("FILE", file, "log file, - for stdin");
+  cli::list_program_options(app);
 
-  CLI11_PARSE(app, argc, argv);
-  try {
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
+  return cli::run("gazestab-can", [&] {
     const RobotDescription robot = load_robot_description(robot_file);
     if (*vel) return print_velocity(robot, joint, speed, accel);
     if (*mod) return print_mode(robot, joint, mode);
     return decode_file(robot, file);
-  } catch (const ConfigError& e) {
-    fmt::print(stderr, "gazestab-can: {}\n", e.what());
-    return 1;
-  }
+  });
 }

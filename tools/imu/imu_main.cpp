@@ -1,4 +1,5 @@
 // gazestab-imu: command-line access to an Xsens MTx, can-utils style. One JSON object per line.
+// --mode and --settings are the program's options: before or after the subcommand (docs/cli.md).
 //
 //   gazestab-imu dump --port /dev/ttyUSB0 [--baud 115200] [--mode 0x0002 --settings 0x00000001]
 //                     [--period 1152] [--count N]
@@ -23,7 +24,7 @@
 #include "xsens_mt/mt_config.hpp"
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_parser.hpp"
-#include "common/version.hpp"
+#include "common/cli.hpp"
 
 namespace {
 
@@ -166,40 +167,35 @@ int dump(const DumpOptions& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Xsens MTx command-line tool: dump a live device or decode a raw capture."};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-imu"));
+  CLI::App app{"Xsens MTx command-line tool: dump a live device or decode a raw capture.", "gazestab-imu"};
+  cli::apply(app, "gazestab-imu");
   app.require_subcommand(1);
 
   DumpOptions dump_options;
+  xsens::MtConfig& mt = dump_options.mt;
+  app.add_option("--mode", mt.output_mode, "OutputMode (of the device, or the capture was made with), e.g. 0x0006");
+  app.add_option("--settings", mt.output_settings, "OutputSettings (MT word, not a settings file), e.g. 0x00000005");
+
   CLI::App* dump_cmd = app.add_subcommand("dump", "configure an MTx and print its samples");
   dump_cmd->add_option("--port", dump_options.port, "serial device, e.g. /dev/ttyUSB0")->required();
-  dump_cmd->add_option("--baud", dump_options.serial.baud, "9600..921600")->capture_default_str();
-  dump_cmd->add_option("--stop-bits", dump_options.serial.stop_bits, "1 or 2")->capture_default_str();
-  dump_cmd->add_option("--mode", dump_options.mt.output_mode, "OutputMode, e.g. 0x0006");
-  dump_cmd->add_option("--settings", dump_options.mt.output_settings, "OutputSettings, e.g. 0x00000005");
-  dump_cmd->add_option("--period", dump_options.mt.period, "1/115200 s, 225 (512 Hz) .. 1152 (100 Hz)");
-  dump_cmd->add_option("--retries", dump_options.mt.retries, "re-sends per configuration request");
+  dump_cmd->add_option("--baud", dump_options.serial.baud, "bit/s, 9600..921600");
+  dump_cmd->add_option("--stop-bits", dump_options.serial.stop_bits, "1 or 2");
+  dump_cmd->add_option("--period", mt.period, "sample period, 1/115200 s: 225 (512 Hz) .. 1152 (100 Hz)");
+  dump_cmd->add_option("--retries", mt.retries, "re-sends per configuration request");
   dump_cmd->add_option("--count", dump_options.count, "exit after N samples (0 = never)");
 
   std::string capture;
-  std::uint16_t mode = xsens::OUTPUTMODE_CALIB;
-  std::uint32_t settings = xsens::OUTPUTSETTINGS_TIMESTAMP_SAMPLECNT;
   CLI::App* decode_cmd = app.add_subcommand("decode", "decode a raw MT byte capture");
-  decode_cmd->add_option("file", capture, "capture file, - = stdin")->required();
-  decode_cmd->add_option("--mode", mode, "OutputMode the capture was made with (0x0002)");
-  decode_cmd->add_option("--settings", settings, "OutputSettings (0x00000001)");
-  CLI11_PARSE(app, argc, argv);
+  decode_cmd->add_option("FILE", capture, "capture file, - = stdin")->required();
+  cli::list_program_options(app);
+  if (const auto status = cli::parse(app, argc, argv)) return *status;
 
   if (dump_cmd->parsed()) {
-    if (const std::string_view why = xsens::validate(dump_options.mt); !why.empty()) {
-      fmt::print(stderr, "gazestab-imu: {}\n", why);
-      return 1;
-    }
+    if (const std::string_view why = xsens::validate(mt); !why.empty()) return cli::refuse("gazestab-imu", why);
     return dump(dump_options);
   }
-  if (!xsens::mtdata_layout(mode, settings).supported) {
-    fmt::print(stderr, "gazestab-imu: mode/settings not supported\n");
-    return 1;
+  if (!xsens::mtdata_layout(mt.output_mode, mt.output_settings).supported) {
+    return cli::refuse("gazestab-imu", "--mode/--settings: this MTData layout is not supported");
   }
-  return decode_capture(capture, mode, settings);
+  return decode_capture(capture, mt.output_mode, mt.output_settings);
 }
