@@ -32,6 +32,6 @@ status=0
 VCAN_TIMEOUT=$(( ${minutes%.*} * 60 + 600 )) "$root/tools/vcan.sh" "$build/bin/gazestab-faults" soak \
   --minutes "$minutes" --seed "$seed" ${kinds:+--kinds "$kinds"} \
   --daemon "$build/bin/gazestab" --boards "$build/bin/gazestab-boards" --mtx "$build/bin/gazestab-mtx" \
-  --robot "$root/config/robots/icub-v2.toml" --settings "$root/config/gazestab.toml" \
+  --robot "$root/config/robots/icub-v2.toml" --config "$root/config/gazestab.toml" \
   --work-dir "$work" || status=$?
 exit "$status"

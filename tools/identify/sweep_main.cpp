@@ -1,5 +1,5 @@
 // gazestab-identify-sweep: identification on simulated plants drawn per seed.
-//   gazestab-identify-sweep [--config FILE] [--spread 0.3] [--seeds 1-10] [--out-dir DIR]
+//   gazestab-identify-sweep [[--config] FILE] [--spread 0.3] [--seeds 1-10] [--out-dir DIR]
 // Per seed: the plant drawn with sim::draw_plant (what `gazestab-slip --plant-spread` draws),
 // `gazestab identify`'s run and fits on it, one line per parameter (drawn, identified, error,
 // within the tolerance: 10 %, dead times and the sensing latency 3 ms), and the worst
@@ -7,7 +7,8 @@
 // gazestab-slip: plant-N-identified.toml (the drawn plant in [sim.plant], the identified model)
 // and plant-N-matched.toml (the same plant, the model = the plant; sensing latency = the
 // configured one + the plant's extra IMU latency); both take the drawn torso time constant (the
-// torso is not identified). Exit 1 when a seed's run is refused.
+// torso is not identified). Exit 1 when a seed's run is refused, 2 on a refused argument or
+// settings file.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -22,7 +23,8 @@
 #include "app/settings.hpp"
 #include "sim/sim_transport.hpp"
 #include "app/settings_paths.hpp"
-#include "common/version.hpp"
+#include "common/cli.hpp"
+#include "common/input_error.hpp"
 
 namespace {
 
@@ -84,22 +86,19 @@ void write_configs(const std::filesystem::path& dir, std::uint64_t seed, const s
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"gazestab identify on simulated plants drawn per seed: identified vs drawn"};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-identify-sweep"));
-  std::string config = gazestab::app::default_settings_file("sim.toml").string(), seeds = "1-10", out_dir;
-  double spread = 0.3;
-  app.add_option("--config", config, "runtime settings (transport = \"sim\")")->check(CLI::ExistingFile);
-  app.add_option("--spread", spread, "draw_plant's spread")->check(CLI::Range(0.0, 0.5));
-  app.add_option("--seeds", seeds, "N or N-M");
-  app.add_option("--out-dir", out_dir, "write plant-N-identified.toml and plant-N-matched.toml here");
-  CLI11_PARSE(app, argc, argv);
+/// "N" or "N-M" -> [N, M]; refused otherwise.
+std::pair<std::uint64_t, std::uint64_t> seed_range(const std::string& seeds) {
   const auto dash = seeds.find('-');
-  const std::uint64_t first = std::stoull(seeds.substr(0, dash));
-  const std::uint64_t last = dash == std::string::npos ? first : std::stoull(seeds.substr(dash + 1));
+  std::uint64_t first = 0, last = 0;
+  if (!CLI::detail::lexical_cast(seeds.substr(0, dash), first) ||
+      !CLI::detail::lexical_cast(dash == std::string::npos ? seeds : seeds.substr(dash + 1), last) || last < first) {
+    throw gazestab::InputError("--seeds must be N or N-M with N <= M, not '" + seeds + "'");
+  }
+  return {first, last};
+}
 
+int sweep(const std::string& config, double spread, const std::string& seeds, const std::string& out_dir) {
+  const auto [first, last] = seed_range(seeds);
   auto settings = gazestab::app::load_settings(config);
   settings.sim.torso_motion = "none";
   std::map<std::string, std::pair<double, std::uint64_t>> worst;
@@ -138,4 +137,19 @@ int main(int argc, char** argv) {
                absolute ? " ms" : " %", seed);
   }
   return failures == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"gazestab identify on simulated plants drawn per seed: identified vs drawn", "gazestab-identify-sweep"};
+  gazestab::cli::apply(app, "gazestab-identify-sweep");
+  std::string config = gazestab::app::default_settings_file("sim.toml").string(), seeds = "1-10", out_dir;
+  double spread = 0.3;
+  gazestab::cli::add_config(app, config, "runtime settings (transport = \"sim\")");
+  app.add_option("--spread", spread, "draw_plant's spread (a fraction)")->check(gazestab::cli::finite_in(0.0, 0.5, ""));
+  app.add_option("--seeds", seeds, "N or N-M");
+  app.add_option("--out-dir", out_dir, "write plant-N-identified.toml and plant-N-matched.toml here");
+  if (const auto status = gazestab::cli::parse(app, argc, argv)) return *status;
+  return gazestab::cli::run("gazestab-identify-sweep", [&] { return sweep(config, spread, seeds, out_dir); });
 }

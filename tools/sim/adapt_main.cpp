@@ -1,5 +1,5 @@
 // gazestab-adapt: the neck model's online adaptation against time, for a convergence plot.
-//   gazestab-adapt --config FILE [--source ifb] [--seconds 40] [--seed 1] [--push DEG] > adapt.csv
+//   gazestab-adapt [[--config] FILE] [--source ifb] [--seconds 40] [--seed 1] [--push DEG] > adapt.csv
 // Runs the controller in lockstep with the simulated head (Exp A's torso motion looped, or an
 // Exp B push of --push deg, or both) with the settings' [estimation] model_adaptation (off: the
 // configured model throughout, for comparison), and prints one CSV row per 0.1 s: time since the motion started, the adapted K, Tw, zeta, Td, the informative
@@ -9,36 +9,35 @@
 
 #include <Eigen/Geometry>
 
-#include <cstdio>
-#include <exception>
 #include <numbers>
 #include <string>
 
 #include "app/settings.hpp"
 #include "sim/lockstep.hpp"
 #include "app/settings_paths.hpp"
-#include "common/version.hpp"
+#include "common/cli.hpp"
 
 int main(int argc, char** argv) {
   namespace gs = gazestab;
-  CLI::App app{"The neck model's online adaptation against time (CSV on stdout)."};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-adapt"));
+  CLI::App app{"The neck model's online adaptation against time (CSV on stdout).", "gazestab-adapt"};
+  gazestab::cli::apply(app, "gazestab-adapt");
   std::string config = gazestab::app::default_settings_file("sim.toml").string();
   std::string source = "ifb";
   double seconds = 40.0;
   std::uint64_t seed = 1;
   double push_deg = 0.0;
   bool no_self_motion = false;
-  app.add_option("--config", config, "runtime settings (the simulated robot and controller)");
+  gazestab::cli::add_config(app, config, "runtime settings (the simulated robot and controller)");
   app.add_option("--source", source, "estimation source: kff | ifb | fused")
       ->check(CLI::IsMember({"kff", "ifb", "fused"}));
-  app.add_option("--seconds", seconds, "seconds of motion")->check(CLI::Range(0.1, 3600.0));
+  app.add_option("--seconds", seconds, "motion, s")->check(gazestab::cli::finite_in(0.1, 3600.0, "s"));
   app.add_option("--seed", seed, "plant seed (calibration error, IMU bias and noise)");
-  app.add_option("--push", push_deg, "an Exp B push of this amplitude, deg (0 = none)");
+  app.add_option("--push", push_deg, "an Exp B push of this amplitude, deg (0 = none)")
+      ->check(gazestab::cli::finite_in(0.0, 45.0, "deg"));
   app.add_flag("--no-self-motion", no_self_motion, "no Exp A torso motion (with --push: Exp B)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto status = gazestab::cli::parse(app, argc, argv)) return *status;
 
-  try {
+  return gazestab::cli::run("gazestab-adapt", [&] {
     gs::app::Settings s = gs::app::load_settings(config);
     for (std::size_t i = 0; i < gs::est::kSourceNames.size(); ++i) {
       if (gs::est::kSourceNames[i] == source) s.controller.estimation.source = static_cast<gs::est::Source>(i);
@@ -73,9 +72,6 @@ int main(int argc, char** argv) {
                  latency.measured_s() * 1e3, latency.correlation(), latency.samples());
       std::fflush(stdout);
     }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "gazestab-adapt: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

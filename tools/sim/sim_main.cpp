@@ -1,8 +1,10 @@
 // gazestab-sim: the paper's experiments in simulation (tools/sim/experiments.hpp).
 //   gazestab-sim --exp A --seed 1 --out results/a1 --json results/a1.json [--ideal] [--plant-spread F]
+//                [[--config] FILE]
 // Writes DIR/optflow.csv, DIR/optflow.png (eq 17), DIR/optflow_authors.png (the authors'
 // metric), DIR/sample_<condition>_{pair,flow}.png for the baseline and the best condition, and
-// the JSON summary; a progress line on stderr. Exit 1 on a bad argument or a write error.
+// the JSON summary; a progress line on stderr. Exit 1 on a write error, 2 on a refused argument or
+// settings file.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -12,17 +14,19 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 #include "experiments.hpp"
 #include "report.hpp"
 #include "app/settings_paths.hpp"
-#include "common/version.hpp"
+#include "common/cli.hpp"
+#include "common/input_error.hpp"
 
 int main(int argc, char** argv) {
   namespace ex = gazestab::experiments;
-  CLI::App app{"Run one of the paper's experiments (A, B) or C in lockstep simulation."};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-sim"));
+  CLI::App app{"Run one of the paper's experiments (A, B) or C in lockstep simulation.", "gazestab-sim"};
+  gazestab::cli::apply(app, "gazestab-sim");
   std::string exp_name;
   std::uint64_t seed = 1;
   std::string out_dir;
@@ -40,26 +44,25 @@ int main(int argc, char** argv) {
   app.add_flag("--ideal", ideal, "turn every plant imperfection off");
   app.add_option("--plant-spread", plant_spread,
                  "draw each plant parameter from the seed within +-F of [sim.plant] (as gazestab-slip)")
-      ->check(CLI::Range(0.0, 0.9));
-  app.add_option("--config", config, "runtime settings (the simulated robot and controller)");
+      ->check(gazestab::cli::finite_in(0.0, 0.9, ""));
+  gazestab::cli::add_config(app, config, "runtime settings (the simulated robot and controller)");
   app.add_option("--threads", threads, "conditions run in parallel")->check(CLI::Range(1, 64));
   app.add_option("--supersample", supersample, "camera rays per pixel side")->check(CLI::Range(1, 8));
-  app.add_option("--noise", noise, "camera sensor noise, grey levels (sigma)")->check(CLI::NonNegativeNumber);
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--noise", noise, "camera sensor noise, grey levels (sigma)")
+      ->check(gazestab::cli::finite_in(0.0, 255.0, "grey levels"));
+  if (const auto status = gazestab::cli::parse(app, argc, argv)) return *status;
 
   ex::Experiment id{};
   if (!ex::parse_experiment(exp_name, id)) {
-    std::fprintf(stderr, "gazestab-sim: --exp must be A, B or C, not '%s'\n", exp_name.c_str());
-    return 1;
+    return gazestab::cli::refuse("gazestab-sim", "--exp must be A, B or C, not '" + exp_name + "'");
   }
-  try {
+  return gazestab::cli::run("gazestab-sim", [&] {
     ex::RunOptions options;
     options.settings = gazestab::app::load_settings(config);
     if (const std::string why = ex::ignored_setting(
             options.settings, gazestab::app::load_settings(gazestab::app::default_settings_file("sim.toml").string()));
         !why.empty()) {
-      std::fprintf(stderr, "gazestab-sim: %s: %s\n", config.c_str(), why.c_str());
-      return 1;
+      throw gazestab::InputError(config + ": " + why);
     }
     options.seed = seed;
     options.ideal = ideal;
@@ -95,9 +98,7 @@ int main(int argc, char** argv) {
     json.close();
     ok = static_cast<bool>(json) && ok;
     if (!ok) {
-      std::fprintf(stderr, "gazestab-sim: cannot write the outputs (%s, %s)\n", out_dir.c_str(),
-                   json_file.c_str());
-      return 1;
+      throw std::runtime_error(fmt::format("cannot write the outputs ({}, {})", out_dir, json_file));
     }
     fmt::print("Exp {} seed {}{}: {:.0f} s\nplant: {}\n", ex::to_string(id), seed, ideal ? " (ideal)" : "",
                result.wall_time_s, ex::describe_plant(ex::plant_params(options)));
@@ -110,9 +111,6 @@ int main(int argc, char** argv) {
     const ex::Comparisons p = ex::compare(result);
     fmt::print("mean reduction {:.1f} %, kFF over iFB {:.1f} points, neck+eyes over eyes {:.1f} points\n",
                p.mean_reduction_pct, p.kff_over_ifb_pct, p.neck_eyes_over_eyes_pct);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "\ngazestab-sim: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

@@ -1,29 +1,26 @@
 // gazestab-slip: the experiments' conditions without the camera, for sweeps over seeds.
-//   gazestab-slip --exp B --seeds 1-10 [--plant-spread 0.3] [--ideal] [--config FILE] [--json FILE]
+//   gazestab-slip --exp B --seeds 1-10 [--plant-spread 0.3] [--ideal] [[--config] FILE] [--json FILE]
 // One line per seed and condition, flushed as it is measured: seed, condition, mean wall-point
 // image motion (px/frame), its reduction against the baseline (%), the true camera's angular
 // speed (deg/s), the cycles the controller spent safe (commands zero) in the window. With
-// --plant-spread a "# plant" line per seed gives the plant drawn for it.
+// --plant-spread a "# plant" line per seed gives the plant drawn for it. Exit 1 when a file cannot
+// be written, 2 on a refused argument or settings file.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include <cstdio>
-#include <exception>
+#include <cerrno>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 #include "experiments.hpp"
 #include "app/settings_paths.hpp"
-#include "common/version.hpp"
+#include "common/cli.hpp"
+#include "common/input_error.hpp"
 
 namespace ex = gazestab::experiments;
 
 namespace {
-
-int refuse(const std::string& why) {
-  std::fprintf(stderr, "gazestab-slip: %s\n", why.c_str());
-  return 1;
-}
 
 std::string seed_json(std::uint64_t seed, const ex::RunOptions& options,
                       const std::vector<ex::SlipResult>& results) {
@@ -42,8 +39,8 @@ std::string seed_json(std::uint64_t seed, const ex::RunOptions& options,
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Experiments A, B, C without the camera: image motion of wall points per condition."};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-slip"));
+  CLI::App app{"Experiments A, B, C without the camera: image motion of wall points per condition.", "gazestab-slip"};
+  gazestab::cli::apply(app, "gazestab-slip");
   std::string exp_name;
   std::string seeds_text = "1";
   bool ideal = false;
@@ -55,23 +52,28 @@ int main(int argc, char** argv) {
   app.add_option("--plant-spread", plant_spread,
                  "draw each plant parameter per seed within +-F of [sim.plant] (dead times +-F x 37 ms; "
                  "the extra IMU latency drawn in 0..20 ms, replacing [sim.plant]'s)")
-      ->check(CLI::Range(0.0, 0.9));
+      ->check(gazestab::cli::finite_in(0.0, 0.9, ""));
   app.add_flag("--ideal", ideal, "turn every plant imperfection off");
-  app.add_option("--config", config, "runtime settings (the simulated robot and controller)");
+  gazestab::cli::add_config(app, config, "runtime settings (the simulated robot and controller)");
   app.add_option("--json", json_file, "also write every result and drawn plant here");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto status = gazestab::cli::parse(app, argc, argv)) return *status;
 
   ex::Experiment exp{};
-  if (!ex::parse_experiment(exp_name, exp)) return refuse("--exp must be A, B or C, not '" + exp_name + "'");
+  if (!ex::parse_experiment(exp_name, exp)) {
+    return gazestab::cli::refuse("gazestab-slip", "--exp must be A, B or C, not '" + exp_name + "'");
+  }
   const auto seeds = ex::parse_seeds(seeds_text);
-  if (!seeds) return refuse("--seeds must be N, N-M or a comma list of them (1-20, 1,3,5), not '" + seeds_text + "'");
-  try {
+  if (!seeds) {
+    return gazestab::cli::refuse("gazestab-slip",
+                                 "--seeds must be N, N-M or a comma list of them (1-20, 1,3,5), not '" + seeds_text + "'");
+  }
+  return gazestab::cli::run("gazestab-slip", [&] {
     ex::RunOptions options;
     options.settings = gazestab::app::load_settings(config);
     if (const std::string why = ex::ignored_setting(
             options.settings, gazestab::app::load_settings(gazestab::app::default_settings_file("sim.toml").string()));
         !why.empty()) {
-      return refuse(config + ": " + why);
+      throw gazestab::InputError(config + ": " + why);
     }
     options.ideal = ideal;
     options.plant_spread = plant_spread;
@@ -92,10 +94,8 @@ int main(int argc, char** argv) {
     if (!json_file.empty()) {
       std::ofstream out(json_file);
       out << json << "  ]\n}\n";
-      if (!out) return refuse("cannot write " + json_file);
+      if (!out) throw std::runtime_error(gazestab::cli::os_error("cannot write " + json_file));
     }
-  } catch (const std::exception& e) {
-    return refuse(e.what());
-  }
-  return 0;
+    return 0;
+  });
 }

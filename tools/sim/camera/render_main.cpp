@@ -5,7 +5,8 @@
 // Rotations are about the optical centre: yaw about z_root (+ turns left), pitch about y_root
 // (+ looks up); --move-mm is in the camera frame (x right, y down, z forward).
 // Writes DIR/frame0.png, DIR/frame1.png, DIR/flow_paper.png, DIR/flow_authors.png and prints
-// optFl (eq 17) and the authors' variant in px/frame. Exit 1 if a file cannot be written.
+// optFl (eq 17) and the authors' variant in px/frame. Exit 1 if a file cannot be written, 2 on a
+// refused argument.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -26,12 +27,12 @@
 #include "camera/camera.hpp"
 #include "camera/optical_flow.hpp"
 #include "camera/scene.hpp"
-#include "common/version.hpp"
+#include "common/cli.hpp"
 
 int main(int argc, char** argv) {
   namespace cam = gazestab::camera;
-  CLI::App app{"Render a frame pair of the simulated left camera and its optical flow."};
-  app.set_version_flag("--version", gazestab::version_line("gazestab-render"));
+  CLI::App app{"Render a frame pair of the simulated left camera and its optical flow.", "gazestab-render"};
+  gazestab::cli::apply(app, "gazestab-render");
   double yaw_deg = 0.0;
   double pitch_deg = 0.0;
   std::vector<double> move_mm{0.0, 0.0, 0.0};
@@ -41,19 +42,22 @@ int main(int argc, char** argv) {
   int threads = -1;
   double noise = 0.0;
   std::string out_dir;
-  app.add_option("--yaw-deg", yaw_deg, "rotation about z_root between the frames, deg");
-  app.add_option("--pitch-deg", pitch_deg, "rotation about y_root between the frames, deg");
+  app.add_option("--yaw-deg", yaw_deg, "rotation about z_root between the frames, deg")
+      ->check(gazestab::cli::finite_in(-180.0, 180.0, "deg"));
+  app.add_option("--pitch-deg", pitch_deg, "rotation about y_root between the frames, deg")
+      ->check(gazestab::cli::finite_in(-90.0, 90.0, "deg"));
   app.add_option("--move-mm", move_mm, "translation in the camera frame (x y z), mm")
       ->expected(3)
-      ->allow_extra_args(false);
+      ->allow_extra_args(false)
+      ->check(gazestab::cli::finite());
   app.add_option("--seed", seed, "scene texture seed");
   app.add_option("--supersample", supersample, "rays per pixel side")->check(CLI::Range(1, 8));
   app.add_option("--bench", bench, "also time this many renders and report ms/frame");
   app.add_option("--noise", noise, "sensor noise added to each frame, grey levels (sigma)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(gazestab::cli::finite_in(0.0, 255.0, "grey levels"));
   app.add_option("--threads", threads, "cv::setNumThreads (default: OpenCV's choice)");
   app.add_option("--out", out_dir, "output directory (created)")->required();
-  CLI11_PARSE(app, argc, argv);
+  if (const auto status = gazestab::cli::parse(app, argc, argv)) return *status;
 
   if (threads >= 0) {
     cv::setNumThreads(threads);
@@ -94,7 +98,7 @@ int main(int argc, char** argv) {
   ok = cam::save_flow_png((dir / "flow_authors.png").string(), f1, flow_a) && ok;
   if (!ok) {
     std::fprintf(stderr, "gazestab-render: cannot write into %s\n", out_dir.c_str());
-    return 1;
+    return gazestab::cli::kExitFailure;
   }
   fmt::print("optfl_paper {:.4f} px/frame\noptfl_authors {:.4f} px/frame\n",
              cam::optfl_paper_from_flow(flow_p), cam::optfl_authors_from_flow(flow_a));
