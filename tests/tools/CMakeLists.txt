@@ -1,4 +1,4 @@
-foreach(dir common can boards kin)
+foreach(dir common can boards kin cli)
   add_subdirectory(${dir})
 endforeach()
 if(GAZESTAB_HOST_TOOLS)
