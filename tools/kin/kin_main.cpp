@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
   app.add_option("--head", head_deg,
                  "neck pitch roll yaw, eyes tilt version vergence, deg, within the joints' limits")
       ->required()
+      ->default_str("")  // no default to show
       ->expected(6)
       ->allow_extra_args(false)
       ->check(gazestab::cli::finite());
