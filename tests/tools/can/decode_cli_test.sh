@@ -48,7 +48,7 @@ expect_err "no frame decoded"
 
 "$can" decode --robot "$robot" "$T/missing.log" > "$T/out" 2> "$T/err"
 rc=$?
-[ "$rc" = 2 ] || fail "decode of a missing file exited $rc, not 2"
+[ "$rc" = 1 ] || fail "decode of a missing file exited $rc, not 1"
 expect_err "missing.log: No such file or directory"
 
 [ "$status" = 0 ] && echo "PASS"

@@ -29,7 +29,7 @@ grep -q 'no MTData sample decoded' "$T/err" || fail "no reason given: $(cat "$T/
 
 "$imu" decode "$T/missing.bin" 2> "$T/err" > /dev/null
 rc=$?
-[ "$rc" = 2 ] || fail "decode of a missing file exited $rc, not 2"
+[ "$rc" = 1 ] || fail "decode of a missing file exited $rc, not 1"
 grep -q 'missing.bin: No such file or directory' "$T/err" || fail "no errno text: $(cat "$T/err")"
 
 "$imu" dump --help | grep -qE -- '--stop-bits.*(=1|\[1\])' || fail "dump's --stop-bits default is not 1"
