@@ -454,13 +454,13 @@ TEST_F(DaemonFaults, NanAndAbsurdGyroZeroTheCommandsUntilSaneAgain) {
   ASSERT_NO_FATAL_FAILURE(start_daemon(120.0));
   ASSERT_NO_FATAL_FAILURE(wait_for_output("gazestab: stabilizing (ifb)", 30000));
   const auto turning = [&](const char* when) {
-    ASSERT_TRUE(mtx_->write_stdin("0 0.05 0.05 0.05\n"));
+    ASSERT_TRUE(mtx_->write_stdin("0 2.865 2.865 2.865\n"));  // deg/s: 0.05 rad/s
     const Span s = host(std::nullopt, 1.0);
     const auto st = stats(head_commands(), s.begin + 0.4, s.end);
     EXPECT_GT(st[kNeckYaw].largest(), 0.5) << when << ": iFB does not counter a turning head\n" << describe(st, 0.6);
   };
   turning("before");
-  for (const char* bad : {"0 nan nan nan\n", "0 1000 -1000 1000\n"}) {
+  for (const char* bad : {"0 nan nan nan\n", "0 57296 -57296 57296\n"}) {  // deg/s: 1000 rad/s
     const double t_fault = faults::monotonic_s();
     ASSERT_TRUE(mtx_->write_stdin(bad));
     host(std::nullopt, 1.0);
