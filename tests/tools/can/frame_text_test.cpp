@@ -16,8 +16,8 @@ const JointMap& map() {
 }
 
 std::string describe(std::string_view text) {
-  hal::CanFrame f;
-  EXPECT_TRUE(parse_frame(text, f)) << text;
+  TextFrame f;
+  EXPECT_EQ(parse_frame_text(text, f), TextError::none) << text;
   return describe_frame(f, map());
 }
 
@@ -40,24 +40,18 @@ TEST(FrameText, DescribesCommandsBroadcastsAndReplies) {
   EXPECT_EQ(describe("5FF#00"), "OTHER 5FF#00");
 }
 
-std::string describe_any(std::string_view text) {
-  TextFrame f;
-  EXPECT_EQ(parse_frame_text(text, f), TextError::none) << text;
-  return describe_frame(f, map());
-}
-
 TEST(FrameText, DescribesExtendedRemoteAndErrorFramesInCandumpNotation) {
-  EXPECT_EQ(describe_any("003#0902"), "SET_CONTROL_MODE eyes_version velocity");
-  EXPECT_EQ(describe_any("1f334455#1122"), "EXTENDED 1F334455#1122");
-  EXPECT_EQ(describe_any("003#r"), "REMOTE_REQUEST 003#R");
-  EXPECT_EQ(describe_any("1F334455#R2"), "REMOTE_REQUEST 1F334455#R2");
-  EXPECT_EQ(describe_any("20000040#0000000000000000"), "ERRORFRAME 20000040#0000000000000000 bus-off");
-  EXPECT_EQ(describe_any("20000104#0050000000000000"),
+  EXPECT_EQ(describe("003#0902"), "SET_CONTROL_MODE eyes_version velocity");
+  EXPECT_EQ(describe("1f334455#1122"), "EXTENDED 1F334455#1122");
+  EXPECT_EQ(describe("003#r"), "REMOTE_REQUEST 003#R");
+  EXPECT_EQ(describe("1F334455#R2"), "REMOTE_REQUEST 1F334455#R2");
+  EXPECT_EQ(describe("20000040#0000000000000000"), "ERRORFRAME 20000040#0000000000000000 bus-off");
+  EXPECT_EQ(describe("20000104#0050000000000000"),
             "ERRORFRAME 20000104#0050000000000000 controller-problem{rx-error-passive,back-to-error-active},"
             "restarted-after-bus-off");
-  EXPECT_EQ(describe_any("20000080#0000000000007F80"),
+  EXPECT_EQ(describe("20000080#0000000000007F80"),
             "ERRORFRAME 20000080#0000000000007F80 bus-error,error-counter-tx-rx{{127}{128}}");
-  EXPECT_EQ(describe_any("20000000#"), "ERRORFRAME 20000000# no error class");
+  EXPECT_EQ(describe("20000000#"), "ERRORFRAME 20000000# no error class");
 }
 
 }  // namespace
