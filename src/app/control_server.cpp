@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <stdexcept>
+#include <thread>
 
 #include "app/timing_report.hpp"
 #include "os/clock.hpp"
@@ -28,7 +29,7 @@ std::string utc_now() {
 ControlServer::ControlServer(const std::string& socket_path, loop::ControlChannel& channel,
                              CycleLog& log, std::int64_t period_ns)
     : listener_(socket_path), channel_(channel), log_(log), period_ns_(period_ns), wanted_(channel.wanted()) {
-  thread_ = std::thread([this] { serve(); });
+  thread_ = hal::Thread(kStackBytes, [this] { serve(); });
 }
 
 ControlServer::~ControlServer() {

@@ -9,12 +9,12 @@
 #include <cstdint>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "app/control_protocol.hpp"
 #include "app/cycle_log.hpp"
 #include "loop/control_channel.hpp"
+#include "os/thread.hpp"
 #include "os/unix_stream.hpp"
 
 namespace gazestab::app {
@@ -33,6 +33,9 @@ class ControlServer {
   ~ControlServer();
 
  private:
+  /// Its thread's stack (not RLIMIT_STACK's 8 MiB, all resident under mlockall): each of the
+  /// daemon's ordinary threads touched about 13 KiB, the control socket's serving commands.
+  static constexpr std::size_t kStackBytes = 64u << 10;
   struct Client {
     hal::UnixStream stream;
     LineSplitter lines;
@@ -59,7 +62,7 @@ class ControlServer {
   std::vector<HandledCommand> last_;
   std::unique_ptr<loop::LoopTiming> timing_ = std::make_unique<loop::LoopTiming>();
   std::atomic<bool> stop_{false};
-  std::thread thread_;
+  hal::Thread thread_;
 };
 
 }  // namespace gazestab::app

@@ -34,7 +34,7 @@ NotifyDecision NotifySchedule::step(std::uint32_t cycles, std::int64_t now_ns) {
 ServiceNotifier::ServiceNotifier(hal::NotifySocket socket, std::optional<std::int64_t> watchdog_us,
                                  const std::atomic<std::uint32_t>& cycles)
     : socket_(std::move(socket)), schedule_(watchdog_us), cycles_(cycles) {
-  if (socket_.enabled()) thread_ = std::thread([this] { run(); });
+  if (socket_.enabled()) thread_ = hal::Thread(kStackBytes, [this] { run(); });
 }
 
 ServiceNotifier::~ServiceNotifier() { stopping(); }

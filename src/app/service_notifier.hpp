@@ -11,9 +11,9 @@
 #include <cstdint>
 #include <mutex>
 #include <optional>
-#include <thread>
 
 #include "os/service_manager.hpp"
+#include "os/thread.hpp"
 
 namespace gazestab::app {
 
@@ -58,6 +58,9 @@ class ServiceNotifier {
   std::uint64_t send_failures() const noexcept { return send_failures_.load(); }
 
  private:
+  /// Its thread's stack (not RLIMIT_STACK's 8 MiB, all resident under mlockall): each of the
+  /// daemon's ordinary threads touched about 13 KiB, the control socket's serving commands.
+  static constexpr std::size_t kStackBytes = 64u << 10;
   void run();
   void send(const char* state);
 
@@ -68,7 +71,7 @@ class ServiceNotifier {
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stop_ = false;
-  std::thread thread_;
+  hal::Thread thread_;
 };
 
 }  // namespace gazestab::app

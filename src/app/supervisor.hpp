@@ -6,6 +6,8 @@
 #include <chrono>
 #include <thread>
 
+#include "os/thread.hpp"
+
 #include "loop/transport.hpp"
 
 namespace gazestab::app {
@@ -13,7 +15,7 @@ namespace gazestab::app {
 class Supervisor {
  public:
   Supervisor(loop::Transport& transport, std::chrono::milliseconds period)
-      : thread_([this, &transport, period] {
+      : thread_(kStackBytes, [this, &transport, period] {
           while (!stop_.load()) {
             transport.service();
             std::this_thread::sleep_for(period);
@@ -27,8 +29,11 @@ class Supervisor {
   }
 
  private:
+  /// Its thread's stack (not RLIMIT_STACK's 8 MiB, all resident under mlockall): each of the
+  /// daemon's ordinary threads touched about 13 KiB, the control socket's serving commands.
+  static constexpr std::size_t kStackBytes = 64u << 10;
   std::atomic<bool> stop_{false};
-  std::thread thread_;
+  hal::Thread thread_;
 };
 
 }  // namespace gazestab::app
