@@ -6,9 +6,12 @@
 #include <sys/mman.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <string>
+
+#include "os/thread.hpp"
 
 namespace gazestab::hal {
 namespace {
@@ -19,19 +22,34 @@ std::string errno_text(const char* what, int err) {
 
 struct ThreadStart {
   const std::function<void()>* body;
-  std::size_t stack_bytes;
+  std::size_t prefault_bytes;
+  std::size_t used_bytes = 0;  ///< out: how deep the body's stack went
 };
 
-// Touches the stack once so its pages are resident before the first cycle.
-[[gnu::noinline]] void prefault_stack(std::size_t bytes) {
-  auto* volatile page = static_cast<volatile unsigned char*>(alloca(bytes));
-  for (std::size_t i = 0; i < bytes; i += 4096) page[i] = 0;
+constexpr unsigned char kStackPaint = 0xA5;
+
+// Paints the stack below this frame once: its pages are resident before the first cycle, and
+// the deepest byte the body writes shows afterwards. Returns the painted region's lowest byte.
+[[gnu::noinline]] std::uintptr_t prefault_stack(std::size_t bytes) {
+  auto* const region = static_cast<volatile unsigned char*>(alloca(bytes));
+  for (std::size_t i = 0; i < bytes; ++i) region[i] = kStackPaint;
+  return reinterpret_cast<std::uintptr_t>(region);
+}
+
+// The painted bytes the body overwrote, from the region's top down to the deepest one.
+[[gnu::noinline, gnu::no_sanitize_address]] std::size_t painted_bytes_used(std::uintptr_t lowest,
+                                                                            std::size_t bytes) {
+  const auto* const region = reinterpret_cast<const volatile unsigned char*>(lowest);
+  std::size_t untouched = 0;
+  while (untouched < bytes && region[untouched] == kStackPaint) ++untouched;
+  return bytes - untouched;
 }
 
 void* thread_entry(void* arg) {
-  const auto* start = static_cast<const ThreadStart*>(arg);
-  prefault_stack(start->stack_bytes);
+  auto* start = static_cast<ThreadStart*>(arg);
+  const std::uintptr_t painted = prefault_stack(start->prefault_bytes);
   (*start->body)();
+  start->used_bytes = painted_bytes_used(painted, start->prefault_bytes);
   return nullptr;
 }
 
@@ -43,6 +61,8 @@ bool start_and_join(pthread_attr_t* attr, ThreadStart& start) {
 }
 
 }  // namespace
+
+void use_one_malloc_arena() noexcept { mallopt(M_ARENA_MAX, 1); }
 
 void lock_process_memory(const RtSettings& settings, RtReport& report) {
   if (!settings.lock_memory) return;
@@ -62,9 +82,10 @@ void lock_process_memory(const RtSettings& settings, RtReport& report) {
 void run_rt_thread(const RtSettings& settings, RtReport& report,
                    const std::function<void()>& body) {
   ThreadStart start{&body, settings.prefault_stack_bytes};
+  const std::size_t stack_bytes = at_least_minimum_stack(settings.prefault_stack_bytes + kStackSlackBytes);
   pthread_attr_t attr;
   pthread_attr_init(&attr);
-  pthread_attr_setstacksize(&attr, settings.prefault_stack_bytes + (1u << 20));
+  pthread_attr_setstacksize(&attr, stack_bytes);
   if (settings.priority > 0) {
     sched_param param{};
     param.sched_priority = settings.priority;
@@ -88,11 +109,12 @@ void run_rt_thread(const RtSettings& settings, RtReport& report,
     report.pinned = false;
     pthread_attr_t plain;
     pthread_attr_init(&plain);
-    pthread_attr_setstacksize(&plain, settings.prefault_stack_bytes + (1u << 20));
+    pthread_attr_setstacksize(&plain, stack_bytes);
     start_and_join(&plain, start);
     pthread_attr_destroy(&plain);
   }
   pthread_attr_destroy(&attr);
+  report.stack_used_bytes = start.used_bytes;
 }
 
 }  // namespace gazestab::hal

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstring>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include "common/message.hpp"
@@ -43,8 +44,9 @@ constexpr const char* kCsvHeader =
 }  // namespace
 
 CycleLog::CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std::string about,
-                   double summary_period_s, bool print_summaries, est::Source configured_source)
-    : ring_(std::make_unique<Ring>()),
+                   double summary_period_s, bool print_summaries, est::Source configured_source,
+                   std::size_t ring_records)
+    : ring_(std::make_unique<Ring>(ring_records)),
       timing_(std::make_unique<loop::LoopTiming>()),
       file_settings_(file),
       anchor_(anchor),
@@ -53,7 +55,7 @@ CycleLog::CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std
       print_summaries_(print_summaries && summary_period_s > 0.0),
       configured_(configured_source) {
   if (!file.file.empty()) start_file(file.file);
-  thread_ = std::thread([this] { drain_loop(); });
+  thread_ = hal::Thread(kStackBytes, [this] { drain_loop(); });
 }
 
 CycleLog::~CycleLog() { stop(); }
@@ -91,7 +93,7 @@ void CycleLog::copy_timing(loop::LoopTiming& out) const {
 
 void CycleLog::stop() {
   stopping_.store(true);
-  if (thread_.joinable()) thread_.join();
+  thread_.join();
 }
 
 void CycleLog::drain_loop() {

@@ -10,12 +10,12 @@
 #include <memory>
 #include <mutex>
 #include <string>
-#include <thread>
 
 #include "app/timing_log_file.hpp"
 #include "loop/controller.hpp"
 #include "loop/fixed_rate.hpp"
 #include "loop/spsc_ring.hpp"
+#include "os/thread.hpp"
 
 namespace gazestab::app {
 
@@ -28,14 +28,15 @@ struct LogRecord {
 
 class CycleLog {
  public:
-  static constexpr std::size_t kCapacity = 8192;  ///< 8 s at 1 kHz
-  using Ring = loop::SpscRing<LogRecord, kCapacity>;
+  using Ring = loop::SpscRing<LogRecord>;
 
   /// Opens the timing log (`file.file` empty: none; its header anchors t_s at `anchor` and says
-  /// `about`: the settings and the version) and starts the drain thread. Throws
+  /// `about`: the settings and the version), allocates a ring of `ring_records` (rounded up to a
+  /// power of two: what the drain thread may fall behind by) and starts the drain thread. Throws
   /// std::runtime_error.
   CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std::string about,
-           double summary_period_s, bool print_summaries, est::Source configured_source);
+           double summary_period_s, bool print_summaries, est::Source configured_source,
+           std::size_t ring_records);
   ~CycleLog();
   CycleLog(const CycleLog&) = delete;
   CycleLog& operator=(const CycleLog&) = delete;
@@ -45,6 +46,7 @@ class CycleLog {
   /// Drains what is left and joins the thread.
   void stop();
   std::uint64_t dropped() const noexcept { return ring_->dropped(); }
+  std::size_t ring_capacity() const noexcept { return ring_->capacity(); }
 
   // From any thread but the control thread (the control socket's `log` and `status`).
   /// Starts the timing log in `csv_path` (an existing one rotated away, the header first; the
@@ -61,6 +63,9 @@ class CycleLog {
   void copy_timing(loop::LoopTiming& out) const;
 
  private:
+  /// Its thread's stack (not RLIMIT_STACK's 8 MiB, all resident under mlockall): each of the
+  /// daemon's ordinary threads touched about 13 KiB, the control socket's serving commands.
+  static constexpr std::size_t kStackBytes = 64u << 10;
   void drain_loop();
   void write(const LogRecord& r);
   void report_changes(const loop::CycleReport& r);
@@ -84,7 +89,7 @@ class CycleLog {
   bool print_summaries_;
   est::Source configured_;
   std::atomic<bool> stopping_{false};
-  std::thread thread_;
+  hal::Thread thread_;
   // Drain-thread state.
   bool first_ = true;
   loop::CycleReport last_{};

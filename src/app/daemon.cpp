@@ -60,17 +60,19 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   if (settings.rt.require_realtime) {
     if (const auto why = realtime_refusal(settings.rt, hal::probe_realtime(settings.rt))) throw RealtimeRefused(*why);
   }
+  hal::use_one_malloc_arena();  // before the log's, the control socket's and the supervisor's threads
   RunResult result;
   const auto transport = make_transport(settings, hal::monotonic_ns());
   loop::GazeController controller(settings.robot, settings.controller);
+  const double rate = settings.controller.rate_hz;
   const ClockAnchor anchor{hal::realtime_ns(), hal::monotonic_ns()};
   CycleLog log(settings.log, anchor,
                fmt::format("settings {} fnv1a64 {:016x}", settings.file.string(), settings.digest),
-               settings.log.summary_period_s, options.print_summary_lines, settings.controller.estimation.source);
+               settings.log.summary_period_s, options.print_summary_lines, settings.controller.estimation.source,
+               static_cast<std::size_t>(std::ceil(settings.log.buffer_s * rate)));
 
   // The head boards are enabled by the controller's I/O layer from the first cycles, paced
   // inside the cycle (loop/head_io.hpp).
-  const double rate = settings.controller.rate_hz;
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate));
   loop::ControlChannel control({true, settings.controller.estimation.source, 0, 0});
   std::optional<ControlServer> server;
@@ -115,6 +117,8 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
     }
   });
   result.memory.resident = hal::read_resident_set();
+  result.memory.control_stack_used_bytes = rt.stack_used_bytes;
+  result.memory.control_stack_prefaulted_bytes = settings.rt.prefault_stack_bytes;
   notifier.stopping();
   server.reset();
 

@@ -26,6 +26,8 @@ struct MemoryReport {
   std::optional<hal::PageFaults> process_faults_after_1s;  ///< every thread of the process
   std::optional<hal::PageFaults> control_faults_after_1s;  ///< the control thread alone
   std::size_t controller_bytes = sizeof(loop::GazeController);  ///< the controller's state
+  std::size_t control_stack_used_bytes = 0;        ///< the deepest the control thread's stack went
+  std::size_t control_stack_prefaulted_bytes = 0;  ///< the part of it touched before the first cycle
 };
 
 struct RunResult {

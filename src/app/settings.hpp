@@ -36,9 +36,11 @@ struct SerialSettings {
   int stop_bits = 1;
 };
 
-/// The timing log's file, size limit and rotation, and the once-a-second line.
+/// The timing log's file, size limit and rotation, the once-a-second line, and how far the log
+/// thread may fall behind the loop.
 struct LogSettings : TimingLogSettings {
   double summary_period_s = 1.0;
+  double buffer_s = 4.0;  ///< the records of this many seconds of cycles fit in the log's ring
 };
 
 struct ControlSettings {

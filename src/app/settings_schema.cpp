@@ -446,6 +446,10 @@ std::vector<Section> make_sections() {
                            "rotated timing logs kept (FILE.1 the newest); the oldest beyond is removed",
                            [](Settings& s, const Value& v) { s.log.keep_files = static_cast<int>(v.integer); }),
                    std::int64_t{5}),
+      with_default(number("buffer_s", "s", 0.1, 600.0,
+                          "cycles the log thread may fall behind by (a slow disk or terminal) before records are dropped and counted; about 350 bytes of memory per cycle of it",
+                          [](Settings& s, const Value& v) { s.log.buffer_s = v.number; }),
+                   4.0),
   }});
 
   out.push_back(Section{"control", "The runtime control socket (docs/control.md); `gazestab run --control-socket PATH` overrides it.", {

@@ -45,6 +45,8 @@ std::string timing_fields(const loop::LoopTiming& t) {
 /// Whole microseconds, truncated like cyclictest's (and like the 1-us bins).
 long whole_us(double us) { return static_cast<long>(std::floor(us)); }
 
+std::string kib_text(std::size_t bytes) { return fmt::format("{:.1f}", static_cast<double>(bytes) / 1024.0); }
+
 std::string mib(const std::optional<std::uint64_t>& kib) {
   return kib ? fmt::format("{:.1f} MiB", static_cast<double>(*kib) / 1024.0) : "unknown";
 }
@@ -64,9 +66,13 @@ std::string describe(const MemoryReport& memory) {
                          memory.process_faults_after_1s->minor, memory.control_faults_after_1s->minor,
                          memory.process_faults_after_1s->major, memory.control_faults_after_1s->major);
   }
+  const bool whole_stack = memory.control_stack_used_bytes >= memory.control_stack_prefaulted_bytes;
   return fmt::format("memory: VmRSS {}, VmHWM {}; controller state {} bytes\n"
-                     "page faults after the first second: {}",
-                     mib(memory.resident.rss_kib), mib(memory.resident.hwm_kib), memory.controller_bytes, faults);
+                     "page faults after the first second: {}\n"
+                     "control thread stack: {} KiB used of {} KiB prefaulted{}",
+                     mib(memory.resident.rss_kib), mib(memory.resident.hwm_kib), memory.controller_bytes, faults,
+                     kib_text(memory.control_stack_used_bytes), kib_text(memory.control_stack_prefaulted_bytes),
+                     whole_stack ? " (all of it: it may go deeper, unprefaulted)" : "");
 }
 
 std::string timing_json(const loop::LoopTiming& timing) { return fmt::format("{{{}}}", timing_fields(timing)); }
