@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 
 namespace gazestab::lti {
@@ -23,35 +24,47 @@ inline void first_order(double gain, double time_constant_s, Eigen::Matrix2d& A,
   B << gain / time_constant_s, 0.0;
 }
 
-/// Phi = e^{A T}, Gamma = int_0^T e^{A s} ds B, from exp([A B; 0 0] T) by scaling and squaring
-/// of a Taylor series (scaled norm < 1/2, order 18: error << 1e-16). N states (2 for the joint
-/// responses; 3 when the identification integrates the velocity to a position).
+/// Phi = e^{A T}, Gamma = int_0^T e^{A s} ds B, from exp([A B; 0 0] T) = [Phi Gamma; 0 1] by
+/// scaling and squaring of a Taylor series (scaled norm < 1/2, order 18: error << 1e-16), on the
+/// blocks: the augmented matrix's last row stays zero, so each term is an N x N product and a
+/// matrix-vector one (for N = 2 the same numbers, bit for bit, as the 3 x 3 products, at 40 % of
+/// their instructions). N states (2 for the joint responses; 3 when the identification
+/// integrates the velocity to a position).
 template <int N>
 inline void zoh_discretize(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, N, 1>& B,
                            double T, Eigen::Matrix<double, N, N>& Phi,
                            Eigen::Matrix<double, N, 1>& Gamma) noexcept {
-  using Augmented = Eigen::Matrix<double, N + 1, N + 1>;
-  Augmented M = Augmented::Zero();
-  M.template topLeftCorner<N, N>() = A * T;
-  M.template topRightCorner<N, 1>() = B * T;
+  using Square = Eigen::Matrix<double, N, N>;
+  using Column = Eigen::Matrix<double, N, 1>;
+  const Square AT = A * T;
+  const Column BT = B * T;
+  double norm = 0.0;  // the augmented matrix's infinity norm
+  for (int i = 0; i < N; ++i) {
+    Eigen::Matrix<double, 1, N + 1> row;
+    row << AT.row(i), BT(i);
+    norm = std::max(norm, row.cwiseAbs().sum());
+  }
   int squarings = 0;
   double scale = 1.0;  // 2^-squarings
-  double norm = M.cwiseAbs().rowwise().sum().maxCoeff();
   while (norm > 0.5 && squarings < 60) {
     norm *= 0.5;
     scale *= 0.5;
     ++squarings;
   }
-  const Augmented Ms = M * scale;
-  Augmented E = Augmented::Identity();
-  Augmented term = Augmented::Identity();
+  const Square As = AT * scale;
+  const Column Bs = BT * scale;
+  Phi.setIdentity();
+  Gamma.setZero();
+  Square term = Square::Identity();  // the series' k-th term: (A T)^k / k! and (A T)^(k-1) B T / k!
   for (int k = 1; k <= 18; ++k) {
-    term = (term * Ms) / static_cast<double>(k);
-    E += term;
+    Gamma += (term * Bs) / static_cast<double>(k);
+    term = (term * As) / static_cast<double>(k);
+    Phi += term;
   }
-  for (int s = 0; s < squarings; ++s) E = (E * E).eval();
-  Phi = E.template topLeftCorner<N, N>();
-  Gamma = E.template topRightCorner<N, 1>();
+  for (int s = 0; s < squarings; ++s) {
+    Gamma = (Phi * Gamma + Gamma).eval();
+    Phi = (Phi * Phi).eval();
+  }
 }
 
 }  // namespace gazestab::lti
