@@ -59,8 +59,9 @@ void JointResponseModel::set_input_age_cycles(int cycles) noexcept {
 
 void JointResponseModel::reset() noexcept {
   x_.setZero();
+  x_prev_.setZero();
   y_.setZero();
-  displacement_.setZero();
+  u_integral_.setZero();
   for (Eigen::Vector3d& u : u_) u.setZero();
   head_ = 0;
 }
@@ -90,18 +91,17 @@ void JointResponseModel::discretize(double dt) noexcept {
 const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return y_;
   if (dt != dt_) discretize(dt);
-  head_ = (head_ + 1) % kMaxInputs;
+  constexpr std::size_t kMask = kMaxInputs - 1;
+  head_ = (head_ + 1) & static_cast<int>(kMask);
   Eigen::Vector3d& newest = u_[static_cast<std::size_t>(head_)];
   for (int i = 0; i < 3; ++i) newest(i) = std::isfinite(u(i)) ? u(i) : 0.0;
-  const auto lag = [this](int j) -> const Eigen::Vector3d& {
-    return u_[static_cast<std::size_t>((head_ - j + kMaxInputs) % kMaxInputs)];
-  };
-  const Eigen::Matrix<double, 2, 3> x_prev = x_;
-  x_ = (Phi_ * x_ + Gamma1_ * lag(n_ + 2).transpose() + Gamma0_ * lag(n_ + 1).transpose()).eval();
+  const Eigen::Vector3d& u_old = u_[static_cast<std::size_t>(head_ - n_ - 2) & kMask];  // u_{k-n-2}
+  const Eigen::Vector3d& u_new = u_[static_cast<std::size_t>(head_ - n_ - 1) & kMask];  // u_{k-n-1}
+  x_prev_ = x_;
+  x_ = (Phi_ * x_ + Gamma1_ * u_old.transpose() + Gamma0_ * u_new.transpose()).eval();
   y_ = x_.row(0).transpose();
   // The delayed input over the step: u_{k-n-2} for its first f, u_{k-n-1} for the rest.
-  const Eigen::Vector3d u_integral = f_ * lag(n_ + 2) + (dt - f_) * lag(n_ + 1);
-  displacement_ = (A_inv_.row(0) * (x_ - x_prev - B_ * u_integral.transpose())).transpose();
+  u_integral_ = f_ * u_old + (dt - f_) * u_new;
   return y_;
 }
 
@@ -114,6 +114,7 @@ InternalModelEstimator::InternalModelEstimator(const InternalModelParams& params
       torso_now_(JointResponseModel::first_order(1.0, params.torso_time_constant_s, 0.0)) {
   set_neck_response({params.neck_gain, params.neck_natural_period_s, params.neck_damping,
                      params.neck_dead_time_s});
+  torso_decay_eyes_ = torso_decay(params_.eye_latency_s());
   // The neck command the loop hands over is the previous cycle's: already a cycle on the bus.
   neck_.set_input_age_cycles(1);
   neck_at_eyes_.set_input_age_cycles(1);
@@ -129,6 +130,7 @@ void InternalModelEstimator::set_neck_response(const SecondOrderResponse& neck) 
                          params_.sensing_latency_s + neck.dead_time_s);
   neck_at_eyes_.set_second_order(neck.gain, neck.natural_period_s, neck.damping,
                                  std::max(neck.dead_time_s - params_.eye_latency_s(), 0.0));
+  torso_decay_neck_ = torso_decay(params_.neck_latency_s());
 }
 
 void InternalModelEstimator::set_sensing_latency(double latency_s) noexcept {
@@ -181,7 +183,9 @@ void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double 
   const bool dt_ok = dt > 0.0 && std::isfinite(dt);
   double alpha = 1.0;
   if (params_.residual_cutoff_hz > 0.0 && dt_ok) {
-    alpha = -std::expm1(-2.0 * std::numbers::pi * params_.residual_cutoff_hz * dt);
+    alpha = residual_alpha_(dt, [this](double h) {
+      return -std::expm1(-2.0 * std::numbers::pi * params_.residual_cutoff_hz * h);
+    });
   }
   w_res_ += alpha * (raw - w_res_);
   if (!w_res_.allFinite()) {
@@ -198,13 +202,16 @@ void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double 
   }
 }
 
-void InternalModelEstimator::torso_at_action(double latency_s, Eigen::Vector3d& y) const noexcept {
+double InternalModelEstimator::torso_decay(double latency_s) const noexcept {
+  return std::exp(-latency_s / std::max(params_.torso_time_constant_s, 1e-4));
+}
+
+void InternalModelEstimator::torso_at_action(double decay, Eigen::Vector3d& y) const noexcept {
   if (!params_.latency_compensation) {
     y = q_T_dot_;  // the command, as plain kFF
     return;
   }
-  // The first-order response from its present state, the command held for latency_s.
-  const double decay = std::exp(-latency_s / std::max(params_.torso_time_constant_s, 1e-4));
+  // The first-order response from its present state, the command held for the latency.
   y = q_T_dot_ + decay * (torso_now_.velocity() - q_T_dot_);
 }
 
@@ -229,8 +236,8 @@ void InternalModelEstimator::estimate(const kin::HeadKinematicsData& data,
                                       FixationVelocity& x_fp_dot) const noexcept {
   Eigen::Vector3d y_T_neck;
   Eigen::Vector3d y_T_eyes;
-  torso_at_action(params_.neck_latency_s(), y_T_neck);
-  torso_at_action(params_.eye_latency_s(), y_T_eyes);
+  torso_at_action(torso_decay_neck_, y_T_neck);
+  torso_at_action(torso_decay_eyes_, y_T_eyes);
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_neck;
   x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * y_T_eyes;
   x_fp_dot.w += w_res_ + horizon_scale_ * params_.neck_horizon_s() * w_res_rate_;

@@ -35,6 +35,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "common/per_period.hpp"
 #include "estimation/fixation_velocity.hpp"
 #include "kinematics/head_kinematics.hpp"
 #include "robot/head_dynamics.hpp"
@@ -123,6 +124,7 @@ class JointResponseModel {
   /// Input history kept, cycles: the delay is clamped to (kMaxInputs - 3) dt (253 ms at 1 kHz;
   /// 6 KB per model).
   static constexpr int kMaxInputs = 256;
+  static_assert((kMaxInputs & (kMaxInputs - 1)) == 0, "the input ring is indexed by a mask");
 
   static JointResponseModel second_order(double gain, double natural_period_s, double damping,
                                          double delay_s) noexcept;
@@ -149,8 +151,10 @@ class JointResponseModel {
   /// The modelled velocities at the last step, rad/s.
   const Eigen::Vector3d& velocity() const noexcept { return y_; }
   /// The integral of the modelled velocities over the last step (exact: from x' = A x + B u,
-  /// int x = A^-1 (x_k - x_{k-1} - B int u)), rad.
-  const Eigen::Vector3d& displacement() const noexcept { return displacement_; }
+  /// int x = A^-1 (x_k - x_{k-1} - B int u)), rad. Computed here: most models never ask.
+  Eigen::Vector3d displacement() const noexcept {
+    return (A_inv_.row(0) * (x_ - x_prev_ - B_ * u_integral_.transpose())).transpose();
+  }
   /// Whole cycles n of the delay used for the last dt, and the fraction f, s.
   int delay_cycles() const noexcept { return n_; }
   double delay_fraction_s() const noexcept { return f_; }
@@ -170,8 +174,9 @@ class JointResponseModel {
   int n_ = 0;
   double f_ = 0.0;
   Eigen::Matrix<double, 2, 3> x_ = Eigen::Matrix<double, 2, 3>::Zero();  ///< column per joint
+  Eigen::Matrix<double, 2, 3> x_prev_ = Eigen::Matrix<double, 2, 3>::Zero();  ///< before the last step
   Eigen::Vector3d y_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d displacement_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d u_integral_ = Eigen::Vector3d::Zero();  ///< the delayed input over the last step
   std::array<Eigen::Vector3d, kMaxInputs> u_{};  ///< ring, u_[head_] the newest
   int head_ = 0;
 };
@@ -237,9 +242,11 @@ class InternalModelEstimator {
 
  private:
   void filter_residual(const Eigen::Vector3d& raw, double dt) noexcept;
-  /// The torso's modelled velocity latency_s from now (the command itself without latency
-  /// compensation), rad/s.
-  void torso_at_action(double latency_s, Eigen::Vector3d& y) const noexcept;
+  /// The torso's modelled velocity when its first-order response decayed by `decay` (the latency
+  /// from now, torso_decay()), the command itself without latency compensation, rad/s.
+  void torso_at_action(double decay, Eigen::Vector3d& y) const noexcept;
+  /// e^{-latency / tau_T}: what is left of the torso's response after latency_s.
+  double torso_decay(double latency_s) const noexcept;
   /// T(w) above.
   void disturbance_translation(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w,
                                Eigen::Vector3d& v) const noexcept;
@@ -259,6 +266,9 @@ class InternalModelEstimator {
   Eigen::Vector3d w_res_rate_ = Eigen::Vector3d::Zero();
   bool residual_started_ = false;  ///< w_res_prev_ holds a residual of the previous observe()
   double horizon_scale_ = 1.0;
+  double torso_decay_neck_ = 0.0;  ///< torso_decay(neck_latency_s()), with the neck's plant
+  double torso_decay_eyes_ = 0.0;  ///< torso_decay(eye_latency_s())
+  PerPeriod residual_alpha_;       ///< the residual low-pass's step factor at the period
 };
 
 }  // namespace gazestab::est

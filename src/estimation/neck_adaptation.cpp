@@ -110,7 +110,8 @@ void NeckAdaptation::sample(const Eigen::Vector3d& dq, double dt) noexcept {
     psi.col(i) = (displacement_.col(i) - displacement_.col(0)) / kSensitivityStep;
   }
   if (!(psi.squaredNorm() > kMinExcitation * kIncrementVariance) || !psi.allFinite()) return;
-  P_ /= std::exp(-dt / std::max(params_.memory_s, dt));  // forgetting, only while informed
+  // Forgetting, only while informed.
+  P_ /= forgetting_(dt, [this](double h) { return std::exp(-h / std::max(params_.memory_s, h)); });
   correct(dq - displacement_.col(0), psi);
 }
 

@@ -24,6 +24,7 @@
 #include <array>
 #include <cstdint>
 
+#include "common/per_period.hpp"
 #include "estimation/internal_model.hpp"
 #include "robot/head_dynamics.hpp"
 
@@ -109,6 +110,7 @@ class NeckAdaptation {
   double since_discretized_s_ = 0.0;
   int warm_up_ = kWarmUpCycles;
   std::uint32_t updates_ = 0;
+  PerPeriod forgetting_;  ///< lambda at the period
 };
 
 }  // namespace gazestab::est

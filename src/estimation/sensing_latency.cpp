@@ -65,7 +65,7 @@ void SensingLatency::push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w,
 bool SensingLatency::correlate(const Eigen::Vector3d& g, double gyro_age_s, double dt) noexcept {
   const Eigen::Vector3d* e_now = encoder_rate(0);
   if (e_now == nullptr || e_now->isZero() || g.norm() < kMinRate) return false;
-  const double lambda = std::exp(-dt / params_.memory_s);
+  const double lambda = lambda_(dt, [this](double h) { return std::exp(-h / params_.memory_s); });
   for (int j = 0; j < kMaxLags; ++j) {
     const Eigen::Vector3d* e = encoder_rate(j);
     C_[static_cast<std::size_t>(j)] = lambda * C_[static_cast<std::size_t>(j)] + (e ? g.dot(*e) : 0.0);

@@ -24,6 +24,7 @@
 #include <array>
 #include <cstdint>
 
+#include "common/per_period.hpp"
 #include "robot/head_dynamics.hpp"
 
 namespace gazestab::est {
@@ -121,6 +122,7 @@ class SensingLatency {
   double offered_s_;
   double peak_correlation_ = 0.0;
   double since_offer_s_ = 0.0;
+  PerPeriod lambda_;  ///< the correlations' forgetting factor at the period
   std::uint32_t samples_ = 0;
 };
 
