@@ -21,12 +21,20 @@ std::uint32_t get_u32(const std::array<std::uint8_t, 8>& d, std::size_t at) {
   return v;
 }
 
+/// std::round (halves away from zero) of an x within +-2^62, without the libm call it is on
+/// x86-64 (the truncating conversion is exact there, and so is the fraction x - trunc(x)).
+double round_half_away(double x) {
+  const double t = static_cast<double>(static_cast<std::int64_t>(x));
+  const double fraction = x - t;
+  return fraction >= 0.5 ? t + 1.0 : fraction <= -0.5 ? t - 1.0 : t;
+}
+
 /// round(x) saturated to the symmetric range +-max of Int (S_16 in CanBusMotionControl: +-32767).
 template <typename Int>
 Int saturate_round(double x) {
   constexpr double hi = static_cast<double>(std::numeric_limits<Int>::max());
   if (std::isnan(x)) return 0;
-  return static_cast<Int>(std::clamp(std::round(x), -hi, hi));
+  return static_cast<Int>(std::clamp(round_half_away(std::clamp(x, -hi - 1.0, hi + 1.0)), -hi, hi));
 }
 
 /// 2^vel_shift (a shift, not ldexp: this runs for every joint's command every cycle).

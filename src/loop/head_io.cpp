@@ -51,6 +51,9 @@ HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
       imu_config_(params.imu),
       plausibility_(params.plausibility, robot) {
   boards_.fill(BoardLifecycle(params.boards));
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    accel_can_[static_cast<std::size_t>(i)] = icub_can::accel_to_can(params.command_accel_deg_s2, map_.can(head_joint(i)));
+  }
 }
 
 const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcept {
@@ -259,8 +262,10 @@ void HeadIo::send_references(Transport& transport, const HeadCommand& command) n
     sent = 0.0;
     if (foreign_joint(i)) continue;  // another host commands the group: we leave it alone
     const double rad_s = i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3);
-    if (send(transport, icub_can::velocity_move(map_.can(head_joint(i)), rad_s / kDeg,
-                                                params_.command_accel_deg_s2))) {
+    const icub_can::JointCan& can = map_.can(head_joint(i));
+    if (send(transport, icub_can::encode_velocity_move(icub_can::axis_address(can),
+                                                       icub_can::velocity_to_can(rad_s / kDeg, can),
+                                                       accel_can_[static_cast<std::size_t>(i)]))) {
       sent = rad_s / kDeg;
     }
   }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -87,6 +88,18 @@ TEST(IcubCanCodec, UnitRoundTrips) {
   EXPECT_NEAR(ticks_to_deg(deg_to_ticks(12.3, roll), roll), 12.3, 1.0 / 11.375);
   EXPECT_EQ(accel_to_can(kNoAccel, v), 1);
   EXPECT_EQ(accel_to_can(-5.0, v), 1);
+}
+
+/// The codec rounds as std::round does (halves away from zero), saturated, NaN to 0.
+TEST(IcubCanCodec, TicksRoundHalvesAwayFromZeroAndSaturate) {
+  const JointCan unit{};  // 1 tick per degree, no offset
+  constexpr double hi = 2147483647.0;
+  for (const double deg : {0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.49999999999999994, -0.49999999999999994, 7.0,
+                           -7.25, 1e6 + 0.5, hi - 0.5, hi + 0.4, hi + 0.6, -hi - 0.6, 1e300, -1e300}) {
+    const auto expected = static_cast<std::int32_t>(std::clamp(std::round(deg), -hi, hi));
+    EXPECT_EQ(deg_to_ticks(deg, unit), expected) << deg;
+  }
+  EXPECT_EQ(deg_to_ticks(std::nan(""), unit), 0);
 }
 
 TEST(IcubCanCodec, OtherCommandsGolden) {
