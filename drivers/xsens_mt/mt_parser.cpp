@@ -80,8 +80,11 @@ MtParser::Verdict MtParser::judge(std::size_t pos, std::size_t total) const {
   const std::size_t after = pos + total;
   const bool header_follows = starts_frame(after, bid);
   Verdict verdict = Verdict::accept;
+  const auto at = [this](std::size_t i) { return buffer_.begin() + static_cast<std::ptrdiff_t>(i); };
+  // Only a preamble can start a frame: find() jumps to the next one.
   for (std::size_t inner = pos + 1; inner < after; ++inner) {
-    if (!starts_frame(inner, bid)) continue;
+    inner = static_cast<std::size_t>(std::find(at(inner), at(after), PREAMBLE) - buffer_.begin());
+    if (inner == after || !starts_frame(inner, bid)) continue;
     std::size_t inner_total = 0;
     const Candidate candidate = examine(inner, inner_total);
     if (candidate == Candidate::valid) return Verdict::collision;

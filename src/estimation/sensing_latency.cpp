@@ -36,7 +36,7 @@ void SensingLatency::reset() noexcept {
 }
 
 const Eigen::Vector3d* SensingLatency::encoder_rate(int lag) const noexcept {
-  const auto i = static_cast<std::size_t>((head_ - lag + kMaxLags) % kMaxLags);
+  const auto i = static_cast<std::size_t>(head_ - lag) & (kMaxLags - 1);  // kMaxLags: a power of two
   return e_valid_[i] ? &e_[i] : nullptr;
 }
 

@@ -45,6 +45,7 @@ class SensingLatency {
  public:
   /// Candidate lags kept, cycles (at 100 Hz 0..630 ms; at 1 kHz 0..63 ms).
   static constexpr int kMaxLags = 64;
+  static_assert((kMaxLags & (kMaxLags - 1)) == 0, "the encoder-rate ring is indexed by a mask");
   /// The gyro enters the correlation this many cycles late, so that the smallest lags (the
   /// encoders' own age and differentiation make the shift negative) have neighbours on both
   /// sides.
