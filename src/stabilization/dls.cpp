@@ -5,6 +5,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace gazestab::stab {
 
@@ -16,7 +17,7 @@ namespace {
 /// may be near the threshold or singular (the SVD decides).
 template <int N>
 bool solve_undamped(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<double, N, 1>& b,
-                    const DlsParams& params, Eigen::Matrix<double, N, 1>& x,
+                    const DlsParams& params, SigmaMin sigma_min, Eigen::Matrix<double, N, 1>& x,
                     DlsResult& result) noexcept {
   if constexpr (N != 3) {
     return false;
@@ -28,10 +29,14 @@ bool solve_undamped(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<do
     const double threshold = std::max(params.sigma_threshold, 0.0);
     if (J_inv.squaredNorm() * threshold * threshold > 1.0) return false;
     x.noalias() = J_inv * b;
+    result.lambda = 0.0;
+    if (sigma_min == SigmaMin::skipped) {
+      result.sigma_min = std::numeric_limits<double>::quiet_NaN();
+      return true;
+    }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
     eigen.computeDirect((J.transpose() * J).eval(), Eigen::EigenvaluesOnly);
     result.sigma_min = std::sqrt(std::max(eigen.eigenvalues()(0), 0.0));  // increasing order
-    result.lambda = 0.0;
     return true;
   }
 }
@@ -40,11 +45,12 @@ bool solve_undamped(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<do
 
 template <int N>
 DlsResult dls_solve(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<double, N, 1>& b,
-                    const DlsParams& params, Eigen::Matrix<double, N, 1>& x) noexcept {
+                    const DlsParams& params, Eigen::Matrix<double, N, 1>& x,
+                    SigmaMin sigma_min) noexcept {
   DlsResult result;
   x.setZero();
   if (!J.allFinite() || !b.allFinite()) return result;
-  if (solve_undamped(J, b, params, x, result)) return result;
+  if (solve_undamped(J, b, params, sigma_min, x, result)) return result;
   // Square fixed-size input: no QR preconditioner needed. GCC's -Wmaybe-uninitialized fires
   // inside Eigen's JacobiSVD on fixed sizes (a known false positive: the SVD writes every
   // singular value before returning).
@@ -75,9 +81,9 @@ DlsResult dls_solve(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<do
 
 template DlsResult dls_solve<3>(const Eigen::Matrix<double, 3, 3>&,
                                 const Eigen::Matrix<double, 3, 1>&, const DlsParams&,
-                                Eigen::Matrix<double, 3, 1>&) noexcept;
+                                Eigen::Matrix<double, 3, 1>&, SigmaMin) noexcept;
 template DlsResult dls_solve<6>(const Eigen::Matrix<double, 6, 6>&,
                                 const Eigen::Matrix<double, 6, 1>&, const DlsParams&,
-                                Eigen::Matrix<double, 6, 1>&) noexcept;
+                                Eigen::Matrix<double, 6, 1>&, SigmaMin) noexcept;
 
 }  // namespace gazestab::stab

@@ -22,22 +22,27 @@ struct DlsParams {
 };
 
 struct DlsResult {
-  double sigma_min = 0.0;  ///< smallest singular value of J
+  double sigma_min = 0.0;  ///< smallest singular value of J (NaN: not asked for, SigmaMin::skipped)
   double lambda = 0.0;     ///< damping used (0: the exact inverse)
 };
+
+/// Whether a solve reports sigma_min where it does not need it itself: an undamped 3x3 solve
+/// (the inverse) gets it from an eigen-decomposition of J^T J that costs more than the solve.
+enum class SigmaMin : bool { skipped, reported };
 
 /// Solves J x = b in the damped least-squares sense, x = sum_i sigma_i/(sigma_i^2 + lambda^2)
 /// v_i u_i^T b. Fixed size (N = 3 or 6), no heap.
 /// \param[in]  J  N x N.   \param[in] b  N.   \param[out] x  N (zero if J or b is not finite).
 template <int N>
 DlsResult dls_solve(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<double, N, 1>& b,
-                    const DlsParams& params, Eigen::Matrix<double, N, 1>& x) noexcept;
+                    const DlsParams& params, Eigen::Matrix<double, N, 1>& x,
+                    SigmaMin sigma_min = SigmaMin::reported) noexcept;
 
 extern template DlsResult dls_solve<3>(const Eigen::Matrix<double, 3, 3>&,
                                        const Eigen::Matrix<double, 3, 1>&, const DlsParams&,
-                                       Eigen::Matrix<double, 3, 1>&) noexcept;
+                                       Eigen::Matrix<double, 3, 1>&, SigmaMin) noexcept;
 extern template DlsResult dls_solve<6>(const Eigen::Matrix<double, 6, 6>&,
                                        const Eigen::Matrix<double, 6, 1>&, const DlsParams&,
-                                       Eigen::Matrix<double, 6, 1>&) noexcept;
+                                       Eigen::Matrix<double, 6, 1>&, SigmaMin) noexcept;
 
 }  // namespace gazestab::stab

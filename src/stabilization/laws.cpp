@@ -9,16 +9,16 @@ void assemble_J_NE(const kin::HeadKinematicsData& data, kin::Matrix6d& J_NE) noe
 }
 
 DlsResult neck_law(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w,
-                   const DlsParams& dls, Eigen::Vector3d& q_N_dot) noexcept {
+                   const DlsParams& dls, Eigen::Vector3d& q_N_dot, SigmaMin sigma_min) noexcept {
   const Eigen::Matrix3d J_Nw = data.J_TN.bottomRightCorner<3, 3>();
   const Eigen::Vector3d minus_w = -w;
-  return dls_solve<3>(J_Nw, minus_w, dls, q_N_dot);
+  return dls_solve<3>(J_Nw, minus_w, dls, q_N_dot, sigma_min);
 }
 
 DlsResult eye_law(const kin::HeadKinematicsData& data, const Eigen::Vector3d& v,
-                  const DlsParams& dls, Eigen::Vector3d& q_E_dot) noexcept {
+                  const DlsParams& dls, Eigen::Vector3d& q_E_dot, SigmaMin sigma_min) noexcept {
   const Eigen::Vector3d minus_v = -v;
-  return dls_solve<3>(data.J_E, minus_v, dls, q_E_dot);
+  return dls_solve<3>(data.J_E, minus_v, dls, q_E_dot, sigma_min);
 }
 
 Eigen::Vector3d neck_translation(const kin::HeadKinematicsData& data,
@@ -27,14 +27,14 @@ Eigen::Vector3d neck_translation(const kin::HeadKinematicsData& data,
 }
 
 DlsResult decoupled_law(const kin::HeadKinematicsData& data, const est::FixationVelocity& x_fp_dot,
-                        const DlsParams& dls, Eigen::Vector3d& q_N_dot,
-                        Eigen::Vector3d& q_E_dot) noexcept {
-  neck_law(data, x_fp_dot.w, dls, q_N_dot);
+                        const DlsParams& dls, Eigen::Vector3d& q_N_dot, Eigen::Vector3d& q_E_dot,
+                        SigmaMin sigma_min) noexcept {
+  neck_law(data, x_fp_dot.w, dls, q_N_dot, SigmaMin::skipped);
   Eigen::Vector3d v = x_fp_dot.v;
   if (!x_fp_dot.includes_own_neck_motion) {
     v += x_fp_dot.has_own_neck_translation ? x_fp_dot.v_own_neck : neck_translation(data, q_N_dot);
   }
-  return eye_law(data, v, dls, q_E_dot);
+  return eye_law(data, v, dls, q_E_dot, sigma_min);
 }
 
 DlsResult full_law(const kin::HeadKinematicsData& data, const est::FixationVelocity& x_fp_dot,

@@ -17,12 +17,14 @@ void assemble_J_NE(const kin::HeadKinematicsData& data, kin::Matrix6d& J_NE) noe
 /// Neck part of eq 16: q_N_dot = -J_Nw^# w, J_Nw = rotational rows of J_TN's neck columns.
 /// \param[in] w  rotation to cancel, rad/s, root frame.   \param[out] q_N_dot  rad/s.
 DlsResult neck_law(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w,
-                   const DlsParams& dls, Eigen::Vector3d& q_N_dot) noexcept;
+                   const DlsParams& dls, Eigen::Vector3d& q_N_dot,
+                   SigmaMin sigma_min = SigmaMin::reported) noexcept;
 
 /// Eye part of eq 16 (and the eyes-only law): q_E_dot = -J_E^# v.
 /// \param[in] v  translation of x_fp to cancel, m/s.   \param[out] q_E_dot  rad/s.
 DlsResult eye_law(const kin::HeadKinematicsData& data, const Eigen::Vector3d& v,
-                  const DlsParams& dls, Eigen::Vector3d& q_E_dot) noexcept;
+                  const DlsParams& dls, Eigen::Vector3d& q_E_dot,
+                  SigmaMin sigma_min = SigmaMin::reported) noexcept;
 
 /// Translation of x_fp caused by a neck velocity: J_Nv q_N_dot (translational rows of J_TN's
 /// neck columns), m/s.
@@ -35,10 +37,10 @@ Eigen::Vector3d neck_translation(const kin::HeadKinematicsData& data,
 /// with the neck's modelled velocity when the eye commands act (x_fp_dot.v_own_neck) if the
 /// estimate has it, else this cycle's q_N_dot as if executed at once. With the raw-gyro iFB
 /// (includes_own_neck_motion) the gyro already sees the neck, and v is used directly.
-/// \return the conditioning of the eye solve (the neck's is rarely an issue).
+/// \return the conditioning of the eye solve (the neck's is rarely an issue: not computed).
 DlsResult decoupled_law(const kin::HeadKinematicsData& data, const est::FixationVelocity& x_fp_dot,
-                        const DlsParams& dls, Eigen::Vector3d& q_N_dot,
-                        Eigen::Vector3d& q_E_dot) noexcept;
+                        const DlsParams& dls, Eigen::Vector3d& q_N_dot, Eigen::Vector3d& q_E_dot,
+                        SigmaMin sigma_min = SigmaMin::reported) noexcept;
 
 /// Full law (eq 15): [q_N_dot; q_E_dot] = -J_NE^# [v; w], damped near singularities.
 DlsResult full_law(const kin::HeadKinematicsData& data, const est::FixationVelocity& x_fp_dot,

@@ -72,7 +72,6 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
                               const kin::JointVector& q, const est::FixationVelocity& x_fp_dot,
                               double dt, StabilizerCommand& command) noexcept {
   command.limited = 0;
-  command.conditioning = DlsResult{};
   if (kin_status == kin::KinStatus::non_finite_joints || !q.allFinite()) {
     return stop(StabStatus::invalid_kinematics, command);
   }
@@ -106,20 +105,16 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
   Eigen::Vector3d q_N_dot = Eigen::Vector3d::Zero();
   Eigen::Vector3d q_E_dot = Eigen::Vector3d::Zero();
   StabStatus status = eyes_valid ? StabStatus::ok : StabStatus::eyes_singular;
+  // The solves' conditioning is not kept: sigma_min is not computed where the inverse suffices.
+  constexpr SigmaMin kSigma = SigmaMin::skipped;
   if (!eyes_valid) {
     // x_fp undefined: the neck can still cancel the rotation, the eyes stay still.
-    if (params_.law != Law::eyes_only) command.conditioning = neck_law(data, target.w, params_.dls, q_N_dot);
+    if (params_.law != Law::eyes_only) neck_law(data, target.w, params_.dls, q_N_dot, kSigma);
   } else {
     switch (params_.law) {
-      case Law::decoupled:
-        command.conditioning = decoupled_law(data, target, params_.dls, q_N_dot, q_E_dot);
-        break;
-      case Law::full:
-        command.conditioning = full_law(data, target, params_.dls, q_N_dot, q_E_dot);
-        break;
-      case Law::eyes_only:
-        command.conditioning = eye_law(data, target.v, params_.dls, q_E_dot);
-        break;
+      case Law::decoupled: decoupled_law(data, target, params_.dls, q_N_dot, q_E_dot, kSigma); break;
+      case Law::full: full_law(data, target, params_.dls, q_N_dot, q_E_dot); break;
+      case Law::eyes_only: eye_law(data, target.v, params_.dls, q_E_dot, kSigma); break;
     }
   }
 

@@ -93,7 +93,6 @@ struct StabilizerCommand {
   Eigen::Vector3d q_E_dot = Eigen::Vector3d::Zero();  ///< eyes tilt, version, vergence
   StabStatus status = StabStatus::ok;
   std::uint8_t limited = 0;   ///< LimitBit mask of the shaping that acted this cycle
-  DlsResult conditioning{};   ///< of the eye (decoupled, eyes only) or J_NE (full) solve
 };
 
 class Stabilizer {
