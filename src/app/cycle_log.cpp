@@ -45,9 +45,9 @@ constexpr const char* kCsvHeader =
 
 CycleLog::CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std::string about,
                    double summary_period_s, bool print_summaries, est::Source configured_source,
-                   std::size_t ring_records)
+                   std::size_t ring_records, bool keep_timing)
     : ring_(std::make_unique<Ring>(ring_records)),
-      timing_(std::make_unique<loop::LoopTiming>()),
+      timing_(keep_timing ? std::make_unique<loop::LoopTiming>() : nullptr),
       file_settings_(file),
       anchor_(anchor),
       about_(std::move(about)),
@@ -88,7 +88,7 @@ std::string CycleLog::file() const {
 
 void CycleLog::copy_timing(loop::LoopTiming& out) const {
   const std::lock_guard lock(mutex_);
-  out = *timing_;
+  if (timing_) out = *timing_;  // no temporary: a LoopTiming is 160 KiB, more than a thread's stack
 }
 
 void CycleLog::stop() {
@@ -116,10 +116,12 @@ void CycleLog::write(const LogRecord& r) {
   configured_ = c.configured;
   report_changes(c);
   summarize(r);
-  timing_->wakeup.record_ns(r.wake_latency_ns);
-  timing_->compute.record_ns(r.compute_ns);
-  ++timing_->cycles;
-  timing_->overruns = r.overruns;
+  if (timing_) {
+    timing_->wakeup.record_ns(r.wake_latency_ns);
+    timing_->compute.record_ns(r.compute_ns);
+    ++timing_->cycles;
+    timing_->overruns = r.overruns;
+  }
   if (!csv_) return;
   row_.clear();
   auto out = std::back_inserter(row_);

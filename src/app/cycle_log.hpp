@@ -32,11 +32,12 @@ class CycleLog {
 
   /// Opens the timing log (`file.file` empty: none; its header anchors t_s at `anchor` and says
   /// `about`: the settings and the version), allocates a ring of `ring_records` (rounded up to a
-  /// power of two: what the drain thread may fall behind by) and starts the drain thread. Throws
-  /// std::runtime_error.
+  /// power of two: what the drain thread may fall behind by) and, with `keep_timing`, the
+  /// histograms of copy_timing() (160 KiB: only a control socket reads them), and starts the
+  /// drain thread. Throws std::runtime_error.
   CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std::string about,
            double summary_period_s, bool print_summaries, est::Source configured_source,
-           std::size_t ring_records);
+           std::size_t ring_records, bool keep_timing);
   ~CycleLog();
   CycleLog(const CycleLog&) = delete;
   CycleLog& operator=(const CycleLog&) = delete;
@@ -59,7 +60,7 @@ class CycleLog {
   /// The open timing log's path; empty when none.
   std::string file() const;
   /// The wake-up latency and compute time of every record drained so far, their cycles and
-  /// the overruns of the last.
+  /// the overruns of the last (`out` unchanged without keep_timing).
   void copy_timing(loop::LoopTiming& out) const;
 
  private:
@@ -81,7 +82,7 @@ class CycleLog {
   std::unique_ptr<Ring> ring_;
   mutable std::mutex mutex_;  ///< csv_, timing_: the drain thread and a control client
   std::unique_ptr<TimingLogFile> csv_;
-  std::unique_ptr<loop::LoopTiming> timing_;
+  std::unique_ptr<loop::LoopTiming> timing_;  ///< null without keep_timing
   TimingLogSettings file_settings_;  ///< the size limit and rotation of every log started
   ClockAnchor anchor_;               ///< t_s = CLOCK_MONOTONIC - anchor_.monotonic_ns
   std::string about_;

@@ -69,7 +69,7 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   CycleLog log(settings.log, anchor,
                fmt::format("settings {} fnv1a64 {:016x}", settings.file.string(), settings.digest),
                settings.log.summary_period_s, options.print_summary_lines, settings.controller.estimation.source,
-               static_cast<std::size_t>(std::ceil(settings.log.buffer_s * rate)));
+               static_cast<std::size_t>(std::ceil(settings.log.buffer_s * rate)), !settings.control.socket.empty());
 
   // The head boards are enabled by the controller's I/O layer from the first cycles, paced
   // inside the cycle (loop/head_io.hpp).

@@ -22,7 +22,7 @@ std::string log_of(const std::vector<loop::CycleReport>& reports, est::Source so
   testing::internal::CaptureStdout();
   {
     CycleLog log(TimingLogSettings{}, ClockAnchor{}, "", summary_period_s, print_summaries, source,
-                 reports.size());  // room for every record: none dropped
+                 reports.size(), false);  // room for every record: none dropped
     std::int64_t t = 0;
     for (auto r : reports) {
       r.t_ns = t += 10'000'000;
