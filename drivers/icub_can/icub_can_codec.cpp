@@ -123,7 +123,6 @@ constexpr NamedMode kModeNames[] = {
 std::int32_t deg_to_ticks(double deg, const JointCan& c) {
   return saturate_round<std::int32_t>((deg + c.zero_deg) * c.encoder);
 }
-double ticks_to_deg(double ticks, const JointCan& c) { return ticks / c.encoder - c.zero_deg; }
 
 std::int16_t velocity_to_can(double deg_per_s, const JointCan& c) {
   return saturate_round<std::int16_t>(deg_per_s * c.encoder * scale(c) / 1000.0);

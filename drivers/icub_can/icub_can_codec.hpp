@@ -28,7 +28,7 @@ constexpr AxisAddress axis_address(const JointCan& c) { return {c.address, c.axi
 /// ticks = round((deg + zero) * encoder), saturated to int32.
 std::int32_t deg_to_ticks(double deg, const JointCan& c);
 /// deg = ticks / encoder - zero.
-double ticks_to_deg(double ticks, const JointCan& c);
+inline double ticks_to_deg(double ticks, const JointCan& c) { return ticks / c.encoder - c.zero_deg; }
 /// v_can = round(v * encoder * 2^shift / 1000), saturated to +-32767 (int16, 2^-shift ticks/ms).
 std::int16_t velocity_to_can(double deg_per_s, const JointCan& c);
 double velocity_from_can(double v_can, const JointCan& c);  ///< deg/s, inverse of the above

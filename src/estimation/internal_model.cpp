@@ -61,7 +61,7 @@ void JointResponseModel::reset() noexcept {
   x_.setZero();
   x_prev_.setZero();
   y_.setZero();
-  u_integral_.setZero();
+  last_dt_ = 0.0;
   for (Eigen::Vector3d& u : u_) u.setZero();
   head_ = 0;
 }
@@ -100,9 +100,17 @@ const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double
   x_prev_ = x_;
   x_ = (Phi_ * x_ + Gamma1_ * u_old.transpose() + Gamma0_ * u_new.transpose()).eval();
   y_ = x_.row(0).transpose();
-  // The delayed input over the step: u_{k-n-2} for its first f, u_{k-n-1} for the rest.
-  u_integral_ = f_ * u_old + (dt - f_) * u_new;
+  last_dt_ = dt;
   return y_;
+}
+
+Eigen::Vector3d JointResponseModel::displacement() const noexcept {
+  // The delayed input over the last step: u_{k-n-2} for its first f, u_{k-n-1} for the rest.
+  constexpr std::size_t kMask = kMaxInputs - 1;
+  const Eigen::Vector3d& u_old = u_[static_cast<std::size_t>(head_ - n_ - 2) & kMask];
+  const Eigen::Vector3d& u_new = u_[static_cast<std::size_t>(head_ - n_ - 1) & kMask];
+  const Eigen::Vector3d u_integral = f_ * u_old + (last_dt_ - f_) * u_new;
+  return (A_inv_.row(0) * (x_ - x_prev_ - B_ * u_integral.transpose())).transpose();
 }
 
 // ---- InternalModelEstimator -------------------------------------------------------------------

@@ -151,10 +151,9 @@ class JointResponseModel {
   /// The modelled velocities at the last step, rad/s.
   const Eigen::Vector3d& velocity() const noexcept { return y_; }
   /// The integral of the modelled velocities over the last step (exact: from x' = A x + B u,
-  /// int x = A^-1 (x_k - x_{k-1} - B int u)), rad. Computed here: most models never ask.
-  Eigen::Vector3d displacement() const noexcept {
-    return (A_inv_.row(0) * (x_ - x_prev_ - B_ * u_integral_.transpose())).transpose();
-  }
+  /// int x = A^-1 (x_k - x_{k-1} - B int u)), rad. Computed when asked (most models never
+  /// are), from the model as it is: ask before re-parametrizing it (set_*).
+  Eigen::Vector3d displacement() const noexcept;
   /// Whole cycles n of the delay used for the last dt, and the fraction f, s.
   int delay_cycles() const noexcept { return n_; }
   double delay_fraction_s() const noexcept { return f_; }
@@ -176,9 +175,9 @@ class JointResponseModel {
   Eigen::Matrix<double, 2, 3> x_ = Eigen::Matrix<double, 2, 3>::Zero();  ///< column per joint
   Eigen::Matrix<double, 2, 3> x_prev_ = Eigen::Matrix<double, 2, 3>::Zero();  ///< before the last step
   Eigen::Vector3d y_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d u_integral_ = Eigen::Vector3d::Zero();  ///< the delayed input over the last step
   std::array<Eigen::Vector3d, kMaxInputs> u_{};  ///< ring, u_[head_] the newest
   int head_ = 0;
+  double last_dt_ = 0.0;  ///< of the last step (0: none since reset)
 };
 
 class InternalModelEstimator {
