@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include "common/message.hpp"
@@ -44,9 +45,10 @@ constexpr const char* kCsvHeader =
 }  // namespace
 
 CycleLog::CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std::string about,
-                   double summary_period_s, bool print_summaries, est::Source configured_source)
-    : ring_(std::make_unique<Ring>()),
-      timing_(std::make_unique<loop::LoopTiming>()),
+                   double summary_period_s, bool print_summaries, est::Source configured_source,
+                   std::size_t ring_records, bool keep_timing)
+    : ring_(std::make_unique<Ring>(ring_records)),
+      timing_(keep_timing ? std::make_unique<loop::LoopTiming>() : nullptr),
       file_settings_(file),
       anchor_(anchor),
       about_(std::move(about)),
@@ -54,7 +56,7 @@ CycleLog::CycleLog(const TimingLogSettings& file, const ClockAnchor& anchor, std
       print_summaries_(print_summaries && summary_period_s > 0.0),
       configured_(configured_source) {
   if (!file.file.empty()) start_file(file.file);
-  thread_ = std::thread([this] { drain_loop(); });
+  thread_ = hal::Thread(kStackBytes, [this] { drain_loop(); });
 }
 
 CycleLog::~CycleLog() { stop(); }
@@ -87,12 +89,12 @@ std::string CycleLog::file() const {
 
 void CycleLog::copy_timing(loop::LoopTiming& out) const {
   const std::lock_guard lock(mutex_);
-  out = *timing_;
+  if (timing_) out = *timing_;  // no temporary: a LoopTiming is 160 KiB, more than a thread's stack
 }
 
 void CycleLog::stop() {
   stopping_.store(true);
-  if (thread_.joinable()) thread_.join();
+  thread_.join();
 }
 
 void CycleLog::drain_loop() {
@@ -116,10 +118,12 @@ void CycleLog::write(const LogRecord& r) {
   configured_ = c.configured;
   report_changes(c);
   summarize(r);
-  timing_->wakeup.record_ns(r.wake_latency_ns);
-  timing_->compute.record_ns(r.compute_ns);
-  ++timing_->cycles;
-  timing_->overruns = r.overruns;
+  if (timing_) {
+    timing_->wakeup.record_ns(r.wake_latency_ns);
+    timing_->compute.record_ns(r.compute_ns);
+    ++timing_->cycles;
+    timing_->overruns = r.overruns;
+  }
   if (!csv_) return;
   row_.clear();
   auto out = std::back_inserter(row_);
