@@ -19,11 +19,15 @@ endfunction()
 # qemu-user cannot exec a target binary itself without binfmt_misc).
 function(gazestab_target_exe var target)
   if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
-    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
     set(script ${PROJECT_BINARY_DIR}/emulated/${target})
-    file(GENERATE OUTPUT ${script}
-         CONTENT "#!/bin/sh\nexec ${emulator} \"$<TARGET_FILE:${target}>\" \"$@\"\n"
-         FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+    get_property(generated GLOBAL PROPERTY gazestab_emulated_${target})
+    if(NOT generated)  # one script per target, whichever tests ask for it (CMake refuses two)
+      list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
+      file(GENERATE OUTPUT ${script}
+           CONTENT "#!/bin/sh\nexec ${emulator} \"$<TARGET_FILE:${target}>\" \"$@\"\n"
+           FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+      set_property(GLOBAL PROPERTY gazestab_emulated_${target} TRUE)
+    endif()
     set(${var} ${script} PARENT_SCOPE)
   else()
     set(${var} $<TARGET_FILE:${target}> PARENT_SCOPE)
