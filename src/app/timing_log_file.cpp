@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "common/message.hpp"
+#include "common/seconds_text.hpp"
 
 namespace gazestab::app {
 namespace {
@@ -26,13 +27,11 @@ std::string utc_iso8601(std::int64_t realtime_ns) {
   return fmt::format("{}.{:09d}Z", text, realtime_ns % 1'000'000'000);
 }
 
-std::string seconds(std::int64_t ns) { return fmt::format("{}.{:09d}", ns / 1'000'000'000, ns % 1'000'000'000); }
-
 }  // namespace
 
 std::string anchor_line(const ClockAnchor& anchor, std::string_view about, int part) {
   return fmt::format("# gazestab timing log: anchor realtime {} ({} s), monotonic {} s; {}; part {}\n",
-                     utc_iso8601(anchor.realtime_ns), seconds(anchor.realtime_ns), seconds(anchor.monotonic_ns),
+                     utc_iso8601(anchor.realtime_ns), seconds_text(anchor.realtime_ns), seconds_text(anchor.monotonic_ns),
                      about, part);
 }
 

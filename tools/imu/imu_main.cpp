@@ -32,6 +32,7 @@
 #include "xsens_mt/mt_data.hpp"
 #include "xsens_mt/mt_parser.hpp"
 #include "common/cli.hpp"
+#include "common/seconds_text.hpp"
 
 namespace {
 
@@ -44,11 +45,6 @@ struct Stamp {
 };
 
 Stamp stamp_now() { return {hal::monotonic_ns(), hal::realtime_ns()}; }
-
-/// ns -> "2756.085215284" (exact: a double has too few digits for the wall clock's ns).
-std::string seconds_text(std::int64_t ns) {
-  return fmt::format("{}.{:09}", ns / hal::kNsPerSec, ns % hal::kNsPerSec);
-}
 
 template <typename Array>
 void append_array(std::string& line, std::string_view name, const Array& values) {
