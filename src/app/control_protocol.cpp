@@ -3,13 +3,16 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <iterator>
 
 namespace gazestab::app {
 namespace {
 
 constexpr std::string_view kUsage =
-    "status | enable | disable | source kff|ifb|fused|none | hold | log start FILE | log stop [FILE]";
+    "status | enable | disable | source kff|ifb|fused|none | hold | depth M|fixation_point | log start FILE | "
+    "log stop [FILE]";
+constexpr std::string_view kFixationPoint = "fixation_point";
 
 std::vector<std::string_view> words_of(std::string_view line) {
   std::vector<std::string_view> words;
@@ -69,6 +72,23 @@ Parsed parse_source(const std::vector<std::string_view>& words) {
   return accept(std::move(c));
 }
 
+Parsed parse_depth(const std::vector<std::string_view>& words) {
+  const std::string expected =
+      fmt::format("depth: expected metres ({}..{}) or {}", kMinDepthM, kMaxDepthM, kFixationPoint);
+  if (!arity_ok(words, 1)) return refuse(expected);
+  ControlCommand c;
+  c.verb = Verb::depth;
+  if (words[1] == kFixationPoint) return accept(std::move(c));
+  const std::string_view text = words[1];
+  double depth = 0.0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), depth);
+  if (error != std::errc{} || end != text.data() + text.size() || !(depth >= kMinDepthM && depth <= kMaxDepthM)) {
+    return refuse(fmt::format("{}, not {}", expected, json_string(text.substr(0, 64))));
+  }
+  c.depth_m = depth;
+  return accept(std::move(c));
+}
+
 template <typename T, std::size_t N>
 std::string json_array(const std::array<T, N>& values, int decimals) {
   std::string out = "[";
@@ -112,12 +132,13 @@ std::string status_json(const loop::ControlState& s, const StatusExtras& extras)
   return fmt::format(
       R"({{"phase": {}, "enabled": {}, "stabilizing": {}, "safe_reason": {}, "source": {}, )"
       R"("source_in_use": {}, "fallback": {}, "fallback_changes": {}, "guard": {}, "cycle": {}, )"
-      R"("fixation_point_m": {}, "fixation_reference_m": {}, "commands_deg_s": {}, "joints_deg": {}, )"
+      R"("fixation_point_m": {}, "fixation_reference_m": {}, "depth_m": {}, "commands_deg_s": {}, "joints_deg": {}, )"
       R"("counters": {}, "timing": {}, "log": {}, "applied_request": {}, "last_commands": {}}})",
       json_string(loop::to_string(r.phase)), s.enabled, r.safe == loop::SafeReason::none,
       json_string(loop::to_string(r.safe)), json_string(est::to_string(s.configured)),
       json_string(est::to_string(r.source)), s.fallback, s.fallback_changes,
       json_string(est::to_string(r.guard.state)), r.cycle, json_array(r.x_fp, 4), reference,
+      s.depth_m > 0.0F ? fmt::format("{:.3f}", s.depth_m) : std::string("null"),
       json_array(r.cmd_deg_s, 3), json_array(r.q_deg, 3), counters_json(s, extras.log_dropped),
       extras.timing_json.empty() ? std::string("null") : extras.timing_json,
       extras.log_file.empty() ? std::string("null") : json_string(extras.log_file),
@@ -133,6 +154,7 @@ Parsed parse_command(std::string_view line) {
   const std::string_view verb = words.front();
   if (verb == "log") return parse_log(words);
   if (verb == "source") return parse_source(words);
+  if (verb == "depth") return parse_depth(words);
   static constexpr std::pair<std::string_view, Verb> kBare[] = {
       {"status", Verb::status}, {"enable", Verb::enable}, {"disable", Verb::disable}, {"hold", Verb::hold}};
   for (const auto& [name, v] : kBare) {
@@ -153,6 +175,7 @@ std::string format_command(const ControlCommand& c) {
     case Verb::disable: return "disable";
     case Verb::hold: return "hold";
     case Verb::source: return fmt::format("source {}", est::to_string(c.source));
+    case Verb::depth: return c.depth_m > 0.0 ? fmt::format("depth {}", c.depth_m) : fmt::format("depth {}", kFixationPoint);
     case Verb::log_start: return "log start " + c.file;
     case Verb::log_stop: return c.file.empty() ? "log stop" : "log stop " + c.file;
   }

@@ -1,6 +1,7 @@
 // The control socket's line protocol, as pure functions (docs/control.md). A request is one line
 // of words separated by blanks:
-//   status | enable | disable | source kff|ifb|fused|none | hold | log start FILE | log stop [FILE]
+//   status | enable | disable | source kff|ifb|fused|none | hold | depth M|fixation_point |
+//   log start FILE | log stop [FILE]
 // and every request gets one reply line: "ok", "ok " + a detail (status: its JSON object), or
 // "error " + the reason. A line longer than kMaxLineBytes, with control bytes, empty, with an
 // unknown verb or the wrong arguments is answered with an error and nothing else happens.
@@ -19,11 +20,17 @@ namespace gazestab::app {
 
 inline constexpr std::size_t kMaxLineBytes = 1024;  ///< a request line, without its newline
 
-enum class Verb { status, enable, disable, source, hold, log_start, log_stop };
+enum class Verb { status, enable, disable, source, hold, depth, log_start, log_stop };
+
+/// The stabilization depths `depth` takes, m (what a 16-bit mm request word holds, and no nearer
+/// than the eyes can converge).
+inline constexpr double kMinDepthM = 0.1;
+inline constexpr double kMaxDepthM = 20.0;
 
 struct ControlCommand {
   Verb verb = Verb::status;
   est::Source source = est::Source::none;  ///< Verb::source
+  double depth_m = 0.0;                    ///< Verb::depth; 0 = the fixation point
   std::string file;                        ///< Verb::log_start, log_stop (empty: the open one)
 };
 

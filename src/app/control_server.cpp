@@ -98,6 +98,9 @@ std::string ControlServer::handle(const ControlCommand& c) {
     case Verb::hold:
       ++wanted_.holds;
       return post_and_wait();
+    case Verb::depth:
+      wanted_.depth_mm = loop::ControlRequest::depth_in_mm(c.depth_m);
+      return post_and_wait();
     case Verb::log_start:
     case Verb::log_stop: return log_command(c);
   }

@@ -75,7 +75,8 @@ RunResult run_daemon(const Settings& settings, const RunOptions& options, std::a
   // The head boards are enabled by the controller's I/O layer from the first cycles, paced
   // inside the cycle (loop/head_io.hpp).
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate));
-  loop::ControlChannel control({true, settings.controller.estimation.source, 0, 0});
+  loop::ControlChannel control({true, settings.controller.estimation.source, 0, 0,
+                                loop::ControlRequest::depth_in_mm(settings.controller.stabilization.depth_m)});
   std::optional<ControlServer> server;
   if (!settings.control.socket.empty()) server.emplace(settings.control.socket, control, log, period_ns);
 

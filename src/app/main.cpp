@@ -250,7 +250,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> ctl_words;
   auto* ctl_cmd = app.add_subcommand(
       "ctl", "one request to a running daemon: status | enable | disable | source kff|ifb|fused|none | "
-             "hold | log start FILE | log stop [FILE] (docs/control.md)");
+             "hold | depth M|fixation_point | log start FILE | log stop [FILE] (docs/control.md)");
   ctl_cmd->add_option("SOCKET", ctl_socket, "the daemon's control socket ([control] socket)")->required();
   ctl_cmd->add_option("CMD", ctl_words, "the request and its arguments")->required();
 

@@ -107,6 +107,7 @@ E as(const Value& v) {
 }
 
 constexpr std::array<std::string_view, 1> kRandomWord{"random"};
+constexpr std::array<std::string_view, 1> kFixationPointWord{"fixation_point"};
 
 /// The four rows of a second-order joint of the simulated plant ([sim.plant] neck_*, eye_*):
 /// `keys` = gain, natural period, damping, dead time; defaults the head's documented response.
@@ -427,6 +428,11 @@ std::vector<Section> make_sections() {
              [](Settings& s, const Value& v) { s.controller.stabilization.limits.neck_max_acceleration.setConstant(v.number * kDeg); }),
       number("eye_max_acceleration_deg_s2", "deg/s^2", 50.0, 20000.0, "per eye joint",
              [](Settings& s, const Value& v) { s.controller.stabilization.limits.eye_max_acceleration.setConstant(v.number * kDeg); }),
+      or_words(number("depth_m", "m", 0.1, 20.0,
+                      "the eyes keep still the image of what lies this far along the gaze (e.g. the scene's depth); "
+                      "fixation_point = the paper's objective; `gazestab ctl SOCKET depth` changes it at run time",
+                      [](Settings& s, const Value& v) { s.controller.stabilization.depth_m = v.text.empty() ? v.number : 0.0; }),
+               kFixationPointWord),
       number("position_margin_deg", "deg", 0.0, 15.0, "velocities toward a joint limit slow down inside this band",
              [](Settings& s, const Value& v) { s.controller.stabilization.limits.position_margin = v.number * kDeg; }),
       number("vergence_min_deg", "deg", 0.5, 10.0, "vergence is never driven below this",

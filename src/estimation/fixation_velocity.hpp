@@ -20,6 +20,10 @@ struct FixationVelocity {
   /// has_own_neck_translation. Without it the eye law takes the neck's command of this cycle
   /// as already executed.
   Eigen::Vector3d v_own_neck = Eigen::Vector3d::Zero();
+  /// The rotation of the eyes' base when the eye commands of this cycle take effect: the
+  /// disturbance then plus our neck's modelled motion, rad/s; valid when has_own_neck_translation.
+  /// Only a stabilization point off x_fp reads it (its lever arm about x_fp).
+  Eigen::Vector3d w_at_eyes = Eigen::Vector3d::Zero();
   bool has_own_neck_translation = false;
   /// The static gains of the neck's and the eyes' velocity loops (actual / commanded velocity)
   /// the estimate's model assumes: the stabilizer divides its commands by those above 1.
@@ -30,10 +34,11 @@ struct FixationVelocity {
     v.setZero();
     w.setZero();
     v_own_neck.setZero();
+    w_at_eyes.setZero();
     has_own_neck_translation = false;
   }
   bool all_finite() const noexcept {
-    return v.allFinite() && w.allFinite() && v_own_neck.allFinite();
+    return v.allFinite() && w.allFinite() && v_own_neck.allFinite() && w_at_eyes.allFinite();
   }
 };
 

@@ -14,6 +14,7 @@ void ifb_velocity(const kin::HeadKinematicsData& data, kin::KinStatus kin_status
   }
   x_fp_dot.includes_own_neck_motion = true;
   x_fp_dot.v_own_neck.setZero();
+  x_fp_dot.w_at_eyes.setZero();
   x_fp_dot.has_own_neck_translation = false;
 }
 

@@ -249,14 +249,16 @@ void InternalModelEstimator::estimate(const kin::HeadKinematicsData& data,
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_neck;
   x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * y_T_eyes;
   x_fp_dot.w += w_res_ + horizon_scale_ * params_.neck_horizon_s() * w_res_rate_;
+  const Eigen::Vector3d r_eyes = w_res_ + horizon_scale_ * params_.eye_horizon_s() * w_res_rate_;
   if (kin_status == kin::KinStatus::ok) {
-    const Eigen::Vector3d r_eyes = w_res_ + horizon_scale_ * params_.eye_horizon_s() * w_res_rate_;
     Eigen::Vector3d v_res;
     disturbance_translation(data, r_eyes, v_res);
     x_fp_dot.v += v_res;
   }
   x_fp_dot.includes_own_neck_motion = false;
   x_fp_dot.v_own_neck.noalias() = data.J_TN.topRightCorner<3, 3>() * neck_at_eyes_.velocity();
+  x_fp_dot.w_at_eyes.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_eyes;
+  x_fp_dot.w_at_eyes += r_eyes + neck_rotation(data, neck_at_eyes_.velocity());
   x_fp_dot.has_own_neck_translation = true;
 }
 

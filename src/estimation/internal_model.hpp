@@ -217,7 +217,8 @@ class InternalModelEstimator {
   /// The estimate from the models' state and the residual.
   /// \param[in]  data        kinematics of the current pose.
   /// \param[in]  kin_status  when not ok, the lever-arm term is dropped (v = v_kff).
-  /// \param[out] x_fp_dot    disturbance [v; w] (extrapolated, see above) and v_own_neck;
+  /// \param[out] x_fp_dot    disturbance [v; w] (extrapolated, see above), v_own_neck and
+  ///                         w_at_eyes (J_Tw y_T(t + a_E) + r + h_E r' + J_Nw of v_own_neck's neck);
   ///                         includes_own_neck_motion = false, has_own_neck_translation = true.
   void estimate(const kin::HeadKinematicsData& data, kin::KinStatus kin_status,
                 FixationVelocity& x_fp_dot) const noexcept;

@@ -8,6 +8,7 @@ void kff_velocity(const kin::HeadKinematicsData& data, const Eigen::Vector3d& q_
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * q_T_dot;
   x_fp_dot.includes_own_neck_motion = false;
   x_fp_dot.v_own_neck.setZero();
+  x_fp_dot.w_at_eyes.setZero();
   x_fp_dot.has_own_neck_translation = false;
 }
 

@@ -1,5 +1,5 @@
 // The control socket's way into the loop and the loop's state out of it, without a lock: the
-// server thread posts the wanted state (enabled, source, hold count) as one atomic word; the
+// server thread posts the wanted state (enabled, source, hold count, depth) as one atomic word; the
 // control thread reads it at the start of a cycle, applies what changed, and publishes a
 // snapshot of its state at the end (SnapshotCell). Neither side waits for the other; nothing
 // here allocates.
@@ -18,11 +18,14 @@ namespace gazestab::loop {
 struct ControlRequest {
   bool enabled = true;
   est::Source source = est::Source::none;
-  std::uint32_t holds = 0;     ///< fixation-point captures asked (wraps at 2^24)
+  std::uint32_t holds = 0;     ///< fixation-point captures asked (wraps at 2^12)
   std::uint32_t sequence = 0;  ///< one more per post: the loop reports the last it applied
+  std::uint16_t depth_mm = 0;  ///< stabilization depth, mm; 0 = the fixation point
 
   std::uint64_t pack() const noexcept;
   static ControlRequest unpack(std::uint64_t word) noexcept;
+  /// A depth in m as depth_mm (rounded; <= 0 or non-finite: 0, the fixation point).
+  static std::uint16_t depth_in_mm(double depth_m) noexcept;
 };
 
 /// The loop's state as the server reads it (trivially copyable).
@@ -35,6 +38,7 @@ struct ControlState {
   std::uint32_t fallback_changes = 0;
   bool has_reference = false;                  ///< the fixation point the hold pulls back to
   std::array<float, 3> reference{};
+  float depth_m = 0.0F;                        ///< stabilization depth; 0 = the fixation point
   std::uint32_t applied_sequence = 0;          ///< the last request the loop applied
 };
 

@@ -120,6 +120,8 @@ class GazeController {
   void set_source(est::Source source) noexcept;
   /// Captures the fixation point of now as the one the position hold pulls back to.
   void hold() noexcept { stabilizer_.set_reference(kin_data_.x_fp); }
+  /// The stabilization depth from the next cycle, m; 0 = the fixation point (Stabilizer::set_depth).
+  void set_depth(double depth_m) noexcept { stabilizer_.set_depth(depth_m); }
 
   Phase phase() const noexcept { return phase_; }
   const CycleReport& report() const noexcept { return report_; }

@@ -33,7 +33,7 @@ constexpr double kDegToRad = std::numbers::pi / 180.0;
 }  // namespace
 
 Stabilizer::Stabilizer(const RobotDescription& robot, const StabilizerParams& params) noexcept
-    : params_(params) {
+    : params_(params), depth_m_(params.depth_m) {
   for (int i = 0; i < 3; ++i) {
     const JointSpec& neck = robot.joints[static_cast<std::size_t>(index(Joint::neck_pitch) + i)];
     const JointSpec& eye = robot.joints[static_cast<std::size_t>(index(Joint::eyes_tilt) + i)];
@@ -51,12 +51,38 @@ void Stabilizer::reset() noexcept {
   prev_q_E_dot_.setZero();
   x_fp_ref_.setZero();
   has_reference_ = false;
+  x_s_ref_pending_ = true;
 }
 
 void Stabilizer::set_reference(const Eigen::Vector3d& x_fp_ref) noexcept {
   if (!x_fp_ref.allFinite()) return;
   x_fp_ref_ = x_fp_ref;
   has_reference_ = true;
+  x_s_ref_pending_ = true;
+}
+
+bool Stabilizer::set_depth(double depth_m) noexcept {
+  if (!std::isfinite(depth_m) || depth_m < 0.0) return false;
+  depth_m_ = depth_m;
+  x_s_ref_pending_ = true;
+  return true;
+}
+
+Eigen::Vector3d Stabilizer::hold_velocity(const kin::HeadKinematicsData& data,
+                                          const StabilizationPoint& point) noexcept {
+  Eigen::Vector3d error = data.x_fp - x_fp_ref_;
+  if (!point.at_fixation_point()) {
+    if (x_s_ref_pending_) {
+      // x_s of the held fixation point: on the line from the eyes to it, at the depth.
+      const Eigen::Vector3d o_c = 0.5 * (data.o_left + data.o_right);
+      x_s_ref_ = o_c + depth_m_ * (x_fp_ref_ - o_c).normalized();
+      x_s_ref_pending_ = false;
+    }
+    error = point.error(error, point.x_s(data.x_fp) - x_s_ref_);
+  }
+  const double norm = error.norm();
+  if (norm > params_.position_error_limit) error *= params_.position_error_limit / norm;
+  return params_.position_gain * error;
 }
 
 StabStatus Stabilizer::stop(StabStatus status, StabilizerCommand& command) noexcept {
@@ -92,14 +118,10 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
   }
 
   // Position hold: x_fp_dot += k (x_fp - x_fp_ref), so the commanded motion pulls x_fp back.
+  const StabilizationPoint point = stabilization_point(data, depth_m_);
   if (eyes_valid) {
     if (!has_reference_) set_reference(data.x_fp);
-    if (params_.position_gain > 0.0) {
-      Eigen::Vector3d error = data.x_fp - x_fp_ref_;
-      const double norm = error.norm();
-      if (norm > params_.position_error_limit) error *= params_.position_error_limit / norm;
-      target.v += params_.position_gain * error;
-    }
+    if (params_.position_gain > 0.0) target.v += hold_velocity(data, point);
   }
 
   Eigen::Vector3d q_N_dot = Eigen::Vector3d::Zero();
@@ -112,9 +134,11 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
     if (params_.law != Law::eyes_only) neck_law(data, target.w, params_.dls, q_N_dot, kSigma);
   } else {
     switch (params_.law) {
-      case Law::decoupled: decoupled_law(data, target, params_.dls, q_N_dot, q_E_dot, kSigma); break;
-      case Law::full: full_law(data, target, params_.dls, q_N_dot, q_E_dot); break;
-      case Law::eyes_only: eye_law(data, target.v, params_.dls, q_E_dot, kSigma); break;
+      case Law::decoupled: decoupled_law(data, point, target, params_.dls, q_N_dot, q_E_dot, kSigma); break;
+      case Law::full: full_law(data, point, target, params_.dls, q_N_dot, q_E_dot); break;
+      case Law::eyes_only:
+        eye_law(data, point, target.v, eyes_base_rotation(data, target, q_N_dot), params_.dls, q_E_dot, kSigma);
+        break;
     }
   }
 

@@ -84,6 +84,9 @@ struct StabilizerParams {
   double position_gain = 0.5;
   /// The hold error is clamped to this length, m.
   double position_error_limit = 0.05;
+  /// Stabilization depth d, m (StabilizationPoint, laws.hpp): the eyes keep still the image of
+  /// what lies this far along the gaze; 0 = the fixation point (the paper's objective).
+  double depth_m = 0.0;
   LimitParams limits{};
 };
 
@@ -104,10 +107,16 @@ class Stabilizer {
   /// position reference (captured again at the next valid update).
   void reset() noexcept;
 
-  /// Holds this fixation point instead of the one captured at the first update, m, root frame.
+  /// Holds this fixation point instead of the one captured at the first update, m, root frame
+  /// (and the stabilization point on the line to it, taken at the next update).
   void set_reference(const Eigen::Vector3d& x_fp_ref) noexcept;
   bool has_reference() const noexcept { return has_reference_; }
   const Eigen::Vector3d& reference() const noexcept { return x_fp_ref_; }
+
+  /// Changes the stabilization depth from the next update (non-finite or < 0: refused, false);
+  /// the hold's stabilization point is taken again on the line to the held fixation point.
+  bool set_depth(double depth_m) noexcept;
+  double depth() const noexcept { return depth_m_; }
 
   /// \param[in]  data        kinematics at q.
   /// \param[in]  kin_status  result of kin::compute.
@@ -124,6 +133,10 @@ class Stabilizer {
 
  private:
   StabStatus stop(StabStatus status, StabilizerCommand& command) noexcept;
+  /// The position hold's velocity, m/s: k times the error along the line of x_fp, across it of
+  /// x_s, clamped.
+  Eigen::Vector3d hold_velocity(const kin::HeadKinematicsData& data,
+                                const StabilizationPoint& point) noexcept;
 
   StabilizerParams params_;
   Eigen::Vector3d neck_min_, neck_max_, eye_min_, eye_max_;  ///< position limits, rad
@@ -132,6 +145,9 @@ class Stabilizer {
   Eigen::Vector3d prev_q_E_dot_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d x_fp_ref_ = Eigen::Vector3d::Zero();
   bool has_reference_ = false;
+  double depth_m_ = 0.0;
+  Eigen::Vector3d x_s_ref_ = Eigen::Vector3d::Zero();  ///< valid unless x_s_ref_pending_
+  bool x_s_ref_pending_ = true;
 };
 
 }  // namespace gazestab::stab

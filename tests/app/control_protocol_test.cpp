@@ -37,6 +37,18 @@ TEST(ControlProtocol, ParsesEveryRequest) {
   EXPECT_EQ(start.file, "/tmp/t.csv");
   EXPECT_EQ(parsed("log stop").verb, Verb::log_stop);
   EXPECT_EQ(parsed("log stop /tmp/t.csv").file, "/tmp/t.csv");
+  const auto depth = parsed("depth 0.94");
+  EXPECT_EQ(depth.verb, Verb::depth);
+  EXPECT_DOUBLE_EQ(depth.depth_m, 0.94);
+  EXPECT_EQ(parsed("depth fixation_point").depth_m, 0.0);
+  EXPECT_DOUBLE_EQ(parsed("depth 20").depth_m, 20.0);
+}
+
+TEST(ControlProtocol, RefusesADepthOutsideTheRangeOrNotANumber) {
+  for (const char* line : {"depth 0.05", "depth 20.5", "depth -1", "depth nan", "depth inf", "depth 1m",
+                           "depth 0x1", "depth", "depth 1 2", "depth fixation"}) {
+    EXPECT_NE(refusal(line).find("depth: expected metres (0.1..20) or fixation_point"), std::string::npos) << line;
+  }
 }
 
 TEST(ControlProtocol, BlanksAndACarriageReturnAreTolerated) {
@@ -45,8 +57,8 @@ TEST(ControlProtocol, BlanksAndACarriageReturnAreTolerated) {
 }
 
 TEST(ControlProtocol, FormatsWhatItParses) {
-  for (const char* line : {"status", "enable", "disable", "hold", "source ifb", "log start a.csv",
-                           "log stop", "log stop a.csv"}) {
+  for (const char* line : {"status", "enable", "disable", "hold", "source ifb", "depth 0.94",
+                           "depth fixation_point", "log start a.csv", "log stop", "log stop a.csv"}) {
     EXPECT_EQ(format_command(parsed(line)), line);
   }
 }
@@ -146,12 +158,14 @@ TEST(ControlProtocol, StatusCarriesEnabledSourceAndTheRest) {
        {R"("enabled": false)", R"("source": "ifb")", R"("source_in_use": "kff")", R"("fallback": true)",
         R"("stabilizing": false)", R"("phase": "running")", R"("fixation_reference_m": [-0.5000, 0.0000, 0.3000])",
         R"("timing": {"cycles": 3})", R"("log": "/tmp/t.csv")", R"("request": "disable")",
-        R"("safe_cycles": 0)"}) {
+        R"("safe_cycles": 0)", R"("depth_m": null)"}) {
     EXPECT_NE(json.find(expected), std::string::npos) << expected << " in " << json;
   }
   EXPECT_EQ(json.find('\n'), std::string::npos);  // one line
   EXPECT_EQ(json.front(), '{');
   EXPECT_EQ(json.back(), '}');
+  s.depth_m = 0.94F;
+  EXPECT_NE(status_json(s, extras).find(R"("depth_m": 0.940)"), std::string::npos);
 }
 
 }  // namespace

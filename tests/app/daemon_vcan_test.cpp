@@ -42,7 +42,7 @@ std::array<double, kNumHeadJoints> expected_kff_command(double torso_yaw_deg_s) 
   stab::DlsParams dls;
   dls.sigma_threshold = 0.02;
   dls.lambda_max = 0.02;
-  stab::decoupled_law(data, x_fp_dot, dls, q_N_dot, q_E_dot);
+  stab::decoupled_law(data, {}, x_fp_dot, dls, q_N_dot, q_E_dot);
   return {q_N_dot(0) / kDeg, q_N_dot(1) / kDeg, q_N_dot(2) / kDeg,
           q_E_dot(0) / kDeg, q_E_dot(1) / kDeg, q_E_dot(2) / kDeg};
 }

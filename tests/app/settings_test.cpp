@@ -273,6 +273,18 @@ TEST(Overlay, RefusesMissingBasesAndCycles) {
   EXPECT_NE(c.reason().find("include cycle"), std::string::npos) << c.reason();
 }
 
+TEST(Settings, TheStabilizationDepthIsTheFixationPointOrADistanceInRange) {
+  EXPECT_EQ(load_settings(kConfig / "sim.toml").controller.stabilization.depth_m, 0.0);
+  const TempConfig wall("depth.toml", "include = \"sim.toml\"\n[stabilization]\ndepth_m = 0.94\n");
+  EXPECT_DOUBLE_EQ(load_settings(wall.path).controller.stabilization.depth_m, 0.94);
+  const TempConfig word("depth-word.toml", "include = \"sim.toml\"\n[stabilization]\ndepth_m = \"fixation_point\"\n");
+  EXPECT_EQ(load_settings(word.path).controller.stabilization.depth_m, 0.0);
+  for (const char* bad : {"0.05", "25.0", "\"wall\"", "0"}) {
+    const TempConfig f("depth-bad.toml", std::string("include = \"sim.toml\"\n[stabilization]\ndepth_m = ") + bad + "\n");
+    EXPECT_EQ(refusal_of(f.path).key(), "stabilization.depth_m") << bad;
+  }
+}
+
 TEST(SimPlant, DefaultsAreTheDocumentedHeadAndKeysReachTheSimulatedPlantOnly) {
   const auto nominal = load_settings(kConfig / "sim.toml");
   const auto p0 = to_sim_params(nominal, 0);

@@ -20,12 +20,14 @@ std::uint8_t command_of(const hal::CanFrame& f) { return f.data[0] & 0x7F; }
 bool to_a_board(const hal::CanFrame& f) { return (f.id & 0x700) == 0; }
 
 TEST(ControlRequest, PacksIntoOneWordAndBack) {
-  const loop::ControlRequest r{false, est::Source::fused, 12345, 0xDEADBEEF};
+  const loop::ControlRequest r{false, est::Source::fused, 1234, 0xDEADBEEF, 65535};
   const auto back = loop::ControlRequest::unpack(r.pack());
   EXPECT_EQ(back.enabled, false);
   EXPECT_EQ(back.source, est::Source::fused);
-  EXPECT_EQ(back.holds, 12345u);
+  EXPECT_EQ(back.holds, 1234u);
   EXPECT_EQ(back.sequence, 0xDEADBEEFu);
+  EXPECT_EQ(back.depth_mm, 65535u);
+  EXPECT_EQ(loop::ControlRequest::unpack(loop::ControlRequest{true, est::Source::kff, 4096 + 7, 1, 940}.pack()).holds, 7u);
 }
 
 struct Trivial {
@@ -160,6 +162,24 @@ TEST(ControlChannel, HoldCapturesTheFixationPointOfNow) {
   const auto st = rig.state();
   EXPECT_TRUE(st.has_reference);
   EXPECT_NEAR(st.reference[0], after(0), 1e-6);
+}
+
+TEST(ControlChannel, ADepthRequestChangesTheEyeCommandsFromTheNextCycle) {
+  Rig rig;
+  rig.sim.run_until(2.5);
+  ASSERT_TRUE(rig.stabilizing());
+  const auto& c = rig.sim.controller();
+  EXPECT_EQ(c.stabilizer().depth(), 0.0);
+  rig.wanted.depth_mm = 3000;  // 3 m: far beyond the fixation point, the eyes turn less
+  rig.channel.post(rig.wanted);
+  rig.step();
+  EXPECT_DOUBLE_EQ(c.stabilizer().depth(), 3.0);
+  EXPECT_FLOAT_EQ(rig.state().depth_m, 3.0F);
+  rig.wanted.depth_mm = 0;
+  rig.channel.post(rig.wanted);
+  rig.step();
+  EXPECT_EQ(c.stabilizer().depth(), 0.0);
+  EXPECT_EQ(rig.state().depth_m, 0.0F);
 }
 
 TEST(ControlChannel, ASourceSwitchTakesEffectAtTheNextCycle) {

@@ -65,9 +65,9 @@ TEST(Laws, CompensationCancelsTheKffDisturbance) {
       const double scale = x_fp_dot.v.norm() + x_fp_dot.w.norm();
 
       Eigen::Vector3d qN_dec, qE_dec, qN_full, qE_full, qN_eyes, qE_eyes;
-      const DlsResult dec = decoupled_law(d, x_fp_dot, dls, qN_dec, qE_dec);
-      const DlsResult full = full_law(d, x_fp_dot, dls, qN_full, qE_full);
-      const DlsResult eyes = eye_law(d, x_fp_dot.v, dls, qE_eyes);
+      const DlsResult dec = decoupled_law(d, {}, x_fp_dot, dls, qN_dec, qE_dec);
+      const DlsResult full = full_law(d, {}, x_fp_dot, dls, qN_full, qE_full);
+      const DlsResult eyes = eye_law(d, {}, x_fp_dot.v, x_fp_dot.w, dls, qE_eyes);
       qN_eyes.setZero();
       ASSERT_EQ(dec.lambda, 0.0);
       sigmas.push_back(full.sigma_min);
@@ -123,8 +123,8 @@ TEST(Laws, DecoupledAndFullAgreeOnTorsoYaw) {
     est::FixationVelocity x;
     est::kff_velocity(d, q_T_dot, x);
     Eigen::Vector3d qN_d, qE_d, qN_f, qE_f;
-    decoupled_law(d, x, dls, qN_d, qE_d);
-    EXPECT_EQ(full_law(d, x, dls, qN_f, qE_f).lambda, 0.0);
+    decoupled_law(d, {}, x, dls, qN_d, qE_d);
+    EXPECT_EQ(full_law(d, {}, x, dls, qN_f, qE_f).lambda, 0.0);
     EXPECT_LT((qN_d - qN_f).norm(), 1e-9);
     EXPECT_LT((qE_d - qE_f).norm(), 1e-9);
     EXPECT_NEAR(qN_d(2), 20 * kDeg, 1e-9);  // neck yaw follows torso yaw (same sign convention)
@@ -134,8 +134,8 @@ TEST(Laws, DecoupledAndFullAgreeOnTorsoYaw) {
     est::FixationVelocity x;
     est::kff_velocity(d, q_T_dot, x);
     Eigen::Vector3d qN_d, qE_d, qN_f, qE_f;
-    decoupled_law(d, x, dls, qN_d, qE_d);
-    full_law(d, x, dls, qN_f, qE_f);
+    decoupled_law(d, {}, x, dls, qN_d, qE_d);
+    full_law(d, {}, x, dls, qN_f, qE_f);
     EXPECT_LT((qN_d - qN_f).norm(), 0.08 * qN_f.norm());
     EXPECT_LT((qE_d - qE_f).norm(), 0.08 * qN_f.norm());
   }
@@ -147,18 +147,97 @@ TEST(Laws, IfbEyesUseVDirectlyKffEyesAddNeckTranslation) {
   est::kff_velocity(d, Eigen::Vector3d(0, 0, 20 * kDeg), x);  // torso pitch
   const DlsParams dls;
   Eigen::Vector3d qN, qE_kff, qE_ifb, qE_v;
-  decoupled_law(d, x, dls, qN, qE_kff);
+  decoupled_law(d, {}, x, dls, qN, qE_kff);
   x.includes_own_neck_motion = true;
-  decoupled_law(d, x, dls, qN, qE_ifb);
-  eye_law(d, x.v, dls, qE_v);
+  decoupled_law(d, {}, x, dls, qN, qE_ifb);
+  eye_law(d, {}, x.v, x.w, dls, qE_v);
   EXPECT_LT((qE_ifb - qE_v).norm(), 1e-15);
   EXPECT_GT((qE_kff - qE_ifb).norm(), 5 * kDeg);
   // With iFB the gyro sees total head motion: an estimate of (disturbance + our neck) gives
   // the same eye command as kFF's disturbance-plus-neck-translation.
   est::FixationVelocity total = x;
   total.v += neck_translation(d, qN);
-  decoupled_law(d, total, dls, qN, qE_ifb);
+  decoupled_law(d, {}, total, dls, qN, qE_ifb);
   EXPECT_LT((qE_ifb - qE_kff).norm(), 1e-12);
+}
+
+/// The point at `depth` on the line from the eyes' midpoint through x_fp.
+Eigen::Vector3d point_at_depth(const kin::HeadKinematicsData& d, double depth) {
+  const Eigen::Vector3d o_c = 0.5 * (d.o_left + d.o_right);
+  return o_c + depth * (d.x_fp - o_c).normalized();
+}
+
+/// Speed across the gaze of the point at `depth` when every joint moves by q_dot (central
+/// differences of the kinematics), m/s.
+double speed_across_gaze(const RobotDescription& r, const kin::JointVector& q,
+                         const kin::JointVector& q_dot, double depth) {
+  const double h = 1e-6;
+  const kin::HeadKinematicsData c = test::compute_ok(r, q);
+  const Eigen::Vector3d v = (point_at_depth(test::compute_ok(r, q + h * q_dot), depth) -
+                             point_at_depth(test::compute_ok(r, q - h * q_dot), depth)) / (2 * h);
+  const Eigen::Vector3d u = (point_at_depth(c, 1.0) - 0.5 * (c.o_left + c.o_right)).normalized();
+  return (v - u * u.dot(v)).norm();
+}
+
+TEST(StabilizationDepth, EveryLawKeepsThePointAtTheDepthStillAcrossTheGaze) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> torso_rate(-0.35, 0.35);  // up to 20 deg/s per joint
+  const DlsParams dls{1e-6, 1e-6};                                 // undamped: exact solves
+  double worst_ratio = 0.0;
+  double paper_speed_sum = 0.0;
+  int cases = 0;
+  for (const RobotDescription* r : {&test::robot_v1(), &test::robot_v2()}) {
+    for (int k = 0; k < 40; ++k) {
+      const kin::JointVector q = test::random_pose(*r, rng, 10.0, 5.0);
+      const kin::HeadKinematicsData d = test::compute_ok(*r, q);
+      const double D = (d.x_fp - 0.5 * (d.o_left + d.o_right)).norm();
+      const Eigen::Vector3d q_T_dot(torso_rate(rng), torso_rate(rng), torso_rate(rng));
+      est::FixationVelocity x;
+      est::kff_velocity(d, q_T_dot, x);
+      for (const double depth : {0.5 * D, D + 0.16, 3.0 * D}) {
+        const StabilizationPoint point = stabilization_point(d, depth);
+        ASSERT_FALSE(point.at_fixation_point());
+        ASSERT_LT((point.x_s(d.x_fp) - point_at_depth(d, depth)).norm(), 1e-12);
+        for (const Law law : {Law::decoupled, Law::full, Law::eyes_only}) {
+          Eigen::Vector3d qN = Eigen::Vector3d::Zero(), qE, qN_paper = Eigen::Vector3d::Zero(), qE_paper;
+          if (law == Law::decoupled) {
+            decoupled_law(d, point, x, dls, qN, qE);
+            decoupled_law(d, {}, x, dls, qN_paper, qE_paper);
+          } else if (law == Law::full) {
+            full_law(d, point, x, dls, qN, qE);
+            full_law(d, {}, x, dls, qN_paper, qE_paper);
+          } else {
+            eye_law(d, point, x.v, x.w, dls, qE);
+            eye_law(d, {}, x.v, x.w, dls, qE_paper);
+          }
+          kin::JointVector q_dot, q_dot_paper;
+          q_dot << q_T_dot, qN, qE;
+          q_dot_paper << q_T_dot, qN_paper, qE_paper;
+          const double paper = speed_across_gaze(*r, q, q_dot_paper, depth);
+          const double ours = speed_across_gaze(*r, q, q_dot, depth);
+          paper_speed_sum += paper;
+          worst_ratio = std::max(worst_ratio, ours / paper);
+          ++cases;
+        }
+      }
+    }
+  }
+  const double paper_mean = paper_speed_sum / cases;
+  std::printf("%d cases: the point at the depth moves across the gaze at most %.2g of the paper "
+              "law's speed there (its mean %.3g m/s)\n", cases, worst_ratio, paper_mean);
+  EXPECT_GT(paper_mean, 5e-3);  // the paper's objective does leave it moving
+  EXPECT_LT(worst_ratio, 1e-3);
+}
+
+TEST(StabilizationDepth, AtTheFixationPointOrWithoutADepthItIsThePapersObjective) {
+  const kin::HeadKinematicsData d = test::compute_ok(test::robot_v2(), test::q_deg(5, -3, 8, -10, 4, 6, -5, 5, 12));
+  const double D = (d.x_fp - 0.5 * (d.o_left + d.o_right)).norm();
+  for (const double depth : {0.0, -1.0, D, std::numeric_limits<double>::quiet_NaN()}) {
+    EXPECT_TRUE(stabilization_point(d, depth).at_fixation_point()) << depth;
+  }
+  const StabilizationPoint near = stabilization_point(d, D + 1e-9);
+  EXPECT_FALSE(near.at_fixation_point());
+  EXPECT_NEAR(near.scale, 1.0, 1e-8);
 }
 
 TEST(Dls, ExactAboveThresholdBoundedAtSingularity) {
@@ -201,7 +280,7 @@ TEST(Dls, FullLawBoundedAtSingularPose) {
   x.w << 0.1, 0.2, -0.3;
   const DlsParams dls;
   Eigen::Vector3d qN, qE;
-  const DlsResult r = full_law(d, x, dls, qN, qE);
+  const DlsResult r = full_law(d, {}, x, dls, qN, qE);
   EXPECT_LT(r.sigma_min, 1e-9);
   EXPECT_GT(r.lambda, 0.0);
   Vector6d q;
@@ -302,9 +381,9 @@ TEST_F(StabilizerFixture, MatchesTheLawWhenNothingLimits) {
     EXPECT_EQ(s.update(d, kin::KinStatus::ok, q, x, dt, c), StabStatus::ok);
     EXPECT_EQ(c.limited, 0);
     Eigen::Vector3d qN = Eigen::Vector3d::Zero(), qE;
-    if (law == Law::decoupled) decoupled_law(d, x, DlsParams{}, qN, qE);
-    if (law == Law::full) full_law(d, x, DlsParams{}, qN, qE);
-    if (law == Law::eyes_only) eye_law(d, x.v, DlsParams{}, qE);
+    if (law == Law::decoupled) decoupled_law(d, {}, x, DlsParams{}, qN, qE);
+    if (law == Law::full) full_law(d, {}, x, DlsParams{}, qN, qE);
+    if (law == Law::eyes_only) eye_law(d, {}, x.v, x.w, DlsParams{}, qE);
     EXPECT_LT((c.q_N_dot - qN).norm(), 1e-12) << to_string(law);
     EXPECT_LT((c.q_E_dot - qE).norm(), 1e-12) << to_string(law);
     if (law == Law::eyes_only) {
@@ -457,7 +536,7 @@ TEST_F(StabilizerFixture, IntegralNeckLawOnFeedbackOnly) {
   s.update(d, kin::KinStatus::ok, q, xk, dt, c);
   EXPECT_EQ(s.integral().norm(), 0.0);
   Eigen::Vector3d qE;
-  decoupled_law(d, xk, DlsParams{}, qN_expected, qE);
+  decoupled_law(d, {}, xk, DlsParams{}, qN_expected, qE);
   EXPECT_LT((c.q_N_dot - qN_expected).norm(), 1e-12);
 }
 

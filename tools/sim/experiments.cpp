@@ -10,6 +10,7 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <numbers>
 #include <stdexcept>
 #include <string_view>
 #include <thread>
@@ -49,7 +50,17 @@ const char* control_name(stab::Law law) noexcept {
 
 std::string condition_name(const Condition& c) {
   if (c.baseline()) return "baseline";
-  return std::string(est::to_string(c.source)) + "_" + control_name(c.law);
+  return std::string(est::to_string(c.source)) + "_" + control_name(c.law) + (c.at_scene_depth ? "_wall" : "");
+}
+
+double scene_depth_m(const RobotDescription& robot, const sim::SimParams& plant) {
+  kin::JointVector q;
+  for (int j = 0; j < kNumJoints; ++j) q(j) = plant.initial_q_deg[static_cast<std::size_t>(j)] * std::numbers::pi / 180.0;
+  kin::HeadKinematicsData data;
+  kin::compute(robot, q, data);
+  const Eigen::Vector3d o_c = 0.5 * (data.o_left + data.o_right);
+  const Eigen::Vector3d u = (data.x_fp - o_c).normalized();
+  return (camera::DefaultSceneConfig{}.wall_x_root - o_c.x()) / u.x();
 }
 
 double experiment_a_duration_s() {
@@ -117,6 +128,13 @@ ExperimentSpec make_experiment(Experiment id, std::uint64_t seed) {
       spec.sample_time_s = kCalibrationS + 0.6;
       break;
   }
+  const std::size_t paper_conditions = spec.conditions.size();
+  for (std::size_t i = 1; i < paper_conditions; ++i) {
+    if (spec.conditions[i].law == Law::full) continue;
+    Condition at_wall = spec.conditions[i];
+    at_wall.at_scene_depth = true;
+    spec.conditions.push_back(at_wall);
+  }
   return spec;
 }
 
@@ -125,6 +143,7 @@ app::Settings condition_settings(const RunOptions& options, const Condition& con
   s.sim.ideal = options.ideal;
   s.controller.estimation.source = condition.source;
   s.controller.stabilization.law = condition.law;
+  s.controller.stabilization.depth_m = condition.at_scene_depth ? scene_depth_m(s.robot, plant_params(options)) : 0.0;
   if (condition.baseline()) {
     // No compensation: without an estimate only the position hold would still move the head.
     s.controller.stabilization.position_gain = 0.0;
@@ -214,6 +233,9 @@ std::string ignored_setting(const app::Settings& s, const app::Settings& referen
   }
   if (s.controller.stabilization.law != reference.controller.stabilization.law) {
     return "[stabilization] control is ignored: each condition sets its own";
+  }
+  if (s.controller.stabilization.depth_m != reference.controller.stabilization.depth_m) {
+    return "[stabilization] depth_m is ignored: each condition is at the fixation point or the wall";
   }
   if (s.log.file != reference.log.file) return "[log] file is ignored: the experiments write no timing log";
   return {};

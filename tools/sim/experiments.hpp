@@ -36,12 +36,19 @@ bool parse_experiment(const std::string& text, Experiment& out) noexcept;
 struct Condition {
   est::Source source = est::Source::none;
   stab::Law law = stab::Law::decoupled;
+  /// The stabilization depth: the fixation point (the paper's objective) or the wall's depth
+  /// along the gaze at the start (scene_depth_m: what the camera looks at).
+  bool at_scene_depth = false;
   bool baseline() const noexcept { return source == est::Source::none; }
 };
 
+/// The wall's distance along the gaze of the simulated head at its initial pose (from the eyes'
+/// midpoint, the nominal description), m: the depth of what the camera looks at.
+double scene_depth_m(const RobotDescription& robot, const sim::SimParams& plant);
+
 /// The issue's control names: eyes | neck_eyes | full.
 const char* control_name(stab::Law law) noexcept;
-/// "baseline" for a baseline, else e.g. "kff_neck_eyes".
+/// "baseline" for a baseline, else e.g. "kff_neck_eyes", at the scene's depth "kff_neck_eyes_wall".
 std::string condition_name(const Condition& c);
 
 struct ExperimentSpec {
@@ -56,7 +63,8 @@ struct ExperimentSpec {
 /// The full experiment as in the issue: A = 9 conditions (baseline; kFF, iFB, fused x eyes,
 /// neck+eyes; kFF, iFB x full), the Exp A waypoints once; B = baseline, iFB x eyes, neck+eyes, 20 s of a
 /// +-10 deg push; C = baseline; kFF, iFB, fused x neck+eyes, eyes; A's waypoints with a +-5 deg
-/// push. The push seed derives from `seed`.
+/// push. Then every neck+eyes and eyes condition again at the scene's depth. The push seed
+/// derives from `seed`.
 ExperimentSpec make_experiment(Experiment id, std::uint64_t seed);
 
 /// Exp A's motion from rest to the end of the waypoint list, s (WaypointTorso's nominal

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -52,11 +53,16 @@ TEST(Experiments, SpecsMatchTheIssue) {
   const auto a = make_experiment(Experiment::A, 1);
   const auto b = make_experiment(Experiment::B, 1);
   const auto c = make_experiment(Experiment::C, 1);
-  EXPECT_EQ(a.conditions.size(), 9u);
-  EXPECT_EQ(b.conditions.size(), 3u);
-  EXPECT_EQ(c.conditions.size(), 7u);
+  // The paper's conditions, then each but the full law's again at the scene's depth.
+  EXPECT_EQ(a.conditions.size(), 9u + 6u);
+  EXPECT_EQ(b.conditions.size(), 3u + 2u);
+  EXPECT_EQ(c.conditions.size(), 7u + 6u);
   for (const auto* s : {&a, &b, &c}) {
     EXPECT_TRUE(s->conditions.front().baseline());
+    for (const Condition& k : s->conditions) {
+      EXPECT_EQ(condition_name(k).ends_with("_wall"), k.at_scene_depth) << condition_name(k);
+      EXPECT_FALSE(k.at_scene_depth && k.law == Law::full);
+    }
     EXPECT_FALSE(s->script.loop);
     EXPECT_GE(s->window_start_s, s->script.start_delay_s);  // after the gyro calibration
   }
@@ -93,6 +99,30 @@ TEST(Experiments, ShortAOrdering) {
   }
 }
 
+// Exp A's torso-roll legs with the camera-free measure: the eyes fixate at 0.78 m while the wall
+// is at 0.94 m, so stabilizing the image at the wall's depth moves it less than the paper's
+// fixation point, with the eyes alone and with the neck.
+TEST(Experiments, AtTheWallsDepthTheImageMovesLessThanAtTheFixationPoint) {
+  auto spec = make_experiment(Experiment::A, 1);
+  spec.window_start_s = spec.script.start_delay_s + 14.1;
+  spec.window_end_s = spec.window_start_s + 5.0;
+  const RunOptions options = short_options();
+  const double depth = scene_depth_m(options.settings.robot, plant_params(options));
+  EXPECT_GT(depth, 0.9);
+  EXPECT_LT(depth, 1.0);
+  spec = only(spec, {{Source::none, Law::decoupled},
+                     {Source::kff, Law::eyes_only, false}, {Source::kff, Law::eyes_only, true},
+                     {Source::kff, Law::decoupled, false}, {Source::kff, Law::decoupled, true}});
+  const auto slip = run_slip(spec, options);
+  for (std::size_t i = 1; i < slip.size(); i += 2) {
+    std::printf("%s %.3f, at the wall %.3f px/frame\n", condition_name(slip[i].condition).c_str(), slip[i].wall_flow_px,
+                slip[i + 1].wall_flow_px);
+  }
+  // The eyes alone cannot cancel the camera's roll, which dominates here: a smaller gain.
+  EXPECT_LT(slip[2].wall_flow_px, slip[1].wall_flow_px);
+  EXPECT_LT(slip[4].wall_flow_px, 0.8 * slip[3].wall_flow_px);
+}
+
 // Exp B: an unseen push; iFB with the neck removes most of the image motion (the issue's target
 // is 70 % over the whole run) and beats iFB with the eyes alone.
 TEST(Experiments, ShortBOrdering) {
@@ -123,6 +153,7 @@ TEST(Experiments, ShortBOrdering) {
 TEST(Experiments, ShortCFusedBeatsEitherSource) {
   auto spec = make_experiment(Experiment::C, 1);
   spec.window_end_s = spec.window_start_s + 6.0;
+  std::erase_if(spec.conditions, [](const Condition& c) { return c.at_scene_depth; });
   const auto r = run_experiment(spec, short_options());
   SCOPED_TRACE(describe(r));
   for (const Law law : {Law::decoupled, Law::eyes_only}) {
@@ -182,6 +213,9 @@ TEST(SlipOptions, SettingsTheExperimentsWouldIgnoreAreNamed) {
   s = reference;
   s.transport = app::TransportKind::hardware;
   EXPECT_NE(ignored_setting(s, reference).find("transport"), std::string::npos);
+  s = reference;
+  s.controller.stabilization.depth_m = 2.0;
+  EXPECT_NE(ignored_setting(s, reference).find("[stabilization] depth_m"), std::string::npos);
   s = reference;
   s.sim.plant.neck.Tw_s = 0.02;  // the plant is what the experiments are for: used, not ignored
   s.controller.estimation.model.neck_gain = 0.9;
