@@ -130,6 +130,9 @@ std::int16_t velocity_to_can(double deg_per_s, const JointCan& c) {
 double velocity_from_can(double v_can, const JointCan& c) {
   return v_can * 1000.0 / (c.encoder * scale(c));
 }
+double accel_from_can(double a_can, const JointCan& c) {
+  return a_can > 0.0 ? a_can * 1e6 / (std::fabs(c.encoder) * scale(c)) : 0.0;
+}
 std::int16_t accel_to_can(double deg_per_s2, const JointCan& c) {
   const auto a = saturate_round<std::int16_t>(deg_per_s2 * std::fabs(c.encoder) * scale(c) / 1e6);
   return std::max<std::int16_t>(1, a);

@@ -35,6 +35,9 @@ double velocity_from_can(double v_can, const JointCan& c);  ///< deg/s, inverse 
 /// a_can = max(1, round(a * |encoder| * 2^shift / 1e6)), saturated to 32767. a <= 0 means
 /// "no acceleration set", which CanBusMotionControl sends as 1.
 std::int16_t accel_to_can(double deg_per_s2, const JointCan& c);
+/// deg/s^2 of a VELOCITY_MOVE's acceleration, the inverse of the above (the boards ramp their
+/// velocity reference by a_can each ms); 0 for a_can <= 0.
+double accel_from_can(double a_can, const JointCan& c);
 inline constexpr double kNoAccel = 0.0;
 
 // ---- Host -> board polling commands (class 0, source = host) -------------------------------------

@@ -177,7 +177,7 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
   // feed-forward (iFB) it sees no torso; only the gyro sources observe its residual.
   Eigen::Vector3d model_torso = Eigen::Vector3d::Zero();
   if (model_feeds_forward()) model_torso = q_T_dot_;
-  model_.step(model_torso, inputs.q_N_dot_commanded, dt);
+  model_.step(model_torso, inputs.q_N_dot_commanded, dt, inputs.q_T_ddot_ramp);
   adapt_model(data, inputs, gyro_ok && kin_status != kin::KinStatus::non_finite_joints, w_S, dt);
   const bool kinematics_ok = kin_status != kin::KinStatus::non_finite_joints;
   const bool from_model = kinematics_ok && reads_model(active);

@@ -68,6 +68,8 @@ struct EstimatorParams {
 struct EstimatorInputs {
   kin::JointVector q = kin::JointVector::Zero();  ///< measured joints, rad, robot-part order
   Eigen::Vector3d q_T_dot_commanded = Eigen::Vector3d::Zero();  ///< torso commands, rad/s
+  /// The acceleration the boards ramp the torso commands with, rad/s^2; 0 = a step.
+  Eigen::Vector3d q_T_ddot_ramp = Eigen::Vector3d::Zero();
   /// Our own neck command of the previous cycle (the one the boards are executing now), rad/s,
   /// robot-part order: the internal model predicts our own head rotation from it.
   Eigen::Vector3d q_N_dot_commanded = Eigen::Vector3d::Zero();

@@ -153,6 +153,9 @@ void InternalModelEstimator::reset() noexcept {
   neck_.reset();
   neck_at_eyes_.reset();
   q_T_dot_.setZero();
+  q_T_ddot_ramp_.setZero();
+  torso_reference_now_.setZero();
+  torso_reference_.setZero();
   clear_residual();
 }
 
@@ -168,10 +171,13 @@ void InternalModelEstimator::set_horizon_scale(double scale) noexcept {
 }
 
 void InternalModelEstimator::step(const Eigen::Vector3d& q_T_dot,
-                                  const Eigen::Vector3d& q_N_dot_commanded, double dt) noexcept {
+                                  const Eigen::Vector3d& q_N_dot_commanded, double dt,
+                                  const Eigen::Vector3d& q_T_ddot_ramp) noexcept {
   q_T_dot_ = q_T_dot;
-  torso_.step(q_T_dot, dt);
-  torso_now_.step(q_T_dot, dt);
+  for (int i = 0; i < 3; ++i) q_T_ddot_ramp_(i) = std::isfinite(q_T_ddot_ramp(i)) ? std::max(q_T_ddot_ramp(i), 0.0) : 0.0;
+  const Eigen::Vector3d r_T = advance_torso_reference(dt);
+  torso_.step(r_T, dt);
+  torso_now_.step(r_T, dt);
   neck_.step(q_N_dot_commanded, dt);
   neck_at_eyes_.step(q_N_dot_commanded, dt);
 }
@@ -210,17 +216,65 @@ void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double 
   }
 }
 
-double InternalModelEstimator::torso_decay(double latency_s) const noexcept {
-  return std::exp(-latency_s / std::max(params_.torso_time_constant_s, 1e-4));
+namespace {
+
+/// The mean over dt of a reference ramping from r toward c at a (> 0; else a step), and r moved
+/// to its value at the end.
+double ramp_mean(double& r, double c, double a, double dt) noexcept {
+  const double gap = c - r;
+  if (!(a > 0.0) || !(dt > 0.0) || std::abs(gap) <= a * dt) {
+    const double reached_s = a > 0.0 && dt > 0.0 ? std::abs(gap) / a : 0.0;
+    r = c;
+    return dt > 0.0 ? c - gap * reached_s / (2.0 * dt) : c;
+  }
+  const double step = std::copysign(a * dt, gap);
+  r += step;
+  return r - 0.5 * step;
 }
 
-void InternalModelEstimator::torso_at_action(double decay, Eigen::Vector3d& y) const noexcept {
+/// y' = (r - y) / tau from y0 over h, r ramping from r0 to c at a (> 0; else a step) then held;
+/// decay = e^{-h/tau}.
+double first_order_after(double y0, double r0, double c, double a, double tau, double h,
+                         double decay) noexcept {
+  const double gap = c - r0;
+  if (!(a > 0.0) || gap == 0.0) return c + decay * (y0 - c);
+  const double slope = std::copysign(a, gap);
+  const double lag = slope * tau;  // a ramp is followed lag behind
+  const double ramp_s = std::abs(gap) / a;
+  if (h <= ramp_s) return r0 + slope * h - lag + (y0 - r0 + lag) * decay;
+  const double decay_ramp = std::exp(-ramp_s / tau);
+  const double y_reached = c - lag + (y0 - r0 + lag) * decay_ramp;
+  return c + (y_reached - c) * (decay / decay_ramp);
+}
+
+}  // namespace
+
+Eigen::Vector3d InternalModelEstimator::advance_torso_reference(double dt) noexcept {
+  torso_reference_now_ = torso_reference_;
+  Eigen::Vector3d mean;
+  for (int i = 0; i < 3; ++i) mean(i) = ramp_mean(torso_reference_(i), q_T_dot_(i), q_T_ddot_ramp_(i), dt);
+  return mean;
+}
+
+double InternalModelEstimator::torso_time_constant() const noexcept {
+  return std::max(params_.torso_time_constant_s, 1e-4);
+}
+
+double InternalModelEstimator::torso_decay(double latency_s) const noexcept {
+  return std::exp(-latency_s / torso_time_constant());
+}
+
+void InternalModelEstimator::torso_at_action(double latency_s, double decay,
+                                             Eigen::Vector3d& y) const noexcept {
   if (!params_.latency_compensation) {
     y = q_T_dot_;  // the command, as plain kFF
     return;
   }
-  // The first-order response from its present state, the command held for the latency.
-  y = q_T_dot_ + decay * (torso_now_.velocity() - q_T_dot_);
+  // The first-order response from its present state, the reference ramping on to the command.
+  for (int i = 0; i < 3; ++i) {
+    y(i) = first_order_after(torso_now_.velocity()(i), torso_reference_now_(i), q_T_dot_(i),
+                             q_T_ddot_ramp_(i), torso_time_constant(), latency_s, decay);
+  }
 }
 
 void InternalModelEstimator::disturbance_translation(const kin::HeadKinematicsData& data,
@@ -244,8 +298,8 @@ void InternalModelEstimator::estimate(const kin::HeadKinematicsData& data,
                                       FixationVelocity& x_fp_dot) const noexcept {
   Eigen::Vector3d y_T_neck;
   Eigen::Vector3d y_T_eyes;
-  torso_at_action(torso_decay_neck_, y_T_neck);
-  torso_at_action(torso_decay_eyes_, y_T_eyes);
+  torso_at_action(params_.neck_latency_s(), torso_decay_neck_, y_T_neck);
+  torso_at_action(params_.eye_latency_s(), torso_decay_eyes_, y_T_eyes);
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_neck;
   x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * y_T_eyes;
   x_fp_dot.w += w_res_ + horizon_scale_ * params_.neck_horizon_s() * w_res_rate_;

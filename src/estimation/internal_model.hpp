@@ -1,7 +1,9 @@
 // The internal-model estimate (an efference copy of our own commands) behind the fused source
 // (the paper's future work, sec. V) and the iFB source's own-motion mode: the gyro's residual
 // after removing the rotation our own commands predict, extrapolated over the actuators' latency:
-//   y_T(t) = G_T(s) e^{-L s}        q_T_dot_commanded   torso, first order (tau_T); 0 for iFB
+//   y_T(t) = G_T(s) e^{-L s}        r_T                 torso, first order (tau_T); 0 for iFB
+// (r_T: the boards' velocity reference, ramping to the commanded q_T_dot at the acceleration the
+// command carries, as they do; a step when it carries none)
 //   y_N(t) = G_N(s) e^{-(L+Td) s}   q_N_dot_commanded   neck, the identified plant
 //   w_hat  = J_TN[3:6, torso] y_T + J_TN[3:6, neck] y_N       (rotational rows, current pose)
 //   r      = LPF( R_root_imu w_gyro - w_hat )                  (what our commands do not explain)
@@ -194,8 +196,10 @@ class InternalModelEstimator {
   ///                               (zero for a model without feed-forward).
   /// \param[in] q_N_dot_commanded  our neck command of the previous cycle (the one the boards
   ///                               are executing now), rad/s, robot-part order.
-  void step(const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded,
-            double dt) noexcept;
+  /// \param[in] q_T_ddot_ramp      the acceleration the torso boards ramp to q_T_dot with,
+  ///                               rad/s^2 (the commands' own); 0 (or not finite) = a step.
+  void step(const Eigen::Vector3d& q_T_dot, const Eigen::Vector3d& q_N_dot_commanded, double dt,
+            const Eigen::Vector3d& q_T_ddot_ramp = Eigen::Vector3d::Zero()) noexcept;
 
   /// After step(): the residual r of this cycle's gyro sample (the rotation our commands do not
   /// explain) through its filters.
@@ -242,11 +246,17 @@ class InternalModelEstimator {
 
  private:
   void filter_residual(const Eigen::Vector3d& raw, double dt) noexcept;
-  /// The torso's modelled velocity when its first-order response decayed by `decay` (the latency
-  /// from now, torso_decay()), the command itself without latency compensation, rad/s.
-  void torso_at_action(double decay, Eigen::Vector3d& y) const noexcept;
+  /// The torso's modelled velocity `latency_s` from now (its first-order response decayed by
+  /// `decay` = torso_decay(latency_s)) while the boards' reference ramps on to the command; the
+  /// command itself without latency compensation, rad/s.
+  void torso_at_action(double latency_s, double decay, Eigen::Vector3d& y) const noexcept;
+  /// The boards' reference over the next dt: its mean (the models' input) and its value at the
+  /// end (torso_reference_), from torso_reference_now_.
+  Eigen::Vector3d advance_torso_reference(double dt) noexcept;
   /// e^{-latency / tau_T}: what is left of the torso's response after latency_s.
   double torso_decay(double latency_s) const noexcept;
+  /// tau_T, s (at least 0.1 ms).
+  double torso_time_constant() const noexcept;
   /// T(w) above.
   void disturbance_translation(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w,
                                Eigen::Vector3d& v) const noexcept;
@@ -261,6 +271,9 @@ class InternalModelEstimator {
   /// The neck's velocity when this cycle's eye commands take effect (delay max(Td - a_E, dt)).
   JointResponseModel neck_at_eyes_;
   Eigen::Vector3d q_T_dot_ = Eigen::Vector3d::Zero();  ///< the torso command of the last step
+  Eigen::Vector3d q_T_ddot_ramp_ = Eigen::Vector3d::Zero();  ///< its ramp, rad/s^2 (0: a step)
+  Eigen::Vector3d torso_reference_now_ = Eigen::Vector3d::Zero();  ///< the boards' reference now
+  Eigen::Vector3d torso_reference_ = Eigen::Vector3d::Zero();      ///< and a cycle later
   Eigen::Vector3d w_res_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_res_prev_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_res_rate_ = Eigen::Vector3d::Zero();

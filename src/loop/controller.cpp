@@ -180,6 +180,7 @@ void GazeController::stabilize(const HeadState& head) noexcept {
     const bool fresh =
         head.t_ns - head.joints.torso_cmd_stamp_ns[k] <= params_.torso_command_timeout_ns;
     in.q_T_dot_commanded(i) = fresh ? head.joints.torso_cmd_deg_s[k] * kDeg : 0.0;
+    in.q_T_ddot_ramp(i) = head.joints.torso_cmd_accel_deg_s2[k] * kDeg;
   }
   in.q_N_dot_commanded = head.neck_sent_rad_s;  // what the boards execute now (fused internal model)
   std::int64_t q_N_stamp_ns = head.t_ns;

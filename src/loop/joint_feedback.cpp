@@ -55,6 +55,7 @@ bool apply_command(const JointMap& map, const icub_can::PollingMessage& m, std::
   if (!velocity || m.nargs < 4) return false;
   const auto i = static_cast<std::size_t>(j);
   fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(m.i16(0), map.can(*joint));
+  fb.torso_cmd_accel_deg_s2[i] = icub_can::accel_from_can(m.i16(2), map.can(*joint));
   fb.torso_cmd_stamp_ns[i] = rx_ns;
   ++fb.counters.torso_commands;
   return true;

@@ -45,6 +45,7 @@ struct JointFeedback {
   std::array<std::int64_t, kNumJoints> mode_stamp_ns{};  ///< when the mode last arrived
   std::array<bool, kNumJoints> status_seen{};
   std::array<double, kNumTorsoJoints> torso_cmd_deg_s{};  ///< commanded by another host
+  std::array<double, kNumTorsoJoints> torso_cmd_accel_deg_s2{};  ///< its ramp; 0 = none given
   std::array<std::int64_t, kNumTorsoJoints> torso_cmd_stamp_ns{};
   std::array<std::int64_t, kNumJoints> firmware_stamp_ns{};  ///< last GET_FIRMWARE_VERSION reply
   std::array<ForeignCommand, kNumHeadGroups> foreign{};  ///< by HeadGroup

@@ -2,7 +2,9 @@
 // residual, the latency compensation, the torso feed-forward and our own neck's translation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "est_test_support.hpp"
@@ -211,6 +213,52 @@ TEST_F(InternalModelFixture, TorsoFeedForwardIsTheModelledTorsoWhenEachActuatorA
   FixationVelocity kff;
   kff_velocity(d, c, kff);
   EXPECT_LT((out.w - kff.w).norm(), 1e-8);  // 1 s of a held command: the torso is there
+}
+
+/// The torso boards' response, finely stepped: the reference ramps to the command at `a` (0: a
+/// step), the velocity follows it through 1/(tau s + 1).
+struct RampingTorso {
+  double a = 0.0;
+  double tau = 0.05;
+  double reference = 0.0;
+  double velocity = 0.0;
+  void advance(double command, double seconds) {
+    constexpr double kStep = 1e-5;
+    for (int i = 0; i < static_cast<int>(std::lround(seconds / kStep)); ++i) {
+      const double gap = command - reference;
+      reference = a > 0.0 ? reference + std::clamp(gap, -a * kStep, a * kStep) : command;
+      velocity += (reference - velocity) * (1.0 - std::exp(-kStep / tau));
+    }
+  }
+};
+
+TEST_F(InternalModelFixture, TheTorsoPredictionFollowsTheRampTheCommandsCarry) {
+  InternalModelParams p{};
+  p.residual_cutoff_hz = 0.0;
+  const double a = 18.0;  // rad/s^2: 1030 deg/s^2, three units of the torso's VELOCITY_MOVE
+  const auto worst_error = [&](double ramp_told) {
+    InternalModelEstimator est(p);
+    RampingTorso now{a}, later{a};
+    const Eigen::Matrix3d J_Tw_inv = d.J_TN.bottomLeftCorner<3, 3>().inverse();
+    double worst = 0.0;
+    FixationVelocity out;
+    for (int k = 0; k < 60; ++k) {
+      const double c = k < 10 ? 0.0 : k < 30 ? 0.35 : k < 40 ? 0.35 * (40 - k) / 10.0 : 0.0;  // start, slow down
+      est.step(Eigen::Vector3d(c, 0.0, 0.0), Eigen::Vector3d::Zero(), dt, Eigen::Vector3d::Constant(ramp_told));
+      est.clear_residual();
+      est.estimate(d, kin::KinStatus::ok, out);
+      later = now;
+      later.advance(c, p.neck_latency_s());  // the command held meanwhile, as the model assumes
+      worst = std::max(worst, std::abs((J_Tw_inv * out.w)(0) - later.velocity));
+      now.advance(c, dt);
+    }
+    return worst;
+  };
+  const double told = worst_error(a);
+  const double untold = worst_error(0.0);
+  std::printf("worst torso prediction error: %.2g rad/s with the ramp, %.2g as a step\n", told, untold);
+  EXPECT_LT(told, 2e-3 * 0.35);  // the ramp's cycle mean held over each cycle
+  EXPECT_GT(untold, 10.0 * told);
 }
 
 TEST_F(InternalModelFixture, TorsoPivotGivesTheTranslationAPushOnTheTorsoJointsWouldGive) {
