@@ -4,7 +4,7 @@
 # adaptation against time, CSV).
 add_subdirectory(camera)
 
-add_library(gazestab_experiments STATIC experiments.cpp report.cpp slip.cpp)
+add_library(gazestab_experiments STATIC experiments.cpp report.cpp slip.cpp wall_flow.cpp)
 gazestab_warnings(gazestab_experiments)
 target_include_directories(gazestab_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gazestab_experiments PUBLIC gazestab_app gazestab_camera fmt::fmt Threads::Threads)

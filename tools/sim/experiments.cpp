@@ -21,6 +21,7 @@
 #include "camera/optical_flow.hpp"
 #include "camera/scene.hpp"
 #include "sim/torso_motion.hpp"
+#include "wall_flow.hpp"
 
 namespace gazestab::experiments {
 
@@ -219,6 +220,15 @@ std::string ignored_setting(const app::Settings& s, const app::Settings& referen
   return {};
 }
 
+double floor_multiple(double residual, double floor) {
+  return floor > 0.0 ? residual / floor : std::numeric_limits<double>::quiet_NaN();
+}
+
+double achievable_share_pct(double baseline, double residual, double floor) {
+  return baseline > floor ? 100.0 * (baseline - residual) / (baseline - floor)
+                          : std::numeric_limits<double>::quiet_NaN();
+}
+
 ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condition,
                               const RunOptions& options, const std::function<void()>& frame_done) {
   ConditionResult out;
@@ -242,8 +252,8 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
   // The plant's state at exactly `t_ns` (the controller's period divides the frame period).
   auto advance_to = [&](std::int64_t t_ns) { advance_counting_safe(sim, t_ns, start_ns, out.safe_cycles); };
   // The same noise for every condition at a given frame: seeded by (seed, frame index).
-  auto noisy_render = [&](std::int64_t frame_index, cv::Mat& img) {
-    cam.render(sim.head().true_left_camera_pose(), img);
+  auto noisy_render = [&](const Eigen::Matrix4d& H_root_cam, std::int64_t frame_index, cv::Mat& img) {
+    cam.render(H_root_cam, img);
     if (options.sensor_noise > 0.0) {
       cv::RNG rng(options.seed * 1'000'003u + static_cast<std::uint64_t>(frame_index) + 1u);
       camera::add_sensor_noise(img, options.sensor_noise, rng);
@@ -252,22 +262,40 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
 
   cv::Mat prev;
   cv::Mat next;
+  cv::Mat floor_frame;
   cv::Mat flow;
   std::int64_t k = 0;
   std::int64_t t_ns = start_ns - frame_ns;
   advance_to(t_ns);
-  noisy_render(k, prev);
+  Eigen::Matrix4d prev_pose = sim.head().true_left_camera_pose();
+  noisy_render(prev_pose, k, prev);
   std::int64_t best_sample_err = std::numeric_limits<std::int64_t>::max();
   double sum = 0.0;
   double sum_authors = 0.0;
+  double sum_wall = 0.0;
+  double sum_wall_floor = 0.0;
+  double sum_floor = 0.0;
   for (t_ns = start_ns; t_ns < end_ns; t_ns += frame_ns) {
     ++k;
     advance_to(t_ns);
-    noisy_render(k, next);
+    const Eigen::Matrix4d pose = sim.head().true_left_camera_pose();
+    noisy_render(pose, k, next);
     camera::flow_paper(prev, next, flow);
     const double p = camera::optfl_paper_from_flow(flow);
     camera::flow_authors(prev, next, flow);
     const double a = camera::optfl_authors_from_flow(flow);
+    const FramePairFlow wall = frame_pair_flow(prev_pose, pose, cam.intrinsics(), scene_config.wall_x_root);
+    sum_wall += wall.px;
+    sum_wall_floor += wall.floor.px;
+    if (options.floor_frames) {
+      Eigen::Matrix4d turned = pose;
+      turned.topLeftCorner<3, 3>() = wall.floor.R;
+      noisy_render(turned, k, floor_frame);
+      camera::flow_paper(prev, floor_frame, flow);
+      out.optfl_floor.push_back(camera::optfl_paper_from_flow(flow));
+      sum_floor += out.optfl_floor.back();
+    }
+    prev_pose = pose;
     const double t_rel = static_cast<double>(sim.head().now_ns()) * 1e-9 - motion_start_s;
     out.t_s.push_back(t_rel);
     out.optfl.push_back(p);
@@ -288,7 +316,10 @@ ConditionResult run_condition(const ExperimentSpec& spec, const Condition& condi
   if (n > 0.0) {
     out.optfl_mean = sum / n;
     out.optfl_authors_mean = sum_authors / n;
+    out.wall_flow_px = sum_wall / n;
+    out.wall_floor_px = sum_wall_floor / n;
   }
+  out.optfl_floor_mean = options.floor_frames && n > 0.0 ? sum_floor / n : std::numeric_limits<double>::quiet_NaN();
   return out;
 }
 
@@ -346,6 +377,10 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, const RunOptions& op
 
   const ConditionResult& base = result.conditions.front();
   for (auto& c : result.conditions) {
+    c.wall_floor_multiple = floor_multiple(c.wall_flow_px, c.wall_floor_px);
+    c.wall_achievable_pct = achievable_share_pct(base.wall_flow_px, c.wall_flow_px, c.wall_floor_px);
+    c.floor_multiple = floor_multiple(c.optfl_mean, c.optfl_floor_mean);
+    c.achievable_share_pct = achievable_share_pct(base.optfl_mean, c.optfl_mean, c.optfl_floor_mean);
     if (c.condition.baseline()) continue;
     if (base.optfl_mean > 0.0) c.reduction_pct = 100.0 * (1.0 - c.optfl_mean / base.optfl_mean);
     if (base.optfl_authors_mean > 0.0) {

@@ -73,6 +73,9 @@ struct RunOptions {
   int supersample = 2;          ///< camera rays per pixel side
   double frame_rate_hz = 50.0;  ///< the evaluator's rate
   double sensor_noise = 1.0;    ///< grey levels (sigma) added to every frame; 0 = none
+  /// Also render each frame pair's floor frame for eq 17's rotation-only floor (one more render
+  /// and Farneback per frame: +50 % CPU time).
+  bool floor_frames = false;
   int threads = 2;              ///< conditions run in parallel on this many threads
   /// Called from the calling thread about 4 times a second: conditions finished, frames done,
   /// frames in total.
@@ -88,6 +91,21 @@ struct ConditionResult {
   double optfl_authors_mean = 0.0;
   double reduction_pct = 0.0;          ///< 100 (1 - optfl_mean / baseline's); 0 for the baseline
   double reduction_authors_pct = 0.0;  ///< the same with the authors' metric
+  /// The camera-free measure of the same frame pairs (as SlipResult): the mean wall-point image
+  /// motion, its rotation-only floor (wall_flow.hpp), the motion as a multiple of the floor and
+  /// the share of the achievable reduction against the baseline's, %.
+  double wall_flow_px = 0.0;
+  double wall_floor_px = 0.0;
+  double wall_floor_multiple = 0.0;
+  double wall_achievable_pct = 0.0;
+  /// With RunOptions::floor_frames, eq 17 between the previous true frame and the frame the
+  /// camera would see at its true position turned as rotation_floor finds: eq 17's floor, per
+  /// frame pair and its mean; optfl_mean as a multiple of it and the share of the achievable
+  /// reduction (eq 17), %. Empty and NaN without.
+  std::vector<double> optfl_floor;
+  double optfl_floor_mean = 0.0;
+  double floor_multiple = 0.0;
+  double achievable_share_pct = 0.0;
   cv::Mat sample_prev, sample_next;    ///< the frame pair at spec.sample_time_s (CV_8UC1)
   double sample_t_s = 0.0;             ///< its end, s since the motion started
   std::uint64_t safe_cycles = 0;       ///< cycles in the window the controller zeroed its commands
@@ -98,6 +116,12 @@ struct ExperimentResult {
   std::vector<ConditionResult> conditions;  ///< in spec order
   double wall_time_s = 0.0;
 };
+
+/// residual / floor; NaN when the floor is not positive.
+double floor_multiple(double residual, double floor);
+/// The share of the achievable reduction a condition reached, %: 100 (baseline - residual) /
+/// (baseline - floor), its own floor (its camera's own translation); NaN when baseline <= floor.
+double achievable_share_pct(double baseline, double residual, double floor);
 
 /// Runs every condition of `spec`. Throws std::runtime_error if a worker fails.
 ExperimentResult run_experiment(const ExperimentSpec& spec, const RunOptions& options);
@@ -145,6 +169,11 @@ struct SlipResult {
   double wall_flow_px = 0.0;      ///< mean over frame pairs, px/frame
   double camera_speed_deg_s = 0.0;
   double reduction_pct = 0.0;     ///< of wall_flow_px against the baseline's
+  /// The rotation-only floor (rotation_floor, wall_flow.hpp): per frame pair, the wall_flow the
+  /// best orientation of the camera at its true position would leave; mean, px/frame.
+  double floor_px = 0.0;
+  double floor_multiple = 0.0;        ///< wall_flow_px / floor_px
+  double achievable_share_pct = 0.0;  ///< achievable_share_pct(baseline's wall_flow_px, ...)
 };
 std::vector<SlipResult> run_slip(const ExperimentSpec& spec, const RunOptions& options);
 

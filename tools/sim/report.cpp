@@ -181,6 +181,10 @@ bool write_csv(const ExperimentResult& result, const std::filesystem::path& file
   out << "t_s";
   for (const auto& c : result.conditions) out << ',' << condition_name(c.condition);
   for (const auto& c : result.conditions) out << ',' << condition_name(c.condition) << "_authors";
+  const bool floors = !result.conditions.front().optfl_floor.empty();
+  if (floors) {
+    for (const auto& c : result.conditions) out << ',' << condition_name(c.condition) << "_floor";
+  }
   out << '\n';
   std::size_t n = 0;
   for (const auto& c : result.conditions) n = std::max(n, c.t_s.size());
@@ -190,6 +194,9 @@ bool write_csv(const ExperimentResult& result, const std::filesystem::path& file
     for (const auto& c : result.conditions) out << ',' << (i < c.optfl.size() ? fmt::format("{:.5f}", c.optfl[i]) : "");
     for (const auto& c : result.conditions) {
       out << ',' << (i < c.optfl_authors.size() ? fmt::format("{:.5f}", c.optfl_authors[i]) : "");
+    }
+    for (const auto& c : result.conditions) {
+      if (floors) out << ',' << (i < c.optfl_floor.size() ? fmt::format("{:.5f}", c.optfl_floor[i]) : "");
     }
     out << '\n';
   }
@@ -211,10 +218,14 @@ std::string to_json(const ExperimentResult& result, const RunOptions& options) {
     const auto& c = result.conditions[i];
     s += fmt::format(
         "    {{\"source\": \"{}\", \"control\": \"{}\", \"optfl_mean\": {}, \"optfl_authors_mean\": {}, "
-        "\"reduction_pct\": {}, \"reduction_authors_pct\": {}, \"safe_cycles\": {}}}{}\n",
+        "\"reduction_pct\": {}, \"reduction_authors_pct\": {}, \"safe_cycles\": {}, \"wall_flow_px\": {}, "
+        "\"wall_floor_px\": {}, \"wall_floor_multiple\": {}, \"wall_achievable_pct\": {}, "
+        "\"optfl_floor_mean\": {}, \"floor_multiple\": {}, \"achievable_share_pct\": {}}}{}\n",
         est::to_string(c.condition.source), c.condition.baseline() ? "none" : control_name(c.condition.law),
         json_number(c.optfl_mean), json_number(c.optfl_authors_mean), json_number(c.reduction_pct, 2),
-        json_number(c.reduction_authors_pct, 2), c.safe_cycles,
+        json_number(c.reduction_authors_pct, 2), c.safe_cycles, json_number(c.wall_flow_px),
+        json_number(c.wall_floor_px), json_number(c.wall_floor_multiple, 3), json_number(c.wall_achievable_pct, 2),
+        json_number(c.optfl_floor_mean), json_number(c.floor_multiple, 3), json_number(c.achievable_share_pct, 2),
         i + 1 < result.conditions.size() ? "," : "");
   }
   s += "  ],\n";

@@ -13,11 +13,16 @@
 namespace gazestab::experiments {
 
 /// t_s (s since the motion started), then one column of eq-17 optFl per condition, then one
-/// of the authors' metric per condition (suffix _authors). Returns false on a write error.
+/// of the authors' metric per condition (suffix _authors), then, when the run rendered them
+/// (RunOptions::floor_frames), one of eq 17's rotation-only floor per condition (suffix _floor).
+/// Returns false on a write error.
 bool write_csv(const ExperimentResult& result, const std::filesystem::path& file);
 
 /// The format: {"experiment", "seed", "conditions": [{"source", "control",
-/// "optfl_mean", "optfl_authors_mean", "reduction_pct", ...}], ...} plus the run's settings and
+/// "optfl_mean", "optfl_authors_mean", "reduction_pct", ..., the camera-free measure and its
+/// floor "wall_flow_px", "wall_floor_px", "wall_floor_multiple", "wall_achievable_pct", and eq
+/// 17's floor "optfl_floor_mean", "floor_multiple", "achievable_share_pct" (null unless the run
+/// rendered it)}], ...} plus the run's settings and
 /// the paper's comparisons, and the simulated plant (plant_json) the run used. Baselines have
 /// control "none".
 std::string to_json(const ExperimentResult& result, const RunOptions& options);

@@ -1,9 +1,14 @@
 // gazestab-sim: the paper's experiments in simulation (tools/sim/experiments.hpp).
 //   gazestab-sim --exp A --seed 1 --out results/a1 --json results/a1.json [--ideal] [--plant-spread F]
-//                [[--config] FILE]
+//                [--floor-frames] [[--config] FILE]
 // Writes DIR/optflow.csv, DIR/optflow.png (eq 17), DIR/optflow_authors.png (the authors'
 // metric), DIR/sample_<condition>_{pair,flow}.png for the baseline and the best condition, and
-// the JSON summary; a progress line on stderr. Exit 1 on a write error, 2 on a refused argument or
+// the JSON summary; a progress line on stderr. Besides each condition's optFl it prints the
+// camera-free measure of the same frames (gazestab-slip's wall-point motion), its rotation-only
+// floor (per frame, the least motion any orientation of the camera at its true position leaves:
+// tools/sim/wall_flow.hpp), the motion as a multiple of the floor and the share of the
+// achievable reduction (baseline - floor) reached; with --floor-frames the same for eq 17, on
+// frames rendered from the floor's orientation (one more render and Farneback per frame). Exit 1 on a write error, 2 on a refused argument or
 // settings file.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -32,6 +37,7 @@ int main(int argc, char** argv) {
   std::string out_dir;
   std::string json_file;
   bool ideal = false;
+  bool floor_frames = false;
   std::string config = gazestab::app::default_settings_file("sim.toml").string();
   int threads = 2;
   int supersample = 2;
@@ -42,6 +48,8 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "output directory (created)")->required();
   app.add_option("--json", json_file, "summary JSON file")->required();
   app.add_flag("--ideal", ideal, "turn every plant imperfection off");
+  app.add_flag("--floor-frames", floor_frames,
+               "also render each frame's rotation-only floor frame for eq 17's floor (+50 % CPU time)");
   app.add_option("--plant-spread", plant_spread,
                  "draw each plant parameter from the seed within +-F of [sim.plant] (as gazestab-slip)")
       ->check(gazestab::cli::finite_in(0.0, 0.9, ""));
@@ -66,6 +74,7 @@ int main(int argc, char** argv) {
     }
     options.seed = seed;
     options.ideal = ideal;
+    options.floor_frames = floor_frames;
     options.plant_spread = plant_spread;
     options.threads = threads;
     options.supersample = supersample;
@@ -102,10 +111,17 @@ int main(int argc, char** argv) {
     }
     fmt::print("Exp {} seed {}{}: {:.0f} s\nplant: {}\n", ex::to_string(id), seed, ideal ? " (ideal)" : "",
                result.wall_time_s, ex::describe_plant(ex::plant_params(options)));
-    fmt::print("{:<20} {:>10} {:>10} {:>9} {:>9}\n", "condition", "optFl", "authors", "red %", "red_a %");
+    fmt::print("{:<20} {:>10} {:>10} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8}{}\n", "condition", "optFl", "authors",
+               "red %", "red_a %", "wall", "floor_w", "x floor", "share %",
+               floor_frames ? fmt::format(" {:>8} {:>8} {:>8}", "floor_17", "x floor", "share %") : "");
     for (const auto& c : result.conditions) {
-      fmt::print("{:<20} {:>10.4f} {:>10.4f} {:>9.1f} {:>9.1f}{}\n", ex::condition_name(c.condition),
-                 c.optfl_mean, c.optfl_authors_mean, c.reduction_pct, c.reduction_authors_pct,
+      fmt::print("{:<20} {:>10.4f} {:>10.4f} {:>9.1f} {:>9.1f} {:>8.4f} {:>8.4f} {:>8.2f} {:>8.1f}{}{}\n",
+                 ex::condition_name(c.condition), c.optfl_mean, c.optfl_authors_mean, c.reduction_pct,
+                 c.reduction_authors_pct, c.wall_flow_px, c.wall_floor_px, c.wall_floor_multiple,
+                 c.wall_achievable_pct,
+                 floor_frames ? fmt::format(" {:>8.4f} {:>8.2f} {:>8.1f}", c.optfl_floor_mean, c.floor_multiple,
+                                            c.achievable_share_pct)
+                              : "",
                  c.safe_cycles > 0 ? fmt::format("  (controller safe for {} cycles)", c.safe_cycles) : "");
     }
     const ex::Comparisons p = ex::compare(result);

@@ -2,13 +2,17 @@
 //   gazestab-slip --exp B --seeds 1-10 [--plant-spread 0.3] [--ideal] [[--config] FILE] [--json FILE]
 // One line per seed and condition, flushed as it is measured: seed, condition, mean wall-point
 // image motion (px/frame), its reduction against the baseline (%), the true camera's angular
-// speed (deg/s), the cycles the controller spent safe (commands zero) in the window. With
+// speed (deg/s), the cycles the controller spent safe (commands zero) in the window, then the
+// rotation-only floor (px/frame: per frame, the least wall-point motion any orientation of the
+// camera at its true position leaves, tools/sim/wall_flow.hpp), the motion as a multiple of it
+// and the share of the achievable reduction (baseline - floor) reached (%). With
 // --plant-spread a "# plant" line per seed gives the plant drawn for it. Exit 1 when a file cannot
 // be written, 2 on a refused argument or settings file.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include <cerrno>
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 #include <string>
@@ -22,6 +26,10 @@ namespace ex = gazestab::experiments;
 
 namespace {
 
+std::string json_number(double x, int decimals) {
+  return std::isfinite(x) ? fmt::format("{:.{}f}", x, decimals) : "null";
+}
+
 std::string seed_json(std::uint64_t seed, const ex::RunOptions& options,
                       const std::vector<ex::SlipResult>& results) {
   std::string s = fmt::format("    {{\"seed\": {}, \"plant\": {}, \"conditions\": [", seed,
@@ -29,9 +37,11 @@ std::string seed_json(std::uint64_t seed, const ex::RunOptions& options,
   for (std::size_t i = 0; i < results.size(); ++i) {
     const auto& r = results[i];
     s += fmt::format("{}\n      {{\"condition\": \"{}\", \"wall_flow_px\": {:.4f}, \"reduction_pct\": {:.2f}, "
-                     "\"camera_deg_s\": {:.3f}, \"safe_cycles\": {}}}",
+                     "\"camera_deg_s\": {:.3f}, \"safe_cycles\": {}, \"floor_px\": {:.4f}, "
+                     "\"floor_multiple\": {}, \"achievable_pct\": {}}}",
                      i == 0 ? "" : ",", ex::condition_name(r.condition), r.wall_flow_px, r.reduction_pct,
-                     r.camera_speed_deg_s, r.safe_cycles);
+                     r.camera_speed_deg_s, r.safe_cycles, r.floor_px, json_number(r.floor_multiple, 3),
+                     json_number(r.achievable_share_pct, 2));
   }
   return s + "]}";
 }
@@ -79,14 +89,16 @@ int main(int argc, char** argv) {
     options.plant_spread = plant_spread;
     std::string json = fmt::format("{{\n  \"experiment\": \"{}\",\n  \"plant_spread\": {},\n  \"ideal\": {},\n  \"seeds\": [\n",
                                    ex::to_string(exp), plant_spread, ideal ? "true" : "false");
-    fmt::print("seed condition wall_flow_px reduction_pct camera_deg_s safe_cycles\n");
+    fmt::print("seed condition wall_flow_px reduction_pct camera_deg_s safe_cycles floor_px floor_multiple "
+               "achievable_pct\n");
     for (std::size_t i = 0; i < seeds->size(); ++i) {
       options.seed = (*seeds)[i];
       if (plant_spread > 0.0) fmt::print("# plant seed {}: {}\n", options.seed, ex::describe_plant(ex::plant_params(options)));
       const auto results = ex::run_slip(ex::make_experiment(exp, options.seed), options);
       for (const auto& r : results) {
-        fmt::print("{} {} {:.3f} {:.1f} {:.2f} {}\n", options.seed, ex::condition_name(r.condition),
-                   r.wall_flow_px, r.reduction_pct, r.camera_speed_deg_s, r.safe_cycles);
+        fmt::print("{} {} {:.3f} {:.1f} {:.2f} {} {:.4f} {:.2f} {:.1f}\n", options.seed,
+                   ex::condition_name(r.condition), r.wall_flow_px, r.reduction_pct, r.camera_speed_deg_s,
+                   r.safe_cycles, r.floor_px, r.floor_multiple, r.achievable_share_pct);
       }
       std::fflush(stdout);
       json += seed_json(options.seed, options, results) + (i + 1 < seeds->size() ? ",\n" : "\n");

@@ -1,6 +1,7 @@
 # The experiments' tools: the simulated camera and the conditions of gazestab-sim / gazestab-slip.
 add_subdirectory(camera)
 gazestab_add_test(experiments_test LABEL unit SOURCES experiments_test.cpp LIBS gazestab_experiments)
+gazestab_add_test(wall_flow_test LABEL unit SOURCES wall_flow_test.cpp LIBS gazestab_experiments)
 # tools/sim/robustness.py --only spread on one seed: a verdict per target, and a failing slip
 # binary fails it.
 add_test(NAME Robustness.PrintsTheSpreadTargetsAndFailsWithoutSlip

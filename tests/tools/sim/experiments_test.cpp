@@ -36,8 +36,10 @@ ExperimentSpec only(ExperimentSpec spec, std::initializer_list<Condition> condit
 std::string describe(const ExperimentResult& r) {
   std::string s;
   for (const auto& c : r.conditions) {
-    s += fmt::format("  {:<16} optFl {:.3f} px  authors {:.3f} px  reduction {:.1f} %\n",
-                     condition_name(c.condition), c.optfl_mean, c.optfl_authors_mean, c.reduction_pct);
+    s += fmt::format("  {:<16} optFl {:.3f} px  authors {:.3f} px  reduction {:.1f} %  floor {:.3f} px  "
+                     "wall {:.3f} px  wall floor {:.3f} px\n",
+                     condition_name(c.condition), c.optfl_mean, c.optfl_authors_mean, c.reduction_pct,
+                     c.optfl_floor_mean, c.wall_flow_px, c.wall_floor_px);
   }
   return s;
 }
@@ -115,6 +117,48 @@ TEST(Experiments, ShortBOrdering) {
     EXPECT_NEAR(slip[i].reduction_pct, r.conditions[i].reduction_pct, 3.0)
         << condition_name(slip[i].condition);
   }
+
+  // The rotation-only floor: below every residual; each compensation reaches part of what was
+  // achievable, the baseline none of it. The camera run measures the same frames the same way.
+  for (std::size_t i = 0; i < slip.size(); ++i) {
+    const SlipResult& w = slip[i];
+    SCOPED_TRACE(condition_name(w.condition));
+    EXPECT_EQ(r.conditions[i].wall_flow_px, w.wall_flow_px);
+    EXPECT_EQ(r.conditions[i].wall_floor_px, w.floor_px);
+    EXPECT_EQ(r.conditions[i].wall_achievable_pct, w.achievable_share_pct);
+    EXPECT_GT(w.floor_px, 0.0);
+    EXPECT_LT(w.floor_px, w.wall_flow_px);
+    EXPECT_NEAR(w.floor_multiple, w.wall_flow_px / w.floor_px, 1e-12);
+    if (w.condition.baseline()) {
+      EXPECT_EQ(w.achievable_share_pct, 0.0);
+      continue;
+    }
+    EXPECT_GT(w.achievable_share_pct, w.reduction_pct);  // the floor is above zero
+    EXPECT_LE(w.achievable_share_pct, 100.0);
+  }
+}
+
+// Eq 17's floor, on frames rendered from the floor's orientation: below the residual, and the
+// share of the achievable reduction in (0, 100] (a second of Exp B).
+TEST(Experiments, EqSeventeenFloorIsBelowTheResidual) {
+  auto spec = make_experiment(Experiment::B, 2);
+  spec.window_start_s = spec.script.start_delay_s + 1.0;
+  spec.window_end_s = spec.window_start_s + 1.0;
+  spec = only(spec, {{Source::none, Law::decoupled}, {Source::ifb, Law::decoupled}});
+  RunOptions o = short_options(2);
+  o.floor_frames = true;
+  const auto r = run_experiment(spec, o);
+  SCOPED_TRACE(describe(r));
+  for (const auto& c : r.conditions) {
+    EXPECT_EQ(c.optfl_floor.size(), c.optfl.size());
+    EXPECT_GT(c.optfl_floor_mean, 0.0);
+    EXPECT_LT(c.optfl_floor_mean, c.optfl_mean);
+  }
+  const ConditionResult& c = r.conditions.back();
+  EXPECT_NEAR(c.floor_multiple, c.optfl_mean / c.optfl_floor_mean, 1e-12);
+  EXPECT_GT(c.achievable_share_pct, c.reduction_pct);
+  EXPECT_LE(c.achievable_share_pct, 100.0);
+  EXPECT_EQ(r.conditions.front().achievable_share_pct, 0.0);
 }
 
 // Exp C: self-motion plus an unseen push; fused beats either single source, with the neck and
@@ -154,6 +198,8 @@ TEST(Experiments, DeterministicWhateverTheThreadCountAndReports) {
   EXPECT_NE(json.find("\"seed\": 3"), std::string::npos);
   EXPECT_NE(json.find("{\"source\": \"kff\", \"control\": \"neck_eyes\", \"optfl_mean\": "), std::string::npos);
   EXPECT_NE(json.find("\"reduction_pct\""), std::string::npos);
+  EXPECT_NE(json.find("\"wall_floor_multiple\": "), std::string::npos);
+  EXPECT_NE(json.find("\"optfl_floor_mean\": null"), std::string::npos);  // not rendered
   EXPECT_NE(json.find("\"plant\": {\"neck\": {\"gain\": 0.9780, \"natural_period_ms\": 16.000"), std::string::npos) << json;
   const cv::Mat img = plot(two);
   EXPECT_EQ(img.type(), CV_8UC3);
