@@ -1,7 +1,8 @@
 // The paper's experiments (sec. IV) in simulation: each condition (estimation source x control)
 // runs the daemon's controller in lockstep with the simulated head (sim::LockstepSim, simulated
 // time), the left camera is rendered at 50 frames/s from the plant's *true* pose, and optFl is
-// computed on consecutive frames with both metrics (eq 17 and the authors' evaluator).
+// computed on consecutive frames with both metrics (eq 17 and the authors' evaluator), beside
+// the camera-free measure and its rotation-only floor (wall_flow.hpp).
 //   A: the torso's own motion (Exp A waypoints, commanded on the bus, once).
 //   B: an external push (band-limited random torso motion, unseen on the bus).
 //   C: both at once (beyond the paper).

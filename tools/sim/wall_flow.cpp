@@ -50,12 +50,6 @@ double wall_flow(const WallGrid& grid, const Eigen::Matrix3d& R, const Eigen::Ve
   return sum / static_cast<double>(WallGrid::kSize);
 }
 
-double wall_flow(const Eigen::Matrix4d& before, const Eigen::Matrix4d& after, const camera::Intrinsics& k,
-                 double wall_x_root) {
-  return wall_flow(wall_grid(before, k, wall_x_root), after.topLeftCorner<3, 3>(),
-                   after.topRightCorner<3, 1>(), k);
-}
-
 RotationFloor rotation_floor(const WallGrid& grid, const Eigen::Matrix3d& R0, const Eigen::Vector3d& o1,
                              const camera::Intrinsics& k) {
   constexpr int kMaxSteps = 50;

@@ -28,9 +28,6 @@ WallGrid wall_grid(const Eigen::Matrix4d& H_root_cam, const camera::Intrinsics& 
 /// and optical centre in the root frame) and the pixels they were seen at.
 double wall_flow(const WallGrid& grid, const Eigen::Matrix3d& R, const Eigen::Vector3d& o,
                  const camera::Intrinsics& k);
-/// The same for the grid seen from `before`, looked at from `after`.
-double wall_flow(const Eigen::Matrix4d& before, const Eigen::Matrix4d& after, const camera::Intrinsics& k,
-                 double wall_x_root);
 
 struct RotationFloor {
   Eigen::Matrix3d R;   ///< the best orientation found

@@ -36,14 +36,19 @@ Eigen::Matrix4d pose(const Eigen::Matrix3d& R, const Eigen::Vector3d& o) {
 const Eigen::Matrix3d kR = camera::nominal_left_eye_pose().topLeftCorner<3, 3>();
 const Eigen::Vector3d kO = camera::nominal_left_eye_pose().topRightCorner<3, 1>();
 
-TEST(WallFlow, TheGridFunctionsAgreeWithThePoseOne) {
+// The grid lies on the wall, is seen where it was from where it was seen, and a frame pair's
+// measure is the grid's from the second pose.
+TEST(WallFlow, AFramePairIsTheGridSeenFromTheSecondPose) {
   const Eigen::Matrix4d before = pose(kR * turn({0.1, -0.05, 0.2}), kO);
   const Eigen::Matrix4d after = pose(kR * turn({0.11, -0.04, 0.2}), kO + Eigen::Vector3d(0.01, 0.02, -0.01));
   const WallGrid g = wall_grid(before, kCamera, kWallX);
   for (const auto& p : g.points_root) EXPECT_NEAR(p.x(), kWallX, 1e-12);
-  EXPECT_EQ(wall_flow(before, after, kCamera, kWallX),
-            wall_flow(g, after.topLeftCorner<3, 3>(), after.topRightCorner<3, 1>(), kCamera));
-  EXPECT_NEAR(wall_flow(before, before, kCamera, kWallX), 0.0, 1e-9);
+  EXPECT_NEAR(wall_flow(g, before.topLeftCorner<3, 3>(), before.topRightCorner<3, 1>(), kCamera), 0.0, 1e-9);
+  const FramePairFlow pair = frame_pair_flow(before, after, kCamera, kWallX);
+  EXPECT_EQ(pair.px, wall_flow(g, after.topLeftCorner<3, 3>(), after.topRightCorner<3, 1>(), kCamera));
+  EXPECT_GT(pair.px, 1.0);
+  EXPECT_EQ(pair.floor.px, rotation_floor(g, before.topLeftCorner<3, 3>(), after.topRightCorner<3, 1>(), kCamera).px);
+  EXPECT_LT(pair.floor.px, pair.px);
 }
 
 // A camera that only turns: whatever its new orientation, turning back leaves nothing, and the
