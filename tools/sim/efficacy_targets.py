@@ -1,11 +1,13 @@
 #!/usr/bin/python3
-"""Issue 16's efficacy targets from gazestab-slip's JSON, as docs/results.md's table.
+"""The 20-seed table and issue 16's efficacy targets from gazestab-slip's JSON (docs/results.md).
 
   for e in A B C; do build/bin/gazestab-slip --exp $e --seeds 1-20 --json out/slip$e.json; done
   tools/sim/efficacy_targets.py out/slipA.json out/slipB.json out/slipC.json
 
-Each target at both objectives: the paper's fixation point and the wall's depth (*_wall). Per
-target the mean over seeds and the worst seed; "met" needs the worst seed to meet it.
+First every condition over the seeds (min / median / max of the reduction, the rotation-only
+floor, the residual as a multiple of it, the share of the achievable reduction), then each target
+at both objectives: the paper's fixation point and the wall's depth (*_wall), with the mean over
+seeds and the worst seed; "met" needs the worst seed to meet it.
 """
 import json
 import statistics
@@ -63,8 +65,26 @@ def either_row(label, pairs, threshold_pct, threshold_multiple):
             f"{min(reductions):.1f} % ({max(multiples):.2f}x) | {'yes' if met else 'no'} |")
 
 
+def spread(values, fmt):
+    return " / ".join(fmt.format(v) for v in (min(values), statistics.median(values), max(values)))
+
+
+def condition_table(exp):
+    print("| exp | condition | reduction [%] | floor [px/frame] | x floor | share of achievable [%] |")
+    print("|---|---|---:|---:|---:|---:|")
+    for e, seeds in exp.items():
+        for condition in seeds[0]:
+            rows = [s[condition] for s in seeds]
+            baseline = condition == "baseline"
+            print(f"| {e} | {condition} | {'0' if baseline else spread([r['reduction_pct'] for r in rows], '{:.1f}')} | "
+                  f"{spread([r['floor_px'] for r in rows], '{:.4f}')} | {spread([r['floor_multiple'] for r in rows], '{:.2f}')} | "
+                  f"{'0' if baseline else spread([r['achievable_pct'] for r in rows], '{:.1f}')} |")
+
+
 def main(paths):
     exp = load(paths)
+    condition_table(exp)
+    print()
     print("| target (gazestab-slip, seeds as given) | mean | worst seed | met |")
     print("|---|---:|---:|---|")
     for wall in (False, True):
