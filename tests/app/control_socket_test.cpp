@@ -126,6 +126,13 @@ TEST_F(ControlSocket, SwitchesSourceAndEnableDisableOnARunningDaemon) {
   s = command({"hold"});
   EXPECT_TRUE(has(s, R"("request": "hold")")) << s;
 
+  EXPECT_TRUE(has(ctl({socket_, "status"}).out, R"("depth_m": null)"));
+  s = command({"depth", "0.94"});
+  EXPECT_TRUE(has(s, R"("depth_m": 0.940)")) << s;
+  EXPECT_TRUE(has(s, R"("request": "depth 0.94")")) << s;
+  s = command({"depth", "fixation_point"});
+  EXPECT_TRUE(has(s, R"("depth_m": null)")) << s;
+
   EXPECT_EQ(daemon_->stop(), 0);
   EXPECT_FALSE(fs::exists(socket_)) << "the socket file is removed at exit";
   const std::string out = daemon_output();
