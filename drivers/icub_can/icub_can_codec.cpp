@@ -15,11 +15,6 @@ void put_u16(CanFrame& f, std::size_t at, std::uint16_t v) {
 void put_u32(CanFrame& f, std::size_t at, std::uint32_t v) {
   for (std::size_t i = 0; i < 4; ++i) f.data[at + i] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFU);
 }
-std::uint32_t get_u32(const std::array<std::uint8_t, 8>& d, std::size_t at) {
-  std::uint32_t v = 0;
-  for (std::size_t i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(d[at + i]) << (8 * i);
-  return v;
-}
 
 /// std::round (halves away from zero) of an x within +-2^62, without the libm call it is on
 /// x86-64 (the truncating conversion is exact there, and so is the fraction x - trunc(x)).
@@ -67,10 +62,6 @@ CanFrame reply(AxisAddress from, std::uint8_t to, Cmd cmd, std::uint8_t dlc) {
   f.dlc = dlc;
   f.data[0] = data0(cmd, from.axis);
   return f;
-}
-bool is_periodic(const CanFrame& f, PeriodicType t, std::uint8_t dlc) {
-  return f.id <= ID_MAX && id_class(f.id) == MsgClass::PERIODIC_MOTORCONTROL &&
-         id_dest_or_type(f.id) == static_cast<std::uint8_t>(t) && f.dlc == dlc;
 }
 
 struct NamedCmd {
@@ -173,30 +164,6 @@ CanFrame velocity_move(const JointCan& c, double deg_per_s, double accel_deg_per
 }
 
 // ---- polling decoder -----------------------------------------------------------------------------
-std::uint8_t PollingMessage::u8(std::size_t at) const { return at < nargs ? args[at] : 0; }
-std::uint16_t PollingMessage::u16(std::size_t at) const {
-  return static_cast<std::uint16_t>(u8(at) | (u8(at + 1) << 8));
-}
-std::int16_t PollingMessage::i16(std::size_t at) const { return static_cast<std::int16_t>(u16(at)); }
-std::uint32_t PollingMessage::u32(std::size_t at) const {
-  return static_cast<std::uint32_t>(u16(at)) | (static_cast<std::uint32_t>(u16(at + 2)) << 16);
-}
-std::int32_t PollingMessage::i32(std::size_t at) const { return static_cast<std::int32_t>(u32(at)); }
-
-std::optional<PollingMessage> decode_polling(const CanFrame& f) {
-  if (f.id > ID_MAX || id_class(f.id) != MsgClass::POLLING_MOTORCONTROL || f.dlc < 1 || f.dlc > 8) {
-    return std::nullopt;
-  }
-  PollingMessage m;
-  m.source = id_source(f.id);
-  m.dest = id_dest_or_type(f.id);
-  m.axis = (f.data[0] & DATA0_AXIS_BIT) != 0 ? 1 : 0;
-  m.cmd = f.data[0] & DATA0_CMD_MASK;
-  m.nargs = static_cast<std::uint8_t>(f.dlc - 1);
-  std::copy_n(f.data.begin() + 1, m.nargs, m.args.begin());
-  return m;
-}
-
 std::string_view command_name(std::uint8_t cmd) {
   for (const auto& n : kCommandNames) {
     if (static_cast<std::uint8_t>(n.cmd) == cmd) return n.name;
@@ -249,10 +216,8 @@ CanFrame encode_position(const PositionBroadcast& p) {
   return f;
 }
 std::optional<PositionBroadcast> decode_position(const CanFrame& f) {
-  if (!is_periodic(f, PeriodicType::POSITION, DLC_POSITION)) return std::nullopt;
-  return PositionBroadcast{id_source(f.id),
-                           {static_cast<std::int32_t>(get_u32(f.data, 0)),
-                            static_cast<std::int32_t>(get_u32(f.data, 4))}};
+  if (!is_kind(f, FrameKind::position)) return std::nullopt;
+  return PositionBroadcast{id_source(f.id), {position_ticks(f, 0), position_ticks(f, 1)}};
 }
 CanFrame encode_status(const StatusBroadcast& s) {
   CanFrame f;
@@ -263,10 +228,9 @@ CanFrame encode_status(const StatusBroadcast& s) {
   return f;
 }
 std::optional<StatusBroadcast> decode_status(const CanFrame& f) {
-  if (!is_periodic(f, PeriodicType::STATUS, DLC_STATUS)) return std::nullopt;
+  if (!is_kind(f, FrameKind::status)) return std::nullopt;
   const auto& d = f.data;
-  return StatusBroadcast{id_source(f.id), {AxisStatus{d[0], d[1]}, AxisStatus{d[2], d[3]}},
-                         d[4], d[5], d[6], d[7]};
+  return StatusBroadcast{id_source(f.id), {status_axis(f, 0), status_axis(f, 1)}, d[4], d[5], d[6], d[7]};
 }
 
 }  // namespace gazestab::icub_can

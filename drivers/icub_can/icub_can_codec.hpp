@@ -52,6 +52,36 @@ CanFrame encode_get_firmware_version(AxisAddress a, std::uint8_t major = CAN_PRO
 /// VELOCITY_MOVE in joint units: e.g. velocity_move(eyes_version, 10) -> 003#1CB0050100.
 CanFrame velocity_move(const JointCan& c, double deg_per_s, double accel_deg_per_s2 = kNoAccel);
 
+// ---- What a frame is, by its ID and DLC -----------------------------------------------------------
+/// The decoder a frame calls for: a POSITION or STATUS broadcast, a polling message, or none.
+enum class FrameKind : std::uint8_t { other, position, status, polling };
+/// The kind of the frames with this ID (a table of it, built once, replaces trying the
+/// decoders in turn); the DLC is checked by dlc_fits().
+constexpr FrameKind frame_kind(std::uint32_t id) noexcept {
+  if (id > ID_MAX) return FrameKind::other;
+  if (id_class(id) == MsgClass::POLLING_MOTORCONTROL) return FrameKind::polling;
+  if (id_class(id) != MsgClass::PERIODIC_MOTORCONTROL) return FrameKind::other;
+  const auto type = static_cast<PeriodicType>(id_dest_or_type(id));
+  return type == PeriodicType::POSITION ? FrameKind::position
+         : type == PeriodicType::STATUS ? FrameKind::status
+                                        : FrameKind::other;
+}
+/// The DLC a frame of `kind` has to have for its decoder (decode_position, decode_status,
+/// decode_polling) to accept it.
+constexpr bool dlc_fits(FrameKind kind, std::uint8_t dlc) noexcept {
+  switch (kind) {
+    case FrameKind::position: return dlc == DLC_POSITION;
+    case FrameKind::status: return dlc == DLC_STATUS;
+    case FrameKind::polling: return dlc >= 1 && dlc <= 8;
+    case FrameKind::other: return false;
+  }
+  return false;
+}
+/// The frame is of `kind` and has the DLC its decoder accepts.
+constexpr bool is_kind(const CanFrame& f, FrameKind kind) noexcept {
+  return frame_kind(f.id) == kind && dlc_fits(kind, f.dlc);
+}
+
 // ---- Generic polling decoder (the board mock; reading another host's torso commands) -------------
 struct PollingMessage {
   std::uint8_t source = 0;
@@ -64,14 +94,28 @@ struct PollingMessage {
   constexpr bool is(Cmd c) const { return cmd == static_cast<std::uint8_t>(c); }
   AxisAddress target() const { return {dest, axis}; }
   /// Little-endian argument fields at byte offset `at` of args (0 = data[1]); 0 if out of range.
-  std::uint8_t u8(std::size_t at) const;
-  std::uint16_t u16(std::size_t at) const;
-  std::int16_t i16(std::size_t at) const;
-  std::uint32_t u32(std::size_t at) const;
-  std::int32_t i32(std::size_t at) const;
+  constexpr std::uint8_t u8(std::size_t at) const { return at < nargs ? args[at] : 0; }
+  constexpr std::uint16_t u16(std::size_t at) const {
+    return static_cast<std::uint16_t>(u8(at) | (u8(at + 1) << 8));
+  }
+  constexpr std::int16_t i16(std::size_t at) const { return static_cast<std::int16_t>(u16(at)); }
+  constexpr std::uint32_t u32(std::size_t at) const {
+    return static_cast<std::uint32_t>(u16(at)) | (static_cast<std::uint32_t>(u16(at + 2)) << 16);
+  }
+  constexpr std::int32_t i32(std::size_t at) const { return static_cast<std::int32_t>(u32(at)); }
 };
-/// Class-0 frame with dlc >= 1, else nullopt.
-std::optional<PollingMessage> decode_polling(const CanFrame& f);
+/// Class-0 frame with dlc >= 1, else nullopt. Inline: the control path reads every one.
+constexpr std::optional<PollingMessage> decode_polling(const CanFrame& f) {
+  if (!is_kind(f, FrameKind::polling)) return std::nullopt;
+  PollingMessage m;
+  m.source = id_source(f.id);
+  m.dest = id_dest_or_type(f.id);
+  m.axis = (f.data[0] & DATA0_AXIS_BIT) != 0 ? 1 : 0;
+  m.cmd = f.data[0] & DATA0_CMD_MASK;
+  m.nargs = static_cast<std::uint8_t>(f.dlc - 1);
+  for (std::size_t i = 0; i < m.args.size(); ++i) m.args[i] = i < m.nargs ? f.data[i + 1] : 0;
+  return m;
+}
 /// The ICUBCANPROTO_POL_MC_CMD__ name without prefix, "" if unknown.
 std::string_view command_name(std::uint8_t cmd);
 /// The icubCanProto_controlmode_t name ("idle", "velocity", ...), "" if unknown.
@@ -103,6 +147,13 @@ struct PositionBroadcast {
 };
 CanFrame encode_position(const PositionBroadcast& p);
 std::optional<PositionBroadcast> decode_position(const CanFrame& f);
+/// The ticks of `axis` (0 or 1) in a frame known to be a POSITION broadcast (its ID and DLC
+/// checked): d0..3 axis 0, d4..7 axis 1, int32 little-endian.
+inline std::int32_t position_ticks(const CanFrame& f, std::uint8_t axis) noexcept {
+  const std::uint8_t* d = f.data.data() + 4U * axis;  // one load where the host is little-endian
+  return static_cast<std::int32_t>(std::uint32_t{d[0]} | std::uint32_t{d[1]} << 8U |
+                                   std::uint32_t{d[2]} << 16U | std::uint32_t{d[3]} << 24U);
+}
 
 struct AxisStatus {
   std::uint8_t fault_flags = 0;  ///< 0x01 undervoltage, 0x02 overvoltage, 0x04 external, 0x08 overcurrent ...
@@ -119,5 +170,9 @@ struct StatusBroadcast {
 };
 CanFrame encode_status(const StatusBroadcast& s);
 std::optional<StatusBroadcast> decode_status(const CanFrame& f);
+/// The status of `axis` (0 or 1) in a frame known to be a STATUS broadcast.
+inline AxisStatus status_axis(const CanFrame& f, std::uint8_t axis) noexcept {
+  return {f.data[2U * axis], f.data[2U * axis + 1U]};
+}
 
 }  // namespace gazestab::icub_can

@@ -12,7 +12,9 @@
 // Pure, allocation-free, real-time safe.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "robot/robot_description.hpp"
@@ -44,8 +46,27 @@ class EncoderPlausibility {
 
   /// Judges joint `j`'s new position `q_deg` received at `rx_ns` against its last accepted one
   /// (`last_deg` at `last_ns`, kNever for none). accept and reanchored: the caller stores it.
+  /// Inline: it runs for every axis of every POSITION broadcast.
   Verdict judge(Joint j, double q_deg, std::int64_t rx_ns, double last_deg,
-                std::int64_t last_ns) noexcept;
+                std::int64_t last_ns) noexcept {
+    const auto k = static_cast<std::size_t>(index(j));
+    Track& t = tracks_[k];
+    // !(a <= q && q <= b) is also true for NaN.
+    if (!(min_deg_[k] <= q_deg && q_deg <= max_deg_[k])) {
+      ++counters_.out_of_limits;
+      return reject(j, Verdict::out_of_limits, q_deg, rx_ns, false);
+    }
+    // A frame that follows a rejected jump belongs to it (the reach from the last accepted frame
+    // grows with time and would let a re-zeroed encoder in unnoticed): it settles or it ends.
+    const bool follows_jump =
+        t.candidate_ns != kNever && within_reach(k, t.candidate_deg, t.candidate_ns, q_deg, rx_ns);
+    if (!follows_jump && (last_ns == kNever || within_reach(k, last_deg, last_ns, q_deg, rx_ns))) {
+      accepted(t, rx_ns);
+      return Verdict::accept;
+    }
+    ++counters_.jumps;
+    return reject(j, Verdict::jump, q_deg, rx_ns, follows_jump);
+  }
 
   bool implausible(Joint j) const noexcept { return track(j).implausible; }
   /// Bit index(j) set for each implausible joint.
@@ -64,16 +85,27 @@ class EncoderPlausibility {
     std::int64_t rejected_ns = kNever;    ///< the latest rejection
   };
 
-  bool within_reach(Joint j, double from_deg, std::int64_t from_ns, double to_deg,
-                    std::int64_t to_ns) const noexcept;
+  /// Joint k can move from `from_deg` to `to_deg` in the time between the stamps.
+  bool within_reach(std::size_t k, double from_deg, std::int64_t from_ns, double to_deg,
+                    std::int64_t to_ns) const noexcept {
+    const double dt_s = static_cast<double>(std::max<std::int64_t>(to_ns - from_ns, 0)) * 1e-9;
+    return std::abs(to_deg - from_deg) <= reach_deg_s_[k] * dt_s + params_.jump_margin_deg;
+  }
   Verdict reject(Joint j, Verdict why, double q_deg, std::int64_t rx_ns, bool consistent) noexcept;
-  void accepted(Track& t, std::int64_t rx_ns) noexcept;
+  void accepted(Track& t, std::int64_t rx_ns) noexcept {
+    t.candidate_ns = kNever;
+    if (t.excess == 0 && !t.implausible) return;  // the common case: nothing to drain
+    t.excess = std::max(t.excess - 1, 0);
+    // Plausible again only after a settle time without a rejection: garbage interleaved with the
+    // board's own broadcasts would otherwise toggle the safe state (and the log) at its own rate.
+    if (t.excess == 0 && rx_ns - t.rejected_ns >= params_.settle_ns) t.implausible = false;
+  }
   const Track& track(Joint j) const noexcept { return tracks_[static_cast<std::size_t>(index(j))]; }
 
   EncoderPlausibilityParams params_;
   std::array<double, kNumJoints> min_deg_{};
   std::array<double, kNumJoints> max_deg_{};
-  std::array<double, kNumJoints> max_vel_deg_s_{};
+  std::array<double, kNumJoints> reach_deg_s_{};  ///< the velocity limit x jump_factor
   std::array<Track, kNumJoints> tracks_{};
   Counters counters_{};
   Joint last_reanchored_ = Joint::torso_yaw;

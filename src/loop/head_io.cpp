@@ -45,6 +45,7 @@ BoardReport report_of(const BoardLifecycle& board) noexcept {
 HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
     : params_(params),
       map_(robot),
+      frames_(map_),
       encoders_(robot, params.encoders),
       imu_(xsens::mtdata_layout(params.imu.output_mode, params.imu.output_settings),
            params.gyro_range_rad_s),
@@ -99,7 +100,7 @@ void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
       stamp = now_ns;
     }
     stamp = std::min(stamp, now_ns);
-    apply_frame(map_, encoders_, frame, stamp, state_.joints);
+    frames_.apply(frame, stamp, encoders_, state_.joints);
     ++state_.can_frames;
   }
 }

@@ -224,6 +224,7 @@ class HeadIo {
 
   HeadIoParams params_;
   JointMap map_;
+  FrameDecoder frames_;
   EncoderPlausibility encoders_;
   ImuInput imu_;
   std::uint32_t imu_opens_ = 0;

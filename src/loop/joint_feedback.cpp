@@ -3,90 +3,53 @@
 namespace gazestab::loop {
 namespace {
 
-using icub_can::AxisAddress;
+using icub_can::FrameKind;
+using icub_can::PollingMessage;
 
-void apply_position(const JointMap& map, EncoderPlausibility& encoders,
-                    const icub_can::PositionBroadcast& p, std::int64_t rx_ns, JointFeedback& fb) {
-  using Verdict = EncoderPlausibility::Verdict;
-  for (std::uint8_t axis = 0; axis < 2; ++axis) {
-    const auto joint = map.joint_at(AxisAddress{p.address, axis});
-    if (!joint) continue;
-    const auto i = static_cast<std::size_t>(index(*joint));
-    const double q_deg = icub_can::ticks_to_deg(p.ticks[axis], map.can(*joint));
-    fb.position_rx_ns[i] = rx_ns;
-    const auto verdict = encoders.judge(*joint, q_deg, rx_ns, fb.q_deg[i], fb.q_stamp_ns[i]);
-    if (verdict != Verdict::accept && verdict != Verdict::reanchored) continue;
-    fb.q_deg[i] = q_deg;
-    fb.q_stamp_ns[i] = rx_ns;
-  }
-  ++fb.counters.positions;
-}
+std::size_t at(std::int8_t joint) { return static_cast<std::size_t>(joint); }
 
-void apply_status(const JointMap& map, const icub_can::StatusBroadcast& s, std::int64_t rx_ns,
-                  JointFeedback& fb) {
+void apply_status(const std::array<std::int8_t, 2>& joints, const hal::CanFrame& f,
+                  std::int64_t rx_ns, JointFeedback& fb) {
   for (std::uint8_t axis = 0; axis < 2; ++axis) {
-    const auto joint = map.joint_at(AxisAddress{s.address, axis});
-    if (!joint) continue;
-    const auto i = static_cast<std::size_t>(index(*joint));
-    fb.mode[i] = s.axes[axis].mode;
-    fb.fault[i] = s.axes[axis].fault_flags;
-    fb.mode_stamp_ns[i] = rx_ns;
-    fb.status_seen[i] = true;
+    const std::int8_t j = joints[axis];
+    if (j < 0) continue;
+    const icub_can::AxisStatus s = icub_can::status_axis(f, axis);
+    fb.mode[at(j)] = s.mode;
+    fb.fault[at(j)] = s.fault_flags;
+    fb.mode_stamp_ns[at(j)] = rx_ns;
+    fb.status_seen[at(j)] = true;
   }
   ++fb.counters.statuses;
 }
 
-/// A command to one of our joints from another host: a torso velocity (the torso host's, an
-/// input of the estimator), or a VELOCITY_MOVE / SET_CONTROL_MODE to a head joint (someone else
-/// commands the head: recorded per group).
-bool apply_command(const JointMap& map, const icub_can::PollingMessage& m, std::int64_t rx_ns,
-                   JointFeedback& fb) {
-  const bool velocity = m.is(icub_can::Cmd::VELOCITY_MOVE);
-  if (!velocity && !m.is(icub_can::Cmd::SET_CONTROL_MODE)) return false;
-  const auto joint = map.joint_at(m.target());
-  if (!joint) return false;
-  const int j = index(*joint);
-  if (j >= kNumTorsoJoints) {
-    auto& foreign = fb.foreign[static_cast<std::size_t>(head_group(j - kNumTorsoJoints))];
-    foreign = {rx_ns, static_cast<std::uint8_t>(j), m.cmd};
-    ++fb.counters.foreign_commands;
-    return true;
-  }
-  if (!velocity || m.nargs < 4) return false;
-  const auto i = static_cast<std::size_t>(j);
-  fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(m.i16(0), map.can(*joint));
-  fb.torso_cmd_stamp_ns[i] = rx_ns;
-  ++fb.counters.torso_commands;
-  return true;
-}
-
 /// A board's answer to our GET_FIRMWARE_VERSION (DLC 8, source = the board, dest = us, 0): it is
 /// up and handshaken. A reply to another host's request says nothing about our handshake.
-bool apply_firmware_reply(const JointMap& map, const icub_can::PollingMessage& m,
-                          std::int64_t rx_ns, JointFeedback& fb) {
-  if (!m.is(icub_can::Cmd::GET_FIRMWARE_VERSION) || m.source == 0 || m.dest != 0 || m.nargs < 7) {
+bool apply_firmware_reply(std::int8_t joint, const PollingMessage& m, std::int64_t rx_ns,
+                          JointFeedback& fb) {
+  if (!m.is(icub_can::Cmd::GET_FIRMWARE_VERSION) || m.source == 0 || m.dest != 0 || m.nargs < 7 ||
+      joint < 0) {
     return false;
   }
-  const auto joint = map.joint_at(icub_can::AxisAddress{m.source, m.axis});
-  if (!joint) return false;
-  fb.firmware_stamp_ns[static_cast<std::size_t>(index(*joint))] = rx_ns;
+  fb.firmware_stamp_ns[at(joint)] = rx_ns;
   ++fb.counters.firmware_replies;
   return true;
 }
 
 /// A board's answer to GET_CONTROL_MODE (class 0, source = the board): the axis' mode, for a
 /// STATUS broadcast that was lost (boards send STATUS only on change and every 5 s).
-bool apply_mode_reply(const JointMap& map, const icub_can::PollingMessage& m,
-                      std::int64_t rx_ns, JointFeedback& fb) {
-  if (!m.is(icub_can::Cmd::GET_CONTROL_MODE) || m.source == 0 || m.nargs < 1) return false;
-  const auto joint = map.joint_at(icub_can::AxisAddress{m.source, m.axis});
-  if (!joint) return false;
-  const auto i = static_cast<std::size_t>(index(*joint));
-  fb.mode[i] = m.u8(0);
-  fb.mode_stamp_ns[i] = rx_ns;
-  fb.status_seen[i] = true;
+bool apply_mode_reply(std::int8_t joint, const PollingMessage& m, std::int64_t rx_ns,
+                      JointFeedback& fb) {
+  if (!m.is(icub_can::Cmd::GET_CONTROL_MODE) || m.source == 0 || m.nargs < 1 || joint < 0) return false;
+  fb.mode[at(joint)] = m.u8(0);
+  fb.mode_stamp_ns[at(joint)] = rx_ns;
+  fb.status_seen[at(joint)] = true;
   ++fb.counters.statuses;
   return true;
+}
+
+std::int8_t joint_at(const JointMap& map, std::uint8_t address, std::uint8_t axis) {
+  const auto joint = map.joint_at({address, axis});
+  return joint ? static_cast<std::int8_t>(index(*joint)) : std::int8_t{-1};
 }
 
 }  // namespace
@@ -95,17 +58,83 @@ const char* to_string(HeadGroup group) noexcept {
   return group == HeadGroup::neck ? "neck" : "eyes";
 }
 
-void apply_frame(const JointMap& map, EncoderPlausibility& encoders, const hal::CanFrame& frame,
-                 std::int64_t rx_ns, JointFeedback& fb) noexcept {
-  if (const auto p = icub_can::decode_position(frame)) {
-    apply_position(map, encoders, *p, rx_ns, fb);
-  } else if (const auto s = icub_can::decode_status(frame)) {
-    apply_status(map, *s, rx_ns, fb);
-  } else if (const auto m = icub_can::decode_polling(frame);
-             !(m && (apply_command(map, *m, rx_ns, fb) || apply_mode_reply(map, *m, rx_ns, fb) ||
-                     apply_firmware_reply(map, *m, rx_ns, fb)))) {
-    ++fb.counters.other;
+FrameDecoder::FrameDecoder(const JointMap& map) noexcept {
+  for (std::uint32_t id = 0; id < kRoutedIds; ++id) {
+    Route& r = routes_[id];
+    r.kind = icub_can::frame_kind(id);
+    for (std::uint8_t axis = 0; axis < 2; ++axis) {
+      r.source[axis] = joint_at(map, icub_can::id_source(id), axis);
+      if (r.kind == FrameKind::polling) r.dest[axis] = joint_at(map, icub_can::id_dest_or_type(id), axis);
+    }
   }
+  for (int j = 0; j < kNumJoints; ++j) can_[static_cast<std::size_t>(j)] = map.can(static_cast<Joint>(j));
+}
+
+void FrameDecoder::apply(const hal::CanFrame& frame, std::int64_t rx_ns,
+                         EncoderPlausibility& encoders, JointFeedback& fb) const noexcept {
+  if (frame.id < kRoutedIds) {
+    const Route& r = routes_[frame.id];
+    if (icub_can::dlc_fits(r.kind, frame.dlc)) {
+      switch (r.kind) {
+        case FrameKind::position: apply_position(r, frame, rx_ns, encoders, fb); return;
+        case FrameKind::status: apply_status(r.source, frame, rx_ns, fb); return;
+        case FrameKind::polling:
+          if (apply_polling(r, frame, rx_ns, fb)) return;
+          break;
+        case FrameKind::other: break;
+      }
+    }
+  }
+  ++fb.counters.other;
+}
+
+void FrameDecoder::apply_position(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
+                                  EncoderPlausibility& encoders, JointFeedback& fb) const noexcept {
+  using Verdict = EncoderPlausibility::Verdict;
+  for (std::uint8_t axis = 0; axis < 2; ++axis) {
+    const std::int8_t j = r.source[axis];
+    if (j < 0) continue;
+    const std::size_t i = at(j);
+    const double q_deg = icub_can::ticks_to_deg(icub_can::position_ticks(f, axis), can_[i]);
+    fb.position_rx_ns[i] = rx_ns;
+    const auto verdict = encoders.judge(static_cast<Joint>(j), q_deg, rx_ns, fb.q_deg[i], fb.q_stamp_ns[i]);
+    if (verdict != Verdict::accept && verdict != Verdict::reanchored) continue;
+    fb.q_deg[i] = q_deg;
+    fb.q_stamp_ns[i] = rx_ns;
+  }
+  ++fb.counters.positions;
+}
+
+bool FrameDecoder::apply_polling(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
+                                 JointFeedback& fb) const noexcept {
+  const auto m = icub_can::decode_polling(f);
+  if (!m) return false;
+  const std::int8_t from = r.source[m->axis];
+  return apply_command(r, *m, rx_ns, fb) || apply_mode_reply(from, *m, rx_ns, fb) ||
+         apply_firmware_reply(from, *m, rx_ns, fb);
+}
+
+/// A command to one of our joints from another host: a torso velocity (the torso host's, an
+/// input of the estimator), or a VELOCITY_MOVE / SET_CONTROL_MODE to a head joint (someone else
+/// commands the head: recorded per group).
+bool FrameDecoder::apply_command(const Route& r, const PollingMessage& m, std::int64_t rx_ns,
+                                 JointFeedback& fb) const noexcept {
+  const bool velocity = m.is(icub_can::Cmd::VELOCITY_MOVE);
+  if (!velocity && !m.is(icub_can::Cmd::SET_CONTROL_MODE)) return false;
+  const int j = r.dest[m.axis];
+  if (j < 0) return false;
+  if (j >= kNumTorsoJoints) {
+    auto& foreign = fb.foreign[static_cast<std::size_t>(head_group(j - kNumTorsoJoints))];
+    foreign = {rx_ns, static_cast<std::uint8_t>(j), m.cmd};
+    ++fb.counters.foreign_commands;
+    return true;
+  }
+  if (!velocity || m.nargs < 4) return false;
+  const auto i = static_cast<std::size_t>(j);
+  fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(m.i16(0), can_[i]);
+  fb.torso_cmd_stamp_ns[i] = rx_ns;
+  ++fb.counters.torso_commands;
+  return true;
 }
 
 bool positions_fresh(const JointFeedback& fb, std::int64_t now_ns, std::int64_t timeout_ns) noexcept {

@@ -67,10 +67,40 @@ struct JointFeedback {
   }
 };
 
-/// Updates `fb` from one received frame that arrived at `rx_ns` (monotonic); a position only
-/// when `encoders` finds it plausible.
-void apply_frame(const JointMap& map, EncoderPlausibility& encoders, const hal::CanFrame& frame,
-                 std::int64_t rx_ns, JointFeedback& fb) noexcept;
+/// Reads each received frame into a JointFeedback from a table indexed by its CAN ID, built once
+/// from the joint map: the decoder the ID calls for (icub_can::frame_kind) and the joints of the
+/// boards it names, so a frame is decoded once instead of by each decoder in turn.
+class FrameDecoder {
+ public:
+  /// Builds the table (no heap). Not real-time: construction.
+  explicit FrameDecoder(const JointMap& map) noexcept;
+
+  /// Updates `fb` from one received frame that arrived at `rx_ns` (monotonic); a position only
+  /// when `encoders` finds it plausible. Real-time safe.
+  void apply(const hal::CanFrame& frame, std::int64_t rx_ns, EncoderPlausibility& encoders,
+             JointFeedback& fb) const noexcept;
+
+ private:
+  static constexpr std::int8_t kNone = -1;
+  /// Classes 0 (polling) and 1 (periodic) of the 11-bit IDs: every other ID is of no interest.
+  static constexpr std::uint32_t kRoutedIds = 0x200;
+  /// What frames of one ID are and whose joints they speak of (index(Joint), kNone: not ours).
+  struct Route {
+    icub_can::FrameKind kind = icub_can::FrameKind::other;
+    std::array<std::int8_t, 2> source{kNone, kNone};  ///< by axis, at the ID's source address
+    std::array<std::int8_t, 2> dest{kNone, kNone};    ///< by axis, at a polling ID's destination
+  };
+
+  void apply_position(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
+                      EncoderPlausibility& encoders, JointFeedback& fb) const noexcept;
+  bool apply_polling(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
+                     JointFeedback& fb) const noexcept;
+  bool apply_command(const Route& r, const icub_can::PollingMessage& m, std::int64_t rx_ns,
+                     JointFeedback& fb) const noexcept;
+
+  std::array<Route, kRoutedIds> routes_{};
+  std::array<icub_can::JointCan, kNumJoints> can_{};
+};
 
 /// True when every joint's position is younger than `timeout_ns`.
 bool positions_fresh(const JointFeedback& fb, std::int64_t now_ns, std::int64_t timeout_ns) noexcept;

@@ -1,5 +1,5 @@
 // libFuzzer: arbitrary CAN frames (any 11-bit id, dlc 0..8, any data: the transport's contract)
-// through the iCub codec's decoders, loop::apply_frame, and HeadIo::read/write with the boards'
+// through the iCub codec's decoders, loop::FrameDecoder, and HeadIo::read/write with the boards'
 // lifecycles on iCub v2's joint map, cycle by cycle (10 ms). Checks: no memory error or UB,
 // nothing allocates on the way (EIGEN_RUNTIME_NO_MALLOC aborts), HeadIo's outputs stay finite.
 //
@@ -89,6 +89,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   params.configure_imu = false;
   loop::HeadIo io(robot(), params);
   const JointMap map(robot());
+  const loop::FrameDecoder frames(map);
   loop::JointFeedback direct;
   loop::EncoderPlausibility encoders(robot(), params.encoders);
   FuzzTransport transport({data, size});
@@ -102,7 +103,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)io.write(transport, command, now_ns);
     hal::CanFrame frame;
     transport.start_cycle(now_ns);
-    if (transport.can_receive(frame) == hal::IoResult::ok) loop::apply_frame(map, encoders, frame, now_ns, direct);
+    if (transport.can_receive(frame) == hal::IoResult::ok) frames.apply(frame, now_ns, encoders, direct);
     now_ns += kPeriodNs;
   }
   while (io.shutdown_step(transport)) {

@@ -7,6 +7,7 @@ gazestab_add_test(loop_adaptation_test LABEL unit SOURCES adaptation_test.cpp LI
 gazestab_add_test(loop_latency_adaptation_test LABEL unit SOURCES latency_adaptation_test.cpp LIBS gazestab_app)
 gazestab_add_test(loop_spsc_ring_test LABEL unit SOURCES spsc_ring_test.cpp LIBS gazestab_loop Threads::Threads)
 gazestab_add_test(loop_encoder_plausibility_test LABEL unit SOURCES encoder_plausibility_test.cpp LIBS gazestab_loop)
+gazestab_add_test(loop_frame_decoder_test LABEL unit SOURCES frame_decoder_test.cpp LIBS gazestab_loop gazestab_config)
 gazestab_add_test(loop_sensor_faults_test LABEL unit SOURCES sensor_faults_test.cpp LIBS gazestab_app)
 gazestab_add_test(loop_imu_input_test LABEL unit SOURCES imu_input_test.cpp LIBS gazestab_loop gazestab_uart_resample)
 gazestab_add_test(loop_control_channel_test LABEL unit SOURCES control_channel_test.cpp LIBS gazestab_app Threads::Threads)

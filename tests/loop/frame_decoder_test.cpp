@@ -1,0 +1,102 @@
+// The CAN-ID table of loop::FrameDecoder against the codec's decoders: over every 11-bit ID and
+// DLC, a frame counts once, as a POSITION broadcast exactly when decode_position accepts it and
+// as a STATUS exactly when decode_status does (or it is a GET_CONTROL_MODE reply); and each kind
+// lands on the joints of the board its ID names.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "config/robot_loader.hpp"
+#include "loop/joint_feedback.hpp"
+
+namespace gazestab::loop {
+namespace {
+
+using icub_can::Cmd;
+
+const RobotDescription& robot() {
+  static const RobotDescription r =
+      load_robot_description(std::filesystem::path(GAZESTAB_SOURCE_DIR) / "config/robots/icub-v2.toml");
+  return r;
+}
+
+struct Rig {
+  JointMap map{robot()};
+  FrameDecoder decoder{map};
+  EncoderPlausibility encoders{robot(), EncoderPlausibilityParams{}};
+  JointFeedback fb;
+  void apply(const hal::CanFrame& f, std::int64_t rx_ns = 1'000'000'000) { decoder.apply(f, rx_ns, encoders, fb); }
+};
+
+std::uint64_t total(const JointFeedback::Counters& c) {
+  return c.positions + c.statuses + c.torso_commands + c.firmware_replies + c.foreign_commands + c.other;
+}
+
+hal::CanFrame frame(std::uint32_t id, std::uint8_t dlc, std::uint8_t data0) {
+  hal::CanFrame f;
+  f.id = id;
+  f.dlc = dlc;
+  f.data = {data0, 0x10, 0x20, 0x30, 0x40, 0x50, 0x60, 0x70};
+  return f;
+}
+
+TEST(FrameDecoder, CountsEveryFrameOnceAsTheDecodersClassifyIt) {
+  Rig rig;
+  for (std::uint32_t id = 0; id <= icub_can::ID_MAX + 2; ++id) {
+    for (std::uint8_t dlc = 0; dlc <= 8; ++dlc) {
+      for (const std::uint8_t data0 : {std::uint8_t{0x01}, std::uint8_t{0x9C}, std::uint8_t{0x5B}}) {
+        const hal::CanFrame f = frame(id, dlc, data0);
+        const auto before = rig.fb.counters;
+        rig.apply(f);
+        const auto& after = rig.fb.counters;
+        ASSERT_EQ(total(after), total(before) + 1) << std::hex << id << " dlc " << int{dlc};
+        EXPECT_EQ(after.positions - before.positions, icub_can::decode_position(f) ? 1U : 0U);
+        const auto m = icub_can::decode_polling(f);
+        const bool mode_reply = m && m->is(Cmd::GET_CONTROL_MODE) && after.statuses > before.statuses;
+        EXPECT_EQ(after.statuses - before.statuses, icub_can::decode_status(f) || mode_reply ? 1U : 0U);
+        if (after.other > before.other) continue;
+        EXPECT_TRUE(icub_can::decode_position(f) || icub_can::decode_status(f) || m);
+      }
+    }
+  }
+}
+
+TEST(FrameDecoder, PutsEachKindOnTheJointsItsIdNames) {
+  Rig rig;
+  const auto at = [](Joint j) { return static_cast<std::size_t>(index(j)); };
+  // POSITION of board 3 (eyes version, vergence): -25000 and 1000 ticks.
+  hal::CanFrame p = frame(icub_can::periodic_id(3, icub_can::PeriodicType::POSITION), 8, 0);
+  p.data = {0x58, 0x9E, 0xFF, 0xFF, 0xE8, 0x03, 0x00, 0x00};
+  rig.apply(p);
+  EXPECT_DOUBLE_EQ(rig.fb.q_deg[at(Joint::eyes_version)], -25000.0 / 568.88 + 45.0);
+  EXPECT_DOUBLE_EQ(rig.fb.q_deg[at(Joint::eyes_vergence)], 1000.0 / 284.44);
+  EXPECT_EQ(rig.fb.q_stamp_ns[at(Joint::neck_pitch)], kNever);
+  // STATUS of board 1 (neck pitch, roll).
+  hal::CanFrame s = frame(icub_can::periodic_id(1, icub_can::PeriodicType::STATUS), 8, 0x08);
+  s.data[1] = 0x02;
+  s.data[3] = 0xA0;
+  rig.apply(s);
+  EXPECT_EQ(rig.fb.fault[at(Joint::neck_pitch)], 0x08);
+  EXPECT_EQ(rig.fb.mode[at(Joint::neck_pitch)], 0x02);
+  EXPECT_EQ(rig.fb.mode[at(Joint::neck_roll)], 0xA0);
+  EXPECT_FALSE(rig.fb.status_seen[at(Joint::eyes_tilt)]);
+  // Another host's VELOCITY_MOVE to torso pitch (board 6, axis 1), and to eyes tilt (board 2, axis 1).
+  rig.apply(icub_can::velocity_move(robot().joint(Joint::torso_pitch).can, 10.0));
+  EXPECT_NEAR(rig.fb.torso_cmd_deg_s[at(Joint::torso_pitch)], 10.0, 0.2);  // 0.34 deg/s a unit
+  EXPECT_EQ(rig.fb.counters.torso_commands, 1U);
+  rig.apply(icub_can::velocity_move(robot().joint(Joint::eyes_tilt).can, 5.0));
+  EXPECT_EQ(rig.fb.foreign[static_cast<std::size_t>(HeadGroup::eyes)].joint, index(Joint::eyes_tilt));
+  EXPECT_EQ(rig.fb.counters.foreign_commands, 1U);
+  // GET_CONTROL_MODE and GET_FIRMWARE_VERSION replies of neck yaw (board 2, axis 0).
+  const icub_can::AxisAddress yaw = rig.map.address_of(Joint::neck_yaw);
+  rig.apply(icub_can::encode_control_mode_reply(yaw, 0, icub_can::ControlMode::velocity), 7);
+  EXPECT_EQ(rig.fb.mode[at(Joint::neck_yaw)], static_cast<std::uint8_t>(icub_can::ControlMode::velocity));
+  EXPECT_EQ(rig.fb.mode_stamp_ns[at(Joint::neck_yaw)], 7);
+  rig.apply(icub_can::encode_firmware_version_reply(yaw, 0, {}), 9);
+  EXPECT_EQ(rig.fb.firmware_stamp_ns[at(Joint::neck_yaw)], 9);
+  EXPECT_EQ(rig.fb.firmware_stamp_ns[at(Joint::eyes_tilt)], kNever);
+  EXPECT_EQ(rig.fb.counters.other, 0U);
+}
+
+}  // namespace
+}  // namespace gazestab::loop
