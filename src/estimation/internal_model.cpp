@@ -158,7 +158,10 @@ void InternalModelEstimator::clear_residual() noexcept {
   w_res_.setZero();
   w_res_prev_.setZero();
   w_res_rate_.setZero();
+  w_res_curvature_.setZero();
   residual_started_ = false;
+  past_count_ = 0;
+  linear_error_ = curved_error_ = 0.0;
 }
 
 void InternalModelEstimator::set_horizon_scale(double scale) noexcept {
@@ -204,11 +207,35 @@ void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double 
   if (params_.latency_compensation && dt_ok) {
     if (residual_started_) {
       const double beta = dt / (params_.rate_time_constant_s + dt);
+      const Eigen::Vector3d rate_prev = w_res_rate_;
       w_res_rate_ += beta * ((w_res_ - w_res_prev_) / dt - w_res_rate_);
+      w_res_curvature_ += beta * ((w_res_rate_ - rate_prev) / dt - w_res_curvature_);
+      judge_curvature(dt);
     }
     w_res_prev_ = w_res_;
     residual_started_ = true;
   }
+}
+
+void InternalModelEstimator::judge_curvature(double dt) noexcept {
+  constexpr int kMask = kPastResiduals - 1;
+  const int n = std::clamp(static_cast<int>(std::lround(params_.neck_horizon_s() / dt)), 1, kMask);
+  if (past_count_ >= n) {
+    const PastResidual& then = past_[static_cast<std::size_t>((past_head_ - n) & kMask)];
+    const double h = n * dt;
+    const Eigen::Vector3d linear = then.r + h * then.rate;
+    const Eigen::Vector3d curved = linear + 0.5 * h * h * then.curvature;
+    const double lambda = dt / (kCurvatureJudgeTimeConstantS + dt);
+    linear_error_ += lambda * ((w_res_ - linear).squaredNorm() - linear_error_);
+    curved_error_ += lambda * ((w_res_ - curved).squaredNorm() - curved_error_);
+  }
+  past_head_ = (past_head_ + 1) & kMask;
+  past_[static_cast<std::size_t>(past_head_)] = {w_res_, w_res_rate_, w_res_curvature_};
+  past_count_ = std::min(past_count_ + 1, kPastResiduals);
+}
+
+double InternalModelEstimator::curvature_gain() const noexcept {
+  return params_.residual_curvature && curved_error_ < linear_error_ ? 1.0 : 0.0;
 }
 
 namespace {
@@ -297,8 +324,11 @@ void InternalModelEstimator::estimate(const kin::HeadKinematicsData& data,
   torso_at_action(params_.eye_latency_s(), torso_decay_eyes_, y_T_eyes);
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_neck;
   x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * y_T_eyes;
-  x_fp_dot.w += w_res_ + horizon_scale_ * params_.neck_horizon_s() * w_res_rate_;
-  const Eigen::Vector3d r_eyes = w_res_ + horizon_scale_ * params_.eye_horizon_s() * w_res_rate_;
+  const double h_N = horizon_scale_ * params_.neck_horizon_s();
+  const double h_E = horizon_scale_ * params_.eye_horizon_s();
+  const double c = 0.5 * curvature_gain();
+  x_fp_dot.w += w_res_ + h_N * w_res_rate_ + (c * h_N * h_N) * w_res_curvature_;
+  const Eigen::Vector3d r_eyes = w_res_ + h_E * w_res_rate_ + (c * h_E * h_E) * w_res_curvature_;
   if (kin_status == kin::KinStatus::ok) {
     Eigen::Vector3d v_res;
     disturbance_translation(data, r_eyes, v_res);

@@ -7,7 +7,8 @@
 //   y_N(t) = G_N(s) e^{-(L+Td) s}   q_N_dot_commanded   neck, the identified plant
 //   w_hat  = J_TN[3:6, torso] y_T + J_TN[3:6, neck] y_N       (rotational rows, current pose)
 //   r      = LPF( R_root_imu w_gyro - w_hat )                  (what our commands do not explain)
-//   w      = J_Tw y_T(t + a_N) + r + h_N r',    v = J_Tv y_T(t + a_E) + T(r + h_E r'),
+//   w      = J_Tw y_T(t + a_N) + r + h_N r' (+ h_N^2/2 r''),
+//   v      = J_Tv y_T(t + a_E) + T(r + h_E r' (+ h_E^2/2 r'')),
 //   v_own_neck = J_Nv G_N(s) e^{-max(Td - a_E, dt) s} q_N_dot_commanded,
 // with G_N(s) = K / (Tw^2 s^2 + 2 zeta Tw s + 1) and G_T(s) = 1 / (tau_T s + 1), L the sensing
 // latency (command -> boards -> joint moving -> gyro sample in the loop, minus the joint
@@ -90,6 +91,11 @@ struct InternalModelParams {
   /// Time constant of the low-pass on the residual's difference r', s (the gyro's noise per
   /// sample becomes a large rate noise without it).
   double rate_time_constant_s = 0.02;
+  /// Add h^2/2 r'' (the residual's curvature, its rate's rate through the same low-pass) to the
+  /// extrapolation while that has predicted the residual better than the line over the last
+  /// second (checked one neck horizon after each prediction). Off by default: it lifts a
+  /// matched model's Exp B but costs a mismatched one more (docs/results.md, issue 16).
+  bool residual_curvature = false;
   DisturbancePivot disturbance_pivot = DisturbancePivot::torso;
 
   /// Latency of a joint's velocity response K e^{-Td s}/(Tw^2 s^2 + 2 zeta Tw s + 1) at low
@@ -239,6 +245,8 @@ class InternalModelEstimator {
   const Eigen::Vector3d& residual() const noexcept { return w_res_; }
   /// Its rate r', rad/s^2 (0 without latency compensation).
   const Eigen::Vector3d& residual_rate() const noexcept { return w_res_rate_; }
+  /// 1 while the curvature term extrapolates the residual (residual_curvature), else 0.
+  double curvature_gain() const noexcept;
   const JointResponseModel& torso_model() const noexcept { return torso_; }
   const JointResponseModel& neck_model() const noexcept { return neck_; }
   /// The torso's velocity now (no sensing latency), the start of its extrapolation.
@@ -254,6 +262,8 @@ class InternalModelEstimator {
 
  private:
   void filter_residual(const Eigen::Vector3d& raw, double dt) noexcept;
+  /// Scores the extrapolations made a neck horizon ago against the residual now.
+  void judge_curvature(double dt) noexcept;
   /// The torso's modelled velocity `latency_s` from now (its first-order response decayed by
   /// `decay` = torso_decay(latency_s)) while the boards' reference ramps on to the command; the
   /// command itself without latency compensation, rad/s.
@@ -285,6 +295,19 @@ class InternalModelEstimator {
   Eigen::Vector3d w_res_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_res_prev_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_res_rate_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_res_curvature_ = Eigen::Vector3d::Zero();  ///< r'', the rate's low-passed rate
+  /// The residual's extrapolations are judged against the residual one neck horizon later.
+  struct PastResidual {
+    Eigen::Vector3d r, rate, curvature;
+  };
+  static constexpr int kPastResiduals = 32;  ///< cycles kept: the horizon is clamped below it
+  std::array<PastResidual, kPastResiduals> past_{};
+  int past_head_ = 0;
+  int past_count_ = 0;
+  double linear_error_ = 0.0;  ///< low-passed |r - (r + h r')_{h ago}|^2
+  double curved_error_ = 0.0;  ///< the same with h^2/2 r'' added
+  /// Over about this long, the window of the judgement.
+  static constexpr double kCurvatureJudgeTimeConstantS = 1.0;
   bool residual_started_ = false;  ///< w_res_prev_ holds a residual of the previous observe()
   double horizon_scale_ = 1.0;
   double torso_decay_neck_ = 0.0;  ///< torso_decay(neck_latency_s()), with the neck's plant

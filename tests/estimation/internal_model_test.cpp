@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <random>
 
 #include "est_test_support.hpp"
 #include "estimation/ifb.hpp"
@@ -190,6 +191,43 @@ TEST_F(InternalModelFixture, LatencyCompensationExtrapolatesAnExternalRampOverEa
   EXPECT_LT((out.v - w_eyes.cross(d.x_fp - d.x_imu)).norm(), 1e-9);
   EXPECT_TRUE(out.has_own_neck_translation);
   EXPECT_EQ(out.v_own_neck.norm(), 0.0);  // our neck was never commanded
+}
+
+TEST_F(InternalModelFixture, TheCurvatureExtrapolatesOnlyWhileItPredictsTheResidualBetter) {
+  InternalModelParams p{};
+  p.residual_cutoff_hz = 0.0;
+  p.disturbance_pivot = DisturbancePivot::imu;
+  p.residual_curvature = true;
+  FixationVelocity out;
+  // A smooth 1 Hz push: the parabola over the neck's 41 ms beats the line.
+  InternalModelEstimator smooth(p);
+  const Eigen::Vector3d amplitude(0.3, -0.2, 0.1);
+  double line_error = 0.0, model_error = 0.0;
+  const int n = static_cast<int>(std::lround(p.neck_horizon_s() / dt));
+  const auto push = [&](int k) { return Eigen::Vector3d(amplitude * std::sin(2.0 * std::numbers::pi * k * dt)); };
+  for (int k = 0; k < 400; ++k) {
+    cycle_with_gyro(smooth, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), gyro_of(push(k)), out);
+    if (k >= 300) {
+      const Eigen::Vector3d future = push(k + n);
+      model_error += (out.w - future).norm();
+      line_error += (smooth.residual() + p.neck_horizon_s() * smooth.residual_rate() - future).norm();
+    }
+  }
+  EXPECT_EQ(smooth.curvature_gain(), 1.0);
+  EXPECT_LT(model_error, 0.7 * line_error);
+  // A residual of sensor noise: its curvature is noise squared, and stays out.
+  InternalModelEstimator noisy(p);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  for (int k = 0; k < 400; ++k) {
+    cycle_with_gyro(noisy, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                    gyro_of(Eigen::Vector3d(noise(rng), noise(rng), noise(rng))), out);
+  }
+  EXPECT_EQ(noisy.curvature_gain(), 0.0);
+  p.residual_curvature = false;
+  InternalModelEstimator off(p);
+  for (int k = 0; k < 400; ++k) cycle_with_gyro(off, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), gyro_of(push(k)), out);
+  EXPECT_EQ(off.curvature_gain(), 0.0);
 }
 
 TEST_F(InternalModelFixture, TorsoFeedForwardIsTheModelledTorsoWhenEachActuatorActs) {
