@@ -1,5 +1,6 @@
 #include "sim/joint_plant.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -45,6 +46,7 @@ JointPlant::JointPlant(const RobotDescription& robot, const SimParams& params) {
     q_max_(i) = robot.joint(j).max_deg * kDeg;
     q_(i) = params.initial_q_deg[static_cast<std::size_t>(i)] * kDeg;
   }
+  closest_ = (q_max_ - q_).cwiseMin(q_ - q_min_);
 }
 
 void JointPlant::step(const Vector9d& commanded, const Vector9d& external) noexcept {
@@ -63,6 +65,7 @@ void JointPlant::step(const Vector9d& commanded, const Vector9d& external) noexc
     }
     q_(i) = q;
     qdot_(i) = v_out;
+    closest_(i) = std::min({closest_(i), q_max_(i) - q, q - q_min_(i)});
   }
 }
 

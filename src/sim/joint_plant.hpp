@@ -60,6 +60,9 @@ class JointPlant {
   }
   /// Number of steps each joint spent held at a limit (diagnostics).
   const std::array<std::uint32_t, kNumJoints>& limit_hits() const noexcept { return limit_hits_; }
+  /// Per joint, the least distance to either position limit over every step so far, rad (0 once
+  /// it reached a limit; the initial angle's distance before the first step).
+  const Vector9d& closest_approach() const noexcept { return closest_; }
 
  private:
   std::array<VelocityPlant, kNumJoints> plants_{};
@@ -67,6 +70,7 @@ class JointPlant {
   Vector9d qdot_ = Vector9d::Zero();
   Vector9d q_min_ = Vector9d::Zero();
   Vector9d q_max_ = Vector9d::Zero();
+  Vector9d closest_ = Vector9d::Zero();
   std::array<std::uint32_t, kNumJoints> limit_hits_{};
 };
 

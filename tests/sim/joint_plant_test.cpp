@@ -86,8 +86,11 @@ TEST(SimJointPlant, PositionIntegratesVelocityAndStopsAtTheLimit) {
   JointPlant::Vector9d cmd = JointPlant::Vector9d::Zero();
   const JointPlant::Vector9d none = JointPlant::Vector9d::Zero();
   const int ny = index(Joint::neck_yaw);
+  const double yaw_max = r.joint(Joint::neck_yaw).max_deg * test::kDeg;
+  EXPECT_DOUBLE_EQ(plant.closest_approach()(ny), yaw_max);  // from 0, limits symmetric
   cmd(ny) = 20.0 * test::kDeg;
   for (int k = 0; k < 1000; ++k) plant.step(cmd, none);
+  EXPECT_NEAR(plant.closest_approach()(ny), yaw_max - plant.q()(ny), 1e-12);
   // After 1 s at 20 deg/s: K (1 s - Td) plus the settled lag terms, about 19 deg.
   const double expected = 0.978 * 20.0 * (1.0 - 0.027 - 2.0 * 0.286 * 0.016);
   EXPECT_NEAR(plant.q()(ny) / test::kDeg, expected, 0.05);
@@ -96,6 +99,7 @@ TEST(SimJointPlant, PositionIntegratesVelocityAndStopsAtTheLimit) {
   EXPECT_DOUBLE_EQ(plant.q()(ny), r.joint(Joint::neck_yaw).max_deg * test::kDeg);
   EXPECT_EQ(plant.qdot()(ny), 0.0);
   EXPECT_GT(plant.limit_hits()[static_cast<std::size_t>(ny)], 0U);
+  EXPECT_EQ(plant.closest_approach()(ny), 0.0);
   // Other joints untouched.
   EXPECT_EQ(plant.q()(index(Joint::neck_pitch)), 0.0);
 }

@@ -183,6 +183,10 @@ struct SlipResult {
   double floor_px = 0.0;
   double floor_multiple = 0.0;        ///< wall_flow_px / floor_px
   double achievable_share_pct = 0.0;  ///< achievable_share_pct(baseline's wall_flow_px, ...)
+  /// The plant's head joints (neck and eyes) against their position limits from the start to the window's end:
+  /// the 1 ms steps any of them was held at a limit, and the least distance any came to one, deg.
+  std::uint64_t limit_steps = 0;
+  double min_room_deg = 0.0;
 };
 std::vector<SlipResult> run_slip(const ExperimentSpec& spec, const RunOptions& options);
 

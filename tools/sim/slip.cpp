@@ -12,6 +12,14 @@
 namespace gazestab::experiments {
 namespace {
 
+/// SlipResult's limit_steps and min_room_deg from the plant's joints.
+void record_limits(const sim::JointPlant& joints, SlipResult& r) {
+  constexpr int kFirst = index(Joint::neck_pitch);
+  r.limit_steps = 0;
+  for (int i = kFirst; i < kNumJoints; ++i) r.limit_steps += joints.limit_hits()[static_cast<std::size_t>(i)];
+  r.min_room_deg = joints.closest_approach().tail<kNumJoints - kFirst>().minCoeff() * 180.0 / std::numbers::pi;
+}
+
 SlipResult run_condition_slip(const ExperimentSpec& spec, const Condition& condition,
                               const RunOptions& options) {
   const app::Settings s = condition_settings(options, condition);
@@ -47,6 +55,7 @@ SlipResult run_condition_slip(const ExperimentSpec& spec, const Condition& condi
     r.floor_px = floor / frames;
     r.camera_speed_deg_s = turned / frames / frame_s * 180.0 / std::numbers::pi;
   }
+  record_limits(sim.head().joints(), r);
   return r;
 }
 

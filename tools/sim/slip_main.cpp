@@ -5,7 +5,9 @@
 // speed (deg/s), the cycles the controller spent safe (commands zero) in the window, then the
 // rotation-only floor (px/frame: per frame, the least wall-point motion any orientation of the
 // camera at its true position leaves, tools/sim/wall_flow.hpp), the motion as a multiple of it
-// and the share of the achievable reduction (baseline - floor) reached (%). With
+// and the share of the achievable reduction (baseline - floor) reached (%), then the plant's
+// neck and eye joints against their limits from the start: the 1 ms steps any was held at one
+// and the least distance any came to one (deg). With
 // --plant-spread a "# plant" line per seed gives the plant drawn for it. Exit 1 when a file cannot
 // be written, 2 on a refused argument or settings file.
 #include <CLI/CLI.hpp>
@@ -38,10 +40,11 @@ std::string seed_json(std::uint64_t seed, const ex::RunOptions& options,
     const auto& r = results[i];
     s += fmt::format("{}\n      {{\"condition\": \"{}\", \"wall_flow_px\": {:.4f}, \"reduction_pct\": {:.2f}, "
                      "\"camera_deg_s\": {:.3f}, \"safe_cycles\": {}, \"floor_px\": {:.4f}, "
-                     "\"floor_multiple\": {}, \"achievable_pct\": {}}}",
+                     "\"floor_multiple\": {}, \"achievable_pct\": {}, \"limit_steps\": {}, "
+                     "\"min_room_deg\": {:.3f}}}",
                      i == 0 ? "" : ",", ex::condition_name(r.condition), r.wall_flow_px, r.reduction_pct,
                      r.camera_speed_deg_s, r.safe_cycles, r.floor_px, json_number(r.floor_multiple, 3),
-                     json_number(r.achievable_share_pct, 2));
+                     json_number(r.achievable_share_pct, 2), r.limit_steps, r.min_room_deg);
   }
   return s + "]}";
 }
@@ -90,15 +93,16 @@ int main(int argc, char** argv) {
     std::string json = fmt::format("{{\n  \"experiment\": \"{}\",\n  \"plant_spread\": {},\n  \"ideal\": {},\n  \"seeds\": [\n",
                                    ex::to_string(exp), plant_spread, ideal ? "true" : "false");
     fmt::print("seed condition wall_flow_px reduction_pct camera_deg_s safe_cycles floor_px floor_multiple "
-               "achievable_pct\n");
+               "achievable_pct limit_steps min_room_deg\n");
     for (std::size_t i = 0; i < seeds->size(); ++i) {
       options.seed = (*seeds)[i];
       if (plant_spread > 0.0) fmt::print("# plant seed {}: {}\n", options.seed, ex::describe_plant(ex::plant_params(options)));
       const auto results = ex::run_slip(ex::make_experiment(exp, options.seed), options);
       for (const auto& r : results) {
-        fmt::print("{} {} {:.3f} {:.1f} {:.2f} {} {:.4f} {:.2f} {:.1f}\n", options.seed,
+        fmt::print("{} {} {:.3f} {:.1f} {:.2f} {} {:.4f} {:.2f} {:.1f} {} {:.3f}\n", options.seed,
                    ex::condition_name(r.condition), r.wall_flow_px, r.reduction_pct, r.camera_speed_deg_s,
-                   r.safe_cycles, r.floor_px, r.floor_multiple, r.achievable_share_pct);
+                   r.safe_cycles, r.floor_px, r.floor_multiple, r.achievable_share_pct, r.limit_steps,
+                   r.min_room_deg);
       }
       std::fflush(stdout);
       json += seed_json(options.seed, options, results) + (i + 1 < seeds->size() ? ",\n" : "\n");
