@@ -433,8 +433,15 @@ std::vector<Section> make_sections() {
                       "fixation_point = the paper's objective; `gazestab ctl SOCKET depth` changes it at run time",
                       [](Settings& s, const Value& v) { s.controller.stabilization.depth_m = v.text.empty() ? v.number : 0.0; }),
                kFixationPointWord),
-      number("position_margin_deg", "deg", 0.0, 15.0, "velocities toward a joint limit slow down inside this band",
-             [](Settings& s, const Value& v) { s.controller.stabilization.limits.position_margin = v.number * kDeg; }),
+      number("limit_margin_deg", "deg", 0.0, 5.0,
+             "each joint is stopped this far inside its position limits, slowed toward them so that it can stop "
+             "there, reacting after limit_latency_ms and decelerating at its max acceleration",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.stop.margin = v.number * kDeg; }),
+      number("limit_latency_ms", "ms", 0.0, 200.0,
+             "the slowdown's reaction time: e times the joint's latency L (the reading's age, the held cycle, the "
+             "velocity loop's dead time and lag; the neck's L ~42 ms, up to ~55 with a plant 30 % off), the least "
+             "for which the joint creeps up to the margin without overshoot (stabilization/limits.hpp)",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.stop.latency_s = v.number * 1e-3; }),
       number("vergence_min_deg", "deg", 0.5, 10.0, "vergence is never driven below this",
              [](Settings& s, const Value& v) { s.controller.stabilization.limits.vergence_min = v.number * kDeg; }),
       number("dls_sigma_threshold", "", 1e-4, 0.2,

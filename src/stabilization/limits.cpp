@@ -35,27 +35,21 @@ bool saturate_acceleration(Eigen::Vector3d& q_dot, const Eigen::Vector3d& q_dot_
   return true;
 }
 
-bool slow_near_limits(Eigen::Vector3d& q_dot, const Eigen::Vector3d& q,
-                      const Eigen::Vector3d& q_min, const Eigen::Vector3d& q_max,
-                      double margin) noexcept {
+double stopping_speed(double room, double a, double latency_s) noexcept {
+  if (!(room > 0.0)) return 0.0;
+  return 2.0 * room / (latency_s + std::sqrt(latency_s * latency_s + 2.0 * room / a));
+}
+
+bool slow_near_limits(Eigen::Vector3d& q_dot, const Eigen::Vector3d& q, const Eigen::Vector3d& q_min,
+                      const Eigen::Vector3d& q_max, const Eigen::Vector3d& deceleration,
+                      const StopParams& stop, double gain) noexcept {
   bool changed = false;
   for (int i = 0; i < 3; ++i) {
-    double room = 0.0;
-    if (q_dot(i) > 0.0) {
-      room = q_max(i) - q(i);
-    } else if (q_dot(i) < 0.0) {
-      room = q(i) - q_min(i);
-    } else {
-      continue;
-    }
-    double scale = 1.0;
-    if (room <= 0.0) {
-      scale = 0.0;
-    } else if (margin > 0.0 && room < margin) {
-      scale = room / margin;
-    }
-    if (scale < 1.0) {
-      q_dot(i) *= scale;
+    if (q_dot(i) == 0.0) continue;
+    const double room = q_dot(i) > 0.0 ? q_max(i) - stop.margin - q(i) : q(i) - q_min(i) - stop.margin;
+    const double cap = stopping_speed(room, deceleration(i), stop.latency_s) / gain;
+    if (std::abs(q_dot(i)) > cap) {
+      q_dot(i) = std::copysign(cap, q_dot(i));
       changed = true;
     }
   }

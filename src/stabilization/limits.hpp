@@ -19,12 +19,29 @@ bool saturate_velocity(Eigen::Vector3d& q_dot, const Eigen::Vector3d& max_veloci
 bool saturate_acceleration(Eigen::Vector3d& q_dot, const Eigen::Vector3d& q_dot_prev,
                            const Eigen::Vector3d& max_acceleration, double dt) noexcept;
 
-/// Per joint (a limit is a per-joint fact): a velocity toward q_max (q_min) is scaled by
-/// (q_max - q) / margin inside the margin, 0 at and beyond the limit; velocities away from the
-/// limit are untouched. margin <= 0: only the stop at the limit. \return true when it changed.
-bool slow_near_limits(Eigen::Vector3d& q_dot, const Eigen::Vector3d& q,
-                      const Eigen::Vector3d& q_min, const Eigen::Vector3d& q_max,
-                      double margin) noexcept;
+/// How a joint approaching a position limit is slowed: so that it can still stop `margin` inside
+/// the limit, reacting `latency_s` after the position it was commanded from and then
+/// decelerating at its acceleration limit. Close to the margin the cap is a proportional approach,
+/// v = room / latency_s, and the joint answers L late (the reading's age, the held cycle, the
+/// velocity loop's dead time and lag): room' = -room(t - L) / latency_s creeps up to the margin
+/// without overshoot only for latency_s >= e L, so latency_s is e times the joint's L, not L.
+struct StopParams {
+  double latency_s = 0.15;                   ///< s, >= 0
+  double margin = 0.0043633231299858239;     ///< rad, >= 0 (0.25 deg)
+};
+
+/// The highest speed from which a joint reacting after `latency_s` and then decelerating at `a`
+/// covers at most `room`: v T + v^2 / (2 a) = room, v = a (sqrt(T^2 + 2 room / a) - T)
+/// (computed as 2 room / (T + sqrt(T^2 + 2 room / a))); 0 for room <= 0. a > 0.
+double stopping_speed(double room, double a, double latency_s) noexcept;
+
+/// Per joint (a limit is a per-joint fact): a velocity toward q_max (q_min) is capped at
+/// stopping_speed(q_max - margin - q, deceleration_i, latency) / gain, 0 at and beyond the
+/// margin; velocities away from the limit are untouched. `gain` >= 1: the joint reaches that
+/// many times its command (the stabilizer's actuator gain). \return true when it changed.
+bool slow_near_limits(Eigen::Vector3d& q_dot, const Eigen::Vector3d& q, const Eigen::Vector3d& q_min,
+                      const Eigen::Vector3d& q_max, const Eigen::Vector3d& deceleration,
+                      const StopParams& stop, double gain) noexcept;
 
 /// Vergence floor: a negative vergence velocity is limited so that vergence + v dt stays >=
 /// min; zero when vergence is already at or below it (increasing it is always allowed).

@@ -143,8 +143,10 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
   }
 
   // A joint that reaches K > 1 times its command is commanded what it must reach over K.
-  q_N_dot /= actuator_gain(x_fp_dot.neck_gain);
-  q_E_dot /= actuator_gain(x_fp_dot.eye_gain);
+  const double neck_gain = actuator_gain(x_fp_dot.neck_gain);
+  const double eye_gain = actuator_gain(x_fp_dot.eye_gain);
+  q_N_dot /= neck_gain;
+  q_E_dot /= eye_gain;
 
   const LimitParams& lim = params_.limits;
   if (saturate_velocity(q_N_dot, lim.neck_max_velocity)) command.limited |= kNeckVelocity;
@@ -157,10 +159,10 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
   }
   const Eigen::Vector3d q_N = q.segment<3>(index(Joint::neck_pitch));
   const Eigen::Vector3d q_E = q.segment<3>(index(Joint::eyes_tilt));
-  if (slow_near_limits(q_N_dot, q_N, neck_min_, neck_max_, lim.position_margin)) {
+  if (slow_near_limits(q_N_dot, q_N, neck_min_, neck_max_, lim.neck_max_acceleration, lim.stop, neck_gain)) {
     command.limited |= kNeckPosition;
   }
-  if (slow_near_limits(q_E_dot, q_E, eye_min_, eye_max_, lim.position_margin)) {
+  if (slow_near_limits(q_E_dot, q_E, eye_min_, eye_max_, lim.eye_max_acceleration, lim.stop, eye_gain)) {
     command.limited |= kEyePosition;
   }
   if (vergence_floor(q_E_dot(2), q_E(2), lim.vergence_min, dt)) command.limited |= kVergenceFloor;

@@ -59,8 +59,8 @@ struct LimitParams {
   /// Per-joint acceleration limits, rad/s^2, > 0.
   Eigen::Vector3d neck_max_acceleration = Eigen::Vector3d::Constant(17.453292519943295);
   Eigen::Vector3d eye_max_acceleration = Eigen::Vector3d::Constant(52.359877559829883);
-  /// Width of the slowdown band inside each position limit, rad.
-  double position_margin = 0.087266462599716477;
+  /// The slowdown toward each position limit (slow_near_limits).
+  StopParams stop{};
   /// Vergence is never driven below this, rad (fixation point defined; the original clamped
   /// at 1 deg, iKinGazeCtrl stopped stabilizing below 4).
   double vergence_min = 0.034906585039886591;

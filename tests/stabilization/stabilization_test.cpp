@@ -42,7 +42,7 @@ StabilizerParams unlimited(Law law) {
   p.limits.eye_max_velocity.setConstant(1e3);
   p.limits.neck_max_acceleration.setConstant(1e9);
   p.limits.eye_max_acceleration.setConstant(1e9);
-  p.limits.position_margin = 0.0;
+  p.limits.stop = {0.0, 0.0};
   p.limits.vergence_min = 0.0;
   return p;
 }
@@ -320,25 +320,84 @@ TEST(Limits, AccelerationSaturation) {
   EXPECT_EQ(cycles, 10);  // 1 rad/s at 10 rad/s^2 = 0.1 s
 }
 
+TEST(Limits, StoppingSpeedCoversTheRoomExactly) {
+  for (const double a : {5.0, 17.45}) {
+    for (const double latency : {0.0, 0.05}) {
+      for (const double room : {1e-4, 0.01, 0.3}) {
+        const double v = stopping_speed(room, a, latency);
+        EXPECT_NEAR(v * latency + v * v / (2 * a), room, 1e-12 * room) << a << " " << latency << " " << room;
+      }
+    }
+  }
+  EXPECT_NEAR(stopping_speed(0.02, 10.0, 0.0), std::sqrt(2 * 10.0 * 0.02), 1e-15);
+  EXPECT_EQ(stopping_speed(0.0, 10.0, 0.05), 0.0);
+  EXPECT_EQ(stopping_speed(-0.1, 10.0, 0.05), 0.0);
+}
+
 TEST(Limits, SlowdownNearPositionLimits) {
-  const Eigen::Vector3d q_min(-1, -1, -1), q_max(1, 1, 1);
-  const double margin = 0.1;
-  Eigen::Vector3d q_dot(0.4, -0.4, 0.4);
-  // joint 0 halfway into the upper margin moving up; joint 1 halfway into the lower margin
-  // moving down; joint 2 inside the upper margin but moving away (down) -> untouched.
-  Eigen::Vector3d q(0.95, -0.95, 0.97);
-  q_dot(2) = -0.4;
-  EXPECT_TRUE(slow_near_limits(q_dot, q, q_min, q_max, margin));
-  EXPECT_NEAR(q_dot(0), 0.2, 1e-12);
-  EXPECT_NEAR(q_dot(1), -0.2, 1e-12);
-  EXPECT_EQ(q_dot(2), -0.4);
-  // At and beyond the limit: zero toward it.
+  const Eigen::Vector3d q_min(-1, -1, -1), q_max(1, 1, 1), a(10, 10, 10);
+  const StopParams stop{0.05, 0.01};
+  const double cap = stopping_speed(0.04, 10.0, 0.05);  // room 0.04 to the margin
+  // joint 0 0.05 below the upper limit moving up; joint 1 0.05 above the lower moving down;
+  // joint 2 as close to the upper but moving away (down) -> untouched.
+  Eigen::Vector3d q(0.95, -0.95, 0.95);
+  Eigen::Vector3d q_dot(0.8, -0.8, -0.8);
+  ASSERT_LT(cap, 0.8);
+  EXPECT_TRUE(slow_near_limits(q_dot, q, q_min, q_max, a, stop, 1.0));
+  EXPECT_NEAR(q_dot(0), cap, 1e-15);
+  EXPECT_NEAR(q_dot(1), -cap, 1e-15);
+  EXPECT_EQ(q_dot(2), -0.8);
+  // Slower than the cap: untouched; a joint reaching twice its command gets half the cap.
+  q_dot << 0.5 * cap, -0.4, 0.0;
+  EXPECT_FALSE(slow_near_limits(q_dot, Eigen::Vector3d(0.95, 0.0, 0.95), q_min, q_max, a, stop, 1.0));
+  EXPECT_EQ(q_dot, Eigen::Vector3d(0.5 * cap, -0.4, 0.0));
+  q_dot << 0.8, -0.8, 0.0;
+  EXPECT_TRUE(slow_near_limits(q_dot, q, q_min, q_max, a, stop, 2.0));
+  EXPECT_NEAR(q_dot(0), 0.5 * cap, 1e-15);
+  // At the margin and beyond the limit: zero toward it.
   q_dot << 0.4, -0.4, 0.4;
-  q << 1.0, -1.2, 0.5;
-  slow_near_limits(q_dot, q, q_min, q_max, margin);
+  q << 0.99, -1.2, 0.5;
+  slow_near_limits(q_dot, q, q_min, q_max, a, stop, 1.0);
   EXPECT_EQ(q_dot(0), 0.0);
   EXPECT_EQ(q_dot(1), 0.0);
   EXPECT_EQ(q_dot(2), 0.4);
+}
+
+/// Closest approach to q_max of one joint driven toward it at 0.6 rad/s for 2 s, rad: 10 ms
+/// cycles commanding from the position at the cycle, acceleration-limited, slowed near the limit
+/// with `stop`; the joint follows its command `delay_s` late (1 ms steps).
+double closest_approach(double q_max, double a, double delay_s, const StopParams& stop) {
+  constexpr double kCycle = 0.01, kStep = 0.001;
+  const int delay_steps = static_cast<int>(std::lround(delay_s / kStep));
+  std::vector<double> in_flight(static_cast<std::size_t>(delay_steps), 0.0);
+  const Eigen::Vector3d lo = Eigen::Vector3d::Constant(-q_max), hi = Eigen::Vector3d::Constant(q_max);
+  const Eigen::Vector3d accel = Eigen::Vector3d::Constant(a);
+  Eigen::Vector3d q = Eigen::Vector3d::Zero(), command = Eigen::Vector3d::Zero();
+  double closest = q_max;
+  for (int step = 0; step < 2000; ++step) {
+    if (step % 10 == 0) {
+      const Eigen::Vector3d prev = command;
+      command.setConstant(0.6);
+      saturate_acceleration(command, prev, accel, kCycle);
+      slow_near_limits(command, q, lo, hi, accel, stop, 1.0);
+    }
+    in_flight.push_back(command(0));
+    q(0) += in_flight.front() * kStep;
+    in_flight.erase(in_flight.begin());
+    closest = std::min(closest, q_max - q(0));
+  }
+  return closest;
+}
+
+TEST(Limits, AJointThatReactsWithinTheLatencyStopsAtTheMarginAndGetsItsRange) {
+  const double q_max = 20 * kDeg, a = 1000 * kDeg, margin = 0.25 * kDeg;
+  // The joint responds 35 ms late, the command holds for a 10 ms cycle: about 40 ms, and the
+  // cap's latency is e times that (limits.hpp).
+  const double closest = closest_approach(q_max, a, 0.035, StopParams{0.12, margin});
+  EXPECT_GE(closest, margin - 1e-9);
+  EXPECT_LE(closest, margin + 0.01 * kDeg);  // the whole range up to the margin
+  // The joint's own latency alone is not enough: it passes the margin, and the limit.
+  EXPECT_LT(closest_approach(q_max, a, 0.035, StopParams{0.045, margin}), 0.0);
 }
 
 TEST(Limits, VergenceFloor) {
@@ -448,7 +507,7 @@ TEST_F(StabilizerFixture, LimitsHoldInTheStabilizer) {
 
 TEST_F(StabilizerFixture, NearLimitAndVergenceFloorInTheStabilizer) {
   StabilizerParams p = unlimited(Law::eyes_only);
-  p.limits.position_margin = 0.0;  // isolate the floor from the slowdown near vergence's min
+  p.limits.stop = {0.0, 0.0};  // isolate the floor from the slowdown near vergence's min
   p.limits.vergence_min = 2 * kDeg;
   Stabilizer s(r, p);
   // Vergence at 2.2 deg and a disturbance that asks to reduce it (fixation point moving away).
@@ -460,17 +519,24 @@ TEST_F(StabilizerFixture, NearLimitAndVergenceFloorInTheStabilizer) {
   s.update(dv, kin::KinStatus::ok, qv, x, dt, c);
   EXPECT_TRUE(c.limited & kVergenceFloor);
   EXPECT_NEAR(qv(8) + c.q_E_dot(2) * dt, 2 * kDeg, 1e-12);
-  // Eye tilt 1 deg from its upper limit, pushed up: inside the 5 deg margin -> scaled to 1/5.
+  // Eye tilt 1 deg from its upper limit, pushed up: capped at the speed from which it stops at
+  // the margin, reacting after the latency and decelerating at its acceleration limit; the cap
+  // divided by the eyes' gain when they reach more than their command.
   const double tilt_max = r.joint(Joint::eyes_tilt).max_deg * kDeg;
   kin::JointVector qt = q;
   qt(6) = tilt_max - 1 * kDeg;
   const kin::HeadKinematicsData dt_ = test::compute_ok(r, qt);
   x.v = -dt_.J_E.col(0) * 0.3;  // the law answers tilt +0.3 rad/s
-  p.limits.position_margin = 5 * kDeg;
-  Stabilizer s2(r, p);
-  s2.update(dt_, kin::KinStatus::ok, qt, x, dt, c);
-  EXPECT_TRUE(c.limited & kEyePosition);
-  EXPECT_NEAR(c.q_E_dot(0), 0.3 / 5.0, 1e-9);
+  p.limits.stop = {0.06, 0.25 * kDeg};
+  p.limits.eye_max_acceleration.setConstant(3000 * kDeg);
+  for (const double gain : {1.0, 1.5}) {
+    x.eye_gain = gain;
+    Stabilizer s2(r, p);
+    s2.update(dt_, kin::KinStatus::ok, qt, x, dt, c);
+    EXPECT_TRUE(c.limited & kEyePosition);
+    const double v = c.q_E_dot(0) * gain;  // what the joint reaches
+    EXPECT_NEAR(v * 0.06 + v * v / (2 * 3000 * kDeg), 0.75 * kDeg, 1e-12);
+  }
 }
 
 TEST_F(StabilizerFixture, InvalidInputsGiveZeros) {

@@ -237,6 +237,30 @@ TEST(Experiments, DeterministicWhateverTheThreadCountAndReports) {
   EXPECT_GT(img.rows, 100);
 }
 
+// Safety of the slowdown toward the position limits (stabilization/limits.hpp): no neck or eye
+// joint of the simulated plant touches its limit in Exp A or C, every source and law, on the
+// plants of --plant-spread 0.3 whose necks reached their roll limit with a 60 ms reaction
+// time (seeds 4, 9; gazestab-slip over seeds 1-20 in the commit's message). With 60 ms it does.
+TEST(Experiments, NoHeadJointReachesItsLimitOnASpreadPlant) {
+  for (const std::uint64_t seed : {4u, 9u}) {
+    RunOptions o = short_options(seed);
+    o.plant_spread = 0.3;
+    for (const Experiment e : {Experiment::A, Experiment::C}) {
+      for (const SlipResult& r : run_slip(make_experiment(e, seed), o)) {
+        SCOPED_TRACE(fmt::format("seed {} {} {}", seed, to_string(e), condition_name(r.condition)));
+        EXPECT_EQ(r.limit_steps, 0u);
+        EXPECT_GT(r.min_room_deg, 0.1);
+      }
+    }
+  }
+  RunOptions o = short_options(4);
+  o.plant_spread = 0.3;
+  o.settings.controller.stabilization.limits.stop.latency_s = 0.06;
+  std::uint64_t steps = 0;
+  for (const SlipResult& r : run_slip(make_experiment(Experiment::A, 4), o)) steps += r.limit_steps;
+  EXPECT_GT(steps, 0u);
+}
+
 TEST(SlipOptions, SeedsAreARangeOrACommaListAndNothingElse) {
   EXPECT_EQ(parse_seeds("7"), std::vector<std::uint64_t>({7}));
   EXPECT_EQ(parse_seeds("1-3"), std::vector<std::uint64_t>({1, 2, 3}));
