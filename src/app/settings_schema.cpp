@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -108,6 +109,10 @@ E as(const Value& v) {
 
 constexpr std::array<std::string_view, 1> kRandomWord{"random"};
 constexpr std::array<std::string_view, 1> kFixationPointWord{"fixation_point"};
+constexpr std::array<std::string_view, 1> kSharedWord{"shared"};
+
+/// A per-source filter key's value: NaN for "shared" (the estimator takes the shared key's).
+double shared_or(const Value& v) { return v.text.empty() ? v.number : std::numeric_limits<double>::quiet_NaN(); }
 
 /// The four rows of a second-order joint of the simulated plant ([sim.plant] neck_*, eye_*):
 /// `keys` = gain, natural period, damping, dead time; defaults the head's documented response.
@@ -360,6 +365,18 @@ std::vector<Section> make_sections() {
               [](Settings& s, const Value& v) { s.controller.estimation.model.latency_compensation = v.boolean; }),
       number("model_rate_time_constant_s", "s", 0.005, 0.2, "low-pass of the residual's rate used by the extrapolation",
              [](Settings& s, const Value& v) { s.controller.estimation.model.rate_time_constant_s = v.number; }),
+      or_words(number("model_ifb_residual_cutoff_hz", "Hz", 0.0, 50.0, "model_residual_cutoff_hz while the source is ifb",
+                      [](Settings& s, const Value& v) { s.controller.estimation.ifb_filters.cutoff_hz = shared_or(v); }),
+               kSharedWord),
+      or_words(number("model_ifb_rate_time_constant_s", "s", 0.005, 0.2, "model_rate_time_constant_s while the source is ifb",
+                      [](Settings& s, const Value& v) { s.controller.estimation.ifb_filters.rate_time_constant_s = shared_or(v); }),
+               kSharedWord),
+      or_words(number("model_fused_residual_cutoff_hz", "Hz", 0.0, 50.0, "model_residual_cutoff_hz while the source is fused",
+                      [](Settings& s, const Value& v) { s.controller.estimation.fused_filters.cutoff_hz = shared_or(v); }),
+               kSharedWord),
+      or_words(number("model_fused_rate_time_constant_s", "s", 0.005, 0.2, "model_rate_time_constant_s while the source is fused",
+                      [](Settings& s, const Value& v) { s.controller.estimation.fused_filters.rate_time_constant_s = shared_or(v); }),
+               kSharedWord),
       choice("model_disturbance_pivot", est::kDisturbancePivotNames,
              "the unexplained rotation happens at: the torso (an agent pushing the body) or the IMU (eq 14)",
              [](Settings& s, const Value& v) { s.controller.estimation.model.disturbance_pivot = as<est::DisturbancePivot>(v); }),

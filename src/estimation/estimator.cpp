@@ -33,7 +33,18 @@ Estimator::Estimator(const EstimatorParams& params) noexcept
   reset();
 }
 
+void Estimator::apply_residual_filters(Source source) noexcept {
+  const EstimatorParams::ResidualFilters* f = source == Source::ifb     ? &params_.ifb_filters
+                                              : source == Source::fused ? &params_.fused_filters
+                                                                        : nullptr;
+  const double cutoff = f != nullptr ? f->cutoff_hz : std::numeric_limits<double>::quiet_NaN();
+  const double tau = f != nullptr ? f->rate_time_constant_s : std::numeric_limits<double>::quiet_NaN();
+  model_.set_residual_filters(std::isfinite(cutoff) ? cutoff : params_.model.residual_cutoff_hz,
+                              std::isfinite(tau) ? tau : params_.model.rate_time_constant_s);
+}
+
 void Estimator::reset() noexcept {
+  apply_residual_filters(params_.source);
   adaptation_.restart();
   model_.set_neck_response(adaptation_.response());
   latency_.restart();
@@ -61,6 +72,7 @@ void Estimator::reset_motion() noexcept {
 
 void Estimator::set_source(Source source) noexcept {
   params_.source = source;
+  apply_residual_filters(source);
   guard_ = StabilityGuard(guard_params(params_));
   model_.set_horizon_scale(guard_.status().horizon_scale);
   reset_motion();

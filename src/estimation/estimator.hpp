@@ -55,6 +55,14 @@ struct EstimatorParams {
   /// J_TN at once (the paper's kFF, false). Only with TorsoVelocitySource::commanded.
   bool kff_own_motion_model = true;
   InternalModelParams model{};
+  /// The model's residual filters while the source is iFB or fused (model_ifb_*, model_fused_*):
+  /// NaN = the model's own (model.residual_cutoff_hz, model.rate_time_constant_s).
+  struct ResidualFilters {
+    double cutoff_hz = std::numeric_limits<double>::quiet_NaN();
+    double rate_time_constant_s = std::numeric_limits<double>::quiet_NaN();
+  };
+  ResidualFilters ifb_filters{};
+  ResidualFilters fused_filters{};
   /// Watches the neck command while the model's residual is fed back (iFB with its own-motion
   /// model, fused) and shortens the model's latency horizon on a limit cycle.
   StabilityGuardParams guard{};
@@ -148,6 +156,8 @@ class Estimator {
   /// Bias tracking and dead-band. \param[out] w_S  bias-free gyro (zero unless usable).
   /// \return the gyro is usable (not stale, bias calibrated, finite).
   bool update_gyro(const EstimatorInputs& inputs, double dt, Eigen::Vector3d& w_S) noexcept;
+  /// The residual filters of `source` into the model.
+  void apply_residual_filters(Source source) noexcept;
   /// The configured source or its IMU fall-back; updates the status. \return the active source.
   Source select_source(bool imu_ok) noexcept;
   /// x_fp_dot_ of a source that does not read the model: eq 13, eq 14 or zero.

@@ -170,6 +170,12 @@ void InternalModelEstimator::set_horizon_scale(double scale) noexcept {
   horizon_scale_ = std::isfinite(scale) ? std::clamp(scale, 0.0, 1.0) : 0.0;
 }
 
+void InternalModelEstimator::set_residual_filters(double cutoff_hz, double rate_time_constant_s) noexcept {
+  params_.residual_cutoff_hz = finite_or(cutoff_hz, params_.residual_cutoff_hz);
+  if (rate_time_constant_s > 0.0 && std::isfinite(rate_time_constant_s)) params_.rate_time_constant_s = rate_time_constant_s;
+  residual_alpha_ = PerPeriod{};  // its step factor depends on the corner
+}
+
 void InternalModelEstimator::step(const Eigen::Vector3d& q_T_dot,
                                   const Eigen::Vector3d& q_N_dot_commanded, double dt,
                                   const Eigen::Vector3d& q_T_ddot_ramp) noexcept {

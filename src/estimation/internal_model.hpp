@@ -242,6 +242,10 @@ class InternalModelEstimator {
   /// residual, 1 = the configured horizons; clamped to [0, 1], non-finite = 0). The torso's
   /// feed-forward and the rate filter keep running; reset() keeps the scale.
   void set_horizon_scale(double scale) noexcept;
+  /// The residual's low-pass corner (Hz, <= 0: off) and its rate's time constant (s, > 0) from
+  /// the next observe() on (a source switch: iFB and fused may filter differently); a
+  /// non-finite value keeps the current one.
+  void set_residual_filters(double cutoff_hz, double rate_time_constant_s) noexcept;
   double horizon_scale() const noexcept { return horizon_scale_; }
 
  private:

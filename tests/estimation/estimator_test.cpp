@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
 #include "est_test_support.hpp"
 #include "estimation/estimator.hpp"
@@ -188,6 +189,28 @@ TEST(Estimator, InternalModelStepsOncePerCycleWhateverTheSource) {
     }
     EXPECT_GT(e.model().neck_model().velocity().norm(), 0.1);  // the neck model really moved
   }
+}
+
+TEST(Estimator, IfbAndFusedTakeTheirOwnResidualFiltersOrTheSharedOnes) {
+  EstimatorParams p;
+  p.source = Source::ifb;
+  p.model.residual_cutoff_hz = 10.0;
+  p.model.rate_time_constant_s = 0.02;
+  p.ifb_filters = {15.0, 0.005};
+  p.fused_filters.cutoff_hz = 12.0;  // its rate filter: the shared one
+  Estimator e(p);
+  const auto filters = [&] {
+    return std::pair(e.model().params().residual_cutoff_hz, e.model().params().rate_time_constant_s);
+  };
+  EXPECT_EQ(filters(), std::pair(15.0, 0.005));
+  e.set_source(Source::fused);
+  EXPECT_EQ(filters(), std::pair(12.0, 0.02));
+  e.set_source(Source::kff);
+  EXPECT_EQ(filters(), std::pair(10.0, 0.02));
+  e.set_source(Source::ifb);
+  EXPECT_EQ(filters(), std::pair(15.0, 0.005));
+  e.reset();
+  EXPECT_EQ(filters(), std::pair(15.0, 0.005));
 }
 
 }  // namespace

@@ -100,6 +100,26 @@ TEST_F(InternalModelFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
   }
 }
 
+TEST_F(InternalModelFixture, ResidualFiltersSwitchedAtRunTimeActFromTheNextObservation) {
+  // At rest a constant external rotation enters the residual through the first-order low-pass:
+  // after one cycle 1 - e^{-2 pi fc dt} of it.
+  InternalModelEstimator model(params);
+  FixationVelocity out;
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  const auto first_step_share = [&](InternalModelEstimator& m) {
+    m.reset();
+    cycle_with_gyro(m, zero, zero, gyro_of(w_external), out);
+    return m.residual()(1) / w_external(1);
+  };
+  EXPECT_NEAR(first_step_share(model), -std::expm1(-2 * std::numbers::pi * 10.0 * dt), 1e-12);
+  model.set_residual_filters(15.0, 0.005);
+  EXPECT_NEAR(first_step_share(model), -std::expm1(-2 * std::numbers::pi * 15.0 * dt), 1e-12);
+  EXPECT_EQ(model.params().rate_time_constant_s, 0.005);
+  model.set_residual_filters(0.0, std::nan(""));  // 0 Hz: no filter; NaN keeps the rate's
+  EXPECT_NEAR(first_step_share(model), 1.0, 1e-12);
+  EXPECT_EQ(model.params().rate_time_constant_s, 0.005);
+}
+
 TEST_F(InternalModelFixture, ExternalRotationAppearsInTheResidualAtOnce) {
   for (const double cutoff : {0.0, 10.0}) {
     params.residual_cutoff_hz = cutoff;
