@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -108,6 +109,10 @@ E as(const Value& v) {
 
 constexpr std::array<std::string_view, 1> kRandomWord{"random"};
 constexpr std::array<std::string_view, 1> kFixationPointWord{"fixation_point"};
+constexpr std::array<std::string_view, 1> kSharedWord{"shared"};
+
+/// A per-source filter key's value: NaN for "shared" (the estimator takes the shared key's).
+double shared_or(const Value& v) { return v.text.empty() ? v.number : std::numeric_limits<double>::quiet_NaN(); }
 
 /// The four rows of a second-order joint of the simulated plant ([sim.plant] neck_*, eye_*):
 /// `keys` = gain, natural period, damping, dead time; defaults the head's documented response.
@@ -363,6 +368,18 @@ std::vector<Section> make_sections() {
       boolean("model_residual_curvature", false,
               "the extrapolation adds h^2/2 r'' while that has predicted the residual better than the line over the last second",
               [](Settings& s, const Value& v) { s.controller.estimation.model.residual_curvature = v.boolean; }),
+      or_words(number("model_ifb_residual_cutoff_hz", "Hz", 0.0, 50.0, "model_residual_cutoff_hz while the source is ifb",
+                      [](Settings& s, const Value& v) { s.controller.estimation.ifb_filters.cutoff_hz = shared_or(v); }),
+               kSharedWord),
+      or_words(number("model_ifb_rate_time_constant_s", "s", 0.005, 0.2, "model_rate_time_constant_s while the source is ifb",
+                      [](Settings& s, const Value& v) { s.controller.estimation.ifb_filters.rate_time_constant_s = shared_or(v); }),
+               kSharedWord),
+      or_words(number("model_fused_residual_cutoff_hz", "Hz", 0.0, 50.0, "model_residual_cutoff_hz while the source is fused",
+                      [](Settings& s, const Value& v) { s.controller.estimation.fused_filters.cutoff_hz = shared_or(v); }),
+               kSharedWord),
+      or_words(number("model_fused_rate_time_constant_s", "s", 0.005, 0.2, "model_rate_time_constant_s while the source is fused",
+                      [](Settings& s, const Value& v) { s.controller.estimation.fused_filters.rate_time_constant_s = shared_or(v); }),
+               kSharedWord),
       choice("model_disturbance_pivot", est::kDisturbancePivotNames,
              "the unexplained rotation happens at: the torso (an agent pushing the body) or the IMU (eq 14)",
              [](Settings& s, const Value& v) { s.controller.estimation.model.disturbance_pivot = as<est::DisturbancePivot>(v); }),
@@ -436,8 +453,15 @@ std::vector<Section> make_sections() {
                       "fixation_point = the paper's objective; `gazestab ctl SOCKET depth` changes it at run time",
                       [](Settings& s, const Value& v) { s.controller.stabilization.depth_m = v.text.empty() ? v.number : 0.0; }),
                kFixationPointWord),
-      number("position_margin_deg", "deg", 0.0, 15.0, "velocities toward a joint limit slow down inside this band",
-             [](Settings& s, const Value& v) { s.controller.stabilization.limits.position_margin = v.number * kDeg; }),
+      number("limit_margin_deg", "deg", 0.0, 5.0,
+             "each joint is stopped this far inside its position limits, slowed toward them so that it can stop "
+             "there, reacting after limit_latency_ms and decelerating at its max acceleration",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.stop.margin = v.number * kDeg; }),
+      number("limit_latency_ms", "ms", 0.0, 200.0,
+             "the slowdown's reaction time: e times the joint's latency L (the reading's age, the held cycle, the "
+             "velocity loop's dead time and lag; the neck's L ~42 ms, up to ~55 with a plant 30 % off), the least "
+             "for which the joint creeps up to the margin without overshoot (stabilization/limits.hpp)",
+             [](Settings& s, const Value& v) { s.controller.stabilization.limits.stop.latency_s = v.number * 1e-3; }),
       number("vergence_min_deg", "deg", 0.5, 10.0, "vergence is never driven below this",
              [](Settings& s, const Value& v) { s.controller.stabilization.limits.vergence_min = v.number * kDeg; }),
       number("dls_sigma_threshold", "", 1e-4, 0.2,
