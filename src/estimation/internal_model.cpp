@@ -220,8 +220,10 @@ void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double 
       const double beta = dt / (params_.rate_time_constant_s + dt);
       const Eigen::Vector3d rate_prev = w_res_rate_;
       w_res_rate_ += beta * ((w_res_ - w_res_prev_) / dt - w_res_rate_);
-      w_res_curvature_ += beta * ((w_res_rate_ - rate_prev) / dt - w_res_curvature_);
-      judge_curvature(dt);
+      if (params_.residual_curvature) {
+        w_res_curvature_ += beta * ((w_res_rate_ - rate_prev) / dt - w_res_curvature_);
+        judge_curvature(dt);
+      }
     }
     w_res_prev_ = w_res_;
     residual_started_ = true;
