@@ -90,10 +90,18 @@ bool NeckAdaptation::update(const Eigen::Vector3d& q_N, double q_N_age_s,
   const bool fresh = q_N.allFinite() && q_N_age_s >= 0.0 && q_N_age_s < dt;
   if (fresh) {
     age_s_ = age_s_ < 0.0 ? q_N_age_s : age_s_ + kAgeSmoothing * (q_N_age_s - age_s_);
+    // The models are delayed by the mean age; this sample is (q_N_age_s - age_s_) older, and the
+    // models' motion over that part of the cycle belongs to the next increment. Without it a
+    // loop whose period does not divide the encoders' (4 ms against 5) spans 4, 4, 4, 8 ms of
+    // model for 5 ms increments, and K comes out 10 % low.
+    const double shift_s = q_N_age_s - age_s_;
+    Eigen::Matrix<double, 3, kParams> carry;
+    for (int i = 0; i < kParams; ++i) carry.col(i) = shift_s * models_[static_cast<std::size_t>(i)].velocity();
+    displacement_ -= carry;
     if (have_last_ && warm_up_ == 0) sample(q_N - q_last_, dt);
     q_last_ = q_N;
     have_last_ = true;
-    displacement_.setZero();
+    displacement_ = carry;
   }
   if (since_discretized_s_ + 1e-9 < kUpdatePeriodS || (theta_.array() == theta_lin_.array()).all()) {
     return false;

@@ -83,13 +83,15 @@ SecondOrderResponse off_model(double gain_factor, double period_factor, double d
 }
 
 /// Runs `seconds` of commands from `commands` (zero commands when null) through the plant and
-/// the adaptation.
-void run(NeckAdaptation& adaptation, SyntheticNeck& neck, StepCommands* commands, double seconds) {
+/// the adaptation, a loop cycle every `period_ms`.
+void run(NeckAdaptation& adaptation, SyntheticNeck& neck, StepCommands* commands, double seconds,
+         int period_ms = 10) {
+  const double dt = 1e-3 * period_ms;
   Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
-  for (int k = 0; k < static_cast<int>(std::lround(seconds / kDt)); ++k) {
-    adaptation.update(neck.encoders(), neck.age_s(), u_prev, kDt);
+  for (int k = 0; k < static_cast<int>(std::lround(seconds / dt)); ++k) {
+    adaptation.update(neck.encoders(), neck.age_s(), u_prev, dt);
     const Eigen::Vector3d u = commands != nullptr ? commands->next() : Eigen::Vector3d::Zero();
-    neck.advance(u);
+    neck.advance(u, period_ms);
     u_prev = u;
   }
 }
@@ -124,6 +126,24 @@ INSTANTIATE_TEST_SUITE_P(NeckAdaptation, FromAnOffModel,
                                   (s.period_factor > 1.0 ? "TwPlus" : "TwMinus") +
                                   (s.dead_time_offset_s > 0.0 ? "TdPlus" : "TdMinus");
                          });
+
+// At 4 and 3 ms the encoders' 5 ms samples fall at a different age each cycle and some cycles
+// get none: the increments must be aligned with the samples' own times (K came out 10 % low).
+class AtALoopPeriod : public ::testing::TestWithParam<int> {};
+
+TEST_P(AtALoopPeriod, StaysOnAMatchedPlant) {
+  NeckAdaptation adaptation({true, 10.0, 0.5}, kNeckResponse);
+  SyntheticNeck neck(sim::kNeckDynamics);
+  StepCommands commands(5);
+  run(adaptation, neck, &commands, 20.0, GetParam());
+  const SecondOrderResponse r = adaptation.response();
+  EXPECT_NEAR(r.gain / kNeckResponse.gain, 1.0, 0.02);
+  EXPECT_NEAR(r.natural_period_s / kNeckResponse.natural_period_s, 1.0, 0.10);
+  EXPECT_NEAR(r.dead_time_s, kNeckResponse.dead_time_s, 0.002);
+}
+
+INSTANTIATE_TEST_SUITE_P(NeckAdaptation, AtALoopPeriod, ::testing::Values(10, 5, 4, 3),
+                         [](const ::testing::TestParamInfo<int>& p) { return std::to_string(p.param) + "ms"; });
 
 TEST(NeckAdaptation, AStillNeckMovesNothing) {
   NeckAdaptation adaptation({true, 10.0, 0.5}, off_model(1.3, 1.3, 0.010));
