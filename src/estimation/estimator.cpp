@@ -194,7 +194,7 @@ const FixationVelocity& Estimator::update(const kin::HeadKinematicsData& data,
   const bool kinematics_ok = kin_status != kin::KinStatus::non_finite_joints;
   const bool from_model = kinematics_ok && reads_model(active);
   if (from_model && reads_gyro(active)) {
-    model_.observe(data, w_S, dt);
+    model_.observe(data, w_S, inputs.gyro_new, dt);
     // The residual is fed back: the only path a wrong model can turn into a limit cycle.
     model_.set_horizon_scale(guard_.update(inputs.q_N_dot_commanded, dt));
     status_.guard = guard_.status();

@@ -165,6 +165,7 @@ void InternalModelEstimator::clear_residual() noexcept {
   w_res_rate_.setZero();
   w_res_curvature_.setZero();
   residual_started_ = false;
+  since_observation_s_ = 0.0;
   past_count_ = 0;
   linear_error_ = curved_error_ = 0.0;
 }
@@ -192,14 +193,17 @@ void InternalModelEstimator::step(const Eigen::Vector3d& q_T_dot,
 }
 
 void InternalModelEstimator::observe(const kin::HeadKinematicsData& data,
-                                     const Eigen::Vector3d& w_S, double dt) noexcept {
+                                     const Eigen::Vector3d& w_S, bool gyro_new, double dt) noexcept {
+  since_observation_s_ += dt;
+  if (!gyro_new) return;
   Eigen::Vector3d w_hat;  // the rotation our commands predict the gyro sees
   w_hat.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * torso_.velocity();
   w_hat += neck_rotation(data, neck_.velocity());
   Eigen::Vector3d raw;
   raw.noalias() = data.R_root_imu * w_S;
   raw -= w_hat;
-  filter_residual(raw, dt);
+  filter_residual(raw, since_observation_s_);
+  since_observation_s_ = 0.0;
 }
 
 void InternalModelEstimator::filter_residual(const Eigen::Vector3d& raw, double dt) noexcept {
@@ -337,8 +341,8 @@ void InternalModelEstimator::estimate(const kin::HeadKinematicsData& data,
   torso_at_action(params_.eye_latency_s(), torso_decay_eyes_, y_T_eyes);
   x_fp_dot.w.noalias() = data.J_TN.bottomLeftCorner<3, 3>() * y_T_neck;
   x_fp_dot.v.noalias() = data.J_TN.topLeftCorner<3, 3>() * y_T_eyes;
-  const double h_N = horizon_scale_ * params_.neck_horizon_s();
-  const double h_E = horizon_scale_ * params_.eye_horizon_s();
+  const double h_N = horizon_scale_ * (params_.neck_horizon_s() + since_observation_s_);
+  const double h_E = horizon_scale_ * (params_.eye_horizon_s() + since_observation_s_);
   const double c = 0.5 * curvature_gain();
   x_fp_dot.w += w_res_ + h_N * w_res_rate_ + (c * h_N * h_N) * w_res_curvature_;
   const Eigen::Vector3d r_eyes = w_res_ + h_E * w_res_rate_ + (c * h_E * h_E) * w_res_curvature_;

@@ -208,10 +208,14 @@ class InternalModelEstimator {
             const Eigen::Vector3d& q_T_ddot_ramp = Eigen::Vector3d::Zero()) noexcept;
 
   /// After step(): the residual r of this cycle's gyro sample (the rotation our commands do not
-  /// explain) through its filters.
-  /// \param[in] data  kinematics of the current pose.
-  /// \param[in] w_S   bias-free gyro, rad/s, sensor frame.
-  void observe(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w_S, double dt) noexcept;
+  /// explain) through its filters. A cycle without a new sample keeps the residual of the last
+  /// one and extrapolates it over the time since: a loop faster than the IMU would otherwise
+  /// read the held sample against a model that moved on (a sawtooth in r and its rate).
+  /// \param[in] data      kinematics of the current pose.
+  /// \param[in] w_S       bias-free gyro, rad/s, sensor frame.
+  /// \param[in] gyro_new  w_S is a sample the loop has not observed before.
+  void observe(const kin::HeadKinematicsData& data, const Eigen::Vector3d& w_S, bool gyro_new,
+               double dt) noexcept;
 
   /// Re-parametrizes the neck's plant at run time (model adaptation): the neck's models keep
   /// their state and input history, the latencies and horizons follow. Bounded work, no heap.
@@ -304,6 +308,7 @@ class InternalModelEstimator {
   double curved_error_ = 0.0;  ///< the same with h^2/2 r'' added
   /// Over about this long, the window of the judgement.
   static constexpr double kCurvatureJudgeTimeConstantS = 1.0;
+  double since_observation_s_ = 0.0;  ///< time since the residual's last sample, s
   bool residual_started_ = false;  ///< w_res_prev_ holds a residual of the previous observe()
   double horizon_scale_ = 1.0;
   double torso_decay_neck_ = 0.0;  ///< torso_decay(neck_latency_s()), with the neck's plant

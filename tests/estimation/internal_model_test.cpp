@@ -57,7 +57,7 @@ struct InternalModelFixture : ::testing::Test {
                        const Eigen::Vector3d& q_N_dot_prev, const Eigen::Vector3d& w_S,
                        FixationVelocity& out) const {
     model.step(q_T_dot, q_N_dot_prev, dt);
-    model.observe(d, w_S, dt);
+    model.observe(d, w_S, true, dt);
     model.estimate(d, kin::KinStatus::ok, out);
   }
   /// One cycle without a gyro sample (kFF through the model, or the IMU stale): no residual.
@@ -99,6 +99,37 @@ TEST_F(InternalModelFixture, PerfectModelAndNoExternalMotionLeaveNoResidual) {
     EXPECT_LT(max_res, 1e-7) << "cutoff " << cutoff;
     EXPECT_GT(max_self, 0.2);  // the head really moved (torso and our neck)
   }
+}
+
+TEST_F(InternalModelFixture, AGyroSlowerThanTheLoopLeavesAPerfectModelNoResidual) {
+  // A 200 Hz loop and a 100 Hz IMU: every other cycle holds the last sample while our commands
+  // move the model on. Read against the model then, the held sample was a residual of up to
+  // 0.06 rad/s here.
+  const double h = 0.005;
+  torso = ReferenceJoint::first_order(0.05, kSensingLatency, h);
+  neck = ReferenceJoint::second_order(0.978, 0.016, 0.286, kSensingLatency + 0.027, h);
+  InternalModelEstimator fused(params);
+  Eigen::Vector3d u_prev = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_held = Eigen::Vector3d::Zero();
+  double max_res = 0.0, max_self = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector3d c = 0.5 * command_at(k);
+    const Eigen::Vector3d u = -command_at(k + 3).reverse();
+    torso.inputs.push_back(c);
+    neck.inputs.push_back(u);
+    const bool gyro_new = k % 2 == 0;
+    if (gyro_new) {
+      w_held = d.J_TN.bottomLeftCorner<3, 3>() * torso.velocity_at(k * h) +
+               neck_rotation(d, neck.velocity_at(k * h));
+    }
+    fused.step(c, u_prev, h);
+    fused.observe(d, gyro_of(w_held), gyro_new, h);
+    u_prev = u;
+    max_res = std::max(max_res, fused.residual().norm());
+    max_self = std::max(max_self, w_held.norm());
+  }
+  EXPECT_LT(max_res, 1e-7);
+  EXPECT_GT(max_self, 0.2);
 }
 
 TEST_F(InternalModelFixture, ResidualFiltersSwitchedAtRunTimeActFromTheNextObservation) {
