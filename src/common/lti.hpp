@@ -67,4 +67,18 @@ inline void zoh_discretize(const Eigen::Matrix<double, N, N>& A, const Eigen::Ma
   }
 }
 
+/// A board's velocity reference after a VELOCITY_MOVE: it ramps to the command c at the move's
+/// acceleration a (> 0; else a step). Returns the mean over dt and moves r to its value at the end.
+inline double ramp_mean(double& r, double c, double a, double dt) noexcept {
+  const double gap = c - r;
+  if (!(a > 0.0) || !(dt > 0.0) || std::abs(gap) <= a * dt) {
+    const double reached_s = a > 0.0 && dt > 0.0 ? std::abs(gap) / a : 0.0;
+    r = c;
+    return dt > 0.0 ? c - gap * reached_s / (2.0 * dt) : c;
+  }
+  const double step = std::copysign(a * dt, gap);
+  r += step;
+  return r - 0.5 * step;
+}
+
 }  // namespace gazestab::lti

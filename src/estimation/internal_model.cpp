@@ -253,20 +253,6 @@ double InternalModelEstimator::curvature_gain() const noexcept {
 
 namespace {
 
-/// The mean over dt of a reference ramping from r toward c at a (> 0; else a step), and r moved
-/// to its value at the end.
-double ramp_mean(double& r, double c, double a, double dt) noexcept {
-  const double gap = c - r;
-  if (!(a > 0.0) || !(dt > 0.0) || std::abs(gap) <= a * dt) {
-    const double reached_s = a > 0.0 && dt > 0.0 ? std::abs(gap) / a : 0.0;
-    r = c;
-    return dt > 0.0 ? c - gap * reached_s / (2.0 * dt) : c;
-  }
-  const double step = std::copysign(a * dt, gap);
-  r += step;
-  return r - 0.5 * step;
-}
-
 /// y' = (r - y) / tau from y0 over h, r ramping from r0 to c at a (> 0; else a step) then held;
 /// decay = e^{-h/tau}.
 double first_order_after(double y0, double r0, double c, double a, double tau, double h,
@@ -287,7 +273,7 @@ double first_order_after(double y0, double r0, double c, double a, double tau, d
 Eigen::Vector3d InternalModelEstimator::advance_torso_reference(double dt) noexcept {
   torso_reference_now_ = torso_reference_;
   Eigen::Vector3d mean;
-  for (int i = 0; i < 3; ++i) mean(i) = ramp_mean(torso_reference_(i), q_T_dot_(i), q_T_ddot_ramp_(i), dt);
+  for (int i = 0; i < 3; ++i) mean(i) = lti::ramp_mean(torso_reference_(i), q_T_dot_(i), q_T_ddot_ramp_(i), dt);
   return mean;
 }
 

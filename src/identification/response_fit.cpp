@@ -65,15 +65,6 @@ std::vector<double> grid_response(const ResponseData& data, const ResponseParams
   return out;
 }
 
-double lag1_correlation(const std::vector<double>& r) {
-  double num = 0.0, den = 0.0;
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    den += r[i] * r[i];
-    if (i > 0) num += r[i] * r[i - 1];
-  }
-  return den > 0.0 ? num / den : 0.0;
-}
-
 struct Evaluation {
   std::vector<double> model;  ///< without the offset
   double offset = 0.0;        ///< best offset for position data (the mean misfit), else 0
@@ -120,17 +111,30 @@ double scan_dead_time(const ResponseData& data, ResponseParams p, const Response
 
 }  // namespace
 
-std::vector<double> simulate_response(const ResponseData& data, const ResponseParams& p, double offset) {
-  const std::vector<double> grid = grid_response(data, p);
+double lag1_correlation(const std::vector<double>& r) {
+  double num = 0.0, den = 0.0;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    den += r[i] * r[i];
+    if (i > 0) num += r[i] * r[i - 1];
+  }
+  return den > 0.0 ? num / den : 0.0;
+}
+
+std::vector<double> sample_grid(const std::vector<double>& grid, double t_begin_s,
+                                const std::vector<TimedValue>& at, double offset) {
   std::vector<double> out;
-  out.reserve(data.measured.size());
-  for (const auto& m : data.measured) {
-    const double s = std::max(0.0, (m.t_s - data.t_begin_s) / kGridStepS);
+  out.reserve(at.size());
+  for (const auto& m : at) {
+    const double s = std::max(0.0, (m.t_s - t_begin_s) / kGridStepS);
     const auto k = std::min(static_cast<std::size_t>(s), grid.size() - 2);
     const double f = s - static_cast<double>(k);
     out.push_back(offset + grid[k] + f * (grid[k + 1] - grid[k]));
   }
   return out;
+}
+
+std::vector<double> simulate_response(const ResponseData& data, const ResponseParams& p, double offset) {
+  return sample_grid(grid_response(data, p), data.t_begin_s, data.measured, offset);
 }
 
 ResponseFit fit_response(const ResponseData& data, const ResponseParams& start, const ResponseBounds& bounds) {

@@ -73,6 +73,14 @@ struct ResponseBounds {
 /// The integration step of the model, s.
 inline constexpr double kGridStepS = 0.25e-3;
 
+/// The lag-1 autocorrelation of residuals (what inflates a fit's confidence).
+double lag1_correlation(const std::vector<double>& r);
+
+/// A model output on the grid t_begin + k kGridStepS (at least 2 points), linearly interpolated
+/// at `at`'s times, plus offset.
+std::vector<double> sample_grid(const std::vector<double>& grid, double t_begin_s,
+                                const std::vector<TimedValue>& at, double offset);
+
 /// The model's output at each of data.measured's times.
 std::vector<double> simulate_response(const ResponseData& data, const ResponseParams& p, double offset);
 
