@@ -1,6 +1,7 @@
 #include "app/identify.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -8,10 +9,12 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <numbers>
 
 #include "app/daemon.hpp"
 #include "identification/excitation.hpp"
+#include "identification/torso_fit.hpp"
 #include "kinematics/head_kinematics.hpp"
 #include "loop/bus_load.hpp"
 #include "loop/controller.hpp"
@@ -29,6 +32,7 @@ constexpr double kWindowSlackRad = 1.0 * kDeg;   ///< beyond its window: the run
 constexpr double kHeldSlackRad = 1.0 * kDeg;     ///< a held head joint drifting this far: stop
 constexpr double kTorsoStillRad = 0.5 * kDeg;    ///< the torso moving this far: stop
 constexpr double kStartTimeoutS = 10.0;
+constexpr double kTorsoSilentS = 5.0;            ///< no torso command for this long: stop
 constexpr double kStillS = 1.0;
 constexpr std::int64_t kShutdownSpacingNs = 2'000'000;  ///< the boards drop back-to-back frames
 constexpr std::array<std::string_view, kNumHeadJoints> kHeadJointNames{
@@ -55,10 +59,15 @@ class Clock {
   std::int64_t now_ns_;
 };
 
-loop::HeadIoParams io_params(const Settings& s) {
+/// What a run records: the head's responses (the gyro needed, the torso still) or the torso's
+/// (the head held at zero velocity, the gyro not needed, the torso moved by its own host).
+enum class Subject { head, torso };
+
+loop::HeadIoParams io_params(const Settings& s, Subject subject) {
   loop::HeadIoParams p = loop::head_io_params(s.controller);
   p.command_divider = kIdentifyCommandDivider;
-  p.configure_imu = s.controller.configure_imu;  // the gyro is needed whatever the source
+  // The head's fits need the gyro whatever the source; the torso's do not.
+  p.configure_imu = subject == Subject::head ? s.controller.configure_imu : false;
   // The motion plausibility monitor judges against the model identify is here to measure (a
   // plant unlike it trips it at the first pulse); the run's own checks bound every pulse.
   p.plausibility.enabled = false;
@@ -68,9 +77,10 @@ loop::HeadIoParams io_params(const Settings& s) {
 /// The head I/O of the run: one cycle per tick, every fault a safe stop and a refusal.
 class Run {
  public:
-  Run(const Settings& s, loop::Transport& transport, bool simulated, std::atomic<bool>& stop)
-      : settings_(s), transport_(transport), io_(s.robot, io_params(s)), clock_(simulated),
-        start_ns_(clock_.now_ns()), stop_(stop) {}
+  Run(const Settings& s, loop::Transport& transport, bool simulated, std::atomic<bool>& stop,
+      Subject subject = Subject::head)
+      : settings_(s), transport_(transport), io_(s.robot, io_params(s, subject)), clock_(simulated),
+        start_ns_(clock_.now_ns()), stop_(stop), head_(subject == Subject::head) {}
 
   double time_s() const { return static_cast<double>(clock_.now_ns() - start_ns_) * 1e-9; }
   double stamp_s(std::int64_t ns) const { return static_cast<double>(ns - start_ns_) * 1e-9; }
@@ -98,32 +108,33 @@ class Run {
         fail("the IMU's configuration failed (no answer or an error reply: is the MTx connected?)");
       }
       if (h.any_board_failed()) fail("a head board did not enter velocity mode (retries used up)");
-      if (h.all_boards_streaming() && h.encoders_fresh && h.imu_configured && h.imu_fresh) return;
+      if (h.all_boards_streaming() && h.encoders_fresh && (!head_ || (h.imu_configured && h.imu_fresh))) return;
     }
     const auto& h = io_.state();
-    if (!h.imu_configured || !h.imu_fresh) {
+    if (head_ && (!h.imu_configured || !h.imu_fresh)) {
       fail(fmt::format("no gyro sample from the IMU within {:.0f} s (is the MTx connected?)", kStartTimeoutS));
     }
     fail(fmt::format("the head boards or encoders did not come up within {:.0f} s", kStartTimeoutS));
   }
 
-  /// Every safety condition of a cycle of the excitation of head joint `moving`.
+  /// Every safety condition of a cycle of the excitation of head joint `moving` (-1: none; the
+  /// torso must be still only while the head is identified).
   void check(const loop::HeadState& h, int moving, const std::array<double, kNumJoints>& q0,
              double lo, double hi) {
     if (h.bus_off) fail("CAN bus-off");
     if (!h.encoders_fresh) fail("stale encoders");
-    if (!h.imu_fresh) fail("the IMU went stale");
+    if (head_ && !h.imu_fresh) fail("the IMU went stale");
     if (!h.all_boards_streaming()) fail("a head board left velocity mode");
     for (int i = 0; i < kNumJoints; ++i) {
       const auto k = static_cast<std::size_t>(i);
       if (h.joints.fault[k] != 0) fail(fmt::format("board fault on joint {}", i));
       const double d = h.joints.q_deg[k] * kDeg - q0[k];
       const int head = i - kNumTorsoJoints;
-      if (head < 0 && std::abs(d) > kTorsoStillRad) fail("the torso moved: identify needs it still");
+      if (head_ && head < 0 && std::abs(d) > kTorsoStillRad) fail("the torso moved: identify needs it still");
       if (head >= 0 && head != moving && std::abs(d) > kHeldSlackRad) {
         fail(fmt::format("{} drifted {:.1f} deg while held", kHeadJointNames[static_cast<std::size_t>(head)], d / kDeg));
       }
-      if (head == moving && (d < lo - kWindowSlackRad || d > hi + kWindowSlackRad)) {
+      if (head >= 0 && head == moving && (d < lo - kWindowSlackRad || d > hi + kWindowSlackRad)) {
         fail(fmt::format("{} left its window ({:.1f} deg from the start)", kHeadJointNames[static_cast<std::size_t>(head)], d / kDeg));
       }
     }
@@ -158,6 +169,7 @@ class Run {
   Clock clock_;
   std::int64_t start_ns_;
   std::atomic<bool>& stop_;
+  bool head_;  ///< Subject::head: the gyro needed, the torso still
   std::uint64_t cycles_ = 0;
   bool stopping_ = false;
 };
@@ -388,16 +400,117 @@ std::string toml_string(const std::string& s) {
   return out + "\"";
 }
 
-}  // namespace
-
-IdentifyReport identify(const Settings& settings, loop::Transport& transport, bool simulated_time,
-                        std::atomic<bool>& stop) {
+void check_bus_load(const Settings& settings) {
   const auto load = loop::bus_load(settings.robot, kIdentifyRateHz / kIdentifyCommandDivider, kNumHeadJoints);
   if (load.fraction > settings.max_bus_load) {
     throw IdentifyRefused(fmt::format("identify's {:.0f} Hz commands would load the CAN bus {:.0f} % (can.max_bus_load {:.0f} %)",
                                       kIdentifyRateHz / kIdentifyCommandDivider, 100 * load.fraction,
                                       100 * settings.max_bus_load));
   }
+}
+
+/// The torso moved by its own host for duration_s while the head is held at zero velocity: each
+/// torso joint's sniffed commands (the one in force at the start included) and its encoders.
+std::array<ident::TorsoRecord, kNumTorsoJoints> record_torso(Run& run, double duration_s) {
+  std::array<double, kNumJoints> q0{};
+  const auto& first = run.hold();
+  for (std::size_t i = 0; i < q0.size(); ++i) q0[i] = first.joints.q_deg[i] * kDeg;
+  std::array<ident::TorsoRecord, kNumTorsoJoints> records;
+  std::array<std::int64_t, kNumTorsoJoints> command_stamp, position_stamp;
+  command_stamp.fill(loop::kNever);
+  position_stamp.fill(loop::kNever);
+  const double t0 = run.time_s();
+  double last_command_s = t0;
+  while (run.time_s() < t0 + duration_s) {
+    const auto& h = run.hold();
+    run.check(h, -1, q0, 0.0, 0.0);
+    for (std::size_t k = 0; k < records.size(); ++k) {
+      auto& r = records[k];
+      if (h.joints.torso_cmd_stamp_ns[k] != command_stamp[k]) {
+        command_stamp[k] = h.joints.torso_cmd_stamp_ns[k];
+        r.command.push_back({run.stamp_s(command_stamp[k]), h.joints.torso_cmd_deg_s[k] * kDeg,
+                             h.joints.torso_cmd_accel_deg_s2[k] * kDeg});
+        last_command_s = run.time_s();
+      }
+      if (h.joints.q_stamp_ns[k] != position_stamp[k]) {
+        position_stamp[k] = h.joints.q_stamp_ns[k];
+        if (run.stamp_s(position_stamp[k]) >= t0) r.position.push_back({run.stamp_s(position_stamp[k]), h.joints.q_deg[k] * kDeg});
+      }
+    }
+    if (run.time_s() - last_command_s > kTorsoSilentS) {
+      run.fail(fmt::format("no VELOCITY_MOVE to the torso for {:.0f} s (is the torso's host running, in "
+                           "velocity control?)", kTorsoSilentS));
+    }
+  }
+  for (auto& r : records) {
+    r.t_begin_s = t0;
+    r.t_end_s = run.time_s();
+  }
+  return records;
+}
+
+/// The torso joints' fits combined, and whether the result can be written.
+void assemble_torso_model(TorsoIdentifyReport& r) {
+  constexpr double kMaxRelative = 0.05;
+  std::vector<ident::Estimate> tau, delay, gain;
+  std::vector<std::string> idle;
+  for (std::size_t k = 0; k < r.joints.size(); ++k) {
+    const auto& j = r.joints[k];
+    const std::string joint_name(name(static_cast<Joint>(k)));
+    if (!j.excited) {
+      idle.push_back(fmt::format("{} {} command steps of >= {:.0f} deg/s ({} needed)", joint_name, j.command_steps,
+                                 ident::kMinStepRadS / kDeg, ident::kMinSteps));
+      continue;
+    }
+    for (auto& why : ident::distrust(joint_name, j, {})) r.distrust.push_back(std::move(why));
+    tau.push_back({j.fit.params.time_constant_s, j.fit.half_width_95.time_constant_s});
+    delay.push_back({j.fit.params.dead_time_s, j.fit.half_width_95.dead_time_s});
+    gain.push_back({j.fit.params.gain, j.fit.half_width_95.gain});
+  }
+  if (tau.empty()) {
+    r.distrust.push_back(fmt::format("the torso did not move enough to excite it in {:.0f} s: {}", r.duration_s,
+                                     fmt::join(idle, ", ")));
+    return;
+  }
+  for (const auto& i : idle) r.left_out.push_back(i);
+  r.time_constant_s = ident::combine(tau);
+  r.dead_time_s = ident::combine(delay);
+  r.gain = ident::combine(gain);
+  if (r.time_constant_s.half_width_95 > kMaxRelative * r.time_constant_s.value) {
+    r.distrust.push_back(fmt::format("model_torso_time_constant_s is not known to {:.0f} % (+- {:.1f} %)",
+                                     100 * kMaxRelative, 100 * r.time_constant_s.half_width_95 / r.time_constant_s.value));
+  }
+}
+
+/// The output's header comment and its `include` of the settings file (so the result is itself
+/// a complete settings file).
+std::string file_head(const Settings& settings, const std::filesystem::path& out, std::string_view comment) {
+  const auto base = std::filesystem::absolute(settings.file).lexically_normal();
+  const auto dir = std::filesystem::absolute(out).parent_path();
+  // Relative when the settings file is beside or below the output, else absolute.
+  const std::string relative = base.lexically_relative(dir).string();
+  const std::string include = relative.empty() || relative.starts_with("..") ? base.string() : relative;
+  return fmt::format("{}include = {}\n\n[estimation]\n", comment, toml_string(include));
+}
+
+/// The configured transport for a run on `subject`: the simulated torso host off for the head,
+/// moving the torso (Exp A's waypoints) for the torso.
+std::unique_ptr<loop::Transport> transport_for(Settings& s, Subject subject) {
+  s.sim.torso_motion = subject == Subject::head ? "none" : "exp_a";
+  return make_transport(s, s.transport == TransportKind::sim ? 0 : hal::monotonic_ns());
+}
+
+void write_file(const std::filesystem::path& out, const std::string& text) {
+  std::ofstream file(out);
+  file << text;
+  if (!file) throw IdentifyRefused(fmt::format("cannot write {}: {}", out.string(), std::strerror(errno)));
+}
+
+}  // namespace
+
+IdentifyReport identify(const Settings& settings, loop::Transport& transport, bool simulated_time,
+                        std::atomic<bool>& stop) {
+  check_bus_load(settings);
   Run run(settings, transport, simulated_time, stop);
   run.start_up();
   const Pose pose = hold_still(run);
@@ -437,32 +550,49 @@ IdentifyReport identify(const Settings& settings, loop::Transport& transport, bo
 IdentifyReport identify_to_file(const Settings& settings, const std::filesystem::path& out,
                                 std::atomic<bool>& stop) {
   Settings s = settings;
-  s.sim.torso_motion = "none";  // identify needs the torso still
-  const bool sim = s.transport == TransportKind::sim;
-  const auto transport = make_transport(s, sim ? 0 : hal::monotonic_ns());
-  IdentifyReport report = identify(s, *transport, sim, stop);
-  if (report.distrust.empty()) {
-    std::ofstream file(out);
-    file << model_toml(settings, report, out);
-    if (!file) throw IdentifyRefused(fmt::format("cannot write {}: {}", out.string(), std::strerror(errno)));
+  const auto transport = transport_for(s, Subject::head);
+  IdentifyReport report = identify(s, *transport, s.transport == TransportKind::sim, stop);
+  if (report.distrust.empty()) write_file(out, model_toml(settings, report, out));
+  return report;
+}
+
+TorsoIdentifyReport identify_torso(const Settings& settings, loop::Transport& transport, bool simulated_time,
+                                   double duration_s, std::atomic<bool>& stop) {
+  check_bus_load(settings);
+  Run run(settings, transport, simulated_time, stop, Subject::torso);
+  run.start_up();
+  auto records = record_torso(run, duration_s);
+  run.safe_stop();
+  TorsoIdentifyReport report;
+  report.duration_s = duration_s;
+  const ident::TorsoParams start{1.0, settings.controller.estimation.model.torso_time_constant_s, kBoardCycleS};
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    try {
+      report.joints[k] = ident::identify_torso_joint(std::move(records[k]), start);
+    } catch (const std::invalid_argument& e) {
+      throw IdentifyRefused(fmt::format("{}: {}", name(static_cast<Joint>(k)), e.what()));
+    }
   }
+  assemble_torso_model(report);
+  return report;
+}
+
+TorsoIdentifyReport identify_torso_to_file(const Settings& settings, const std::filesystem::path& out,
+                                           double duration_s, std::atomic<bool>& stop) {
+  Settings s = settings;
+  const auto transport = transport_for(s, Subject::torso);
+  TorsoIdentifyReport report = identify_torso(s, *transport, s.transport == TransportKind::sim, duration_s, stop);
+  if (report.distrust.empty()) write_file(out, torso_model_toml(settings, report, out));
   return report;
 }
 
 std::string model_toml(const Settings& settings, const IdentifyReport& r, const std::filesystem::path& out) {
-  const auto base = std::filesystem::absolute(settings.file).lexically_normal();
-  const auto dir = std::filesystem::absolute(out).parent_path();
-  // Relative when the settings file is beside or below the output, else absolute.
-  const std::string relative = base.lexically_relative(dir).string();
-  const std::string include = relative.empty() || relative.starts_with("..") ? base.string() : relative;
-  std::string s = fmt::format(
+  std::string s = file_head(settings, out, fmt::format(
       "# Written by `gazestab identify --config {}`: the head's joint responses and the gyro's\n"
       "# sensing latency as measured. The [estimation] keys are the settings' own (paste them into a\n"
       "# settings file, or run with this file: it includes the one it was measured with);\n"
       "# [identification] is the record of the fits (95 % half-widths, residuals, each axis), which\n"
-      "# the settings loader skips.\n"
-      "include = {}\n\n[estimation]\n",
-      settings.file.string(), toml_string(include));
+      "# the settings loader skips.\n", settings.file.string()));
   for (const ModelKey& k : model_keys(r)) s += fmt::format("{} = {:.4f}\n", k.key, k.scale * k.estimate->value);
   s += "\n[identification]\n";
   for (const ModelKey& k : model_keys(r)) {
@@ -508,6 +638,59 @@ std::string describe(const IdentifyReport& r) {
                      k.scale * k.estimate->half_width_95);
   }
   for (const auto& a : r.axes_differ) s += fmt::format("warning: the axes differ in {} (one model per group)\n", a);
+  return s;
+}
+
+std::string torso_model_toml(const Settings& settings, const TorsoIdentifyReport& r,
+                             const std::filesystem::path& out) {
+  std::string s = file_head(settings, out, fmt::format(
+      "# Written by `gazestab identify --torso --config {}`: the torso's response to the\n"
+      "# VELOCITY_MOVEs its own host sent ({:.0f} s recorded; the boards' ramp, then first order), as\n"
+      "# measured. The [estimation] key is the settings' own (paste it into a settings file, or run\n"
+      "# with this file: it includes the one it was measured with); [identification] is the record of\n"
+      "# the fits (95 % half-widths, residuals, each torso joint), which the settings loader skips.\n",
+      settings.file.string(), r.duration_s));
+  s += fmt::format("model_torso_time_constant_s = {:.5f}\n\n[identification]\n", r.time_constant_s.value);
+  s += fmt::format("model_torso_time_constant_s_95 = {:.5f}\n", r.time_constant_s.half_width_95);
+  s += fmt::format("# from a command's receive time to the boards' ramp (the boards' cycle included)\n");
+  s += fmt::format("torso_delay_ms = {:.3f}\ntorso_delay_ms_95 = {:.3f}\n", 1e3 * r.dead_time_s.value,
+                   1e3 * r.dead_time_s.half_width_95);
+  s += fmt::format("torso_gain = {:.4f}\ntorso_gain_95 = {:.4f}\n", r.gain.value, r.gain.half_width_95);
+  for (std::size_t k = 0; k < r.joints.size(); ++k) {
+    const auto& j = r.joints[k];
+    s += fmt::format("\n[identification.{}]\nexcited = {}\ncommand_steps = {}\n", name(static_cast<Joint>(k)),
+                     j.excited, j.command_steps);
+    if (!j.excited) continue;
+    const auto& p = j.fit.params;
+    const auto& h = j.fit.half_width_95;
+    s += fmt::format(
+        "encoders = {{ gain = {:.4f}, gain_95 = {:.4f}, time_constant_ms = {:.3f}, time_constant_ms_95 = {:.3f}, "
+        "delay_ms = {:.3f}, delay_ms_95 = {:.3f}, relative_residual = {:.4f}, samples = {} }}\n",
+        p.gain, h.gain, 1e3 * p.time_constant_s, 1e3 * h.time_constant_s, 1e3 * p.dead_time_s, 1e3 * h.dead_time_s,
+        j.fit.relative_residual(), j.fit.samples);
+    s += fmt::format("travel_ratio = {:.4f}\n", j.measured_travel / j.commanded_travel);
+  }
+  return s;
+}
+
+std::string describe(const TorsoIdentifyReport& r) {
+  std::string s = "joint          steps  K        tau ms   delay ms  residual\n";
+  for (std::size_t k = 0; k < r.joints.size(); ++k) {
+    const auto& j = r.joints[k];
+    if (!j.excited) {
+      s += fmt::format("{:<14} {:5}  not excited\n", name(static_cast<Joint>(k)), j.command_steps);
+      continue;
+    }
+    const auto& f = j.fit;
+    s += fmt::format("{:<14} {:5}  {:7.4f}  {:7.2f}  {:7.2f}   {:5.2f} %\n", name(static_cast<Joint>(k)), j.command_steps,
+                     f.params.gain, 1e3 * f.params.time_constant_s, 1e3 * f.params.dead_time_s,
+                     100 * f.relative_residual());
+  }
+  s += fmt::format("model_torso_time_constant_s    {:9.4f} +- {:.4f}\n", r.time_constant_s.value,
+                   r.time_constant_s.half_width_95);
+  s += fmt::format("torso delay ms                 {:9.3f} +- {:.3f}\n", 1e3 * r.dead_time_s.value,
+                   1e3 * r.dead_time_s.half_width_95);
+  for (const auto& l : r.left_out) s += fmt::format("left out: {}\n", l);
   return s;
 }
 

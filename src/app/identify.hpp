@@ -11,6 +11,17 @@
 // fits (identification/joint_identification.hpp) are then judged; a fit that cannot be trusted
 // refuses the whole result and no file is written.
 //
+// `gazestab identify --torso`: the torso's response to a VELOCITY_MOVE (the boards' ramp at the
+// move's acceleration, then first order: [estimation] model_torso_time_constant_s). The torso is
+// another host's, so it is identified passively: the head boards enabled and held at zero
+// velocity, the IMU not needed, for a fixed duration the torso's commands sniffed on the bus and
+// its encoders recorded while its own host moves it (identification/torso_fit.hpp fits each
+// joint). A joint its host did not move enough is left out; none moved, a combined time constant
+// not known to 5 %, or a fit not trusted refuses the result. Faults as above (a held head joint
+// drifting, stale encoders, bus-off, a board fault, SIGINT), and no torso command for
+// kTorsoSilentS, end the run safely. With transport = "sim" the simulated torso host runs Exp A's
+// waypoints (4 s after the start; one pass takes 24 s).
+//
 // Loop: kRateHz (commands every kCommandDivider cycles), its own, not [loop] rate_hz: the
 // gyro's stamps are the loop's read times, so a fast loop keeps them within 1 ms. With
 // transport = "sim" the loop runs on simulated time (no sleeping) and the simulated torso host
@@ -27,6 +38,7 @@
 #include "robot/head_dynamics.hpp"
 #include "loop/transport.hpp"
 #include "identification/joint_identification.hpp"
+#include "identification/torso_fit.hpp"
 
 namespace gazestab::app {
 
@@ -70,5 +82,33 @@ std::string model_toml(const Settings& settings, const IdentifyReport& report,
 
 /// One line per joint and the model keys, for the terminal.
 std::string describe(const IdentifyReport& report);
+
+struct TorsoIdentifyReport {
+  std::array<ident::TorsoJointIdentification, kNumTorsoJoints> joints;  ///< robot-part order
+  ident::Estimate time_constant_s, dead_time_s, gain;  ///< the excited joints combined
+  double duration_s = 0.0;              ///< recorded
+  std::vector<std::string> left_out;    ///< joints not excited (the others were)
+  std::vector<std::string> distrust;    ///< empty: trusted
+};
+
+/// One pass of Exp A's torso (24 s) after the simulated host's 4 s start and the boards' start-up.
+inline constexpr double kIdentifyTorsoDurationS = 30.0;
+
+/// Records the torso for duration_s on `transport` (its own host moving it) and fits it. Throws
+/// IdentifyRefused when the run cannot be done or completed safely.
+TorsoIdentifyReport identify_torso(const Settings& settings, loop::Transport& transport, bool simulated_time,
+                                   double duration_s, std::atomic<bool>& stop);
+
+/// `gazestab identify --torso`: the configured transport (the simulated torso host running Exp A),
+/// identify_torso(), and `out` written only when trusted.
+TorsoIdentifyReport identify_torso_to_file(const Settings& settings, const std::filesystem::path& out,
+                                           double duration_s, std::atomic<bool>& stop);
+
+/// The output file: as model_toml's, with [estimation] model_torso_time_constant_s and the record
+/// ([identification] torso_*, [identification.torso_*]).
+std::string torso_model_toml(const Settings& settings, const TorsoIdentifyReport& report,
+                             const std::filesystem::path& out);
+
+std::string describe(const TorsoIdentifyReport& report);
 
 }  // namespace gazestab::app

@@ -7,7 +7,7 @@
 //   gazestab check-config CONFIG
 //   gazestab config-reference [CONFIG]
 //   gazestab bench-loop CONFIG --rate HZ --duration S --json OUT [--histogram FILE]
-//   gazestab identify CONFIG --out MODEL.toml
+//   gazestab identify CONFIG --out MODEL.toml [--torso [--torso-duration S]]
 //   gazestab check-system [CONFIG]
 // Exit status: 0 done; 1 a failure while running (a device that cannot be opened, no daemon at
 // the control socket or its error reply, ...); 2 bad usage or a refused configuration; 3
@@ -149,18 +149,33 @@ int bench_loop(const BenchOptions& bench, const std::string& command_line) {
   return imu_exit_status(result);
 }
 
+struct IdentifyOptions {
+  std::string out;
+  bool torso = false;  ///< the torso's response instead of the head's
+  double torso_duration_s = gazestab::app::kIdentifyTorsoDurationS;
+};
+
 /// Exit 0 with MODEL.toml written; 3 when the run stopped or a fit is not trusted (no file).
-int identify(const std::string& config, const std::string& out) {
+int identify(const std::string& config, const IdentifyOptions& options) {
   const auto settings = gazestab::app::load_settings(config);
   install_signal_handlers();
+  const std::string& out = options.out;
   try {
-    const auto report = gazestab::app::identify_to_file(settings, out, g_stop);
-    say(Priority::info, "{}", gazestab::app::describe(report));
-    if (report.distrust.empty()) {
+    const auto report = [&] {
+      if (options.torso) {
+        const auto r = gazestab::app::identify_torso_to_file(settings, out, options.torso_duration_s, g_stop);
+        say(Priority::info, "{}", gazestab::app::describe(r));
+        return r.distrust;
+      }
+      const auto r = gazestab::app::identify_to_file(settings, out, g_stop);
+      say(Priority::info, "{}", gazestab::app::describe(r));
+      return r.distrust;
+    }();
+    if (report.empty()) {
       say(Priority::info, "wrote {}", out);
       return 0;
     }
-    for (const auto& why : report.distrust) say_to_stderr(Priority::warning, "gazestab identify: not trusted: {}", why);
+    for (const auto& why : report) say_to_stderr(Priority::warning, "gazestab identify: not trusted: {}", why);
     say_to_stderr(Priority::error, "gazestab identify: refused: {} not written", out);
   } catch (const gazestab::app::IdentifyRefused& e) {
     say_to_stderr(Priority::error, "gazestab identify: refused: {}; {} not written", e.what(), out);
@@ -271,10 +286,17 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--histogram", bench.histogram,
                         "also write the wake-up and compute histograms here, in cyclictest's -h format");
 
-  std::string identify_out;
+  IdentifyOptions identify_options;
   auto* identify_cmd = app.add_subcommand(
-      "identify", "measure the head's joint responses and the gyro's latency; write the model keys");
-  identify_cmd->add_option("--out", identify_out, "the model file to write (TOML)")->required();
+      "identify", "measure the head's joint responses and the gyro's latency (--torso: the torso's "
+                  "response while its own host moves it); write the model keys");
+  identify_cmd->add_option("--out", identify_options.out, "the model file to write (TOML)")->required();
+  auto* torso_flag = identify_cmd->add_flag(
+      "--torso", identify_options.torso,
+      "identify the torso passively (its host's commands sniffed, the head held still) instead of the head");
+  identify_cmd->add_option("--torso-duration", identify_options.torso_duration_s, "how long to record the torso, s")
+      ->check(gazestab::cli::positive())
+      ->needs(torso_flag);
 
   auto* system_cmd = app.add_subcommand(
       "check-system", "check what the configured real-time setup, CPU, CAN interface and serial port need");
@@ -290,7 +312,7 @@ int main(int argc, char** argv) {
     try {
       if (*run_cmd) return run(settings, duration, control_socket);
       if (*ctl_cmd) return ctl(ctl_socket, ctl_words);
-      if (*identify_cmd) return identify(settings, identify_out);
+      if (*identify_cmd) return identify(settings, identify_options);
       if (*bench_cmd) {
         bench.config = settings;
         return bench_loop(bench, command_line(argc, argv));

@@ -177,5 +177,93 @@ TEST(Identify, RefusesAPoseWithoutRoom) {
   EXPECT_THROW(run(s, p), IdentifyRefused);
 }
 
+// ---- identify --torso ---------------------------------------------------------------------------
+
+sim::TorsoScript exp_a_torso() {
+  sim::TorsoScript script;
+  script.self_motion = true;
+  return script;
+}
+
+TorsoIdentifyReport run_torso(const Settings& s, double plant_tau_s, const sim::TorsoScript& script,
+                              double duration_s = kIdentifyTorsoDurationS) {
+  sim::SimParams p = to_sim_params(s, 0);
+  p.torso.tau_s = plant_tau_s;
+  sim::SimTransport transport(s.robot, p, 3, script);
+  std::atomic<bool> stop{false};
+  return identify_torso(s, transport, true, duration_s, stop);
+}
+
+/// The model's 50 ms against plants slower and faster: each recovered within its stated 95 %
+/// half-width and within 5 % of the truth, from Exp A's torso as its host commands it.
+TEST(IdentifyTorso, RecoversThePlantsTimeConstantFromItsHostsMotion) {
+  const Settings s = sim_settings();
+  ASSERT_DOUBLE_EQ(s.controller.estimation.model.torso_time_constant_s, 0.05);
+  for (const double tau : {0.065, 0.035}) {
+    const TorsoIdentifyReport r = run_torso(s, tau, exp_a_torso());
+    EXPECT_TRUE(r.distrust.empty()) << r.distrust.front();
+    EXPECT_TRUE(r.left_out.empty());
+    EXPECT_NEAR(r.time_constant_s.value, tau, r.time_constant_s.half_width_95) << tau;
+    EXPECT_NEAR(r.time_constant_s.value, tau, 0.05 * tau) << tau;
+    EXPECT_GT(r.time_constant_s.half_width_95, 0.0);
+    EXPECT_NEAR(r.gain.value, 1.0, 0.02);
+    EXPECT_LT(r.dead_time_s.value, 0.002);  // the boards' next 1 ms cycle, no plant dead time
+    for (const auto& j : r.joints) {
+      EXPECT_TRUE(j.excited);
+      EXPECT_NEAR(j.fit.params.time_constant_s, tau, 0.05 * tau);
+    }
+  }
+}
+
+TEST(IdentifyTorso, RefusesATorsoThatDidNotMove) {
+  const Settings s = sim_settings();
+  // The simulated host starts 4 s in: a 3 s record holds its silence only.
+  const TorsoIdentifyReport r = run_torso(s, 0.05, exp_a_torso(), 3.0);
+  ASSERT_EQ(r.distrust.size(), 1U);
+  EXPECT_NE(r.distrust.front().find("did not move enough"), std::string::npos) << r.distrust.front();
+  EXPECT_NE(r.distrust.front().find("torso_roll 0 command steps"), std::string::npos) << r.distrust.front();
+}
+
+TEST(IdentifyTorso, StopsSafelyWithoutTorsoCommands) {
+  const Settings s = sim_settings();
+  sim::SimTransport transport(s.robot, to_sim_params(s, 0), 1, sim::TorsoScript{});  // no torso host
+  std::atomic<bool> stop{false};
+  try {
+    identify_torso(s, transport, true, 10.0, stop);
+    FAIL() << "identify --torso ran without torso commands";
+  } catch (const IdentifyRefused& e) {
+    EXPECT_NE(std::string(e.what()).find("no VELOCITY_MOVE to the torso"), std::string::npos) << e.what();
+  }
+  for (int i = 0; i < kNumHeadJoints; ++i) {
+    EXPECT_EQ(transport.head().boards().mode(static_cast<Joint>(kNumTorsoJoints + i)),
+              icub_can::ControlMode::position);
+  }
+}
+
+TEST(IdentifyTorsoCli, WritesTheTorsoTimeConstantAsASettingsFile) {
+  TempFiles f("[sim.plant]\ntorso_time_constant_ms = 65.0\n");
+  test::ChildProcess child({GAZESTAB_EXE, "identify", "--config", f.config.string(), "--out", f.out.string(),
+                            "--torso"},
+                           test::stdout_to((f.dir / "stdout.txt").string()));
+  ASSERT_EQ(child.wait(), 0);
+  const auto file = toml::parse_file(f.out.string());
+  const double tau = file["estimation"]["model_torso_time_constant_s"].value_or(-1.0);
+  EXPECT_NEAR(tau, 0.065, 0.05 * 0.065);
+  EXPECT_GT(file["identification"]["model_torso_time_constant_s_95"].value_or(0.0), 0.0);
+  EXPECT_TRUE(file["identification"]["torso_pitch"]["excited"].value_or(false));
+  const Settings loaded = load_settings(f.out);
+  EXPECT_NEAR(loaded.controller.estimation.model.torso_time_constant_s, tau, 1e-9);
+  EXPECT_NEAR(loaded.sim.plant.torso.tau_s, 0.065, 1e-9);
+}
+
+TEST(IdentifyTorsoCli, RefusesATorsoThatDidNotMoveAndWritesNothing) {
+  TempFiles f("");
+  test::ChildProcess child({GAZESTAB_EXE, "identify", "--config", f.config.string(), "--out", f.out.string(),
+                            "--torso", "--torso-duration", "3"},
+                           test::stdout_to((f.dir / "stdout.txt").string()));
+  EXPECT_EQ(child.wait(), 3);
+  EXPECT_FALSE(std::filesystem::exists(f.out));
+}
+
 }  // namespace
 }  // namespace gazestab::app
