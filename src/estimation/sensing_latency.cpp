@@ -33,6 +33,7 @@ void SensingLatency::reset() noexcept {
   peak_correlation_ = 0.0;
   have_last_ = false;
   since_offer_s_ = 0.0;
+  since_sample_s_ = 0.0;
 }
 
 const Eigen::Vector3d* SensingLatency::encoder_rate(int lag) const noexcept {
@@ -78,8 +79,8 @@ bool SensingLatency::correlate(const Eigen::Vector3d& g, double gyro_age_s, doub
   return true;
 }
 
-bool SensingLatency::peak(double dt, double& L) noexcept {
-  const int lags = std::clamp(static_cast<int>(std::ceil(params_.max_s / dt)) + kGyroDelayCycles + 2,
+bool SensingLatency::peak(double h, double dt, double& L) noexcept {
+  const int lags = std::clamp(static_cast<int>(std::ceil(params_.max_s / h)) + kGyroDelayCycles + 2,
                               3, kMaxLags);
   int best = 0;
   for (int j = 1; j < lags; ++j) {
@@ -95,7 +96,7 @@ bool SensingLatency::peak(double dt, double& L) noexcept {
     const double curvature = c_m - 2.0 * c_0 + c_p;
     if (curvature < 0.0) delta = std::clamp(0.5 * (c_m - c_p) / curvature, -0.5, 0.5);
   }
-  L = (best + delta - kGyroDelayCycles) * dt + offset_sum_ / weight_ + kBoardCycleS -
+  L = (best + delta - kGyroDelayCycles) * h + offset_sum_ / weight_ + kBoardCycleS -
       kReadWaitCycles * dt;
   return std::isfinite(L);
 }
@@ -105,25 +106,36 @@ bool SensingLatency::update(const Eigen::Matrix<double, 3, 6>& J_w,
                             const Eigen::Vector3d& g, bool gyro_new, double gyro_age_s,
                             double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return false;
-  push_encoder_rate(J_w, q_TN, q_age_s, dt);
-  g_head_ = (g_head_ + 1) % (kGyroDelayCycles + 1);
-  const auto gi = static_cast<std::size_t>(g_head_);
-  g_valid_[gi] = gyro_new && g.allFinite() && std::isfinite(gyro_age_s);
-  g_[gi] = g;
-  g_age_[gi] = gyro_age_s;
-  // The oldest entry of the ring: the gyro kGyroDelayCycles ago.
-  const auto delayed = static_cast<std::size_t>((g_head_ + 1) % (kGyroDelayCycles + 1));
-  double L = 0.0;
-  if (g_valid_[delayed] && correlate(g_[delayed], g_age_[delayed], dt) && peak(dt, L)) {
-    measured_s_ = std::clamp(L, params_.min_s, std::max(params_.max_s, configured_s_));
-    const double step = params_.max_rate_s_per_s * dt;
-    estimate_s_ += std::clamp(measured_s_ - estimate_s_, -step, step);
-  }
   since_offer_s_ += dt;
+  since_sample_s_ += dt;
+  if (gyro_new) correlate_sample(J_w, q_TN, q_age_s, g, gyro_age_s, dt);
   if (since_offer_s_ < kUpdatePeriodS || std::abs(estimate_s_ - offered_s_) < 1e-5) return false;
   since_offer_s_ = 0.0;
   offered_s_ = estimate_s_;
   return true;
+}
+
+void SensingLatency::correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w,
+                                      const Eigen::Matrix<double, 6, 1>& q_TN, double q_age_s,
+                                      const Eigen::Vector3d& g, double gyro_age_s,
+                                      double dt) noexcept {
+  const double h = since_sample_s_;
+  since_sample_s_ = 0.0;
+  if (h > kMaxSampleGapS) have_last_ = false;  // the lags' grid is broken across a gap
+  push_encoder_rate(J_w, q_TN, q_age_s, h);
+  g_head_ = (g_head_ + 1) % (kGyroDelayCycles + 1);
+  const auto gi = static_cast<std::size_t>(g_head_);
+  g_valid_[gi] = g.allFinite() && std::isfinite(gyro_age_s);
+  g_[gi] = g;
+  g_age_[gi] = gyro_age_s;
+  // The oldest entry of the ring: the gyro kGyroDelayCycles samples ago.
+  const auto delayed = static_cast<std::size_t>((g_head_ + 1) % (kGyroDelayCycles + 1));
+  double L = 0.0;
+  if (g_valid_[delayed] && correlate(g_[delayed], g_age_[delayed], h) && peak(h, dt, L)) {
+    measured_s_ = std::clamp(L, params_.min_s, std::max(params_.max_s, configured_s_));
+    const double step = params_.max_rate_s_per_s * h;
+    estimate_s_ += std::clamp(measured_s_ - estimate_s_, -step, step);
+  }
 }
 
 }  // namespace gazestab::est

@@ -1,23 +1,25 @@
 // Online estimate of the sensing latency L (the gyro's lag, as the loop reads it, behind the
-// joints' motion; InternalModelParams::sensing_latency_s) by cross-correlation, model-free:
+// joints' motion; InternalModelParams::sensing_latency_s) by cross-correlation, model-free, one
+// entry k per gyro sample (h_k apart: the IMU's period, whatever the loop's):
 //   g_k = R_root_imu w_S                           the bias-free gyro in the root frame, rad/s
-//   e_k = J_TN[3:6] (q_TN(t_k - a_k) - q_TN(t_{k-1} - a_{k-1})) / dt_k   the encoders' rotation
-//   C(j) = sum_k lambda^(age) g_{k-D} . e_{k-j},   j = 0 .. lags-1,   lambda = exp(-dt / memory)
+//   e_k = J_TN[3:6] (q_TN(t_k - a_k) - q_TN(t_{k-1} - a_{k-1})) / span_k   the encoders' rotation
+//   C(j) = sum_k lambda^(age) g_{k-D} . e_{k-j},   j = 0 .. lags-1,   lambda = exp(-h / memory)
 // The peak j* of C, refined by a parabola through C(j*-1), C(j*), C(j*+1), is the gyro's lag
-// behind e in cycles; e_k stands for the motion at t_k - a_k - dt_k/2 (a the encoder sample's
+// behind e in samples; e_k stands for the motion at t_k - a_k - span_k/2 (a the encoder sample's
 // age) and the joints move 1 ms (the boards' cycle) after a command reaches them, so
-//   L = (j* + delta - D) dt + mean(a) + dt/2 + 1 ms - mean(gyro sample's age) - dt/2,
+//   L = (j* + delta - D) h + mean(a + span/2) + 1 ms - mean(gyro sample's age) - dt/2,
 // the last term the convention of model_sensing_latency_ms and of `gazestab identify`: the gyro's
-// age counts from the loop's read, and its bytes arrived on average half a cycle before it (the
-// wait for the read, 0..dt and fixed by the MTx's clock against the loop's, is left out: with it
-// in, measured, Exp B and C lose 1-2 points on the nominal plant).
+// age counts from the loop's read, and its bytes arrived on average half a loop period dt before
+// it (the wait for the read, 0..dt and fixed by the MTx's clock against the loop's, is left out:
+// with it in, measured, Exp B and C lose 1-2 points on the nominal plant). Per sample, not per
+// cycle: a 200 Hz loop holding the 100 Hz sample every other cycle biased L by 2-3 ms.
 // A push moves the torso joints and the gyro alike, so it is signal, not a model error. The
 // encoders' coarse ticks (0.088 deg) are noise uncorrelated with the gyro: the window averages
-// them out. Only cycles with a new gyro sample, a new encoder sample that moved and a turning
-// head (|g| above kMinRate) enter C, so a still head changes nothing; the estimate moves only
-// when C's peak is clear (normalised correlation above kMinCorrelation over at least
-// kMinSamples), at most max_rate_s_per_s, within [min_s, max_s]; a new latency is offered at
-// most every kUpdatePeriodS. Fixed size, no heap, noexcept.
+// them out. Only samples with a new encoder sample that moved and a turning head (|g| above
+// kMinRate) enter C, so a still head changes nothing; the estimate moves only when C's peak is
+// clear (normalised correlation above kMinCorrelation over at least kMinSamples), at most
+// max_rate_s_per_s, within [min_s, max_s]; a new latency is offered at most every
+// kUpdatePeriodS. Fixed size, no heap, noexcept.
 #pragma once
 
 #include <Eigen/Core>
@@ -43,10 +45,10 @@ struct SensingLatencyParams {
 
 class SensingLatency {
  public:
-  /// Candidate lags kept, cycles (at 100 Hz 0..630 ms; at 1 kHz 0..63 ms).
+  /// Candidate lags kept, gyro samples (at 100 Hz 0..630 ms).
   static constexpr int kMaxLags = 64;
   static_assert((kMaxLags & (kMaxLags - 1)) == 0, "the encoder-rate ring is indexed by a mask");
-  /// The gyro enters the correlation this many cycles late, so that the smallest lags (the
+  /// The gyro enters the correlation this many samples late, so that the smallest lags (the
   /// encoders' own age and differentiation make the shift negative) have neighbours on both
   /// sides.
   static constexpr int kGyroDelayCycles = 2;
@@ -58,6 +60,8 @@ class SensingLatency {
   /// A cycle enters the correlation when the gyro turns faster than this, rad/s (3 deg/s:
   /// four times the MTx's noise at 100 Hz), and the encoders moved.
   static constexpr double kMinRate = 3.0 * 0.017453292519943295;
+  /// Samples further apart than this (the IMU silent) restart the encoders' differences, s.
+  static constexpr double kMaxSampleGapS = 0.05;
   /// Normalised correlation at the peak needed to move the estimate.
   static constexpr double kMinCorrelation = 0.5;
   /// Samples in the window (sum of the forgetting weights) needed to move the estimate.
@@ -98,8 +102,11 @@ class SensingLatency {
                          const Eigen::Matrix<double, 6, 1>& q_TN, double q_age_s, double dt) noexcept;
   /// Accumulates this cycle into C. \return it entered.
   bool correlate(const Eigen::Vector3d& g, double gyro_age_s, double dt) noexcept;
-  /// The peak of C in L, s; false while it is not clear.
-  bool peak(double dt, double& L) noexcept;
+  /// One gyro sample: the encoders' rotation since the last one, and C. \param dt the loop's period.
+  void correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w, const Eigen::Matrix<double, 6, 1>& q_TN,
+                        double q_age_s, const Eigen::Vector3d& g, double gyro_age_s, double dt) noexcept;
+  /// The peak of C in L, s, for samples h apart and the loop's period dt; false while it is not clear.
+  bool peak(double h, double dt, double& L) noexcept;
   const Eigen::Vector3d* encoder_rate(int lag) const noexcept;
 
   SensingLatencyParams params_;
@@ -123,6 +130,7 @@ class SensingLatency {
   double offered_s_;
   double peak_correlation_ = 0.0;
   double since_offer_s_ = 0.0;
+  double since_sample_s_ = 0.0;  ///< loop time since the last gyro sample, s
   PerPeriod lambda_;  ///< the correlations' forgetting factor at the period
   std::uint32_t samples_ = 0;
 };

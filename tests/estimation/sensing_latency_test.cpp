@@ -1,8 +1,8 @@
 // SensingLatency alone on synthetic signals: a head turning (three sines per axis, torso and neck
 // joints through a fixed J_w), encoders quantized to 0.088 deg and broadcast every 5 ms, a 100 Hz
-// loop, the gyro lagging the joints by a known fractional delay with white noise. It recovers the
-// lag, a still head leaves the estimate where it is, it stays within its bounds, and it allocates
-// nothing.
+// loop (and a 200 Hz one holding the 100 Hz gyro every other cycle), the gyro lagging the joints
+// by a known fractional delay with white noise. It recovers the lag, a still head leaves the
+// estimate where it is, it stays within its bounds, and it allocates nothing.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -48,16 +48,16 @@ class TurningHead {
   }
 
   /// One loop cycle at t_k = 24 ms + k dt: encoders broadcast every 5 ms (4 ms old), gyro
-  /// sample of the motion lag_s_ ago.
-  bool step(SensingLatency& est, double t, std::mt19937_64& rng) {
+  /// sample of the motion lag_s_ ago; `gyro_new` false: the last sample held (an IMU slower
+  /// than the loop).
+  bool step(SensingLatency& est, double t, std::mt19937_64& rng, double dt = kDt, bool gyro_new = true) {
     const double t_enc = t - 0.004;
     Eigen::Matrix<double, 6, 1> q_enc = q(t_enc);
     if (!still_) frozen_q_ = q_enc;
     q_enc = (q_enc / kTickRad).array().round().matrix() * kTickRad;
     std::normal_distribution<double> noise(0.0, 0.7 * kDeg);
-    const Eigen::Vector3d g =
-        head_rate(t - lag_s_) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-    return est.update(J_w_, q_enc, 0.004, g, true, 0.0, kDt);
+    if (gyro_new) g_ = head_rate(t - lag_s_) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    return est.update(J_w_, q_enc, 0.004, g_, gyro_new, gyro_new ? 0.0 : dt, dt);
   }
 
  private:
@@ -67,6 +67,7 @@ class TurningHead {
   bool still_ = false;
   Eigen::Matrix<double, 3, 6> J_w_;
   Eigen::Matrix<double, 6, 1> frozen_q_ = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Vector3d g_ = Eigen::Vector3d::Zero();
 };
 
 /// Runs `seconds` of cycles from `t0`. \return the time reached.
@@ -96,6 +97,19 @@ INSTANTIATE_TEST_SUITE_P(SensingLatency, KnownLag, ::testing::Values(0.0073, 0.0
                          [](const ::testing::TestParamInfo<double>& p) {
                            return "Lag" + std::to_string(static_cast<int>(std::lround(p.param * 1e6))) + "us";
                          });
+
+TEST_P(KnownLag, IsRecoveredWithin1_5msAt200HzWithThe100HzImu) {
+  const double gyro_lag_s = GetParam();
+  constexpr double kDt200 = 0.005;
+  SensingLatency est({}, kConfiguredS);
+  TurningHead head(gyro_lag_s);
+  std::mt19937_64 rng(3);
+  double t = 0.024;
+  for (int k = 0; k < 4000; ++k, t += kDt200) head.step(est, t, rng, kDt200, k % 2 == 0);
+  const double truth_s = gyro_lag_s + kBoardCycleS - SensingLatency::kReadWaitCycles * kDt200;
+  EXPECT_NEAR(est.latency_s(), truth_s, 0.0015) << "measured " << est.measured_s();
+  EXPECT_GT(est.correlation(), 0.8);
+}
 
 TEST(SensingLatency, AStillHeadDoesNotMoveTheEstimate) {
   SensingLatency est({}, kConfiguredS);
