@@ -86,16 +86,20 @@ constexpr bool is_kind(const CanFrame& f, FrameKind kind) noexcept {
 }
 
 // ---- Generic polling decoder (the board mock; reading another host's torso commands) -------------
-struct PollingMessage {
+/// Who a polling frame is from and to, and what it asks.
+struct PollingHeader {
   std::uint8_t source = 0;
   std::uint8_t dest = 0;
   std::uint8_t axis = 0;
   std::uint8_t cmd = 0;    ///< raw command id (7 bits); compare with Cmd via is()
   std::uint8_t nargs = 0;  ///< dlc - 1
-  std::array<std::uint8_t, 7> args{};  ///< data[1..7]
 
   constexpr bool is(Cmd c) const { return cmd == static_cast<std::uint8_t>(c); }
   AxisAddress target() const { return {dest, axis}; }
+};
+struct PollingMessage : PollingHeader {
+  std::array<std::uint8_t, 7> args{};  ///< data[1..7]
+
   /// Little-endian argument fields at byte offset `at` of args (0 = data[1]); 0 if out of range.
   constexpr std::uint8_t u8(std::size_t at) const { return at < nargs ? args[at] : 0; }
   constexpr std::uint16_t u16(std::size_t at) const {
@@ -107,15 +111,23 @@ struct PollingMessage {
   }
   constexpr std::int32_t i32(std::size_t at) const { return static_cast<std::int32_t>(u32(at)); }
 };
-/// Class-0 frame with dlc >= 1, else nullopt. Inline: the control path reads every one.
+/// The header of a class-0 frame whose DLC fits (is_kind(f, FrameKind::polling)), without the
+/// copy of its arguments: a reader that knows its command takes them from the frame (arg_i16).
+constexpr PollingHeader polling_header(const CanFrame& f) noexcept {
+  return {id_source(f.id), id_dest_or_type(f.id),
+          static_cast<std::uint8_t>((f.data[0] & DATA0_AXIS_BIT) != 0 ? 1 : 0),
+          static_cast<std::uint8_t>(f.data[0] & DATA0_CMD_MASK), static_cast<std::uint8_t>(f.dlc - 1)};
+}
+/// The little-endian int16 at byte offset `at` of a polling frame's arguments (0 = data[1]), as
+/// PollingMessage::i16 reads it where the frame has those bytes (at + 2 <= nargs: the caller checks).
+constexpr std::int16_t arg_i16(const CanFrame& f, std::size_t at) noexcept {
+  return static_cast<std::int16_t>(f.data[at + 1] | (f.data[at + 2] << 8));
+}
+/// Class-0 frame with dlc >= 1, else nullopt.
 constexpr std::optional<PollingMessage> decode_polling(const CanFrame& f) {
   if (!is_kind(f, FrameKind::polling)) return std::nullopt;
   PollingMessage m;
-  m.source = id_source(f.id);
-  m.dest = id_dest_or_type(f.id);
-  m.axis = (f.data[0] & DATA0_AXIS_BIT) != 0 ? 1 : 0;
-  m.cmd = f.data[0] & DATA0_CMD_MASK;
-  m.nargs = static_cast<std::uint8_t>(f.dlc - 1);
+  static_cast<PollingHeader&>(m) = polling_header(f);
   for (std::size_t i = 0; i < m.args.size(); ++i) m.args[i] = i < m.nargs ? f.data[i + 1] : 0;
   return m;
 }

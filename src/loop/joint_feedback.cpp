@@ -4,7 +4,7 @@ namespace gazestab::loop {
 namespace {
 
 using icub_can::FrameKind;
-using icub_can::PollingMessage;
+using icub_can::PollingHeader;
 
 std::size_t at(std::int8_t joint) { return static_cast<std::size_t>(joint); }
 
@@ -24,7 +24,7 @@ void apply_status(const std::array<std::int8_t, 2>& joints, const hal::CanFrame&
 
 /// A board's answer to our GET_FIRMWARE_VERSION (DLC 8, source = the board, dest = us, 0): it is
 /// up and handshaken. A reply to another host's request says nothing about our handshake.
-bool apply_firmware_reply(std::int8_t joint, const PollingMessage& m, std::int64_t rx_ns,
+bool apply_firmware_reply(std::int8_t joint, const PollingHeader& m, std::int64_t rx_ns,
                           JointFeedback& fb) {
   if (!m.is(icub_can::Cmd::GET_FIRMWARE_VERSION) || m.source == 0 || m.dest != 0 || m.nargs < 7 ||
       joint < 0) {
@@ -37,10 +37,10 @@ bool apply_firmware_reply(std::int8_t joint, const PollingMessage& m, std::int64
 
 /// A board's answer to GET_CONTROL_MODE (class 0, source = the board): the axis' mode, for a
 /// STATUS broadcast that was lost (boards send STATUS only on change and every 5 s).
-bool apply_mode_reply(std::int8_t joint, const PollingMessage& m, std::int64_t rx_ns,
-                      JointFeedback& fb) {
+bool apply_mode_reply(std::int8_t joint, const PollingHeader& m, const hal::CanFrame& f,
+                      std::int64_t rx_ns, JointFeedback& fb) {
   if (!m.is(icub_can::Cmd::GET_CONTROL_MODE) || m.source == 0 || m.nargs < 1 || joint < 0) return false;
-  fb.mode[at(joint)] = m.u8(0);
+  fb.mode[at(joint)] = f.data[1];
   fb.mode_stamp_ns[at(joint)] = rx_ns;
   fb.status_seen[at(joint)] = true;
   ++fb.counters.statuses;
@@ -107,18 +107,17 @@ void FrameDecoder::apply_position(const Route& r, const hal::CanFrame& f, std::i
 
 bool FrameDecoder::apply_polling(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
                                  JointFeedback& fb) const noexcept {
-  const auto m = icub_can::decode_polling(f);
-  if (!m) return false;
-  const std::int8_t from = r.source[m->axis];
-  return apply_command(r, *m, rx_ns, fb) || apply_mode_reply(from, *m, rx_ns, fb) ||
-         apply_firmware_reply(from, *m, rx_ns, fb);
+  const PollingHeader m = icub_can::polling_header(f);  // apply() checked the DLC
+  const std::int8_t from = r.source[m.axis];
+  return apply_command(r, m, f, rx_ns, fb) || apply_mode_reply(from, m, f, rx_ns, fb) ||
+         apply_firmware_reply(from, m, rx_ns, fb);
 }
 
 /// A command to one of our joints from another host: a torso velocity (the torso host's, an
 /// input of the estimator), or a VELOCITY_MOVE / SET_CONTROL_MODE to a head joint (someone else
 /// commands the head: recorded per group).
-bool FrameDecoder::apply_command(const Route& r, const PollingMessage& m, std::int64_t rx_ns,
-                                 JointFeedback& fb) const noexcept {
+bool FrameDecoder::apply_command(const Route& r, const PollingHeader& m, const hal::CanFrame& f,
+                                 std::int64_t rx_ns, JointFeedback& fb) const noexcept {
   const bool velocity = m.is(icub_can::Cmd::VELOCITY_MOVE);
   if (!velocity && !m.is(icub_can::Cmd::SET_CONTROL_MODE)) return false;
   const int j = r.dest[m.axis];
@@ -131,8 +130,8 @@ bool FrameDecoder::apply_command(const Route& r, const PollingMessage& m, std::i
   }
   if (!velocity || m.nargs < 4) return false;
   const auto i = static_cast<std::size_t>(j);
-  fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(m.i16(0), can_[i]);
-  fb.torso_cmd_accel_deg_s2[i] = icub_can::accel_from_can(m.i16(2), can_[i]);
+  fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(icub_can::arg_i16(f, 0), can_[i]);
+  fb.torso_cmd_accel_deg_s2[i] = icub_can::accel_from_can(icub_can::arg_i16(f, 2), can_[i]);
   fb.torso_cmd_stamp_ns[i] = rx_ns;
   ++fb.counters.torso_commands;
   return true;

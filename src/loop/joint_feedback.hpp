@@ -96,8 +96,8 @@ class FrameDecoder {
                       EncoderPlausibility& encoders, JointFeedback& fb) const noexcept;
   bool apply_polling(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
                      JointFeedback& fb) const noexcept;
-  bool apply_command(const Route& r, const icub_can::PollingMessage& m, std::int64_t rx_ns,
-                     JointFeedback& fb) const noexcept;
+  bool apply_command(const Route& r, const icub_can::PollingHeader& m, const hal::CanFrame& f,
+                     std::int64_t rx_ns, JointFeedback& fb) const noexcept;
 
   std::array<Route, kRoutedIds> routes_{};
   std::array<icub_can::JointCan, kNumJoints> can_{};
