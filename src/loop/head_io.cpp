@@ -106,7 +106,7 @@ void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
 }
 
 void HeadIo::drain_imu(Transport& transport, std::int64_t now_ns) noexcept {
-  std::array<std::uint8_t, kImuReadChunk> bytes{};
+  std::array<std::uint8_t, kImuReadChunk> bytes;  // not zeroed: only what a read returned is fed
   auto to_configurator = [this](const xsens::MtMessage& m) {
     if (imu_config_.in_progress()) imu_config_.on_message(m);
   };
