@@ -13,6 +13,8 @@ EncoderPlausibility::EncoderPlausibility(const RobotDescription& robot,
     max_deg_[k] = robot.joints[k].max_deg + params.limit_margin_deg;
     reach_deg_s_[k] = robot.joints[k].max_vel_deg_s * params.jump_factor;
   }
+  unmoved_within_reach_ = params.jump_margin_deg >= 0.0 &&
+                          std::all_of(reach_deg_s_.begin(), reach_deg_s_.end(), [](double r) { return r >= 0.0; });
 }
 
 EncoderPlausibility::Verdict EncoderPlausibility::reject(Joint j, Verdict why, double q_deg,

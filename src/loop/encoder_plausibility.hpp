@@ -56,6 +56,12 @@ class EncoderPlausibility {
       ++counters_.out_of_limits;
       return reject(j, Verdict::out_of_limits, q_deg, rx_ns, false);
     }
+    // The same position as the last accepted one (most frames: a joint at rest, or between two
+    // of its ticks) is within any reach that is not negative: accepted without the arithmetic.
+    if (q_deg == last_deg && last_ns != kNever && t.candidate_ns == kNever && unmoved_within_reach_) {
+      accepted(t, rx_ns);
+      return Verdict::accept;
+    }
     // A frame that follows a rejected jump belongs to it (the reach from the last accepted frame
     // grows with time and would let a re-zeroed encoder in unnoticed): it settles or it ends.
     const bool follows_jump =
@@ -106,6 +112,7 @@ class EncoderPlausibility {
   std::array<double, kNumJoints> min_deg_{};
   std::array<double, kNumJoints> max_deg_{};
   std::array<double, kNumJoints> reach_deg_s_{};  ///< the velocity limit x jump_factor
+  bool unmoved_within_reach_ = false;  ///< every reach and the margin >= 0 (the settings' ranges)
   std::array<Track, kNumJoints> tracks_{};
   Counters counters_{};
   Joint last_reanchored_ = Joint::torso_yaw;
