@@ -125,18 +125,6 @@ BoardLifecycle::Restart BoardLifecycle::reset_sign(const AxisObservation& obs,
   return Restart::none;
 }
 
-BoardLifecycle::Frame BoardLifecycle::pending(std::int64_t now_ns) const noexcept {
-  if (state_ == State::handshaking) {
-    return handshake_sent_ns_ == kNever ? Frame::firmware_version : Frame::none;
-  }
-  if (state_ == State::enabling) return kEnableSequence[next_];
-  if (state_ == State::confirming && !queried_ &&
-      now_ns - set_mode_sent_ns_ >= params_.mode_query_delay_ns) {
-    return Frame::get_control_mode;
-  }
-  return Frame::none;
-}
-
 void BoardLifecycle::sent(Frame frame, std::int64_t now_ns) noexcept {
   if (frame == Frame::get_control_mode) {
     queried_ = true;

@@ -105,8 +105,19 @@ class BoardLifecycle {
 
   /// Takes in what the bus said; at most one transition per call.
   void update(const AxisObservation& obs, std::int64_t now_ns) noexcept;
-  /// The setup frame this axis wants sent now (none if nothing is due).
-  Frame pending(std::int64_t now_ns) const noexcept;
+  /// The setup frame this axis wants sent now (none if nothing is due). Inline: it is asked of
+  /// every axis every cycle, and a streaming one has none.
+  Frame pending(std::int64_t now_ns) const noexcept {
+    if (state_ == State::handshaking) {
+      return handshake_sent_ns_ == kNever ? Frame::firmware_version : Frame::none;
+    }
+    if (state_ == State::enabling) return kEnableSequence[next_];
+    if (state_ == State::confirming && !queried_ &&
+        now_ns - set_mode_sent_ns_ >= params_.mode_query_delay_ns) {
+      return Frame::get_control_mode;
+    }
+    return Frame::none;
+  }
   /// The frame pending() returned went out at `now_ns`. A refused send is not reported: the frame
   /// stays pending for the next slot.
   void sent(Frame frame, std::int64_t now_ns) noexcept;
