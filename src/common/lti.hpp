@@ -30,6 +30,18 @@ inline void first_order(double gain, double time_constant_s, Eigen::Matrix2d& A,
 /// matrix-vector one (for N = 2 the same numbers, bit for bit, as the 3 x 3 products, at 40 % of
 /// their instructions). N states (2 for the joint responses; 3 when the identification
 /// integrates the velocity to a position).
+/// Squarings s that bring an exponent of infinity norm `norm` to at most 1/2, and 2^-s.
+inline int series_squarings(double norm, double& scale) noexcept {
+  int squarings = 0;
+  scale = 1.0;
+  while (norm > 0.5 && squarings < 60) {
+    norm *= 0.5;
+    scale *= 0.5;
+    ++squarings;
+  }
+  return squarings;
+}
+
 template <int N>
 inline void zoh_discretize(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, N, 1>& B,
                            double T, Eigen::Matrix<double, N, N>& Phi,
@@ -44,13 +56,8 @@ inline void zoh_discretize(const Eigen::Matrix<double, N, N>& A, const Eigen::Ma
     row << AT.row(i), BT(i);
     norm = std::max(norm, row.cwiseAbs().sum());
   }
-  int squarings = 0;
   double scale = 1.0;  // 2^-squarings
-  while (norm > 0.5 && squarings < 60) {
-    norm *= 0.5;
-    scale *= 0.5;
-    ++squarings;
-  }
+  const int squarings = series_squarings(norm, scale);
   const Square As = AT * scale;
   const Column Bs = BT * scale;
   Phi.setIdentity();
@@ -63,6 +70,53 @@ inline void zoh_discretize(const Eigen::Matrix<double, N, N>& A, const Eigen::Ma
   }
   for (int s = 0; s < squarings; ++s) {
     Gamma = (Phi * Gamma + Gamma).eval();
+    Phi = (Phi * Phi).eval();
+  }
+}
+
+/// The cascade x' = A x + B u, w' = A w + E x (a second copy of the system, driven by E x), u
+/// held over T: x(T) = Phi x(0) + Gamma u, w(T) = Phi w(0) + L x(0) + Lambda u. The exponential
+/// of [[A, 0, B], [E, A, 0], [0, 0, 0]] T by the same scaling and squaring as zoh_discretize,
+/// on its blocks: the k-th term's are (A T)^k / k!, D_k = (D_{k-1} A T + (A T)^{k-1} E T) / k,
+/// (A T)^{k-1} B T / k! and D_{k-1} B T / k; each term and squaring three N x N products.
+template <int N>
+inline void zoh_discretize_cascade(const Eigen::Matrix<double, N, N>& A,
+                                   const Eigen::Matrix<double, N, 1>& B,
+                                   const Eigen::Matrix<double, N, N>& E, double T,
+                                   Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, 1>& Gamma,
+                                   Eigen::Matrix<double, N, N>& L,
+                                   Eigen::Matrix<double, N, 1>& Lambda) noexcept {
+  using Square = Eigen::Matrix<double, N, N>;
+  using Column = Eigen::Matrix<double, N, 1>;
+  double norm = 0.0;  // the block matrix's infinity norm
+  for (int i = 0; i < N; ++i) {
+    const double a = A.row(i).cwiseAbs().sum();
+    norm = std::max(norm, std::max(a + std::abs(B(i)), a + E.row(i).cwiseAbs().sum()) * std::abs(T));
+  }
+  double scale = 1.0;
+  const int squarings = series_squarings(norm, scale);
+  const Square As = A * (T * scale);
+  const Square Es = E * (T * scale);
+  const Column Bs = B * (T * scale);
+  Phi.setIdentity();
+  L.setZero();
+  Gamma.setZero();
+  Lambda.setZero();
+  Square P = Square::Identity();  // (A T)^k / k!
+  Square D = Square::Zero();      // D_k
+  for (int k = 1; k <= 18; ++k) {
+    const double inv_k = 1.0 / static_cast<double>(k);
+    Gamma += (P * Bs) * inv_k;
+    Lambda += (D * Bs) * inv_k;
+    D = ((D * As + P * Es) * inv_k).eval();
+    P = ((P * As) * inv_k).eval();
+    Phi += P;
+    L += D;
+  }
+  for (int s = 0; s < squarings; ++s) {
+    Lambda = (L * Gamma + Phi * Lambda + Lambda).eval();
+    Gamma = (Phi * Gamma + Gamma).eval();
+    L = (L * Phi + Phi * L).eval();
     Phi = (Phi * Phi).eval();
   }
 }

@@ -91,12 +91,11 @@ void JointResponseModel::discretize(double dt) noexcept {
 const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return y_;
   if (dt != dt_) discretize(dt);
-  constexpr std::size_t kMask = kMaxInputs - 1;
-  head_ = (head_ + 1) & static_cast<int>(kMask);
+  head_ = (head_ + 1) & (kMaxInputs - 1);
   Eigen::Vector3d& newest = u_[static_cast<std::size_t>(head_)];
   for (int i = 0; i < 3; ++i) newest(i) = std::isfinite(u(i)) ? u(i) : 0.0;
-  const Eigen::Vector3d& u_old = u_[static_cast<std::size_t>(head_ - n_ - 2) & kMask];  // u_{k-n-2}
-  const Eigen::Vector3d& u_new = u_[static_cast<std::size_t>(head_ - n_ - 1) & kMask];  // u_{k-n-1}
+  const Eigen::Vector3d& u_old = delayed_input(2);
+  const Eigen::Vector3d& u_new = delayed_input(1);
   x_prev_ = x_;
   x_ = (Phi_ * x_ + Gamma1_ * u_old.transpose() + Gamma0_ * u_new.transpose()).eval();
   y_ = x_.row(0).transpose();
@@ -105,11 +104,7 @@ const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double
 }
 
 Eigen::Vector3d JointResponseModel::displacement() const noexcept {
-  // The delayed input over the last step: u_{k-n-2} for its first f, u_{k-n-1} for the rest.
-  constexpr std::size_t kMask = kMaxInputs - 1;
-  const Eigen::Vector3d& u_old = u_[static_cast<std::size_t>(head_ - n_ - 2) & kMask];
-  const Eigen::Vector3d& u_new = u_[static_cast<std::size_t>(head_ - n_ - 1) & kMask];
-  const Eigen::Vector3d u_integral = f_ * u_old + (last_dt_ - f_) * u_new;
+  const Eigen::Vector3d u_integral = f_ * delayed_input(2) + (last_dt_ - f_) * delayed_input(1);
   return (A_inv_.row(0) * (x_ - x_prev_ - B_ * u_integral.transpose())).transpose();
 }
 

@@ -165,6 +165,14 @@ class JointResponseModel {
   /// Whole cycles n of the delay used for the last dt, and the fraction f, s.
   int delay_cycles() const noexcept { return n_; }
   double delay_fraction_s() const noexcept { return f_; }
+  /// The state (column per joint) after the last step, and before it.
+  const Eigen::Matrix<double, 2, 3>& state() const noexcept { return x_; }
+  const Eigen::Matrix<double, 2, 3>& state_before_step() const noexcept { return x_prev_; }
+  /// The delayed input of the last step: u_{k-n-2} over its first f (lag 2), u_{k-n-1} over the
+  /// rest (lag 1).
+  const Eigen::Vector3d& delayed_input(int lag) const noexcept {
+    return u_[static_cast<std::size_t>(head_ - n_ - lag) & static_cast<std::size_t>(kMaxInputs - 1)];
+  }
 
  private:
   void discretize(double dt) noexcept;

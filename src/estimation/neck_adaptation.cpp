@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/lti.hpp"
+
 namespace gazestab::est {
 namespace {
 
@@ -15,7 +17,7 @@ constexpr double kIncrementVariance =
 NeckAdaptation::NeckAdaptation(const NeckAdaptationParams& params,
                                const SecondOrderResponse& configured) noexcept
     : params_(params), configured_(configured) {
-  for (JointResponseModel& m : models_) m.set_input_age_cycles(1);  // the previous cycle's command
+  model_.set_input_age_cycles(1);  // the previous cycle's command
   restart();
 }
 
@@ -30,8 +32,9 @@ void NeckAdaptation::restart() noexcept {
 }
 
 void NeckAdaptation::reset() noexcept {
-  for (JointResponseModel& m : models_) m.reset();
-  displacement_.setZero();
+  model_.reset();
+  w_.setZero();
+  increments_.setZero();
   have_last_ = false;
   warm_up_ = kWarmUpCycles;
 }
@@ -44,15 +47,50 @@ SecondOrderResponse NeckAdaptation::response_at(const Vector& theta) const noexc
 }
 
 void NeckAdaptation::discretize_models() noexcept {
-  const double encoder_delay_s = kBoardCycleS + std::max(age_s_, 0.0);
-  for (int i = 0; i < kParams; ++i) {
-    Vector theta = theta_lin_;
-    if (i > 0) theta(i) += kSensitivityStep;
-    const SecondOrderResponse r = response_at(theta);
-    models_[static_cast<std::size_t>(i)].set_second_order(
-        r.gain, r.natural_period_s, r.damping, r.dead_time_s + encoder_delay_s);
-  }
+  const SecondOrderResponse r = response_at(theta_lin_);
+  model_.set_second_order(r.gain, r.natural_period_s, r.damping,
+                          r.dead_time_s + kBoardCycleS + std::max(age_s_, 0.0));
+  cascade_dt_ = 0.0;  // after the model's own discretization, at the next step
   since_discretized_s_ = 0.0;
+}
+
+void NeckAdaptation::discretize_cascade(double dt) noexcept {
+  const SecondOrderResponse r = response_at(theta_lin_);
+  Eigen::Matrix2d A;
+  Eigen::Vector2d B;
+  lti::second_order(r.gain, r.natural_period_s, r.damping, A, B);
+  Eigen::Matrix2d E = Eigen::Matrix2d::Zero();  // z'' = wn^2 (y - z) - 2 zeta wn z'
+  E(1, 0) = -A(1, 0);
+  // The delayed input changes f into the step, as in the model: the f part, then the rest.
+  const double f = model_.delay_fraction_s();
+  Eigen::Matrix2d Phi_rest, L_rest;
+  Eigen::Vector2d Gamma_rest, Lambda_rest;
+  lti::zoh_discretize_cascade(A, B, E, dt - f, Phi_rest, Gamma_rest, L_rest, Lambda_rest);
+  cascade_Lambda0_ = Lambda_rest;
+  if (f > 0.0) {
+    Eigen::Matrix2d Phi_f, L_f;
+    Eigen::Vector2d Gamma_f, Lambda_f;
+    lti::zoh_discretize_cascade(A, B, E, f, Phi_f, Gamma_f, L_f, Lambda_f);
+    cascade_Phi_.noalias() = Phi_rest * Phi_f;
+    cascade_L_.noalias() = Phi_rest * L_f + L_rest * Phi_f;
+    cascade_Lambda1_.noalias() = Phi_rest * Lambda_f + L_rest * Gamma_f;
+  } else {
+    cascade_Phi_ = Phi_rest;
+    cascade_L_ = L_rest;
+    cascade_Lambda1_.setZero();
+  }
+  cascade_dt_ = dt;
+}
+
+void NeckAdaptation::step_sensitivities() noexcept {
+  const Eigen::Matrix<double, 2, 3> w_prev = w_;
+  w_.noalias() = cascade_Phi_ * w_prev;
+  w_.noalias() += cascade_L_ * model_.state_before_step();
+  w_.noalias() += cascade_Lambda1_ * model_.delayed_input(2).transpose();
+  w_.noalias() += cascade_Lambda0_ * model_.delayed_input(1).transpose();
+  increments_.col(0) += model_.displacement();
+  increments_.middleCols<2>(1) += (w_ - w_prev).transpose();
+  increments_.col(3) += (model_.state().row(0) - model_.state_before_step().row(0)).transpose();
 }
 
 void NeckAdaptation::correct(const Eigen::Vector3d& e,
@@ -80,11 +118,9 @@ void NeckAdaptation::correct(const Eigen::Vector3d& e,
 bool NeckAdaptation::update(const Eigen::Vector3d& q_N, double q_N_age_s,
                             const Eigen::Vector3d& q_N_dot_commanded, double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return false;
-  for (int i = 0; i < kParams; ++i) {
-    JointResponseModel& m = models_[static_cast<std::size_t>(i)];
-    m.step(q_N_dot_commanded, dt);
-    displacement_.col(i) += m.displacement();
-  }
+  model_.step(q_N_dot_commanded, dt);
+  if (dt != cascade_dt_) discretize_cascade(dt);
+  step_sensitivities();
   since_discretized_s_ += dt;
   if (warm_up_ > 0) --warm_up_;
   const bool fresh = q_N.allFinite() && q_N_age_s >= 0.0 && q_N_age_s < dt;
@@ -93,7 +129,7 @@ bool NeckAdaptation::update(const Eigen::Vector3d& q_N, double q_N_age_s,
     if (have_last_ && warm_up_ == 0) sample(q_N - q_last_, dt);
     q_last_ = q_N;
     have_last_ = true;
-    displacement_.setZero();
+    increments_.setZero();
   }
   if (since_discretized_s_ + 1e-9 < kUpdatePeriodS || (theta_.array() == theta_lin_.array()).all()) {
     return false;
@@ -104,15 +140,22 @@ bool NeckAdaptation::update(const Eigen::Vector3d& q_N, double q_N_age_s,
 }
 
 void NeckAdaptation::sample(const Eigen::Vector3d& dq, double dt) noexcept {
-  Eigen::Matrix<double, 3, kParams> psi;
-  psi.col(0) = displacement_.col(0) / theta_lin_(0);  // the increment is linear in K
-  for (int i = 1; i < kParams; ++i) {
-    psi.col(i) = (displacement_.col(i) - displacement_.col(0)) / kSensitivityStep;
-  }
+  const SecondOrderResponse r = response_at(theta_lin_);
+  const auto dz = increments_.col(1);
+  const auto dz_rate = increments_.col(2);
+  // Td moves the delay unless it or the model's delay is held at 0.
+  const double Td_scale = std::max(configured_.dead_time_s, kMinDeadTimeScaleS);
+  const bool delay_free = r.dead_time_s > 0.0 &&
+                          (model_.delay_cycles() > 0 || model_.delay_fraction_s() > 0.0);
+  Eigen::Matrix<double, 3, kParams> psi;  // per relative parameter: d/dtheta = x_configured d/dx
+  psi.col(0) = increments_.col(0) / theta_lin_(0);  // the increment is linear in K
+  psi.col(1) = configured_.natural_period_s * (-2.0 * r.damping * dz - 2.0 * r.natural_period_s * dz_rate);
+  psi.col(2) = configured_.damping * (-2.0 * r.natural_period_s * dz);
+  psi.col(3) = (delay_free ? -Td_scale : 0.0) * increments_.col(3);
   if (!(psi.squaredNorm() > kMinExcitation * kIncrementVariance) || !psi.allFinite()) return;
   // Forgetting, only while informed.
   P_ /= forgetting_(dt, [this](double h) { return std::exp(-h / std::max(params_.memory_s, h)); });
-  correct(dq - displacement_.col(0), psi);
+  correct(dq - increments_.col(0), psi);
 }
 
 }  // namespace gazestab::est

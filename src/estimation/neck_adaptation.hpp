@@ -3,8 +3,7 @@
 // output-error model) from our own neck commands to the neck encoders,
 //   dq_hat_k = int_{t_{k-1}-a}^{t_k-a} G_N(s) e^{-(Td + 1 ms) s} q_N_dot_commanded dt   (3 axes)
 //   e_k      = (q_N(t_k - a) - q_N(t_{k-1} - a)) - dq_hat_k(theta_lin)
-//   psi_k    = d dq_hat_k / d theta   (K: dq_hat / theta_K exactly; Tw, zeta, Td: finite
-//                                      differences of three more models at theta_lin + delta)
+//   psi_k    = d dq_hat_k / d theta   (analytic, at theta_lin; below)
 //   theta   += P psi (e - psi (theta - theta_lin)) / (psi P psi' + R),  P likewise, / lambda
 // with G_N(s) = K / (Tw^2 s^2 + 2 zeta Tw s + 1), a the encoder sample's age (smoothed), 1 ms the
 // boards' cycle before a VELOCITY_MOVE acts, theta = (K, Tw, zeta, Td) relative to the configured
@@ -12,6 +11,12 @@
 // neck-encoder path does not see it at all (the gyro's residual does, and cannot tell a push
 // from a model error); and the output error, unlike an ARX equation error, is not biased by the
 // encoders' coarse quantization (0.088 deg, a 100 Hz difference of 8.8 deg/s).
+// The sensitivities: dq_hat is linear in K (dq_hat / theta_K); with z = y / (Tw^2 s^2 + 2 zeta Tw
+// s + 1), the model's velocity y once more through the plant's denominator (its sensitivity
+// equations: dG/dzeta = -2 Tw s G / den, dG/dTw = -(2 Tw s^2 + 2 zeta s) G / den),
+//   d dq_hat / d zeta = -2 Tw dz,   d dq_hat / d Tw = -2 zeta dz - 2 Tw dz',
+// dz, dz' the change of [z, z'] over the increment, propagated exactly alongside the model
+// (lti::zoh_discretize_cascade); and d dq_hat / d Td = -dy (the delay shifts the integral's ends).
 // Bounded so that nothing external can drag the model away: each parameter within +-bound of the
 // configured one; an update only when the sample carries information (excitation above the
 // noise), forgetting only then, the covariance never above its start, an innovation beyond 10
@@ -21,7 +26,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <array>
 #include <cstdint>
 
 #include "common/per_period.hpp"
@@ -47,8 +51,6 @@ class NeckAdaptation {
   using Matrix = Eigen::Matrix<double, kParams, kParams>;
   /// The models are re-discretized at theta, and a new plant offered, at most this often, s.
   static constexpr double kUpdatePeriodS = 0.1;
-  /// Relative step of the finite-difference sensitivities.
-  static constexpr double kSensitivityStep = 0.02;
   /// A VELOCITY_MOVE acts from the boards' next 1 ms cycle (counted in the sensing latency by
   /// the internal model, in the encoder path here), s.
   /// Scale of the relative Td (a configured Td near 0 still adapts by ms), s.
@@ -89,8 +91,12 @@ class NeckAdaptation {
 
  private:
   SecondOrderResponse response_at(const Vector& theta) const noexcept;
-  /// The models at theta_lin_ (+ delta on Tw, zeta, Td), the encoder age included.
+  /// The model at theta_lin_, the encoder age included; the cascade at the next step.
   void discretize_models() noexcept;
+  /// The cascade's step matrices for the model's period and delay fraction.
+  void discretize_cascade(double dt) noexcept;
+  /// One step of the cascade alongside the model's last; accumulates the increments.
+  void step_sensitivities() noexcept;
   /// One new encoder sample: the increment dq since the last against the models'.
   void sample(const Eigen::Vector3d& dq, double dt) noexcept;
   /// RLS on one sample's increments e (3 axes) with sensitivities psi (3 x kParams).
@@ -98,12 +104,20 @@ class NeckAdaptation {
 
   NeckAdaptationParams params_;
   SecondOrderResponse configured_;
-  /// [0] at theta_lin_, [i] with theta_lin_(i) + kSensitivityStep (i = 1..3: Tw, zeta, Td).
-  std::array<JointResponseModel, kParams> models_{};
+  JointResponseModel model_;  ///< at theta_lin_
+  /// The cascade [z, z'] per joint (column), and its step: w_k = Phi w + L x_{k-1} + Lambda1
+  /// u_{k-n-2} + Lambda0 u_{k-n-1}, x and the delayed inputs the model's.
+  Eigen::Matrix<double, 2, 3> w_ = Eigen::Matrix<double, 2, 3>::Zero();
+  Eigen::Matrix2d cascade_Phi_ = Eigen::Matrix2d::Zero();
+  Eigen::Matrix2d cascade_L_ = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d cascade_Lambda0_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d cascade_Lambda1_ = Eigen::Vector2d::Zero();
+  double cascade_dt_ = 0.0;  ///< the period the cascade is discretized for (0: not yet)
   Vector theta_ = Vector::Ones();
   Vector theta_lin_ = Vector::Ones();  ///< where the models are discretized
   Matrix P_ = Matrix::Identity() * kInitialVariance;
-  Eigen::Matrix<double, 3, kParams> displacement_ = Eigen::Matrix<double, 3, kParams>::Zero();
+  /// Since the last sample, per joint (row): the model's displacement, dz, dz', dy.
+  Eigen::Matrix<double, 3, kParams> increments_ = Eigen::Matrix<double, 3, kParams>::Zero();
   Eigen::Vector3d q_last_ = Eigen::Vector3d::Zero();
   bool have_last_ = false;
   double age_s_ = -1.0;  ///< smoothed encoder age (< 0: none seen yet), s

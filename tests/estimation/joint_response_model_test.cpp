@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "common/lti.hpp"
 #include "estimation/internal_model.hpp"
 #include "internal_model_reference.hpp"
 
@@ -136,6 +137,78 @@ TEST(JointResponseModel, ReparametrizedItKeepsItsStateAndInputHistory) {
   EXPECT_GT(first_after, 0.05);
   // The old state decays with the new response (time constant Tw / zeta = 56 ms).
   EXPECT_LT(max_late, 1e-3);
+}
+
+/// E of the cascade z = y / (Tw^2 s^2 + 2 zeta Tw s + 1): z'' = wn^2 (y - z) - 2 zeta wn z'.
+Eigen::Matrix2d cascade_input(const Eigen::Matrix2d& A) {
+  Eigen::Matrix2d E = Eigen::Matrix2d::Zero();
+  E(1, 0) = -A(1, 0);
+  return E;
+}
+
+TEST(JointResponseSensitivity, TheCascadeIsTheBlockTriangularExponential) {
+  for (const double Tw : {0.016, 0.008}) {
+    for (const double zeta : {0.286, 0.7, 1.0, 2.0}) {
+      for (const double T : {0.001, 0.0037, 0.01, 0.25}) {
+        Eigen::Matrix2d A;
+        Eigen::Vector2d B;
+        lti::second_order(0.978, Tw, zeta, A, B);
+        const Eigen::Matrix2d E = cascade_input(A);
+        Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+        M.topLeftCorner<2, 2>() = A;
+        M.bottomLeftCorner<2, 2>() = E;
+        M.bottomRightCorner<2, 2>() = A;
+        Eigen::Vector4d B4 = Eigen::Vector4d::Zero();
+        B4.head<2>() = B;
+        Eigen::Matrix4d Phi4;
+        Eigen::Vector4d Gamma4;
+        lti::zoh_discretize<4>(M, B4, T, Phi4, Gamma4);
+        Eigen::Matrix2d Phi, L;
+        Eigen::Vector2d Gamma, Lambda;
+        lti::zoh_discretize_cascade(A, B, E, T, Phi, Gamma, L, Lambda);
+        const auto rel = [](const auto& a, const auto& b) { return (a - b).norm() / b.norm(); };
+        EXPECT_LT(rel(Phi, Phi4.topLeftCorner<2, 2>().eval()), 1e-12) << Tw << " " << zeta << " " << T;
+        EXPECT_LT(rel(L, Phi4.bottomLeftCorner<2, 2>().eval()), 1e-12) << Tw << " " << zeta << " " << T;
+        EXPECT_LT(rel(Gamma, Gamma4.head<2>().eval()), 1e-12);
+        EXPECT_LT(rel(Lambda, Gamma4.tail<2>().eval()), 1e-12);
+        EXPECT_EQ((Phi4.topRightCorner<2, 2>().norm()), 0.0);
+      }
+    }
+  }
+}
+
+TEST(JointResponseSensitivity, TheCascadeGivesTheVelocitysDerivativesInZetaAndTw) {
+  // dy/dzeta = -2 Tw z', dy/dTw = -2 Tw z'' - 2 zeta z', against central differences of models.
+  const double K = 0.978, Tw = 0.016, zeta = 0.286, dt = 0.01, h = 1e-6;
+  const auto model = [&](double period, double damping) {
+    return JointResponseModel::second_order(K, period, damping, 0.0);
+  };
+  JointResponseModel y = model(Tw, zeta), z_plus = model(Tw, zeta + h), z_minus = model(Tw, zeta - h),
+                     T_plus = model(Tw + h, zeta), T_minus = model(Tw - h, zeta);
+  Eigen::Matrix2d A, Phi, L;
+  Eigen::Vector2d B, Gamma, Lambda;
+  lti::second_order(K, Tw, zeta, A, B);
+  lti::zoh_discretize_cascade(A, B, cascade_input(A), dt, Phi, Gamma, L, Lambda);
+  Eigen::Matrix<double, 2, 3> w = Eigen::Matrix<double, 2, 3>::Zero();
+  double max_zeta_err = 0.0, max_Tw_err = 0.0, max_dzeta = 0.0, max_dTw = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    const Eigen::Vector3d u = command_at(k);
+    y.step(u, dt);
+    for (JointResponseModel* m : {&z_plus, &z_minus, &T_plus, &T_minus}) m->step(u, dt);
+    w = (Phi * w + L * y.state_before_step() + Lambda * y.delayed_input(1).transpose()).eval();
+    const Eigen::Vector3d z = w.row(0).transpose(), z_rate = w.row(1).transpose();
+    const Eigen::Vector3d z_accel = (y.velocity() - z) / (Tw * Tw) - 2.0 * zeta / Tw * z_rate;
+    const Eigen::Vector3d d_zeta = (z_plus.velocity() - z_minus.velocity()) / (2.0 * h);
+    const Eigen::Vector3d d_Tw = (T_plus.velocity() - T_minus.velocity()) / (2.0 * h);
+    max_zeta_err = std::max(max_zeta_err, (d_zeta + 2.0 * Tw * z_rate).cwiseAbs().maxCoeff());
+    max_Tw_err = std::max(max_Tw_err, (d_Tw + 2.0 * Tw * z_accel + 2.0 * zeta * z_rate).cwiseAbs().maxCoeff());
+    max_dzeta = std::max(max_dzeta, d_zeta.cwiseAbs().maxCoeff());
+    max_dTw = std::max(max_dTw, d_Tw.cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(max_dzeta, 0.05);  // the commands excite both
+  EXPECT_GT(max_dTw, 1.0);
+  EXPECT_LT(max_zeta_err, 1e-6 * max_dzeta);
+  EXPECT_LT(max_Tw_err, 1e-6 * max_dTw);
 }
 
 }  // namespace
