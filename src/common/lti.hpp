@@ -74,6 +74,86 @@ inline void zoh_discretize(const Eigen::Matrix<double, N, N>& A, const Eigen::Ma
   }
 }
 
+/// Below this T sqrt(det A) zoh_discretize_2x2 takes the series: its Gamma = A^-1 (Phi - I) B
+/// is two terms of order T cancelling to one of order T^2 (relative error ~ 8 zeta eps / (wn T)).
+inline constexpr double kMinClosedFormArgument = 0.01;
+
+/// e^{mu T} c, e^{mu T} s and e^{mu T} c - 1 of zoh_discretize_2x2, each to its own precision.
+struct ExponentialTerms {
+  double ec = 0.0, es = 0.0, ec_minus_1 = 0.0;
+};
+
+/// c - 1 and s for x = w T, w = sqrt(|d|): cos and sin(x)/w (d < 0), cosh and sinh(x)/w (d > 0).
+inline void oscillation_terms(double d, double w, double T, double& c_minus_1, double& s) noexcept {
+  const double x = w * T;
+  if (x < 1e-4) {  // critical damping: sin(x)/x, sinh(x)/x to 1e-17, c - 1 = -+x^2/2 (1 -+ x^2/12)
+    const double x2 = d > 0.0 ? x * x : -x * x;
+    s = T * (1.0 + x2 / 6.0);
+    c_minus_1 = 0.5 * x2 * (1.0 + x2 / 12.0);
+  } else if (d < 0.0) {
+    const double h = std::sin(0.5 * x);
+    c_minus_1 = -2.0 * h * h;
+    s = std::sin(x) / w;
+  } else {
+    const double h = std::sinh(0.5 * x);
+    c_minus_1 = 2.0 * h * h;
+    s = std::sinh(x) / w;
+  }
+}
+
+inline ExponentialTerms exponential_terms(double mu, double d, double T) noexcept {
+  const double w = std::sqrt(std::abs(d));
+  const double muT = mu * T;
+  ExponentialTerms t;
+  if (d > 0.0 && w * T > 300.0) {  // cosh, sinh = e^x / 2 in double (e^{mu T} alone underflows)
+    t.ec = 0.5 * std::exp(muT + w * T);
+    t.es = t.ec / w;
+    t.ec_minus_1 = t.ec - 1.0;  // ec < 1/2: stable, mu + w < 0
+    return t;
+  }
+  double c_minus_1 = 0.0, s = T;
+  oscillation_terms(d, w, T, c_minus_1, s);
+  double e = 0.0, em1 = 0.0;  // e^{mu T} and e^{mu T} - 1
+  if (std::abs(muT) < 0.5) {
+    em1 = std::expm1(muT);
+    e = 1.0 + em1;
+  } else {
+    e = std::exp(muT);
+    em1 = e - 1.0;
+  }
+  t.ec = e * (1.0 + c_minus_1);
+  t.es = e * s;
+  t.ec_minus_1 = em1 + e * c_minus_1;
+  return t;
+}
+
+/// zoh_discretize for a 2 x 2 A with det A > 0 (the joint responses; A_inv its inverse) in
+/// closed form. By Cayley-Hamilton, with mu = tr A / 2, N = A - mu I, N^2 = d I, d = mu^2 - det A:
+///   e^{A T} = e^{mu T} (c I + s N),
+/// c = cos(x), s = sin(x) / w with w = sqrt(-d) (underdamped), cosh(x) and sinh(x) / w with
+/// w = sqrt(d) (overdamped), x = w T; s = T sin(x) / x with its series as x -> 0 (critical
+/// damping: no division by a vanishing w). Gamma = A^-1 (Phi - I) B, with Phi - I formed on its
+/// own, without the cancellation of e^{mu T} c - 1 (expm1; c - 1 = -2 sin^2(x/2), 2 sinh^2(x/2)).
+/// Not the series' bits: within 1e-12 of them (joint_response_model_test).
+inline void zoh_discretize_2x2(const Eigen::Matrix2d& A, const Eigen::Matrix2d& A_inv,
+                               const Eigen::Vector2d& B, double T, Eigen::Matrix2d& Phi,
+                               Eigen::Vector2d& Gamma) noexcept {
+  if (!(T * std::sqrt(A.determinant()) >= kMinClosedFormArgument)) {
+    zoh_discretize<2>(A, B, T, Phi, Gamma);
+    return;
+  }
+  const double mu = 0.5 * A.trace();
+  const double d = 0.25 * (A(0, 0) - A(1, 1)) * (A(0, 0) - A(1, 1)) + A(0, 1) * A(1, 0);
+  const ExponentialTerms t = exponential_terms(mu, d, T);
+  Eigen::Matrix2d N = A;
+  N.diagonal().array() -= mu;
+  Phi = t.es * N;
+  Phi.diagonal().array() += t.ec;
+  Eigen::Matrix2d Phi_minus_I = t.es * N;  // on its own: Phi may be 1e-20 and Phi - I near -I
+  Phi_minus_I.diagonal().array() += t.ec_minus_1;
+  Gamma.noalias() = A_inv * (Phi_minus_I * B);
+}
+
 /// The cascade x' = A x + B u, w' = A w + E x (a second copy of the system, driven by E x), u
 /// held over T: x(T) = Phi x(0) + Gamma u, w(T) = Phi w(0) + L x(0) + Lambda u. The exponential
 /// of [[A, 0, B], [E, A, 0], [0, 0, 0]] T by the same scaling and squaring as zoh_discretize,

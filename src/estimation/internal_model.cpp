@@ -77,12 +77,12 @@ void JointResponseModel::discretize(double dt) noexcept {
     // Two exponentials, not three: Phi = e^{A (dt-f)} e^{A f}.
     Eigen::Matrix2d Phi_rest, Phi_f;
     Eigen::Vector2d Gamma_f;
-    lti::zoh_discretize(A_, B_, dt - f_, Phi_rest, Gamma0_);
-    lti::zoh_discretize(A_, B_, f_, Phi_f, Gamma_f);
+    lti::zoh_discretize_2x2(A_, A_inv_, B_, dt - f_, Phi_rest, Gamma0_);
+    lti::zoh_discretize_2x2(A_, A_inv_, B_, f_, Phi_f, Gamma_f);
     Phi_.noalias() = Phi_rest * Phi_f;
     Gamma1_.noalias() = Phi_rest * Gamma_f;
   } else {
-    lti::zoh_discretize(A_, B_, dt, Phi_, Gamma0_);
+    lti::zoh_discretize_2x2(A_, A_inv_, B_, dt, Phi_, Gamma0_);
     Gamma1_.setZero();
   }
   dt_ = dt;

@@ -1,7 +1,11 @@
 // JointResponseModel: the exact discretisation of a delayed joint response against RK4.
 #include <gtest/gtest.h>
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include <cmath>
+#include <limits>
+#include <string>
 #include <vector>
 
 #include "common/lti.hpp"
@@ -209,6 +213,70 @@ TEST(JointResponseSensitivity, TheCascadeGivesTheVelocitysDerivativesInZetaAndTw
   EXPECT_GT(max_dTw, 1.0);
   EXPECT_LT(max_zeta_err, 1e-6 * max_dzeta);
   EXPECT_LT(max_Tw_err, 1e-6 * max_dTw);
+}
+
+/// Phi and Gamma from Eigen's matrix exponential of [[A, B], [0, 0]] T (Pade, unsupported module),
+/// in long double and balanced (the state scaled by S = diag(1, wn): the companion form's wn^2
+/// entry would otherwise ask for many more squarings), so that its own rounding stays below 1e-14.
+void reference_zoh(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, double T, Eigen::Matrix2d& Phi,
+                   Eigen::Vector2d& Gamma) {
+  using Matrix3l = Eigen::Matrix<long double, 3, 3>;
+  const long double wn = A(1, 0) != 0.0 ? std::sqrt(static_cast<long double>(std::abs(A(1, 0)))) : 1.0L;
+  Matrix3l S = Matrix3l::Identity();
+  S(1, 1) = wn;
+  Matrix3l M = Matrix3l::Zero();
+  M.topLeftCorner<2, 2>() = A.cast<long double>() * static_cast<long double>(T);
+  M.topRightCorner<2, 1>() = B.cast<long double>() * static_cast<long double>(T);
+  const Matrix3l S_inv = S.inverse();
+  const Matrix3l E = S * (S_inv * M * S).exp() * S_inv;
+  Phi = E.topLeftCorner<2, 2>().cast<double>();
+  Gamma = E.topRightCorner<2, 1>().cast<double>();
+}
+
+double relative(const auto& a, const auto& b) {
+  return (a - b).norm() / std::max(b.norm(), std::numeric_limits<double>::min());
+}
+
+TEST(JointResponseDiscretization, TheClosedFormIsTheExponentialFromCriticalDampingToTinyAndLongPeriods) {
+  int closed_forms = 0, cases = 0;
+  for (const double Tw : {1e-4, 0.008, 0.016, 0.1}) {
+    for (const double zeta : {1e-3, 0.286, 0.7, 1.0 - 1e-9, 1.0 - 1e-6, 1.0, 1.0 + 1e-6, 1.5, 5.0}) {
+      for (const double T : {1e-9, 1e-6, 1e-4, 1e-3, 0.0037, 0.01, 0.1, 1.0}) {
+        Eigen::Matrix2d A, Phi, Phi_ref, Phi_series;
+        Eigen::Vector2d B, Gamma, Gamma_ref, Gamma_series;
+        lti::second_order(0.978, Tw, zeta, A, B);
+        lti::zoh_discretize_2x2(A, A.inverse(), B, T, Phi, Gamma);
+        reference_zoh(A, B, T, Phi_ref, Gamma_ref);
+        lti::zoh_discretize<2>(A, B, T, Phi_series, Gamma_series);
+        const std::string at = "Tw " + std::to_string(Tw) + " zeta " + std::to_string(zeta) + " T " + std::to_string(T);
+        if (T / Tw > 1e3) continue;  // beyond 160 periods the rounding of w T shows in the phase
+        ++cases;
+        EXPECT_LT(relative(Phi, Phi_ref), 1e-12) << at;
+        EXPECT_LT(relative(Gamma, Gamma_ref), 1e-12) << at;
+        if (T / (Tw * Tw) <= 300.0) {  // the series it replaces, where its few squarings do not show
+          EXPECT_LT(relative(Phi, Phi_series), 1e-12) << at;
+          EXPECT_LT(relative(Gamma, Gamma_series), 1e-12) << at;
+        }
+        if (T / Tw >= lti::kMinClosedFormArgument) ++closed_forms;
+      }
+    }
+  }
+  EXPECT_GT(2 * closed_forms, cases);  // most of the grid is the closed form's, not the series'
+}
+
+TEST(JointResponseDiscretization, TheClosedFormOfAFirstOrderResponse) {
+  for (const double tau : {1e-4, 0.05, 1.0}) {
+    for (const double T : {1e-6, 0.001, 0.01, 0.1}) {
+      Eigen::Matrix2d A, Phi, Phi_ref;
+      Eigen::Vector2d B, Gamma, Gamma_ref;
+      lti::first_order(1.0, tau, A, B);
+      lti::zoh_discretize_2x2(A, A.inverse(), B, T, Phi, Gamma);
+      reference_zoh(A, B, T, Phi_ref, Gamma_ref);
+      EXPECT_LT(relative(Phi, Phi_ref), 1e-12) << tau << " " << T;
+      EXPECT_LT(relative(Gamma, Gamma_ref), 1e-12) << tau << " " << T;
+      EXPECT_NEAR(Gamma(0), -std::expm1(-T / tau), 1e-15);
+    }
+  }
 }
 
 }  // namespace
