@@ -26,6 +26,22 @@ JointResponseModel JointResponseModel::second_order(double gain, double natural_
   return m;
 }
 
+void DelaySensitivity::discretize(const Eigen::Matrix2d& A, const Eigen::Vector2d& B,
+                                  const Eigen::Matrix2d& Phi, const Eigen::Matrix2d& Phi_rest) noexcept {
+  Phi_ = Phi;
+  delayed_B_.noalias() = Phi_rest * B;
+  B_ = B;
+  A_inv_row0_ = A.inverse().row(0);  // det = 1/Tw^2 > 0
+}
+
+Eigen::Vector3d DelaySensitivity::step(const JointResponseModel& model) noexcept {
+  const Eigen::RowVector3d du = (model.delayed_input(2) - model.delayed_input(1)).transpose();
+  const Eigen::Matrix<double, 2, 3> S_prev = S_;
+  S_.noalias() = Phi_ * S_prev;
+  S_.noalias() += delayed_B_ * du;
+  return (A_inv_row0_ * (S_ - S_prev - B_ * du)).transpose();
+}
+
 JointResponseModel JointResponseModel::first_order(double gain, double time_constant_s,
                                                    double delay_s) noexcept {
   JointResponseModel m;

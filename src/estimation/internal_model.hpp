@@ -196,6 +196,30 @@ class JointResponseModel {
   double last_dt_ = 0.0;  ///< of the last step (0: none since reset)
 };
 
+/// The derivative in its delay D of a second-order JointResponseModel's displacement over each
+/// step, with the state's sensitivity S = dx/dD carried from step to step: with D = n dt + f,
+///   S_k = Phi S_{k-1} + e^{A (dt-f)} B (u_{k-n-2} - u_{k-n-1})   (dGamma1/df = -dGamma0/df),
+///   d displacement / dD = A^-1 (S_k - S_{k-1} - B (u_{k-n-2} - u_{k-n-1})).
+/// Not -(y_k - y_{k-1}): that holds only for a model whose delay has not changed for a while;
+/// re-discretized at a new delay, the model keeps its state and reads other inputs, and its
+/// output is then no time shift of any, for a few time constants after.
+class DelaySensitivity {
+ public:
+  /// The model's A and B, Phi = e^{A dt} and Phi_rest = e^{A (dt - f)} of its discretization.
+  void discretize(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, const Eigen::Matrix2d& Phi,
+                  const Eigen::Matrix2d& Phi_rest) noexcept;
+  void reset() noexcept { S_.setZero(); }
+  /// After the model's step: the derivative of its displacement over that step in D, rad/s.
+  Eigen::Vector3d step(const JointResponseModel& model) noexcept;
+
+ private:
+  Eigen::Matrix<double, 2, 3> S_ = Eigen::Matrix<double, 2, 3>::Zero();  ///< column per joint
+  Eigen::Matrix2d Phi_ = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d delayed_B_ = Eigen::Vector2d::Zero();  ///< e^{A (dt - f)} B
+  Eigen::Vector2d B_ = Eigen::Vector2d::Zero();
+  Eigen::RowVector2d A_inv_row0_ = Eigen::RowVector2d::Zero();
+};
+
 class InternalModelEstimator {
  public:
   explicit InternalModelEstimator(const InternalModelParams& params = {}) noexcept;

@@ -34,6 +34,7 @@ void NeckAdaptation::restart() noexcept {
 void NeckAdaptation::reset() noexcept {
   model_.reset();
   w_.setZero();
+  delay_sensitivity_.reset();
   increments_.setZero();
   have_last_ = false;
   warm_up_ = kWarmUpCycles;
@@ -72,10 +73,12 @@ void NeckAdaptation::discretize_cascade(double dt) noexcept {
     Eigen::Vector2d Gamma_f, Lambda_f;
     lti::zoh_discretize_cascade(A, B, E, f, Phi_f, Gamma_f, L_f, Lambda_f);
     cascade_Phi_.noalias() = Phi_rest * Phi_f;
+    delay_sensitivity_.discretize(A, B, cascade_Phi_, Phi_rest);
     cascade_L_.noalias() = Phi_rest * L_f + L_rest * Phi_f;
     cascade_Lambda1_.noalias() = Phi_rest * Lambda_f + L_rest * Gamma_f;
   } else {
     cascade_Phi_ = Phi_rest;
+    delay_sensitivity_.discretize(A, B, Phi_rest, Phi_rest);
     cascade_L_ = L_rest;
     cascade_Lambda1_.setZero();
   }
@@ -90,7 +93,7 @@ void NeckAdaptation::step_sensitivities() noexcept {
   w_.noalias() += cascade_Lambda0_ * model_.delayed_input(1).transpose();
   increments_.col(0) += model_.displacement();
   increments_.middleCols<2>(1) += (w_ - w_prev).transpose();
-  increments_.col(3) += (model_.state().row(0) - model_.state_before_step().row(0)).transpose();
+  increments_.col(3) += delay_sensitivity_.step(model_);
 }
 
 void NeckAdaptation::correct(const Eigen::Vector3d& e,
@@ -151,7 +154,7 @@ void NeckAdaptation::sample(const Eigen::Vector3d& dq, double dt) noexcept {
   psi.col(0) = increments_.col(0) / theta_lin_(0);  // the increment is linear in K
   psi.col(1) = configured_.natural_period_s * (-2.0 * r.damping * dz - 2.0 * r.natural_period_s * dz_rate);
   psi.col(2) = configured_.damping * (-2.0 * r.natural_period_s * dz);
-  psi.col(3) = (delay_free ? -Td_scale : 0.0) * increments_.col(3);
+  psi.col(3) = (delay_free ? Td_scale : 0.0) * increments_.col(3);
   if (!(psi.squaredNorm() > kMinExcitation * kIncrementVariance) || !psi.allFinite()) return;
   // Forgetting, only while informed.
   P_ /= forgetting_(dt, [this](double h) { return std::exp(-h / std::max(params_.memory_s, h)); });

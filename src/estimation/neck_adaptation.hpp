@@ -16,7 +16,9 @@
 // equations: dG/dzeta = -2 Tw s G / den, dG/dTw = -(2 Tw s^2 + 2 zeta s) G / den),
 //   d dq_hat / d zeta = -2 Tw dz,   d dq_hat / d Tw = -2 zeta dz - 2 Tw dz',
 // dz, dz' the change of [z, z'] over the increment, propagated exactly alongside the model
-// (lti::zoh_discretize_cascade); and d dq_hat / d Td = -dy (the delay shifts the integral's ends).
+// (lti::zoh_discretize_cascade); and d dq_hat / d Td from the model state's sensitivity to its
+// delay, carried across the re-discretizations (DelaySensitivity; not -dy, the shift of the
+// integral's ends, which after each change of the delay is wrong for a few time constants).
 // Bounded so that nothing external can drag the model away: each parameter within +-bound of the
 // configured one; an update only when the sample carries information (excitation above the
 // noise), forgetting only then, the covariance never above its start, an innovation beyond 10
@@ -112,11 +114,13 @@ class NeckAdaptation {
   Eigen::Matrix2d cascade_L_ = Eigen::Matrix2d::Zero();
   Eigen::Vector2d cascade_Lambda0_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d cascade_Lambda1_ = Eigen::Vector2d::Zero();
+  DelaySensitivity delay_sensitivity_;  ///< of model_'s displacement, in its delay
   double cascade_dt_ = 0.0;  ///< the period the cascade is discretized for (0: not yet)
   Vector theta_ = Vector::Ones();
   Vector theta_lin_ = Vector::Ones();  ///< where the models are discretized
   Matrix P_ = Matrix::Identity() * kInitialVariance;
-  /// Since the last sample, per joint (row): the model's displacement, dz, dz', dy.
+  /// Since the last sample, per joint (row): the model's displacement, dz, dz' and the
+  /// displacement's derivative in the delay.
   Eigen::Matrix<double, 3, kParams> increments_ = Eigen::Matrix<double, 3, kParams>::Zero();
   Eigen::Vector3d q_last_ = Eigen::Vector3d::Zero();
   bool have_last_ = false;

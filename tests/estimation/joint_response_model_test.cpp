@@ -215,6 +215,54 @@ TEST(JointResponseSensitivity, TheCascadeGivesTheVelocitysDerivativesInZetaAndTw
   EXPECT_LT(max_Tw_err, 1e-6 * max_dTw);
 }
 
+TEST(JointResponseSensitivity, TheDelaySensitivityHoldsAcrossAChangeOfTheDelay) {
+  // A model re-discretized at a new delay (27 -> 31.4 ms, across a whole cycle; the two delays
+  // read different inputs then, the two sides of the command's step at 25) keeps its state;
+  // the derivative of its displacement in the delay against central differences of models at
+  // D +- h that change alike, on every step. -(y_k - y_{k-1}), the shift of the integral's ends,
+  // is that derivative only while the delay has not changed for a while.
+  const double K = 0.978, Tw = 0.016, zeta = 0.286, dt = 0.01, h = 1e-6;
+  const double D0 = 0.027, D1 = 0.0314;
+  constexpr int kChange = 29;
+  Eigen::Matrix2d A;
+  Eigen::Vector2d B;
+  lti::second_order(K, Tw, zeta, A, B);
+  JointResponseModel m = JointResponseModel::second_order(K, Tw, zeta, D0);
+  JointResponseModel m_plus = JointResponseModel::second_order(K, Tw, zeta, D0 + h);
+  JointResponseModel m_minus = JointResponseModel::second_order(K, Tw, zeta, D0 - h);
+  DelaySensitivity sensitivity;
+  const auto discretize = [&] {
+    Eigen::Matrix2d Phi, Phi_rest;
+    Eigen::Vector2d Gamma;
+    lti::zoh_discretize<2>(A, B, dt, Phi, Gamma);
+    lti::zoh_discretize<2>(A, B, dt - m.delay_fraction_s(), Phi_rest, Gamma);
+    sensitivity.discretize(A, B, Phi, Phi_rest);
+  };
+  double max_err = 0.0, max_shift_err = 0.0, max_d = 0.0;
+  for (int k = 0; k < 80; ++k) {
+    if (k == kChange) {
+      m.set_second_order(K, Tw, zeta, D1);
+      m_plus.set_second_order(K, Tw, zeta, D1 + h);
+      m_minus.set_second_order(K, Tw, zeta, D1 - h);
+    }
+    const Eigen::Vector3d u = command_at(k);
+    m.step(u, dt);
+    m_plus.step(u, dt);
+    m_minus.step(u, dt);
+    if (k == 0 || k == kChange) discretize();
+    const Eigen::Vector3d d = sensitivity.step(m);
+    const Eigen::Vector3d d_ref = (m_plus.displacement() - m_minus.displacement()) / (2.0 * h);
+    const Eigen::Vector3d shift = -(m.state().row(0) - m.state_before_step().row(0)).transpose();
+    max_err = std::max(max_err, (d - d_ref).cwiseAbs().maxCoeff());
+    if (k >= kChange) max_shift_err = std::max(max_shift_err, (shift - d_ref).cwiseAbs().maxCoeff());
+    max_d = std::max(max_d, d_ref.cwiseAbs().maxCoeff());
+  }
+  EXPECT_EQ(m.delay_cycles(), 3);  // the change crossed a cycle: 2 + 7 ms -> 3 + 1.4 ms
+  EXPECT_GT(max_d, 0.1);           // the commands excite it
+  EXPECT_LT(max_err, 1e-6 * max_d);
+  EXPECT_GT(max_shift_err, 0.05 * max_d);  // the case the shift gets wrong
+}
+
 /// Phi and Gamma from Eigen's matrix exponential of [[A, B], [0, 0]] T (Pade, unsupported module),
 /// in long double and balanced (the state scaled by S = diag(1, wn): the companion form's wn^2
 /// entry would otherwise ask for many more squarings), so that its own rounding stays below 1e-14.
