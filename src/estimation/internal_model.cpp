@@ -26,6 +26,22 @@ JointResponseModel JointResponseModel::second_order(double gain, double natural_
   return m;
 }
 
+void DelaySensitivity::discretize(const Eigen::Matrix2d& A, const Eigen::Vector2d& B,
+                                  const Eigen::Matrix2d& Phi, const Eigen::Matrix2d& Phi_rest) noexcept {
+  Phi_ = Phi;
+  delayed_B_.noalias() = Phi_rest * B;
+  B_ = B;
+  A_inv_row0_ = A.inverse().row(0);  // det = 1/Tw^2 > 0
+}
+
+Eigen::Vector3d DelaySensitivity::step(const JointResponseModel& model) noexcept {
+  const Eigen::RowVector3d du = (model.delayed_input(2) - model.delayed_input(1)).transpose();
+  const Eigen::Matrix<double, 2, 3> S_prev = S_;
+  S_.noalias() = Phi_ * S_prev;
+  S_.noalias() += delayed_B_ * du;
+  return (A_inv_row0_ * (S_ - S_prev - B_ * du)).transpose();
+}
+
 JointResponseModel JointResponseModel::first_order(double gain, double time_constant_s,
                                                    double delay_s) noexcept {
   JointResponseModel m;
@@ -77,12 +93,12 @@ void JointResponseModel::discretize(double dt) noexcept {
     // Two exponentials, not three: Phi = e^{A (dt-f)} e^{A f}.
     Eigen::Matrix2d Phi_rest, Phi_f;
     Eigen::Vector2d Gamma_f;
-    lti::zoh_discretize(A_, B_, dt - f_, Phi_rest, Gamma0_);
-    lti::zoh_discretize(A_, B_, f_, Phi_f, Gamma_f);
+    lti::zoh_discretize_2x2(A_, A_inv_, B_, dt - f_, Phi_rest, Gamma0_);
+    lti::zoh_discretize_2x2(A_, A_inv_, B_, f_, Phi_f, Gamma_f);
     Phi_.noalias() = Phi_rest * Phi_f;
     Gamma1_.noalias() = Phi_rest * Gamma_f;
   } else {
-    lti::zoh_discretize(A_, B_, dt, Phi_, Gamma0_);
+    lti::zoh_discretize_2x2(A_, A_inv_, B_, dt, Phi_, Gamma0_);
     Gamma1_.setZero();
   }
   dt_ = dt;
@@ -91,12 +107,11 @@ void JointResponseModel::discretize(double dt) noexcept {
 const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return y_;
   if (dt != dt_) discretize(dt);
-  constexpr std::size_t kMask = kMaxInputs - 1;
-  head_ = (head_ + 1) & static_cast<int>(kMask);
+  head_ = (head_ + 1) & (kMaxInputs - 1);
   Eigen::Vector3d& newest = u_[static_cast<std::size_t>(head_)];
   for (int i = 0; i < 3; ++i) newest(i) = std::isfinite(u(i)) ? u(i) : 0.0;
-  const Eigen::Vector3d& u_old = u_[static_cast<std::size_t>(head_ - n_ - 2) & kMask];  // u_{k-n-2}
-  const Eigen::Vector3d& u_new = u_[static_cast<std::size_t>(head_ - n_ - 1) & kMask];  // u_{k-n-1}
+  const Eigen::Vector3d& u_old = delayed_input(2);
+  const Eigen::Vector3d& u_new = delayed_input(1);
   x_prev_ = x_;
   x_ = (Phi_ * x_ + Gamma1_ * u_old.transpose() + Gamma0_ * u_new.transpose()).eval();
   y_ = x_.row(0).transpose();
@@ -105,11 +120,7 @@ const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double
 }
 
 Eigen::Vector3d JointResponseModel::displacement() const noexcept {
-  // The delayed input over the last step: u_{k-n-2} for its first f, u_{k-n-1} for the rest.
-  constexpr std::size_t kMask = kMaxInputs - 1;
-  const Eigen::Vector3d& u_old = u_[static_cast<std::size_t>(head_ - n_ - 2) & kMask];
-  const Eigen::Vector3d& u_new = u_[static_cast<std::size_t>(head_ - n_ - 1) & kMask];
-  const Eigen::Vector3d u_integral = f_ * u_old + (last_dt_ - f_) * u_new;
+  const Eigen::Vector3d u_integral = f_ * delayed_input(2) + (last_dt_ - f_) * delayed_input(1);
   return (A_inv_.row(0) * (x_ - x_prev_ - B_ * u_integral.transpose())).transpose();
 }
 

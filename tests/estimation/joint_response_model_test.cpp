@@ -1,9 +1,14 @@
 // JointResponseModel: the exact discretisation of a delayed joint response against RK4.
 #include <gtest/gtest.h>
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include <cmath>
+#include <limits>
+#include <string>
 #include <vector>
 
+#include "common/lti.hpp"
 #include "estimation/internal_model.hpp"
 #include "internal_model_reference.hpp"
 
@@ -136,6 +141,190 @@ TEST(JointResponseModel, ReparametrizedItKeepsItsStateAndInputHistory) {
   EXPECT_GT(first_after, 0.05);
   // The old state decays with the new response (time constant Tw / zeta = 56 ms).
   EXPECT_LT(max_late, 1e-3);
+}
+
+/// E of the cascade z = y / (Tw^2 s^2 + 2 zeta Tw s + 1): z'' = wn^2 (y - z) - 2 zeta wn z'.
+Eigen::Matrix2d cascade_input(const Eigen::Matrix2d& A) {
+  Eigen::Matrix2d E = Eigen::Matrix2d::Zero();
+  E(1, 0) = -A(1, 0);
+  return E;
+}
+
+TEST(JointResponseSensitivity, TheCascadeIsTheBlockTriangularExponential) {
+  for (const double Tw : {0.016, 0.008}) {
+    for (const double zeta : {0.286, 0.7, 1.0, 2.0}) {
+      for (const double T : {0.001, 0.0037, 0.01, 0.25}) {
+        Eigen::Matrix2d A;
+        Eigen::Vector2d B;
+        lti::second_order(0.978, Tw, zeta, A, B);
+        const Eigen::Matrix2d E = cascade_input(A);
+        Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+        M.topLeftCorner<2, 2>() = A;
+        M.bottomLeftCorner<2, 2>() = E;
+        M.bottomRightCorner<2, 2>() = A;
+        Eigen::Vector4d B4 = Eigen::Vector4d::Zero();
+        B4.head<2>() = B;
+        Eigen::Matrix4d Phi4;
+        Eigen::Vector4d Gamma4;
+        lti::zoh_discretize<4>(M, B4, T, Phi4, Gamma4);
+        Eigen::Matrix2d Phi, L;
+        Eigen::Vector2d Gamma, Lambda;
+        lti::zoh_discretize_cascade(A, B, E, T, Phi, Gamma, L, Lambda);
+        const auto rel = [](const auto& a, const auto& b) { return (a - b).norm() / b.norm(); };
+        EXPECT_LT(rel(Phi, Phi4.topLeftCorner<2, 2>().eval()), 1e-12) << Tw << " " << zeta << " " << T;
+        EXPECT_LT(rel(L, Phi4.bottomLeftCorner<2, 2>().eval()), 1e-12) << Tw << " " << zeta << " " << T;
+        EXPECT_LT(rel(Gamma, Gamma4.head<2>().eval()), 1e-12);
+        EXPECT_LT(rel(Lambda, Gamma4.tail<2>().eval()), 1e-12);
+        EXPECT_EQ((Phi4.topRightCorner<2, 2>().norm()), 0.0);
+      }
+    }
+  }
+}
+
+TEST(JointResponseSensitivity, TheCascadeGivesTheVelocitysDerivativesInZetaAndTw) {
+  // dy/dzeta = -2 Tw z', dy/dTw = -2 Tw z'' - 2 zeta z', against central differences of models.
+  const double K = 0.978, Tw = 0.016, zeta = 0.286, dt = 0.01, h = 1e-6;
+  const auto model = [&](double period, double damping) {
+    return JointResponseModel::second_order(K, period, damping, 0.0);
+  };
+  JointResponseModel y = model(Tw, zeta), z_plus = model(Tw, zeta + h), z_minus = model(Tw, zeta - h),
+                     T_plus = model(Tw + h, zeta), T_minus = model(Tw - h, zeta);
+  Eigen::Matrix2d A, Phi, L;
+  Eigen::Vector2d B, Gamma, Lambda;
+  lti::second_order(K, Tw, zeta, A, B);
+  lti::zoh_discretize_cascade(A, B, cascade_input(A), dt, Phi, Gamma, L, Lambda);
+  Eigen::Matrix<double, 2, 3> w = Eigen::Matrix<double, 2, 3>::Zero();
+  double max_zeta_err = 0.0, max_Tw_err = 0.0, max_dzeta = 0.0, max_dTw = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    const Eigen::Vector3d u = command_at(k);
+    y.step(u, dt);
+    for (JointResponseModel* m : {&z_plus, &z_minus, &T_plus, &T_minus}) m->step(u, dt);
+    w = (Phi * w + L * y.state_before_step() + Lambda * y.delayed_input(1).transpose()).eval();
+    const Eigen::Vector3d z = w.row(0).transpose(), z_rate = w.row(1).transpose();
+    const Eigen::Vector3d z_accel = (y.velocity() - z) / (Tw * Tw) - 2.0 * zeta / Tw * z_rate;
+    const Eigen::Vector3d d_zeta = (z_plus.velocity() - z_minus.velocity()) / (2.0 * h);
+    const Eigen::Vector3d d_Tw = (T_plus.velocity() - T_minus.velocity()) / (2.0 * h);
+    max_zeta_err = std::max(max_zeta_err, (d_zeta + 2.0 * Tw * z_rate).cwiseAbs().maxCoeff());
+    max_Tw_err = std::max(max_Tw_err, (d_Tw + 2.0 * Tw * z_accel + 2.0 * zeta * z_rate).cwiseAbs().maxCoeff());
+    max_dzeta = std::max(max_dzeta, d_zeta.cwiseAbs().maxCoeff());
+    max_dTw = std::max(max_dTw, d_Tw.cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(max_dzeta, 0.05);  // the commands excite both
+  EXPECT_GT(max_dTw, 1.0);
+  EXPECT_LT(max_zeta_err, 1e-6 * max_dzeta);
+  EXPECT_LT(max_Tw_err, 1e-6 * max_dTw);
+}
+
+TEST(JointResponseSensitivity, TheDelaySensitivityHoldsAcrossAChangeOfTheDelay) {
+  // A model re-discretized at a new delay (27 -> 31.4 ms, across a whole cycle; the two delays
+  // read different inputs then, the two sides of the command's step at 25) keeps its state;
+  // the derivative of its displacement in the delay against central differences of models at
+  // D +- h that change alike, on every step. -(y_k - y_{k-1}), the shift of the integral's ends,
+  // is that derivative only while the delay has not changed for a while.
+  const double K = 0.978, Tw = 0.016, zeta = 0.286, dt = 0.01, h = 1e-6;
+  const double D0 = 0.027, D1 = 0.0314;
+  constexpr int kChange = 29;
+  Eigen::Matrix2d A;
+  Eigen::Vector2d B;
+  lti::second_order(K, Tw, zeta, A, B);
+  JointResponseModel m = JointResponseModel::second_order(K, Tw, zeta, D0);
+  JointResponseModel m_plus = JointResponseModel::second_order(K, Tw, zeta, D0 + h);
+  JointResponseModel m_minus = JointResponseModel::second_order(K, Tw, zeta, D0 - h);
+  DelaySensitivity sensitivity;
+  const auto discretize = [&] {
+    Eigen::Matrix2d Phi, Phi_rest;
+    Eigen::Vector2d Gamma;
+    lti::zoh_discretize<2>(A, B, dt, Phi, Gamma);
+    lti::zoh_discretize<2>(A, B, dt - m.delay_fraction_s(), Phi_rest, Gamma);
+    sensitivity.discretize(A, B, Phi, Phi_rest);
+  };
+  double max_err = 0.0, max_shift_err = 0.0, max_d = 0.0;
+  for (int k = 0; k < 80; ++k) {
+    if (k == kChange) {
+      m.set_second_order(K, Tw, zeta, D1);
+      m_plus.set_second_order(K, Tw, zeta, D1 + h);
+      m_minus.set_second_order(K, Tw, zeta, D1 - h);
+    }
+    const Eigen::Vector3d u = command_at(k);
+    m.step(u, dt);
+    m_plus.step(u, dt);
+    m_minus.step(u, dt);
+    if (k == 0 || k == kChange) discretize();
+    const Eigen::Vector3d d = sensitivity.step(m);
+    const Eigen::Vector3d d_ref = (m_plus.displacement() - m_minus.displacement()) / (2.0 * h);
+    const Eigen::Vector3d shift = -(m.state().row(0) - m.state_before_step().row(0)).transpose();
+    max_err = std::max(max_err, (d - d_ref).cwiseAbs().maxCoeff());
+    if (k >= kChange) max_shift_err = std::max(max_shift_err, (shift - d_ref).cwiseAbs().maxCoeff());
+    max_d = std::max(max_d, d_ref.cwiseAbs().maxCoeff());
+  }
+  EXPECT_EQ(m.delay_cycles(), 3);  // the change crossed a cycle: 2 + 7 ms -> 3 + 1.4 ms
+  EXPECT_GT(max_d, 0.1);           // the commands excite it
+  EXPECT_LT(max_err, 1e-6 * max_d);
+  EXPECT_GT(max_shift_err, 0.05 * max_d);  // the case the shift gets wrong
+}
+
+/// Phi and Gamma from Eigen's matrix exponential of [[A, B], [0, 0]] T (Pade, unsupported module),
+/// in long double and balanced (the state scaled by S = diag(1, wn): the companion form's wn^2
+/// entry would otherwise ask for many more squarings), so that its own rounding stays below 1e-14.
+void reference_zoh(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, double T, Eigen::Matrix2d& Phi,
+                   Eigen::Vector2d& Gamma) {
+  using Matrix3l = Eigen::Matrix<long double, 3, 3>;
+  const long double wn = A(1, 0) != 0.0 ? std::sqrt(static_cast<long double>(std::abs(A(1, 0)))) : 1.0L;
+  Matrix3l S = Matrix3l::Identity();
+  S(1, 1) = wn;
+  Matrix3l M = Matrix3l::Zero();
+  M.topLeftCorner<2, 2>() = A.cast<long double>() * static_cast<long double>(T);
+  M.topRightCorner<2, 1>() = B.cast<long double>() * static_cast<long double>(T);
+  const Matrix3l S_inv = S.inverse();
+  const Matrix3l E = S * (S_inv * M * S).exp() * S_inv;
+  Phi = E.topLeftCorner<2, 2>().cast<double>();
+  Gamma = E.topRightCorner<2, 1>().cast<double>();
+}
+
+double relative(const auto& a, const auto& b) {
+  return (a - b).norm() / std::max(b.norm(), std::numeric_limits<double>::min());
+}
+
+TEST(JointResponseDiscretization, TheClosedFormIsTheExponentialFromCriticalDampingToTinyAndLongPeriods) {
+  int closed_forms = 0, cases = 0;
+  for (const double Tw : {1e-4, 0.008, 0.016, 0.1}) {
+    for (const double zeta : {1e-3, 0.286, 0.7, 1.0 - 1e-9, 1.0 - 1e-6, 1.0, 1.0 + 1e-6, 1.5, 5.0}) {
+      for (const double T : {1e-9, 1e-6, 1e-4, 1e-3, 0.0037, 0.01, 0.1, 1.0}) {
+        Eigen::Matrix2d A, Phi, Phi_ref, Phi_series;
+        Eigen::Vector2d B, Gamma, Gamma_ref, Gamma_series;
+        lti::second_order(0.978, Tw, zeta, A, B);
+        lti::zoh_discretize_2x2(A, A.inverse(), B, T, Phi, Gamma);
+        reference_zoh(A, B, T, Phi_ref, Gamma_ref);
+        lti::zoh_discretize<2>(A, B, T, Phi_series, Gamma_series);
+        const std::string at = "Tw " + std::to_string(Tw) + " zeta " + std::to_string(zeta) + " T " + std::to_string(T);
+        if (T / Tw > 1e3) continue;  // beyond 160 periods the rounding of w T shows in the phase
+        ++cases;
+        EXPECT_LT(relative(Phi, Phi_ref), 1e-12) << at;
+        EXPECT_LT(relative(Gamma, Gamma_ref), 1e-12) << at;
+        if (T / (Tw * Tw) <= 300.0) {  // the series it replaces, where its few squarings do not show
+          EXPECT_LT(relative(Phi, Phi_series), 1e-12) << at;
+          EXPECT_LT(relative(Gamma, Gamma_series), 1e-12) << at;
+        }
+        if (T / Tw >= lti::kMinClosedFormArgument) ++closed_forms;
+      }
+    }
+  }
+  EXPECT_GT(2 * closed_forms, cases);  // most of the grid is the closed form's, not the series'
+}
+
+TEST(JointResponseDiscretization, TheClosedFormOfAFirstOrderResponse) {
+  for (const double tau : {1e-4, 0.05, 1.0}) {
+    for (const double T : {1e-6, 0.001, 0.01, 0.1}) {
+      Eigen::Matrix2d A, Phi, Phi_ref;
+      Eigen::Vector2d B, Gamma, Gamma_ref;
+      lti::first_order(1.0, tau, A, B);
+      lti::zoh_discretize_2x2(A, A.inverse(), B, T, Phi, Gamma);
+      reference_zoh(A, B, T, Phi_ref, Gamma_ref);
+      EXPECT_LT(relative(Phi, Phi_ref), 1e-12) << tau << " " << T;
+      EXPECT_LT(relative(Gamma, Gamma_ref), 1e-12) << tau << " " << T;
+      EXPECT_NEAR(Gamma(0), -std::expm1(-T / tau), 1e-15);
+    }
+  }
 }
 
 }  // namespace
