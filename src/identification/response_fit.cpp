@@ -93,20 +93,13 @@ Eigen::Vector4d clamp(const Eigen::Vector4d& a, const ResponseBounds& b) {
   return a.cwiseMax(b.min.as_vector()).cwiseMin(b.max.as_vector());
 }
 
-/// The dead time that fits best with the other parameters at `start` (a scan: the cost has
-/// local minima a command period apart in Td that gradient steps do not leave).
+/// The dead time that fits best with the other parameters at `start`.
 double scan_dead_time(const ResponseData& data, ResponseParams p, const ResponseBounds& b) {
   constexpr double kStepS = 0.001;
-  double best = p.dead_time_s, best_cost = std::numeric_limits<double>::infinity();
-  for (double td = b.min.dead_time_s; td <= b.max.dead_time_s + 1e-12; td += kStepS) {
+  return grid_argmin(b.min.dead_time_s, b.max.dead_time_s, kStepS, p.dead_time_s, [&](double td) {
     p.dead_time_s = td;
-    const double c = evaluate(data, p, nullptr).cost;
-    if (c < best_cost) {
-      best_cost = c;
-      best = td;
-    }
-  }
-  return best;
+    return evaluate(data, p, nullptr).cost;
+  });
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 namespace gazestab::ident {
@@ -72,6 +73,22 @@ struct ResponseBounds {
 
 /// The integration step of the model, s.
 inline constexpr double kGridStepS = 0.25e-3;
+
+/// The point of the grid lo, lo + step, ... <= hi where cost is least (the first on a tie;
+/// `fallback` when no cost is below infinity): the delay fits' scan, whose cost has local minima
+/// a command period apart that gradient steps do not leave.
+template <class Cost>
+double grid_argmin(double lo, double hi, double step, double fallback, Cost&& cost) {
+  double best = fallback, best_cost = std::numeric_limits<double>::infinity();
+  for (double x = lo; x <= hi + 1e-12; x += step) {
+    const double c = cost(x);
+    if (c < best_cost) {
+      best_cost = c;
+      best = x;
+    }
+  }
+  return best;
+}
 
 /// The lag-1 autocorrelation of residuals (what inflates a fit's confidence).
 double lag1_correlation(const std::vector<double>& r);

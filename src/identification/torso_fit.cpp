@@ -81,16 +81,10 @@ Evaluation evaluate(const TorsoRecord& rec, const TorsoParams& p, const double* 
 }
 
 double scan_dead_time(const TorsoRecord& rec, TorsoParams p, const TorsoBounds& b) {
-  double best = p.dead_time_s, best_cost = std::numeric_limits<double>::infinity();
-  for (double td = b.min.dead_time_s; td <= b.max.dead_time_s + 1e-12; td += kGridStepS) {
+  return grid_argmin(b.min.dead_time_s, b.max.dead_time_s, kGridStepS, p.dead_time_s, [&](double td) {
     p.dead_time_s = td;
-    const double cost = evaluate(rec, p, nullptr).cost;
-    if (cost < best_cost) {
-      best_cost = cost;
-      best = td;
-    }
-  }
-  return best;
+    return evaluate(rec, p, nullptr).cost;
+  });
 }
 
 /// Columns K, tau, Td, p0 of the model's Jacobian at p (model: its output there, no offset).
