@@ -121,7 +121,7 @@ void SensingLatency::correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w,
                                       double dt) noexcept {
   const double h = since_sample_s_;
   since_sample_s_ = 0.0;
-  if (h > kMaxSampleGapS) have_last_ = false;  // the lags' grid is broken across a gap
+  if (h > kMaxSampleGapS + dt) have_last_ = false;  // the lags' grid is broken across a gap
   push_encoder_rate(J_w, q_TN, q_age_s, h);
   g_head_ = (g_head_ + 1) % (kGyroDelayCycles + 1);
   const auto gi = static_cast<std::size_t>(g_head_);

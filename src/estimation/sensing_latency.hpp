@@ -60,7 +60,8 @@ class SensingLatency {
   /// A cycle enters the correlation when the gyro turns faster than this, rad/s (3 deg/s:
   /// four times the MTx's noise at 100 Hz), and the encoders moved.
   static constexpr double kMinRate = 3.0 * 0.017453292519943295;
-  /// Samples further apart than this (the IMU silent) restart the encoders' differences, s.
+  /// Samples further apart than this plus a loop period (the IMU silent) restart the
+  /// encoders' differences, s.
   static constexpr double kMaxSampleGapS = 0.05;
   /// Normalised correlation at the peak needed to move the estimate.
   static constexpr double kMinCorrelation = 0.5;
