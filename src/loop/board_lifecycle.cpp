@@ -71,6 +71,7 @@ void BoardLifecycle::update(const AxisObservation& obs, std::int64_t now_ns) noe
       if (obs.firmware_stamp_ns >= handshake_sent_ns_) {
         state_ = State::enabling;
         next_ = 1;
+        ++changes_;
       } else if (now_ns - handshake_sent_ns_ >= params_.handshake_timeout_ns) {
         retry(Restart::handshake_timeout, now_ns);
       }
@@ -89,6 +90,7 @@ void BoardLifecycle::update(const AxisObservation& obs, std::int64_t now_ns) noe
         consecutive_failures_ = 0;
         if (streamed_) ++reenables_;
         streamed_ = true;
+        ++changes_;
       } else if (now_ns - set_mode_sent_ns_ >= params_.confirm_timeout_ns) {
         retry(Restart::confirm_timeout, now_ns);
       }
@@ -140,6 +142,7 @@ void BoardLifecycle::sent(Frame frame, std::int64_t now_ns) noexcept {
   state_ = State::confirming;
   set_mode_sent_ns_ = now_ns;
   queried_ = false;
+  ++changes_;
 }
 
 void BoardLifecycle::restart(Restart why) noexcept {
@@ -153,6 +156,7 @@ void BoardLifecycle::retry(Restart why, std::int64_t now_ns) noexcept {
     failed_ns_ = now_ns;
     ++failures_;
     ++consecutive_failures_;
+    ++changes_;
     return;
   }
   ++episode_retries_;
@@ -163,6 +167,7 @@ void BoardLifecycle::begin(Restart why) noexcept {
   ++retries_;
   ++restarts_[static_cast<std::size_t>(why)];
   last_restart_ = why;
+  ++changes_;
   state_ = State::handshaking;
   next_ = 0;
   handshake_sent_ns_ = kNever;

@@ -142,6 +142,9 @@ class BoardLifecycle {
   std::uint32_t failures() const noexcept { return failures_; }
   /// Episodes given up since the axis last streamed.
   std::uint32_t consecutive_failures() const noexcept { return consecutive_failures_; }
+  /// Bumped whenever the state, the last restart or a count above changes: what is derived from
+  /// them is derived again only when this moved.
+  std::uint32_t changes() const noexcept { return changes_; }
   /// The back-off the axis waits now (while failed), ns.
   std::int64_t backoff_ns() const noexcept { return backoff_ns_; }
 
@@ -176,6 +179,7 @@ class BoardLifecycle {
   std::uint32_t failures_ = 0;
   std::uint32_t consecutive_failures_ = 0;
   std::array<std::uint32_t, kRestartKinds> restarts_{};
+  std::uint32_t changes_ = 0;
 };
 
 const char* to_string(BoardLifecycle::State state) noexcept;

@@ -228,7 +228,10 @@ void GazeController::fill_report(const HeadState& head, bool commands_sent) noex
   report_.can_frames = head.can_frames;
   report_.imu_samples = head.new_gyro_samples;
   report_.guard = estimator_.status().guard;
-  for (int i = 0; i < kNumHeadJoints; ++i) report_.boards[static_cast<std::size_t>(i)] = report_of(io_.board(i));
+  if (const std::uint32_t changes = io_.board_changes(); changes != reported_board_changes_) {
+    reported_board_changes_ = changes;
+    for (int i = 0; i < kNumHeadJoints; ++i) report_.boards[static_cast<std::size_t>(i)] = report_of(io_.board(i));
+  }
   report_.foreign = head.joints.foreign;
   report_.foreign_active = head.foreign;
   report_.sensors = head.sensors;

@@ -163,6 +163,8 @@ class GazeController {
   std::uint64_t cycle_index_ = 0;
   std::uint64_t safe_cycles_ = 0;
   CycleReport report_{};
+  /// io_.board_changes() when report_.boards was filled (none yet: it never equals a real sum first).
+  std::uint32_t reported_board_changes_ = ~std::uint32_t{0};
 };
 
 }  // namespace gazestab::loop

@@ -186,7 +186,16 @@ void HeadIo::update_boards(std::int64_t now_ns) noexcept {
   count_boards();
 }
 
+std::uint32_t HeadIo::board_changes() const noexcept {
+  std::uint32_t sum = 0;
+  for (const auto& b : boards_) sum += b.changes();
+  return sum;
+}
+
 void HeadIo::count_boards() noexcept {
+  const std::uint32_t changes = board_changes();
+  if (changes == counted_changes_) return;
+  counted_changes_ = changes;
   using R = BoardLifecycle::Restart;
   HeadIoCounters& c = counters_;
   c.board_retries = c.boards_failed = c.board_handshake_timeouts = c.board_confirm_timeouts = 0;

@@ -192,6 +192,8 @@ class HeadIo {
   const BoardLifecycle& board(int head_joint) const noexcept {
     return boards_[static_cast<std::size_t>(head_joint)];
   }
+  /// The head axes' changes() summed: it moves whenever a board's report or counts do.
+  std::uint32_t board_changes() const noexcept;
   const ImuInput& imu() const noexcept { return imu_; }
   const xsens::MtConfigurator& imu_configurator() const noexcept { return imu_config_; }
 
@@ -203,6 +205,7 @@ class HeadIo {
   void update_sensor_health() noexcept;
   void update_boards(std::int64_t now_ns) noexcept;
   void update_foreign(std::int64_t now_ns) noexcept;
+  /// The boards' counts summed into counters_, when a board changed since the last time.
   void count_boards() noexcept;
   /// The plausibility monitor on this cycle's encoders and the references of the last one.
   void check_motion() noexcept;
@@ -236,6 +239,7 @@ class HeadIo {
   int implausible_joint_ = MotionPlausibility::kNone;  ///< tripped, its board not streaming yet
   HeadState state_{};
   HeadIoCounters counters_{};
+  std::uint32_t counted_changes_ = 0;  ///< board_changes() when counters_ last summed the boards
   std::uint64_t write_index_ = 0;
   int next_setup_joint_ = 0;  ///< round-robin start of the setup slots
   int shutdown_next_ = 0;

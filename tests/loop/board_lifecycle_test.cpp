@@ -1,6 +1,8 @@
 // The head axis lifecycle alone: enable sequence, confirmation, bounded retries, re-enabling.
 #include "loop/board_lifecycle.hpp"
 
+#include <array>
+
 #include <gtest/gtest.h>
 
 #include "icub_can/icub_can_protocol.hpp"
@@ -363,6 +365,55 @@ TEST(BoardLifecycle, ASilentStreamingAxisIsReEnabled) {
   b.update(obs, obs.head_heard_ns + kMs);
   EXPECT_EQ(b.state(), State::handshaking);
   EXPECT_EQ(b.retries(), 1U);
+}
+
+/// What report_of and the head's counters read from an axis.
+auto observable(const BoardLifecycle& b) {
+  std::array<std::uint32_t, BoardLifecycle::kRestartKinds + 6> v{};
+  for (int k = 0; k < BoardLifecycle::kRestartKinds; ++k) {
+    v[static_cast<std::size_t>(k)] = b.restarts(static_cast<BoardLifecycle::Restart>(k));
+  }
+  v[BoardLifecycle::kRestartKinds] = static_cast<std::uint32_t>(b.state());
+  v[BoardLifecycle::kRestartKinds + 1] = static_cast<std::uint32_t>(b.last_restart());
+  v[BoardLifecycle::kRestartKinds + 2] = b.retries();
+  v[BoardLifecycle::kRestartKinds + 3] = b.reenables();
+  v[BoardLifecycle::kRestartKinds + 4] = b.failures();
+  v[BoardLifecycle::kRestartKinds + 5] = b.consecutive_failures();
+  return v;
+}
+
+TEST(BoardLifecycle, TheChangeCountMovesExactlyWhenTheReportOrACountDoes) {
+  BoardLifecycleParams p;
+  p.max_retries = 1;
+  BoardLifecycle b(p);
+  int moves = 0;
+  const auto check = [&](auto&& step) {
+    const auto before = observable(b);
+    const auto changes = b.changes();
+    step();
+    EXPECT_EQ(observable(b) != before, b.changes() != changes) << "step " << moves;
+    moves += b.changes() != changes;
+  };
+  std::int64_t t = 0;
+  for (int episode = 0; episode < 2; ++episode) {  // handshake, enable, confirm; then a reset
+    check([&] { b.sent(Frame::firmware_version, t); });
+    check([&] { b.update(firmware_reply(t + kMs), t + 2 * kMs); });
+    t += 2 * kMs;
+    for (std::size_t k = 1; k < BoardLifecycle::kEnableSequence.size(); ++k, t += kMs) {
+      check([&] { b.sent(BoardLifecycle::kEnableSequence[k], t); });
+    }
+    check([&] { b.update(report(kVelocity, t), t + kMs); });
+    check([&] { b.update(report(kVelocity, t), t + 2 * kMs); });  // streaming on: nothing moves
+    t += 10 * kMs;
+    check([&] { b.update(report(kPosition, t), t); });  // another host's mode: a restart
+  }
+  check([&] { b.sent(Frame::firmware_version, t); });
+  t += p.handshake_timeout_ns;
+  check([&] { b.update(AxisObservation{}, t); });  // unanswered, the episode's retry spent: failed
+  ASSERT_EQ(b.state(), State::failed);
+  check([&] { b.update(firmware_reply(t + p.backoff_ns), t + p.backoff_ns); });  // back-off over
+  check([&] { b.restart(BoardLifecycle::Restart::requested); });
+  EXPECT_EQ(moves, 11);  // 4 per episode, the failure, the back-off, the request
 }
 
 }  // namespace
