@@ -1,6 +1,7 @@
 #include "xsens_mt/mt_parser.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 #include "xsens_mt/mt_frame.hpp"
 
@@ -41,11 +42,14 @@ void MtParser::skip(std::size_t count) {
   stats_.skipped_bytes += count;
 }
 
-void MtParser::seek_preamble() {
-  const auto first = buffer_.begin() + static_cast<std::ptrdiff_t>(begin_);
-  const auto last = buffer_.begin() + static_cast<std::ptrdiff_t>(end_);
-  skip(static_cast<std::size_t>(std::find(first, last, PREAMBLE) - first));
+// memchr, not std::find: libc's scans a word at a time, and the bytes are mostly payload.
+std::size_t MtParser::find_preamble(std::size_t from, std::size_t to) const {
+  const auto* first = buffer_.data() + from;
+  const void* found = std::memchr(first, PREAMBLE, to - from);
+  return found == nullptr ? to : from + static_cast<std::size_t>(static_cast<const std::uint8_t*>(found) - first);
 }
+
+void MtParser::seek_preamble() { skip(find_preamble(begin_, end_) - begin_); }
 
 MtParser::Candidate MtParser::examine(std::size_t pos, std::size_t& total) const {
   const std::size_t available = end_ - pos;
@@ -80,10 +84,9 @@ MtParser::Verdict MtParser::judge(std::size_t pos, std::size_t total) const {
   const std::size_t after = pos + total;
   const bool header_follows = starts_frame(after, bid);
   Verdict verdict = Verdict::accept;
-  const auto at = [this](std::size_t i) { return buffer_.begin() + static_cast<std::ptrdiff_t>(i); };
-  // Only a preamble can start a frame: find() jumps to the next one.
+  // Only a preamble can start a frame: jump to the next one.
   for (std::size_t inner = pos + 1; inner < after; ++inner) {
-    inner = static_cast<std::size_t>(std::find(at(inner), at(after), PREAMBLE) - buffer_.begin());
+    inner = find_preamble(inner, after);
     if (inner == after || !starts_frame(inner, bid)) continue;
     std::size_t inner_total = 0;
     const Candidate candidate = examine(inner, inner_total);

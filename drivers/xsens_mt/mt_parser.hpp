@@ -73,6 +73,8 @@ class MtParser {
   Candidate examine(std::size_t pos, std::size_t& total) const;
   bool starts_frame(std::size_t pos, std::uint8_t bid) const;
   Verdict judge(std::size_t pos, std::size_t total) const;
+  /// The first PREAMBLE in [from, to), or `to`.
+  std::size_t find_preamble(std::size_t from, std::size_t to) const;
   bool reject_candidate(Candidate candidate);
   void seek_preamble();
   void skip(std::size_t count);
