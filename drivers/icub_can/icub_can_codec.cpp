@@ -32,7 +32,7 @@ Int saturate_round(double x) {
   return static_cast<Int>(std::clamp(round_half_away(std::clamp(x, -hi - 1.0, hi + 1.0)), -hi, hi));
 }
 
-/// 2^vel_shift (a shift, not ldexp: this runs for every joint's command every cycle).
+/// 2^vel_shift.
 double scale(const JointCan& c) {
   return c.vel_shift < 64 ? static_cast<double>(std::uint64_t{1} << c.vel_shift)
                           : std::ldexp(1.0, c.vel_shift);
@@ -115,8 +115,12 @@ std::int32_t deg_to_ticks(double deg, const JointCan& c) {
   return saturate_round<std::int32_t>((deg + c.zero_deg) * c.encoder);
 }
 
+double velocity_factor(const JointCan& c) { return c.encoder * scale(c); }
+std::int16_t velocity_to_can(double deg_per_s, double factor) {
+  return saturate_round<std::int16_t>(deg_per_s * factor / 1000.0);
+}
 std::int16_t velocity_to_can(double deg_per_s, const JointCan& c) {
-  return saturate_round<std::int16_t>(deg_per_s * c.encoder * scale(c) / 1000.0);
+  return velocity_to_can(deg_per_s, velocity_factor(c));
 }
 double velocity_from_can(double v_can, const JointCan& c) {
   return v_can * 1000.0 / (c.encoder * scale(c));

@@ -31,6 +31,11 @@ std::int32_t deg_to_ticks(double deg, const JointCan& c);
 inline double ticks_to_deg(double ticks, const JointCan& c) { return ticks / c.encoder - c.zero_deg; }
 /// v_can = round(v * encoder * 2^shift / 1000), saturated to +-32767 (int16, 2^-shift ticks/ms).
 std::int16_t velocity_to_can(double deg_per_s, const JointCan& c);
+/// encoder * 2^shift, the joint's factor in velocity_to_can: a caller converting every cycle
+/// keeps it, and velocity_to_can(v, velocity_factor(c)) == velocity_to_can(v, c) (a power of two
+/// scales exactly).
+double velocity_factor(const JointCan& c);
+std::int16_t velocity_to_can(double deg_per_s, double factor);
 double velocity_from_can(double v_can, const JointCan& c);  ///< deg/s, inverse of the above
 /// a_can = max(1, round(a * |encoder| * 2^shift / 1e6)), saturated to 32767. a <= 0 means
 /// "no acceleration set", which CanBusMotionControl sends as 1.

@@ -236,6 +236,7 @@ class HeadIo {
   MotionPlausibility plausibility_;
   std::array<double, kNumHeadJoints> sent_deg_s_{};  ///< the references the boards execute
   std::array<std::int16_t, kNumHeadJoints> accel_can_{};  ///< command_accel_deg_s2 in each joint's units
+  std::array<double, kNumHeadJoints> velocity_factor_{};  ///< icub_can::velocity_factor of each joint
   int implausible_joint_ = MotionPlausibility::kNone;  ///< tripped, its board not streaming yet
   HeadState state_{};
   HeadIoCounters counters_{};
