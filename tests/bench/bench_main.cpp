@@ -236,7 +236,12 @@ int main(int argc, char** argv) {
   for (const auto& t : targets) {
     const double fast = collector.best_ns[t.fast];
     const double slow = collector.best_ns[t.slow];
-    const double ratio = fast > 0 ? slow / fast : 0.0;
+    if (!(fast > 0) || !(slow > 0)) {  // filtered out, or only aggregates reported
+      ++failed;
+      fmt::print("FAIL: {}: not measured ({} and {} did not both report a run)\n", t.what, t.fast, t.slow);
+      continue;
+    }
+    const double ratio = slow / fast;
     const bool ok = ratio >= t.min_ratio;
     (ok ? passed : failed)++;
     fmt::print("{}: {}: {:.2f}x (target >= {:.1f}x)\n", ok ? "PASS" : "FAIL", t.what, ratio, t.min_ratio);
