@@ -12,12 +12,6 @@ namespace {
 /// The gyro lags the encoders by at most this (sample hold, serial line, a converter's timer).
 constexpr double kMaxGyroLagS = 0.06;
 
-double travel(const std::vector<TimedValue>& position) {
-  double sum = 0.0;
-  for (std::size_t i = 1; i < position.size(); ++i) sum += std::abs(position[i].value - position[i - 1].value);
-  return sum;
-}
-
 double commanded(const JointRecord& r) {
   double sum = 0.0;
   for (std::size_t i = 0; i < r.command.size(); ++i) {
@@ -77,17 +71,19 @@ JointIdentification identify_joint(const JointRecord& record, const ResponsePara
   return id;
 }
 
+std::optional<std::string> travel_mismatch(const std::string& name, double measured, double commanded,
+                                           const TrustLimits& limits) {
+  const double ratio = commanded > 0 ? measured / commanded : 0.0;
+  if (ratio >= limits.min_travel_ratio && ratio <= limits.max_travel_ratio) return std::nullopt;
+  return fmt::format("{}: the joint moved {:.2f} deg for {:.2f} deg commanded (ratio {:.2f}, allowed {}..{})",
+                     name, measured * 180 / std::numbers::pi, commanded * 180 / std::numbers::pi, ratio,
+                     limits.min_travel_ratio, limits.max_travel_ratio);
+}
+
 std::vector<std::string> distrust(const std::string& name, const JointIdentification& id,
                                   const TrustLimits& limits, const ResponseBounds& bounds) {
+  if (auto mismatch = travel_mismatch(name, id.measured_travel, id.commanded_travel, limits)) return {*mismatch};
   std::vector<std::string> why;
-  const double ratio = id.commanded_travel > 0 ? id.measured_travel / id.commanded_travel : 0.0;
-  if (ratio < limits.min_travel_ratio || ratio > limits.max_travel_ratio) {
-    why.push_back(fmt::format("{}: the joint moved {:.2f} deg for {:.2f} deg commanded (ratio {:.2f}, "
-                              "allowed {}..{})", name, id.measured_travel * 180 / std::numbers::pi,
-                              id.commanded_travel * 180 / std::numbers::pi, ratio, limits.min_travel_ratio,
-                              limits.max_travel_ratio));
-    return why;  // nothing else of this joint means anything
-  }
   auto check_fit = [&](const char* what, const ResponseFit& f) {
     if (!f.converged) why.push_back(fmt::format("{}: the {} fit did not converge", name, what));
     if (f.relative_residual() > limits.max_relative_residual) {

@@ -59,6 +59,11 @@ struct TrustLimits {
   double max_gyro_delay_mismatch_s = 0.003;  ///< gyro delay - (encoder delay + latency)
 };
 
+/// Why a joint that travelled `measured` rad for `commanded` did not follow its commands (the
+/// ratio outside TrustLimits'); none: it did. Nothing else of such a joint means anything.
+std::optional<std::string> travel_mismatch(const std::string& name, double measured, double commanded,
+                                           const TrustLimits& limits);
+
 /// Why the identification of `name` is not trusted (one sentence each); empty: trusted.
 std::vector<std::string> distrust(const std::string& name, const JointIdentification& id,
                                   const TrustLimits& limits, const ResponseBounds& bounds = {});

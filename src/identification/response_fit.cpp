@@ -104,13 +104,32 @@ double scan_dead_time(const ResponseData& data, ResponseParams p, const Response
 
 }  // namespace
 
-double lag1_correlation(const std::vector<double>& r) {
-  double num = 0.0, den = 0.0;
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    den += r[i] * r[i];
-    if (i > 0) num += r[i] * r[i - 1];
+ResidualStatistics residual_statistics(const std::vector<TimedValue>& measured, const std::vector<double>& model,
+                                       double offset, double cost, int n_params) {
+  const std::size_t N = measured.size();
+  double signal = 0.0, num = 0.0, den = 0.0, previous = 0.0;
+  for (std::size_t i = 0; i < N; ++i) {
+    const double r = measured[i].value - model[i] - offset;
+    den += r * r;
+    if (i > 0) num += r * previous;
+    previous = r;
+    const double s = measured[i].value - offset;
+    signal += s * s;
   }
-  return den > 0.0 ? num / den : 0.0;
+  ResidualStatistics st;
+  st.residual_rms = std::sqrt(cost / static_cast<double>(N));
+  st.signal_rms = std::sqrt(signal / static_cast<double>(N));
+  st.residual_correlation = den > 0.0 ? num / den : 0.0;
+  const double rho = std::clamp(st.residual_correlation, 0.0, 0.98);
+  st.sigma2 = cost / static_cast<double>(N - static_cast<std::size_t>(n_params));
+  st.correlation_inflation = (1.0 + rho) / (1.0 - rho);
+  return st;
+}
+
+double travel(const std::vector<TimedValue>& position) {
+  double sum = 0.0;
+  for (std::size_t i = 1; i < position.size(); ++i) sum += std::abs(position[i].value - position[i - 1].value);
+  return sum;
 }
 
 std::vector<double> sample_grid(const std::vector<double>& grid, double t_begin_s,
@@ -198,19 +217,11 @@ ResponseFit fit_response(const ResponseData& data, const ResponseParams& start, 
   fit.params = p;
   fit.offset = offset;
   fit.samples = N;
-  std::vector<double> residual(N);
-  double signal = 0.0;
-  for (std::size_t i = 0; i < N; ++i) {
-    residual[i] = data.measured[i].value - current.model[i] - offset;
-    const double s = data.measured[i].value - offset;
-    signal += s * s;
-  }
-  fit.residual_rms = std::sqrt(current.cost / static_cast<double>(N));
-  fit.signal_rms = std::sqrt(signal / static_cast<double>(N));
-  fit.residual_correlation = lag1_correlation(residual);
-  const double rho = std::clamp(fit.residual_correlation, 0.0, 0.98);
-  const double sigma2 = current.cost / static_cast<double>(N - static_cast<std::size_t>(n_params));
-  const Eigen::MatrixXd cov = JtJ.topLeftCorner(n_params, n_params).inverse() * sigma2 * ((1.0 + rho) / (1.0 - rho));
+  const ResidualStatistics st = residual_statistics(data.measured, current.model, offset, current.cost, n_params);
+  fit.residual_rms = st.residual_rms;
+  fit.signal_rms = st.signal_rms;
+  fit.residual_correlation = st.residual_correlation;
+  const Eigen::MatrixXd cov = JtJ.topLeftCorner(n_params, n_params).inverse() * st.sigma2 * st.correlation_inflation;
   fit.half_width_95 = ResponseParams::from_vector(
       1.96 * cov.diagonal().head<ResponseParams::kCount>().cwiseMax(0.0).cwiseSqrt());
   return fit;

@@ -90,8 +90,22 @@ double grid_argmin(double lo, double hi, double step, double fallback, Cost&& co
   return best;
 }
 
-/// The lag-1 autocorrelation of residuals (what inflates a fit's confidence).
-double lag1_correlation(const std::vector<double>& r);
+/// What a least-squares fit of `n_params` leaves: the rms of measured - model - offset (its sum of
+/// squares `cost`), of measured - offset, the residuals' lag-1 autocorrelation rho, and the
+/// factors on (J^T J)^-1 that make the covariance: sigma^2 and (1 + rho) / (1 - rho), rho within
+/// [0, 0.98] (correlated residuals carry less information than their count).
+struct ResidualStatistics {
+  double residual_rms = 0.0;
+  double signal_rms = 0.0;
+  double residual_correlation = 0.0;
+  double sigma2 = 0.0;
+  double correlation_inflation = 1.0;
+};
+ResidualStatistics residual_statistics(const std::vector<TimedValue>& measured, const std::vector<double>& model,
+                                       double offset, double cost, int n_params);
+
+/// The path a joint's recorded positions travelled, sum |q_i - q_{i-1}|.
+double travel(const std::vector<TimedValue>& position);
 
 /// A model output on the grid t_begin + k kGridStepS (at least 2 points), linearly interpolated
 /// at `at`'s times, plus offset.

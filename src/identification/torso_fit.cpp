@@ -8,7 +8,6 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <stdexcept>
 
 #include "common/lti.hpp"
@@ -104,12 +103,6 @@ std::vector<Vector> jacobian(const TorsoRecord& rec, const TorsoParams& p, const
   return J;
 }
 
-double travel(const std::vector<TimedValue>& position) {
-  double sum = 0.0;
-  for (std::size_t i = 1; i < position.size(); ++i) sum += std::abs(position[i].value - position[i - 1].value);
-  return sum;
-}
-
 bool at_bound(double v, double lo, double hi) { return v <= lo + 1e-9 || v >= hi - 1e-9; }
 
 }  // namespace
@@ -179,19 +172,11 @@ TorsoFit fit_torso(const TorsoRecord& rec, const TorsoParams& start, const Torso
   fit.params = p;
   fit.offset = current.offset;
   fit.samples = N;
-  std::vector<double> residual(N);
-  double signal = 0.0;
-  for (std::size_t i = 0; i < N; ++i) {
-    residual[i] = rec.position[i].value - current.model[i] - current.offset;
-    const double s = rec.position[i].value - current.offset;
-    signal += s * s;
-  }
-  fit.residual_rms = std::sqrt(current.cost / static_cast<double>(N));
-  fit.signal_rms = std::sqrt(signal / static_cast<double>(N));
-  fit.residual_correlation = lag1_correlation(residual);
-  const double rho = std::clamp(fit.residual_correlation, 0.0, 0.98);
-  const double sigma2 = current.cost / static_cast<double>(N - kParams);
-  const Normal cov = JtJ.inverse() * sigma2 * ((1.0 + rho) / (1.0 - rho));
+  const ResidualStatistics st = residual_statistics(rec.position, current.model, current.offset, current.cost, kParams);
+  fit.residual_rms = st.residual_rms;
+  fit.signal_rms = st.signal_rms;
+  fit.residual_correlation = st.residual_correlation;
+  const Normal cov = JtJ.inverse() * st.sigma2 * st.correlation_inflation;
   fit.half_width_95 = TorsoParams::from_vector(1.96 * cov.diagonal().head<3>().cwiseMax(0.0).cwiseSqrt());
   return fit;
 }
@@ -216,15 +201,8 @@ TorsoJointIdentification identify_torso_joint(TorsoRecord record, const TorsoPar
 
 std::vector<std::string> distrust(const std::string& name, const TorsoJointIdentification& id,
                                   const TrustLimits& limits, const TorsoBounds& bounds) {
+  if (auto mismatch = travel_mismatch(name, id.measured_travel, id.commanded_travel, limits)) return {*mismatch};
   std::vector<std::string> why;
-  constexpr double kDeg = std::numbers::pi / 180.0;
-  const double ratio = id.commanded_travel > 0 ? id.measured_travel / id.commanded_travel : 0.0;
-  if (ratio < limits.min_travel_ratio || ratio > limits.max_travel_ratio) {
-    why.push_back(fmt::format("{}: the joint moved {:.2f} deg for {:.2f} deg commanded (ratio {:.2f}, "
-                              "allowed {}..{})", name, id.measured_travel / kDeg, id.commanded_travel / kDeg,
-                              ratio, limits.min_travel_ratio, limits.max_travel_ratio));
-    return why;
-  }
   const auto& f = id.fit;
   if (!f.converged) why.push_back(fmt::format("{}: the fit did not converge", name));
   if (f.relative_residual() > limits.max_relative_residual) {
