@@ -36,17 +36,20 @@ HardwareTransport::HardwareTransport(const Settings& settings)
   service();
 }
 
-hal::IoResult HardwareTransport::can_receive(hal::CanFrame& frame) noexcept {
-  if (rx_next_ == rx_count_) {
+loop::CanBatch HardwareTransport::can_receive_batch(std::span<hal::CanFrame> out) noexcept {
+  loop::CanBatch batch;
+  while (batch.count < out.size()) {
     const auto errors = can_.status().receive_errors;
-    rx_next_ = 0;
-    rx_count_ = can_.receive_many(rx_);
-    if (rx_count_ == 0) {
-      return can_.status().receive_errors != errors ? hal::IoResult::error : hal::IoResult::nothing;
+    const std::size_t got = can_.receive_many(out.subspan(batch.count));
+    batch.count += got;
+    if (can_.status().receive_errors != errors) {
+      batch.end = hal::IoResult::error;
+      return batch;
     }
+    if (got == 0) return batch;
   }
-  frame = rx_[rx_next_++];
-  return hal::IoResult::ok;
+  batch.end = hal::IoResult::ok;
+  return batch;
 }
 
 }  // namespace gazestab::app

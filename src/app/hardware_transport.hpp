@@ -2,7 +2,7 @@
 // opened and re-opened by service() in an ordinary thread, never by the control thread).
 #pragma once
 
-#include <array>
+#include <span>
 #include <string>
 
 #include "app/imu_port.hpp"
@@ -20,8 +20,9 @@ class HardwareTransport final : public loop::Transport {
   explicit HardwareTransport(const Settings& settings);
 
   hal::IoResult can_send(const hal::CanFrame& frame) noexcept override { return can_.send(frame); }
-  /// Serves frames from a batch read with one recvmmsg, refilled when empty.
-  hal::IoResult can_receive(hal::CanFrame& frame) noexcept override;
+  /// recvmmsg into `out` (at most CanSocket::kMaxBatch frames a call) until it is full or a
+  /// read returns no frame; a failed read ends the batch with error.
+  loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override;
   const hal::CanBusStatus& can_status() const noexcept override { return can_.status(); }
   /// Stamps the bytes with the time read() returned (CLOCK_MONOTONIC): a tty keeps no
   /// per-byte time, and the loop drains the port every cycle. 0 while the port is not open; an
@@ -36,9 +37,6 @@ class HardwareTransport final : public loop::Transport {
 
  private:
   hal::CanSocket can_;
-  std::array<hal::CanFrame, hal::CanSocket::kMaxBatch> rx_{};
-  std::size_t rx_next_ = 0;
-  std::size_t rx_count_ = 0;
   ImuPort imu_;
 };
 

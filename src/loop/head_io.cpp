@@ -87,12 +87,10 @@ const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcep
 }
 
 void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
-  state_.can_frames = 0;
-  hal::CanFrame frame;
-  for (int i = 0; i < kMaxFramesPerCycle; ++i) {
-    const auto result = transport.can_receive(frame);
-    if (result == hal::IoResult::error) ++counters_.can_rx_errors;
-    if (result != hal::IoResult::ok) break;
+  const CanBatch batch = transport.can_receive_batch(rx_frames_);
+  if (batch.end == hal::IoResult::error) ++counters_.can_rx_errors;
+  for (std::size_t i = 0; i < batch.count; ++i) {
+    const hal::CanFrame& frame = rx_frames_[i];
     // The hardware stamps with its read, a little after the cycle's `now`: clamp to now. A
     // frame stamped 0 (a transport that does not stamp) or far ahead (another clock) would make
     // an encoder look fresh for ever or never: use now, and count it.
@@ -103,8 +101,8 @@ void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
     }
     stamp = std::min(stamp, now_ns);
     frames_.apply(frame, stamp, encoders_, state_.joints);
-    ++state_.can_frames;
   }
+  state_.can_frames = static_cast<std::uint32_t>(batch.count);
 }
 
 void HeadIo::drain_imu(Transport& transport, std::int64_t now_ns) noexcept {

@@ -252,6 +252,7 @@ class HeadIo {
   };
   std::array<TorsoBoard, kNumTorsoJoints> torso_boards_{};
   int num_torso_boards_ = 0;
+  std::array<hal::CanFrame, kMaxFramesPerCycle> rx_frames_{};  ///< the cycle's batch, drain_can
 };
 
 }  // namespace gazestab::loop

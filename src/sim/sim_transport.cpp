@@ -26,14 +26,15 @@ hal::IoResult SimTransport::can_send(const hal::CanFrame& frame) noexcept {
   return hal::IoResult::ok;
 }
 
-hal::IoResult SimTransport::can_receive(hal::CanFrame& frame) noexcept {
-  if (host_count_ > 0) {
-    frame = host_frames_[host_head_];
+loop::CanBatch SimTransport::can_receive_batch(std::span<hal::CanFrame> out) noexcept {
+  loop::CanBatch batch;
+  for (; batch.count < out.size() && host_count_ > 0; ++batch.count, --host_count_) {
+    out[batch.count] = host_frames_[host_head_];
     host_head_ = (host_head_ + 1) % host_frames_.size();
-    --host_count_;
-    return hal::IoResult::ok;
   }
-  return head_.can_receive(frame) ? hal::IoResult::ok : hal::IoResult::nothing;
+  while (batch.count < out.size() && head_.can_receive(out[batch.count])) ++batch.count;
+  batch.end = batch.count == out.size() ? hal::IoResult::ok : hal::IoResult::nothing;
+  return batch;
 }
 
 std::ptrdiff_t SimTransport::imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept {

@@ -36,7 +36,8 @@ class SimTransport final : public loop::Transport {
                const TorsoScript& script);
 
   hal::IoResult can_send(const hal::CanFrame& frame) noexcept override;
-  hal::IoResult can_receive(hal::CanFrame& frame) noexcept override;
+  /// The other host's frames first, then the boards' (each queue in its own order).
+  loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override;
   const hal::CanBusStatus& can_status() const noexcept override { return status_; }
   /// The bytes that arrived by the latest advance_to() time, stamped with that time.
   std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept override;

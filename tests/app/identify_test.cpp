@@ -133,7 +133,9 @@ class NoImu final : public loop::Transport {
  public:
   explicit NoImu(loop::Transport& t) : t_(t) {}
   hal::IoResult can_send(const hal::CanFrame& f) noexcept override { return t_.can_send(f); }
-  hal::IoResult can_receive(hal::CanFrame& f) noexcept override { return t_.can_receive(f); }
+  loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
+    return t_.can_receive_batch(out);
+  }
   const hal::CanBusStatus& can_status() const noexcept override { return t_.can_status(); }
   std::ptrdiff_t imu_read(std::span<std::uint8_t>, std::int64_t&) noexcept override { return 0; }
   bool imu_write(std::span<const std::uint8_t>) noexcept override { return true; }

@@ -29,7 +29,9 @@ class PortTransport final : public loop::Transport {
  public:
   PortTransport(loop::Transport& can, ImuPort& imu) : can_(can), imu_(imu) {}
   hal::IoResult can_send(const hal::CanFrame& f) noexcept override { return can_.can_send(f); }
-  hal::IoResult can_receive(hal::CanFrame& f) noexcept override { return can_.can_receive(f); }
+  loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
+    return can_.can_receive_batch(out);
+  }
   const hal::CanBusStatus& can_status() const noexcept override { return can_.can_status(); }
   std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_ns) noexcept override {
     return imu_.read(out, rx_ns);

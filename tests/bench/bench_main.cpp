@@ -123,13 +123,13 @@ void BM_Cycle_PlantOnly(benchmark::State& state) {
   sim::SimTransport transport(s.robot, app::to_sim_params(s, 0), 1, script);
   const auto period = static_cast<std::int64_t>(1e9 / s.controller.rate_hz);
   std::int64_t t = 0;
-  hal::CanFrame frame;
+  std::array<hal::CanFrame, loop::HeadIo::kMaxFramesPerCycle> frames{};
   std::array<std::uint8_t, 256> bytes{};
   std::int64_t rx_ns = 0;
   for (auto _ : state) {
     t += period;
     transport.advance_to(t);
-    while (transport.can_receive(frame) == hal::IoResult::ok) benchmark::DoNotOptimize(frame);
+    benchmark::DoNotOptimize(transport.can_receive_batch(frames));
     benchmark::DoNotOptimize(transport.imu_read(bytes, rx_ns));
   }
 }

@@ -13,10 +13,10 @@ class RecordingTransport final : public loop::Transport {
   hal::IoResult can_send(const hal::CanFrame& frame) noexcept override {
     return inner_.can_send(frame);
   }
-  hal::IoResult can_receive(hal::CanFrame& frame) noexcept override {
-    const auto result = inner_.can_receive(frame);
-    if (result == hal::IoResult::ok) out_.frames.push_back(frame);
-    return result;
+  loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
+    const auto batch = inner_.can_receive_batch(out);
+    out_.frames.insert(out_.frames.end(), out.begin(), out.begin() + static_cast<std::ptrdiff_t>(batch.count));
+    return batch;
   }
   const hal::CanBusStatus& can_status() const noexcept override {
     out_.can_status = inner_.can_status();

@@ -49,10 +49,11 @@ class ReplayTransport final : public loop::Transport {
     chunks_end_ = c.chunks_end;
   }
   hal::IoResult can_send(const hal::CanFrame&) noexcept override { return hal::IoResult::ok; }
-  hal::IoResult can_receive(hal::CanFrame& frame) noexcept override {
-    if (frame_ == frames_end_) return hal::IoResult::nothing;
-    frame = r_.frames[frame_++];
-    return hal::IoResult::ok;
+  loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
+    const std::size_t n = std::min(out.size(), frames_end_ - frame_);
+    std::copy_n(r_.frames.begin() + static_cast<std::ptrdiff_t>(frame_), n, out.begin());
+    frame_ += n;
+    return {n, n == out.size() ? hal::IoResult::ok : hal::IoResult::nothing};
   }
   const hal::CanBusStatus& can_status() const noexcept override { return r_.can_status; }
   std::ptrdiff_t imu_read(std::span<std::uint8_t> out, std::int64_t& rx_time_ns) noexcept override {

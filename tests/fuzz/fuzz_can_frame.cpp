@@ -42,7 +42,15 @@ class FuzzTransport final : public loop::Transport {
   hal::IoResult can_send(const hal::CanFrame&) noexcept override {
     return sends_fail_ ? hal::IoResult::error : hal::IoResult::ok;
   }
-  hal::IoResult can_receive(hal::CanFrame& frame) noexcept override {
+  loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
+    return loop::receive_each(out, [this](hal::CanFrame& f) { return receive_one(f); });
+  }
+  const hal::CanBusStatus& can_status() const noexcept override { return status_; }
+  std::ptrdiff_t imu_read(std::span<std::uint8_t>, std::int64_t&) noexcept override { return 0; }
+  bool imu_write(std::span<const std::uint8_t>) noexcept override { return true; }
+
+ private:
+  hal::IoResult receive_one(hal::CanFrame& frame) noexcept {
     if (cycle_ended_ || done()) return hal::IoResult::nothing;
     const std::uint8_t control = input_[0];
     frame.id = (input_[1] | static_cast<std::uint32_t>(input_[2]) << 8) & 0x7FFU;
@@ -57,11 +65,7 @@ class FuzzTransport final : public loop::Transport {
     (void)icub_can::decode_firmware_version_reply(frame);
     return hal::IoResult::ok;
   }
-  const hal::CanBusStatus& can_status() const noexcept override { return status_; }
-  std::ptrdiff_t imu_read(std::span<std::uint8_t>, std::int64_t&) noexcept override { return 0; }
-  bool imu_write(std::span<const std::uint8_t>) noexcept override { return true; }
 
- private:
   std::span<const std::uint8_t> input_;
   std::int64_t now_ns_ = 0;
   bool cycle_ended_ = false;

@@ -11,3 +11,4 @@ gazestab_add_test(loop_frame_decoder_test LABEL unit SOURCES frame_decoder_test.
 gazestab_add_test(loop_sensor_faults_test LABEL unit SOURCES sensor_faults_test.cpp LIBS gazestab_app)
 gazestab_add_test(loop_imu_input_test LABEL unit SOURCES imu_input_test.cpp LIBS gazestab_loop gazestab_uart_resample)
 gazestab_add_test(loop_control_channel_test LABEL unit SOURCES control_channel_test.cpp LIBS gazestab_app Threads::Threads)
+gazestab_add_test(loop_can_batch_test LABEL unit SOURCES can_batch_test.cpp LIBS gazestab_app)

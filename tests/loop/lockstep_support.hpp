@@ -92,18 +92,8 @@ class FaultyTransport final : public loop::Transport {
     if (lose_send && lose_send(f)) return hal::IoResult::ok;
     return inner_.can_send(f);
   }
-  hal::IoResult can_receive(hal::CanFrame& f) noexcept override {
-    if (inject_receive && inject_receive(f)) return hal::IoResult::ok;
-    for (;;) {
-      const auto r = inner_.can_receive(f);
-      if (r != hal::IoResult::ok) return r;
-      const bool position = (f.id & 0x70F) == 0x101;
-      const bool status = (f.id & 0x70F) == 0x103;
-      if (lose_receive && lose_receive(f)) continue;
-      if (!(position && active(drop_positions_from_ns)) && !(status && active(drop_status_from_ns))) {
-        return r;
-      }
-    }
+  loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
+    return loop::receive_each(out, [this](hal::CanFrame& f) { return receive_one(f); });
   }
   const hal::CanBusStatus& can_status() const noexcept override {
     status_ = inner_.can_status();
@@ -122,6 +112,20 @@ class FaultyTransport final : public loop::Transport {
   }
 
  private:
+  /// One frame as the faults let it through: injected, or the bus' next one not lost.
+  hal::IoResult receive_one(hal::CanFrame& f) noexcept {
+    if (inject_receive && inject_receive(f)) return hal::IoResult::ok;
+    for (;;) {
+      const auto r = inner_.can_receive(f);
+      if (r != hal::IoResult::ok) return r;
+      const bool position = (f.id & 0x70F) == 0x101;
+      const bool status = (f.id & 0x70F) == 0x103;
+      if (lose_receive && lose_receive(f)) continue;
+      if (!(position && active(drop_positions_from_ns)) && !(status && active(drop_status_from_ns))) {
+        return r;
+      }
+    }
+  }
   bool active(std::int64_t from) const { return from >= 0 && now_ >= from; }
   loop::Transport& inner_;
   std::int64_t now_ = 0;
