@@ -56,12 +56,7 @@ class EncoderPlausibility {
       ++counters_.out_of_limits;
       return reject(j, Verdict::out_of_limits, q_deg, rx_ns, false);
     }
-    // The same position as the last accepted one (most frames: a joint at rest, or between two
-    // of its ticks) is within any reach that is not negative: accepted without the arithmetic.
-    if (q_deg == last_deg && last_ns != kNever && t.candidate_ns == kNever && unmoved_within_reach_) {
-      accepted(t, rx_ns);
-      return Verdict::accept;
-    }
+    if (q_deg == last_deg && accept_unmoved(j, rx_ns, last_ns)) return Verdict::accept;
     // A frame that follows a rejected jump belongs to it (the reach from the last accepted frame
     // grows with time and would let a re-zeroed encoder in unnoticed): it settles or it ends.
     const bool follows_jump =
@@ -72,6 +67,17 @@ class EncoderPlausibility {
     }
     ++counters_.jumps;
     return reject(j, Verdict::jump, q_deg, rx_ns, follows_jump);
+  }
+
+  /// judge() of the last accepted position (received at `last_ns`) once more: the same position
+  /// (most frames: a joint at rest, or between two of its ticks) is within any reach that is not
+  /// negative, so it is accepted without the arithmetic (true, and counted as judge() would)
+  /// unless a rejected jump is pending. False: judge() decides.
+  bool accept_unmoved(Joint j, std::int64_t rx_ns, std::int64_t last_ns) noexcept {
+    Track& t = tracks_[static_cast<std::size_t>(index(j))];
+    if (last_ns == kNever || t.candidate_ns != kNever || !unmoved_within_reach_) return false;
+    accepted(t, rx_ns);
+    return true;
   }
 
   bool implausible(Joint j) const noexcept { return track(j).implausible; }

@@ -95,11 +95,19 @@ void FrameDecoder::apply_position(const Route& r, const hal::CanFrame& f, std::i
     const std::int8_t j = r.source[axis];
     if (j < 0) continue;
     const std::size_t i = at(j);
-    const double q_deg = icub_can::ticks_to_deg(icub_can::position_ticks(f, axis), can_[i]);
+    const auto joint = static_cast<Joint>(j);
+    const std::int32_t ticks = icub_can::position_ticks(f, axis);
     fb.position_rx_ns[i] = rx_ns;
-    const auto verdict = encoders.judge(static_cast<Joint>(j), q_deg, rx_ns, fb.q_deg[i], fb.q_stamp_ns[i]);
+    // The ticks of the accepted position again: the same degrees, judged without converting them.
+    if (ticks == fb.q_ticks[i] && encoders.accept_unmoved(joint, rx_ns, fb.q_stamp_ns[i])) {
+      fb.q_stamp_ns[i] = rx_ns;
+      continue;
+    }
+    const double q_deg = icub_can::ticks_to_deg(ticks, can_[i]);
+    const auto verdict = encoders.judge(joint, q_deg, rx_ns, fb.q_deg[i], fb.q_stamp_ns[i]);
     if (verdict != Verdict::accept && verdict != Verdict::reanchored) continue;
     fb.q_deg[i] = q_deg;
+    fb.q_ticks[i] = ticks;
     fb.q_stamp_ns[i] = rx_ns;
   }
   ++fb.counters.positions;

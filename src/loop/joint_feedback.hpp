@@ -37,6 +37,7 @@ struct ForeignCommand {
 struct JointFeedback {
   std::array<double, kNumJoints> q_deg{};           ///< robot-part order
   std::array<std::int64_t, kNumJoints> q_stamp_ns{};  ///< when each accepted position arrived
+  std::array<std::int32_t, kNumJoints> q_ticks{};     ///< the POSITION ticks q_deg was read from
   /// When any position of the joint arrived, accepted or rejected: its board is alive (a board
   /// whose positions are rejected is not silent, and re-enabling it cannot help).
   std::array<std::int64_t, kNumJoints> position_rx_ns{};

@@ -56,9 +56,9 @@ class QueueTransport final : public loop::Transport {
   hal::CanBusStatus status_{};
 };
 
-/// The neck pitch's POSITION broadcast (ticks 0: inside its limits), received at `rx_ns`.
+/// The neck pitch's POSITION broadcast (2048 ticks: 0 deg), received at `rx_ns`.
 hal::CanFrame neck_position(std::int64_t rx_ns) {
-  auto f = icub_can::encode_position({JointMap(robot()).address_of(Joint::neck_pitch).address, {0, 0}});
+  auto f = icub_can::encode_position({JointMap(robot()).address_of(Joint::neck_pitch).address, {2048, 2048}});
   f.rx_time_ns = rx_ns;
   return f;
 }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <random>
 
 #include "config/robot_loader.hpp"
 #include "loop/joint_feedback.hpp"
@@ -96,6 +97,65 @@ TEST(FrameDecoder, PutsEachKindOnTheJointsItsIdNames) {
   EXPECT_EQ(rig.fb.firmware_stamp_ns[at(Joint::neck_yaw)], 9);
   EXPECT_EQ(rig.fb.firmware_stamp_ns[at(Joint::eyes_tilt)], kNever);
   EXPECT_EQ(rig.fb.counters.other, 0U);
+}
+
+/// The shortcut for a broadcast repeating the accepted ticks (no conversion, no judgement beyond
+/// a pending jump) against judging every axis' degrees, as the decoder did before it: a random
+/// walk of the neck's ticks at rest, stepping, jumping (re-zeroed encoders, garbage) and leaving
+/// the limits; after every frame the same positions, stamps, counters and verdicts, bit for bit.
+TEST(FrameDecoder, RepeatedTicksAreJudgedAsTheirDegreesWouldBe) {
+  Rig rig;
+  EncoderPlausibility reference{robot(), EncoderPlausibilityParams{}};
+  JointFeedback expected;
+  const std::array<Joint, 2> joints{Joint::neck_pitch, Joint::neck_roll};  // board 1's axes
+  constexpr std::int32_t kMid = 2048;  // 0 deg of both (11.375 ticks a degree, zero 180)
+  std::array<std::int32_t, 2> walk{kMid, kMid};
+  std::array<std::int32_t, 2> ticks{};
+  std::mt19937_64 rng(7);
+  std::uniform_int_distribution<int> pick(0, 999);
+  std::uniform_int_distribution<std::int32_t> step(-3, 3);
+  std::uniform_int_distribution<std::int32_t> jump(-200, 200);  // beyond 4 deg: a jump
+  std::int64_t rx_ns = 1'000'000'000;
+  int repeats = 0;
+  for (int n = 0; n < 40000; ++n, rx_ns += 5'000'000) {
+    for (std::size_t axis = 0; axis < 2; ++axis) {
+      const int p = pick(rng);
+      std::int32_t& w = walk[axis];
+      if (p < 600) {
+        ++repeats;
+      } else if (p < 990) {
+        w += step(rng);
+      } else if (p < 995) {
+        w += jump(rng);  // re-zeroed: it stays there
+      }
+      w = std::clamp(w, kMid - 230, kMid + 230);
+      ticks[axis] = p >= 995 ? 1 << 30 : w;  // a garbled frame, once
+    }
+    rig.apply(icub_can::encode_position({1, ticks}), rx_ns);
+    for (std::size_t axis = 0; axis < 2; ++axis) {
+      const auto i = static_cast<std::size_t>(index(joints[axis]));
+      const double q_deg = icub_can::ticks_to_deg(ticks[axis], robot().joint(joints[axis]).can);
+      const auto v = reference.judge(joints[axis], q_deg, rx_ns, expected.q_deg[i], expected.q_stamp_ns[i]);
+      if (v == EncoderPlausibility::Verdict::accept || v == EncoderPlausibility::Verdict::reanchored) {
+        expected.q_deg[i] = q_deg;
+        expected.q_stamp_ns[i] = rx_ns;
+      }
+      ASSERT_EQ(rig.fb.q_deg[i], expected.q_deg[i]) << n;
+      ASSERT_EQ(rig.fb.q_stamp_ns[i], expected.q_stamp_ns[i]) << n;
+      ASSERT_EQ(rig.fb.position_rx_ns[i], rx_ns) << n;
+    }
+    const auto& c = rig.encoders.counters();
+    const auto& r = reference.counters();
+    ASSERT_EQ(c.out_of_limits, r.out_of_limits) << n;
+    ASSERT_EQ(c.jumps, r.jumps) << n;
+    ASSERT_EQ(c.reanchors, r.reanchors) << n;
+    ASSERT_EQ(rig.encoders.implausible_mask(), reference.implausible_mask()) << n;
+  }
+  // Every path was taken.
+  EXPECT_GT(repeats, 10000);
+  EXPECT_GT(reference.counters().out_of_limits, 100U);
+  EXPECT_GT(reference.counters().jumps, 100U);
+  EXPECT_GT(reference.counters().reanchors, 10U);
 }
 
 }  // namespace
