@@ -141,7 +141,7 @@ CanFrame encode_set_control_mode(AxisAddress a, ControlMode mode) {
 }
 CanFrame encode_velocity_move(AxisAddress a, std::int16_t speed, std::int16_t accel) {
   CanFrame f = polling(a, Cmd::VELOCITY_MOVE, DLC_VELOCITY_MOVE);
-  put_u16(f, 1, static_cast<std::uint16_t>(speed));
+  set_velocity_move_speed(f, speed);
   put_u16(f, 3, static_cast<std::uint16_t>(accel));
   return f;
 }

@@ -48,6 +48,13 @@ inline constexpr double kNoAccel = 0.0;
 // ---- Host -> board polling commands (class 0, source = host) -------------------------------------
 CanFrame encode_set_control_mode(AxisAddress a, ControlMode mode);
 CanFrame encode_velocity_move(AxisAddress a, std::int16_t speed, std::int16_t accel);
+/// The speed of a VELOCITY_MOVE frame (d1..2, int16 little-endian): a caller sending one axis
+/// every cycle encodes its frame once and sets only the speed.
+inline void set_velocity_move_speed(CanFrame& f, std::int16_t speed) noexcept {
+  const auto v = static_cast<std::uint16_t>(speed);
+  f.data[1] = static_cast<std::uint8_t>(v & 0xFFU);
+  f.data[2] = static_cast<std::uint8_t>(v >> 8);
+}
 CanFrame encode_set_vel_shift(AxisAddress a, std::uint16_t shift);
 CanFrame encode_set_vel_timeout(AxisAddress a, std::int16_t timeout_ms);
 CanFrame encode_set_bcast_policy(AxisAddress a, std::uint32_t mask);

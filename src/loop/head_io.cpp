@@ -63,7 +63,8 @@ HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
   }
   for (int i = 0; i < kNumHeadJoints; ++i) {
     const icub_can::JointCan& can = map_.can(head_joint(i));
-    accel_can_[static_cast<std::size_t>(i)] = icub_can::accel_to_can(params.command_accel_deg_s2, can);
+    velocity_move_[static_cast<std::size_t>(i)] = icub_can::encode_velocity_move(
+        icub_can::axis_address(can), 0, icub_can::accel_to_can(params.command_accel_deg_s2, can));
     velocity_factor_[static_cast<std::size_t>(i)] = icub_can::velocity_factor(can);
   }
 }
@@ -282,9 +283,9 @@ void HeadIo::send_references(Transport& transport, const HeadCommand& command) n
     sent_deg_s_[k] = 0.0;
     if (foreign_joint(i)) continue;  // another host commands the group: we leave it alone
     const double deg_s = (i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3)) / kDeg;
-    const auto axis = icub_can::axis_address(map_.can(head_joint(i)));
-    const auto v_can = icub_can::velocity_to_can(deg_s, velocity_factor_[k]);
-    if (send(transport, icub_can::encode_velocity_move(axis, v_can, accel_can_[k]))) sent_deg_s_[k] = deg_s;
+    hal::CanFrame frame = velocity_move_[k];
+    icub_can::set_velocity_move_speed(frame, icub_can::velocity_to_can(deg_s, velocity_factor_[k]));
+    if (send(transport, frame)) sent_deg_s_[k] = deg_s;
   }
 }
 

@@ -235,7 +235,8 @@ class HeadIo {
   std::array<BoardLifecycle, kNumHeadJoints> boards_;
   MotionPlausibility plausibility_;
   std::array<double, kNumHeadJoints> sent_deg_s_{};  ///< the references the boards execute
-  std::array<std::int16_t, kNumHeadJoints> accel_can_{};  ///< command_accel_deg_s2 in each joint's units
+  /// Each head joint's VELOCITY_MOVE (its address, command_accel_deg_s2 in its units), speed 0.
+  std::array<hal::CanFrame, kNumHeadJoints> velocity_move_{};
   std::array<double, kNumHeadJoints> velocity_factor_{};  ///< icub_can::velocity_factor of each joint
   int implausible_joint_ = MotionPlausibility::kNone;  ///< tripped, its board not streaming yet
   HeadState state_{};

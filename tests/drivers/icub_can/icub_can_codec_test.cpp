@@ -130,6 +130,23 @@ TEST(IcubCanCodec, IdLayoutRoundTrips) {
   }
 }
 
+TEST(IcubCanCodec, AVelocityMoveWithItsSpeedSetIsTheFrameEncodedWithIt) {
+  for (const AxisAddress a : {AxisAddress{1, 0}, AxisAddress{3, 1}}) {
+    const CanFrame zero = encode_velocity_move(a, 0, 77);
+    for (const std::int16_t speed : {std::int16_t{0}, std::int16_t{1}, std::int16_t{-1}, std::int16_t{255},
+                                     std::int16_t{256}, std::int16_t{-1234}, std::int16_t{32767},
+                                     std::int16_t{-32768}}) {
+      CanFrame f = zero;
+      set_velocity_move_speed(f, speed);
+      const CanFrame want = encode_velocity_move(a, speed, 77);
+      EXPECT_EQ(f.id, want.id);
+      EXPECT_EQ(f.dlc, want.dlc);
+      EXPECT_EQ(f.data, want.data) << speed;
+      EXPECT_EQ(decode_polling(f)->i16(0), speed);
+    }
+  }
+}
+
 TEST(IcubCanCodec, PollingDecoderReadsBackEveryEncoder) {
   const AxisAddress a{3, 1};
   auto m = decode_polling(encode_velocity_move(a, -1234, 77));
