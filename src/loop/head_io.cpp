@@ -292,7 +292,8 @@ void HeadIo::send_references(Transport& transport, const HeadCommand& command) n
 void HeadIo::send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept {
   int budget = params_.setup_frames_per_cycle;
   for (int k = 0; k < kNumHeadJoints && budget > 0; ++k) {
-    const int i = (next_setup_joint_ + k) % kNumHeadJoints;
+    const int from_next = next_setup_joint_ + k;
+    const int i = from_next < kNumHeadJoints ? from_next : from_next - kNumHeadJoints;  // mod, no division
     auto& board = boards_[static_cast<std::size_t>(i)];
     const auto frame = board.pending(now_ns);
     if (frame == BoardLifecycle::Frame::none || foreign_joint(i)) continue;
