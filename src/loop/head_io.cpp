@@ -63,7 +63,8 @@ HeadIo::HeadIo(const RobotDescription& robot, const HeadIoParams& params)
   }
   for (int i = 0; i < kNumHeadJoints; ++i) {
     const icub_can::JointCan& can = map_.can(head_joint(i));
-    accel_can_[static_cast<std::size_t>(i)] = icub_can::accel_to_can(params.command_accel_deg_s2, can);
+    velocity_move_[static_cast<std::size_t>(i)] = icub_can::encode_velocity_move(
+        icub_can::axis_address(can), 0, icub_can::accel_to_can(params.command_accel_deg_s2, can));
     velocity_factor_[static_cast<std::size_t>(i)] = icub_can::velocity_factor(can);
   }
 }
@@ -87,12 +88,10 @@ const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcep
 }
 
 void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
-  state_.can_frames = 0;
-  hal::CanFrame frame;
-  for (int i = 0; i < kMaxFramesPerCycle; ++i) {
-    const auto result = transport.can_receive(frame);
-    if (result == hal::IoResult::error) ++counters_.can_rx_errors;
-    if (result != hal::IoResult::ok) break;
+  const CanBatch batch = transport.can_receive_batch(rx_frames_);
+  if (batch.end == hal::IoResult::error) ++counters_.can_rx_errors;
+  for (std::size_t i = 0; i < batch.count; ++i) {
+    const hal::CanFrame& frame = rx_frames_[i];
     // The hardware stamps with its read, a little after the cycle's `now`: clamp to now. A
     // frame stamped 0 (a transport that does not stamp) or far ahead (another clock) would make
     // an encoder look fresh for ever or never: use now, and count it.
@@ -103,8 +102,8 @@ void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
     }
     stamp = std::min(stamp, now_ns);
     frames_.apply(frame, stamp, encoders_, state_.joints);
-    ++state_.can_frames;
   }
+  state_.can_frames = static_cast<std::uint32_t>(batch.count);
 }
 
 void HeadIo::drain_imu(Transport& transport, std::int64_t now_ns) noexcept {
@@ -284,16 +283,17 @@ void HeadIo::send_references(Transport& transport, const HeadCommand& command) n
     sent_deg_s_[k] = 0.0;
     if (foreign_joint(i)) continue;  // another host commands the group: we leave it alone
     const double deg_s = (i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3)) / kDeg;
-    const auto axis = icub_can::axis_address(map_.can(head_joint(i)));
-    const auto v_can = icub_can::velocity_to_can(deg_s, velocity_factor_[k]);
-    if (send(transport, icub_can::encode_velocity_move(axis, v_can, accel_can_[k]))) sent_deg_s_[k] = deg_s;
+    hal::CanFrame frame = velocity_move_[k];
+    icub_can::set_velocity_move_speed(frame, icub_can::velocity_to_can(deg_s, velocity_factor_[k]));
+    if (send(transport, frame)) sent_deg_s_[k] = deg_s;
   }
 }
 
 void HeadIo::send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept {
   int budget = params_.setup_frames_per_cycle;
   for (int k = 0; k < kNumHeadJoints && budget > 0; ++k) {
-    const int i = (next_setup_joint_ + k) % kNumHeadJoints;
+    const int from_next = next_setup_joint_ + k;
+    const int i = from_next < kNumHeadJoints ? from_next : from_next - kNumHeadJoints;  // mod, no division
     auto& board = boards_[static_cast<std::size_t>(i)];
     const auto frame = board.pending(now_ns);
     if (frame == BoardLifecycle::Frame::none || foreign_joint(i)) continue;
