@@ -31,13 +31,16 @@ step() {  # NAME COMMAND...: runs it, prints its wall time, records a failure
 # the allocation-counting tests replace malloc/new (and the Eigen guard aborts), which ASan's
 # own allocator takes over: they abort or count nothing there (seen in the first full run).
 # The gcc build runs them all.
-# Nor the whole simulated experiments and identification runs (Experiments.Short*, Identify*,
-# Robustness, JointIdentification.Distrusts*): minutes of the same controller, simulator and fit
-# code the shorter tests run under ASan too; they took 575 of the 773 test-seconds of the ASan
-# run (fresh clone, 2026-12-15) and test.sh has a time budget. The gcc build runs them.
+# Nor the whole simulated experiments and identification runs (every Experiments.* but the
+# specs, Identify*, the torso's passing identifications, Robustness,
+# JointIdentification.Distrusts*): minutes of the same controller, simulator and fit code the
+# shorter tests run under ASan too; they took 575 of the 773 test-seconds of the ASan run (fresh
+# clone, 2026-12-15), and the later NoHeadJointReachesItsLimitOnASpreadPlant alone more than
+# 7 minutes of CPU (2026-12-25, loaded machine); test.sh has a time budget. The gcc build runs
+# them.
 # Nor Deploy.* (cmake --install and systemd-analyze: packaging, no code of ours to sanitize; in the
 # ASan tree it failed on a bin/gazestab missing at install time, not yet understood).
-asan_excluded='^(heaptrack_|memory_no_page_faults|AllocationDeathTest\.|AllocationCounter\.|(Modes/)?Allocation\.|Experiments\.Short|Identify\.|IdentifyCli\.|Robustness\.|JointIdentification\.Distrusts|Deploy\.)'
+asan_excluded='^(heaptrack_|memory_no_page_faults|AllocationDeathTest\.|AllocationCounter\.|(Modes/)?Allocation\.|Experiments\.(Short|AtTheWalls|EqSeventeen|Deterministic|NoHeadJoint)|Identify\.|IdentifyCli\.|IdentifyTorso(Cli)?\.(Recovers|Writes)|Robustness\.|JointIdentification\.Distrusts|Deploy\.)'
 
 build_asan() { configure_asan_tree && cmake --build "$asan_tree" -j"$clang_jobs" >/dev/null; }
 # The unit tests that start threads (their targets, and the ctest names they give).
