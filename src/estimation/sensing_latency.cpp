@@ -31,9 +31,31 @@ void SensingLatency::reset() noexcept {
   C_.fill(0.0);
   energy_g_ = energy_e_ = weight_ = offset_sum_ = 0.0;
   peak_correlation_ = 0.0;
+  q_head_ = q_count_ = 0;
+  lead_s_ = 0.0;
   have_last_ = false;
+  clock_.reset();
+  now_s_ = 0.0;
   since_offer_s_ = 0.0;
-  since_sample_s_ = 0.0;
+}
+
+bool SampleClock::tick(double r) noexcept {
+  if (!started_) {
+    started_ = true;
+    time_s_ = r;
+    reads_ = std::max(reads_, 1);
+    return period_s_ > 0.0;
+  }
+  reads_ = std::min(reads_ + 1, kMaxReads);
+  const double n = reads_;
+  const double alpha = std::max(kPhaseGain, 2.0 * (2.0 * n - 1.0) / (n * (n + 1.0)));
+  const double beta = std::max(kPeriodGain, 6.0 / (n * (n + 1.0)));
+  // Reads missed since the last: skip - 1.
+  const double skip = period_s_ > 0.0 ? std::max(1.0, std::round((r - time_s_) / period_s_)) : 1.0;
+  const double err = r - (time_s_ + skip * period_s_);
+  time_s_ += skip * period_s_ + alpha * err;
+  period_s_ += beta * err / skip;
+  return period_s_ > 0.0;
 }
 
 const Eigen::Vector3d* SensingLatency::encoder_rate(int lag) const noexcept {
@@ -41,39 +63,77 @@ const Eigen::Vector3d* SensingLatency::encoder_rate(int lag) const noexcept {
   return e_valid_[i] ? &e_[i] : nullptr;
 }
 
-void SensingLatency::push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w,
-                                       const Eigen::Matrix<double, 6, 1>& q_TN, double q_age_s,
-                                       double dt) noexcept {
+void SensingLatency::push_encoder_sample(const JointPositions& q_TN, double q_age_s,
+                                         double dt) noexcept {
+  if (!q_TN.allFinite()) {
+    q_count_ = 0;
+    have_last_ = false;
+    return;
+  }
+  const double t = now_s_ - q_age_s;
+  const bool newer = q_count_ == 0 || t > q_time_[static_cast<std::size_t>(q_head_)];
+  if (!(q_age_s < dt) || !newer) return;
+  q_head_ = (q_head_ + 1) % kEncoderSamples;
+  q_[static_cast<std::size_t>(q_head_)] = q_TN;
+  q_time_[static_cast<std::size_t>(q_head_)] = t;
+  q_count_ = std::min(q_count_ + 1, kEncoderSamples);
+}
+
+bool SensingLatency::encoder_at(double x, JointPositions& q) const noexcept {
+  // From the newest back to the first sample at or before x; x newer than the newest: unknown.
+  int i = q_head_;
+  const auto at = [](int k) {
+    return static_cast<std::size_t>((k + kEncoderSamples) % kEncoderSamples);
+  };
+  if (q_count_ == 0 || x > q_time_[at(i)]) return false;
+  for (int n = 1; q_time_[at(i)] > x; ++n, --i) {
+    if (n == q_count_) return false;
+  }
+  q = q_[at(i)];
+  if (i == q_head_) return true;
+  const double t0 = q_time_[at(i)], t1 = q_time_[at(i + 1)];
+  q += (q_[at(i + 1)] - q) * ((x - t0) / (t1 - t0));
+  return true;
+}
+
+void SensingLatency::push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w, double tau,
+                                       double h) noexcept {
   head_ = (head_ + 1) % kMaxLags;
   const auto i = static_cast<std::size_t>(head_);
   e_valid_[i] = false;
-  if (!(q_age_s < dt) || !q_TN.allFinite() || !J_w.allFinite()) {
-    if (!q_TN.allFinite()) have_last_ = false;
+  // At most a period: the lags' room below (kGyroDelayCycles) as with the encoders' age; a
+  // later encoder sample leaves e invalid.
+  if (q_count_ > 0) {
+    lead_s_ = std::max(lead_s_, std::min(tau - q_time_[static_cast<std::size_t>(q_head_)], h));
+  }
+  const double x = tau - lead_s_;
+  JointPositions q;
+  if (!J_w.allFinite() || !encoder_at(x, q)) {
+    have_last_ = false;
     return;
   }
-  // The two samples' own times: t_k - a_k and t_{k-1} - a_{k-1}.
-  const double span = dt + q_last_age_s_ - q_age_s;
-  if (have_last_ && span > 0.5 * dt) {
-    e_[i].noalias() = J_w * ((q_TN - q_last_) / span);
+  const double span = x - x_last_;
+  if (have_last_ && span > 0.5 * h) {
+    e_[i].noalias() = J_w * ((q - q_last_) / span);
     e_valid_[i] = true;
-    e_lag_s_ = q_age_s + 0.5 * span;  // e_k is the motion at t_k - a_k - span/2
+    e_lag_s_ = tau - (x - 0.5 * span);  // e_k is the motion at x - span/2
   }
-  q_last_ = q_TN;
-  q_last_age_s_ = q_age_s;
+  q_last_ = q;
+  x_last_ = x;
   have_last_ = true;
 }
 
-bool SensingLatency::correlate(const Eigen::Vector3d& g, double gyro_age_s, double dt) noexcept {
+bool SensingLatency::correlate(const Eigen::Vector3d& g, double g_offset_s, double h) noexcept {
   const Eigen::Vector3d* e_now = encoder_rate(0);
   if (e_now == nullptr || e_now->isZero() || g.norm() < kMinRate) return false;
-  const double lambda = lambda_(dt, [this](double h) { return std::exp(-h / params_.memory_s); });
+  const double lambda = lambda_(h, [this](double p) { return std::exp(-p / params_.memory_s); });
   for (int j = 0; j < kMaxLags; ++j) {
     const Eigen::Vector3d* e = encoder_rate(j);
     C_[static_cast<std::size_t>(j)] = lambda * C_[static_cast<std::size_t>(j)] + (e ? g.dot(*e) : 0.0);
   }
   energy_g_ = lambda * energy_g_ + g.squaredNorm();
   energy_e_ = lambda * energy_e_ + e_now->squaredNorm();
-  offset_sum_ = lambda * offset_sum_ + e_lag_s_ - gyro_age_s;
+  offset_sum_ = lambda * offset_sum_ + e_lag_s_ + g_offset_s;
   weight_ = lambda * weight_ + 1.0;
   ++samples_;
   return true;
@@ -107,8 +167,9 @@ bool SensingLatency::update(const Eigen::Matrix<double, 3, 6>& J_w,
                             double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return false;
   since_offer_s_ += dt;
-  since_sample_s_ += dt;
-  if (gyro_new) correlate_sample(J_w, q_TN, q_age_s, g, gyro_age_s, dt);
+  now_s_ += dt;
+  push_encoder_sample(q_TN, q_age_s, dt);
+  if (gyro_new) correlate_sample(J_w, g, gyro_age_s, dt);
   if (since_offer_s_ < kUpdatePeriodS || std::abs(estimate_s_ - offered_s_) < 1e-5) return false;
   since_offer_s_ = 0.0;
   offered_s_ = estimate_s_;
@@ -116,22 +177,27 @@ bool SensingLatency::update(const Eigen::Matrix<double, 3, 6>& J_w,
 }
 
 void SensingLatency::correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w,
-                                      const Eigen::Matrix<double, 6, 1>& q_TN, double q_age_s,
                                       const Eigen::Vector3d& g, double gyro_age_s,
                                       double dt) noexcept {
-  const double h = since_sample_s_;
-  since_sample_s_ = 0.0;
-  if (h > kMaxSampleGapS + dt) have_last_ = false;  // the lags' grid is broken across a gap
-  push_encoder_rate(J_w, q_TN, q_age_s, h);
+  const double r = now_s_ - gyro_age_s;
+  if (!std::isfinite(r)) return;
+  if (clock_.started() && r - clock_.time_s() > kMaxSampleGapS + dt) {
+    clock_.restart();  // the lags' grid is broken across a gap
+    have_last_ = false;
+  }
+  if (!clock_.tick(r)) return;
+  const double tau = clock_.time_s();
+  const double h = clock_.period_s();
+  push_encoder_rate(J_w, tau, h);
   g_head_ = (g_head_ + 1) % (kGyroDelayCycles + 1);
   const auto gi = static_cast<std::size_t>(g_head_);
-  g_valid_[gi] = g.allFinite() && std::isfinite(gyro_age_s);
+  g_valid_[gi] = g.allFinite();
   g_[gi] = g;
-  g_age_[gi] = gyro_age_s;
+  g_offset_[gi] = r - tau;
   // The oldest entry of the ring: the gyro kGyroDelayCycles samples ago.
   const auto delayed = static_cast<std::size_t>((g_head_ + 1) % (kGyroDelayCycles + 1));
   double L = 0.0;
-  if (g_valid_[delayed] && correlate(g_[delayed], g_age_[delayed], h) && peak(h, dt, L)) {
+  if (g_valid_[delayed] && correlate(g_[delayed], g_offset_[delayed], h) && peak(h, dt, L)) {
     measured_s_ = std::clamp(L, params_.min_s, std::max(params_.max_s, configured_s_));
     const double step = params_.max_rate_s_per_s * h;
     estimate_s_ += std::clamp(measured_s_ - estimate_s_, -step, step);

@@ -1,18 +1,24 @@
 // Online estimate of the sensing latency L (the gyro's lag, as the loop reads it, behind the
 // joints' motion; InternalModelParams::sensing_latency_s) by cross-correlation, model-free, one
-// entry k per gyro sample (h_k apart: the IMU's period, whatever the loop's):
+// entry k per gyro sample, on the IMU's own time base (the samples h apart, whatever the loop's
+// period: a 250 Hz loop reads the 100 Hz samples 8 and 12 ms apart by turns):
+//   tau_k                                          the sample's own time (SampleClock, locked to
+//                                                  the reads r_k), h its period
 //   g_k = R_root_imu w_S                           the bias-free gyro in the root frame, rad/s
-//   e_k = J_TN[3:6] (q_TN(t_k - a_k) - q_TN(t_{k-1} - a_{k-1})) / span_k   the encoders' rotation
+//   e_k = J_TN[3:6] (q_TN(tau_k - d) - q_TN(tau_{k-1} - d)) / h   the encoders' rotation, their
+//                                                  samples interpolated at the gyro's times
 //   C(j) = sum_k lambda^(age) g_{k-D} . e_{k-j},   j = 0 .. lags-1,   lambda = exp(-h / memory)
-// The peak j* of C, refined by a parabola through C(j*-1), C(j*), C(j*+1), is the gyro's lag
-// behind e in samples; e_k stands for the motion at t_k - a_k - span_k/2 (a the encoder sample's
-// age) and the joints move 1 ms (the boards' cycle) after a command reaches them, so
-//   L = (j* + delta - D) h + mean(a + span/2) + 1 ms - mean(gyro sample's age) - dt/2,
+// d is the most the gyro's time has led the newest encoder sample, at most h (so e is
+// interpolated, never extrapolated). The peak j* of C, refined by a parabola through C(j*-1),
+// C(j*), C(j*+1), is the gyro's lag behind e in samples; e_k stands for the motion at tau_k - d - h/2 and the joints
+// move 1 ms (the boards' cycle) after a command reaches them, so
+//   L = (j* + delta - D) h + d + h/2 + mean(r - tau) + 1 ms - dt/2,
 // the last term the convention of model_sensing_latency_ms and of `gazestab identify`: the gyro's
-// age counts from the loop's read, and its bytes arrived on average half a loop period dt before
-// it (the wait for the read, 0..dt and fixed by the MTx's clock against the loop's, is left out:
-// with it in, measured, Exp B and C lose 1-2 points on the nominal plant). Per sample, not per
-// cycle: a 200 Hz loop holding the 100 Hz sample every other cycle biased L by 2-3 ms.
+// age counts from the loop's read r, and its bytes arrived on average half a loop period dt
+// before it (the wait for the read, 0..dt and fixed by the MTx's clock against the loop's, is
+// left out: with it in, measured, Exp B and C lose 1-2 points on the nominal plant). Per sample
+// on the sample's own time, not per cycle: a 200 Hz loop holding the 100 Hz sample every other
+// cycle biased L by 2-3 ms, and lags counted in arrivals 8 and 12 ms apart smeared C.
 // A push moves the torso joints and the gyro alike, so it is signal, not a model error. The
 // encoders' coarse ticks (0.088 deg) are noise uncorrelated with the gyro: the window averages
 // them out. Only samples with a new encoder sample that moved and a turning head (|g| above
@@ -43,11 +49,50 @@ struct SensingLatencyParams {
   double max_rate_s_per_s = 0.02;
 };
 
+/// The times of samples made on a uniform clock and read late by up to a loop period: an
+/// alpha-beta tracker (a second-order phase lock) on the reads, so the times are uniform and
+/// follow the IMU's clock against the loop's. It starts as the least-squares line through the
+/// reads (growing-memory gains) until those fall to the fixed ones. A read missed between two is
+/// a period skipped.
+class SampleClock {
+ public:
+  /// Fixed gains of the phase and of the period per sample: poles 0.94 and 0.96 (real), the
+  /// alternating 8/12 ms reads of a 250 Hz loop left in the times as +-0.1 ms.
+  static constexpr double kPhaseGain = 0.1;
+  static constexpr double kPeriodGain = 0.0025;
+
+  /// Forgets the phase (a gap), keeps the period.
+  void restart() noexcept { started_ = false; }
+  /// Forgets the period too.
+  void reset() noexcept {
+    started_ = false;
+    period_s_ = 0.0;
+    reads_ = 0;
+  }
+  /// A sample read at r, s. \return its time is known: period_s() > 0.
+  bool tick(double r) noexcept;
+  /// The last sample's time, s (its read, before a period is known).
+  double time_s() const noexcept { return time_s_; }
+  /// The samples' period, s; 0 until known.
+  double period_s() const noexcept { return period_s_; }
+  bool started() const noexcept { return started_; }
+
+ private:
+  /// Reads counted for the growing-memory gains (no further than where they reach the fixed).
+  static constexpr int kMaxReads = 1000;
+  double time_s_ = 0.0;
+  double period_s_ = 0.0;
+  int reads_ = 0;
+  bool started_ = false;
+};
+
 class SensingLatency {
  public:
   /// Candidate lags kept, gyro samples (at 100 Hz 0..630 ms).
   static constexpr int kMaxLags = 64;
   static_assert((kMaxLags & (kMaxLags - 1)) == 0, "the encoder-rate ring is indexed by a mask");
+  /// Encoder samples kept to interpolate at the gyro's times (at a 250 Hz loop 64 ms).
+  static constexpr int kEncoderSamples = 16;
   /// The gyro enters the correlation this many samples late, so that the smallest lags (the
   /// encoders' own age and differentiation make the shift negative) have neighbours on both
   /// sides.
@@ -61,7 +106,7 @@ class SensingLatency {
   /// four times the MTx's noise at 100 Hz), and the encoders moved.
   static constexpr double kMinRate = 3.0 * 0.017453292519943295;
   /// Samples further apart than this plus a loop period (the IMU silent) restart the
-  /// encoders' differences, s.
+  /// encoders' differences and the samples' clock, s.
   static constexpr double kMaxSampleGapS = 0.05;
   /// Normalised correlation at the peak needed to move the estimate.
   static constexpr double kMinCorrelation = 0.5;
@@ -98,14 +143,18 @@ class SensingLatency {
   std::uint32_t samples() const noexcept { return samples_; }
 
  private:
-  /// The encoders' rotation of this cycle (invalid without a new sample).
-  void push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w,
-                         const Eigen::Matrix<double, 6, 1>& q_TN, double q_age_s, double dt) noexcept;
-  /// Accumulates this cycle into C. \return it entered.
-  bool correlate(const Eigen::Vector3d& g, double gyro_age_s, double dt) noexcept;
+  using JointPositions = Eigen::Matrix<double, 6, 1>;
+  /// Keeps this cycle's encoder sample if it is new.
+  void push_encoder_sample(const JointPositions& q_TN, double q_age_s, double dt) noexcept;
+  /// The encoders at time x (local clock), interpolated. \return x is within the samples kept.
+  bool encoder_at(double x, JointPositions& q) const noexcept;
+  /// The encoders' rotation up to the gyro sample's time tau (invalid without one).
+  void push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w, double tau, double h) noexcept;
+  /// Accumulates this sample into C. \return it entered.
+  bool correlate(const Eigen::Vector3d& g, double g_offset_s, double h) noexcept;
   /// One gyro sample: the encoders' rotation since the last one, and C. \param dt the loop's period.
-  void correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w, const Eigen::Matrix<double, 6, 1>& q_TN,
-                        double q_age_s, const Eigen::Vector3d& g, double gyro_age_s, double dt) noexcept;
+  void correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w, const Eigen::Vector3d& g,
+                        double gyro_age_s, double dt) noexcept;
   /// The peak of C in L, s, for samples h apart and the loop's period dt; false while it is not clear.
   bool peak(double h, double dt, double& L) noexcept;
   const Eigen::Vector3d* encoder_rate(int lag) const noexcept;
@@ -117,21 +166,27 @@ class SensingLatency {
   int head_ = 0;
   std::array<Eigen::Vector3d, kGyroDelayCycles + 1> g_{};  ///< ring of the gyro
   std::array<bool, kGyroDelayCycles + 1> g_valid_{};
-  std::array<double, kGyroDelayCycles + 1> g_age_{};
+  std::array<double, kGyroDelayCycles + 1> g_offset_{};  ///< its read less its time, r - tau, s
   int g_head_ = 0;
   std::array<double, kMaxLags> C_{};
   double energy_g_ = 0.0, energy_e_ = 0.0, weight_ = 0.0;
-  double offset_sum_ = 0.0;  ///< weighted sum of (e's lag - the gyro sample's age), s
-  Eigen::Matrix<double, 6, 1> q_last_ = Eigen::Matrix<double, 6, 1>::Zero();
-  double q_last_age_s_ = 0.0;
-  double e_lag_s_ = 0.0;  ///< how long before t_k the newest e stands for, s
+  double offset_sum_ = 0.0;  ///< weighted sum of (tau_k - e_k's time) + (r - tau) of g_{k-D}, s
+  std::array<JointPositions, kEncoderSamples> q_{};  ///< encoder samples, q_[q_head_] the newest
+  std::array<double, kEncoderSamples> q_time_{};     ///< their times, local clock, s
+  int q_head_ = 0;
+  int q_count_ = 0;
+  JointPositions q_last_ = JointPositions::Zero();  ///< the encoders at the last gyro sample's x
+  double x_last_ = 0.0;
+  double lead_s_ = 0.0;   ///< d: the most the gyro's time led the newest encoder sample (<= h), s
+  double e_lag_s_ = 0.0;  ///< how long before tau_k the newest e stands for, s
   bool have_last_ = false;
+  SampleClock clock_;
+  double now_s_ = 0.0;  ///< local clock: loop time since reset(), s
   double estimate_s_;
   double measured_s_;
   double offered_s_;
   double peak_correlation_ = 0.0;
   double since_offer_s_ = 0.0;
-  double since_sample_s_ = 0.0;  ///< loop time since the last gyro sample, s
   PerPeriod lambda_;  ///< the correlations' forgetting factor at the period
   std::uint32_t samples_ = 0;
 };

@@ -1,11 +1,14 @@
 // SensingLatency alone on synthetic signals: a head turning (three sines per axis, torso and neck
 // joints through a fixed J_w), encoders quantized to 0.088 deg and broadcast every 5 ms, a 100 Hz
-// loop (and a 200 Hz one holding the 100 Hz gyro every other cycle), the gyro lagging the joints
-// by a known fractional delay with white noise. It recovers the lag, a still head leaves the
-// estimate where it is, it stays within its bounds, and it allocates nothing.
+// loop (a 200 Hz one holding the 100 Hz gyro every other cycle, a 250 Hz one reading it 8 and 12 ms
+// apart by turns), the gyro lagging the joints by a known fractional delay with white noise. It
+// recovers the lag, a still head leaves the estimate where it is, it stays within its bounds, and
+// it allocates nothing; the samples' clock makes their times uniform.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "common/allocation_counter.hpp"
@@ -51,14 +54,24 @@ class TurningHead {
   /// sample of the motion lag_s_ ago; `gyro_new` false: the last sample held (an IMU slower
   /// than the loop).
   bool step(SensingLatency& est, double t, std::mt19937_64& rng, double dt = kDt, bool gyro_new = true) {
-    const double t_enc = t - 0.004;
+    return cycle(est, t, dt, t - 0.004, gyro_new ? t : kNoSample, rng);
+  }
+
+  /// One loop cycle at t: the encoders' latest sample is from t_enc, the gyro's (read now) made
+  /// at t_gyro (kNoSample: the last one held).
+  bool cycle(SensingLatency& est, double t, double dt, double t_enc, double t_gyro,
+             std::mt19937_64& rng) {
     Eigen::Matrix<double, 6, 1> q_enc = q(t_enc);
     if (!still_) frozen_q_ = q_enc;
     q_enc = (q_enc / kTickRad).array().round().matrix() * kTickRad;
     std::normal_distribution<double> noise(0.0, 0.7 * kDeg);
-    if (gyro_new) g_ = head_rate(t - lag_s_) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-    return est.update(J_w_, q_enc, 0.004, g_, gyro_new, gyro_new ? 0.0 : dt, dt);
+    const bool gyro_new = !std::isnan(t_gyro);
+    if (gyro_new) {
+      g_ = head_rate(t_gyro - lag_s_) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    }
+    return est.update(J_w_, q_enc, t - t_enc, g_, gyro_new, gyro_new ? 0.0 : dt, dt);
   }
+  static constexpr double kNoSample = std::numeric_limits<double>::quiet_NaN();
 
  private:
   static constexpr double kHz[3] = {0.6, 1.3, 2.9};
@@ -109,6 +122,61 @@ TEST_P(KnownLag, IsRecoveredWithin1_5msAt200HzWithThe100HzImu) {
   const double truth_s = gyro_lag_s + kBoardCycleS - SensingLatency::kReadWaitCycles * kDt200;
   EXPECT_NEAR(est.latency_s(), truth_s, 0.0015) << "measured " << est.measured_s();
   EXPECT_GT(est.correlation(), 0.8);
+}
+
+/// 20 s of a 250 Hz loop from 1 s reading the 100 Hz samples 12 and 8 ms apart by turns (made
+/// at 0, 10, 20 ms, read at 0, 12, 20 ms: they wait 0 and 2 ms), the encoders broadcast every
+/// 5 ms. \return the samples' mean wait for the read, s.
+constexpr double kDt250 = 0.004;
+double run_250hz_loop(SensingLatency& est, TurningHead& head, std::mt19937_64& rng) {
+  constexpr double kImuPeriod = 0.01, kEncoderPeriod = 0.005;
+  int made = 0;
+  double waited_s = 0.0;
+  for (int k = 0; k < 5000; ++k) {
+    const double t = 1.0 + k * kDt250;
+    const double t_enc = 1.0 + std::floor((k * kDt250 + 1e-9) / kEncoderPeriod) * kEncoderPeriod;
+    double t_gyro = TurningHead::kNoSample;
+    if (1.0 + made * kImuPeriod <= t + 1e-9) {
+      t_gyro = 1.0 + made++ * kImuPeriod;
+      waited_s += t - t_gyro;
+    }
+    head.cycle(est, t, kDt250, t_enc, t_gyro, rng);
+  }
+  return waited_s / made;
+}
+
+// Counted in arrivals, the correlation's lags were 8 or 12 ms wide by turns: the estimate was
+// 1.2 and 2.9 ms high at 22.6 and 31.8 ms. On the samples' own times it is as good as the 100 Hz
+// loop's over the same motion (whose error, -0.7 to -1 ms here, is this window's finite sum over
+// three sines).
+TEST_P(KnownLag, IsRecoveredAt250HzWithThe100HzImuAsAt100Hz) {
+  const double gyro_lag_s = GetParam();
+  SensingLatency est({}, kConfiguredS), at_100hz({}, kConfiguredS);
+  TurningHead head(gyro_lag_s);
+  std::mt19937_64 rng(3);
+  const double waited_s = run_250hz_loop(est, head, rng);
+  run(at_100hz, head, 1.0, 20.0, rng);
+  // The convention counts from the loop's read, less half a cycle: the mean wait (1 ms) is in.
+  const double truth_s =
+      gyro_lag_s + waited_s + kBoardCycleS - SensingLatency::kReadWaitCycles * kDt250;
+  const double truth_100hz_s = gyro_lag_s + kBoardCycleS - SensingLatency::kReadWaitCycles * kDt;
+  EXPECT_NEAR(est.latency_s(), truth_s, 0.0015) << "measured " << est.measured_s();
+  EXPECT_NEAR(est.latency_s() - truth_s, at_100hz.latency_s() - truth_100hz_s, 0.0005);
+  EXPECT_GT(est.correlation(), 0.8);
+}
+
+TEST(SampleClock, ReadsEightAndTwelveMsApartGiveUniformTimes) {
+  SampleClock clock;
+  double worst_s = 0.0;
+  for (int n = 0; n < 400; ++n) {
+    if (n == 300) continue;  // a read missed: a period skipped, not a slower clock
+    const double made = 0.5 + 0.01 * n;
+    const double read = made + (n % 2 == 0 ? 0.0 : 0.002);
+    EXPECT_EQ(clock.tick(read), n > 0);
+    if (n > 100) worst_s = std::max(worst_s, std::abs(clock.time_s() - (made + 0.001)));
+  }
+  EXPECT_NEAR(clock.period_s(), 0.01, 1e-5);  // its ripple with the reads: +-2.5 us
+  EXPECT_LT(worst_s, 0.00015);  // the reads' +-1 ms about their mean, left as +-0.1 ms
 }
 
 TEST(SensingLatency, AStillHeadDoesNotMoveTheEstimate) {
