@@ -92,9 +92,10 @@ inline double ramp_mean(double& r, double c, double a, double dt) noexcept {
 /// is two terms of order T cancelling to one of order T^2 (relative error ~ 8 zeta eps / (wn T)).
 inline constexpr double kMinClosedFormArgument = 0.01;
 
-/// e^{mu T} c, e^{mu T} s and e^{mu T} c - 1 of zoh_discretize_2x2, each to its own precision.
+/// e^{mu T} c, e^{mu T} s and e^{mu T} c - 1 of zoh_discretize_2x2, each to its own precision,
+/// and e^{mu T} (0 where it underflows, w T > 300) for the cascade's series at small w T.
 struct ExponentialTerms {
-  double ec = 0.0, es = 0.0, ec_minus_1 = 0.0;
+  double ec = 0.0, es = 0.0, ec_minus_1 = 0.0, e = 0.0;
 };
 
 /// c - 1 and s for x = w T, w = sqrt(|d|): cos and sin(x)/w (d < 0), cosh and sinh(x)/w (d > 0).
@@ -123,6 +124,7 @@ inline ExponentialTerms exponential_terms(double mu, double d, double T) noexcep
     t.ec = 0.5 * std::exp(muT + w * T);
     t.es = t.ec / w;
     t.ec_minus_1 = t.ec - 1.0;  // ec < 1/2: stable, mu + w < 0
+    t.e = std::exp(muT);
     return t;
   }
   double c_minus_1 = 0.0, s = T;
@@ -138,7 +140,34 @@ inline ExponentialTerms exponential_terms(double mu, double d, double T) noexcep
   t.ec = e * (1.0 + c_minus_1);
   t.es = e * s;
   t.ec_minus_1 = em1 + e * c_minus_1;
+  t.e = e;
   return t;
+}
+
+/// mu = tr A / 2 and N = A - mu I of a 2 x 2 A, with N^2 = d I, d = mu^2 - det A.
+struct TracelessPart {
+  double mu = 0.0, d = 0.0;
+  Eigen::Matrix2d N = Eigen::Matrix2d::Zero();
+};
+
+inline TracelessPart traceless_part(const Eigen::Matrix2d& A) noexcept {
+  TracelessPart p;
+  p.mu = 0.5 * A.trace();
+  p.d = 0.25 * (A(0, 0) - A(1, 1)) * (A(0, 0) - A(1, 1)) + A(0, 1) * A(1, 0);
+  p.N = A;
+  p.N.diagonal().array() -= p.mu;
+  return p;
+}
+
+/// Phi = e^{mu T} (c I + s N) and Gamma = A^-1 (Phi - I) B from the exponential terms.
+inline void closed_form_zoh(const Eigen::Matrix2d& N, const Eigen::Matrix2d& A_inv,
+                            const Eigen::Vector2d& B, const ExponentialTerms& t,
+                            Eigen::Matrix2d& Phi, Eigen::Vector2d& Gamma) noexcept {
+  Phi = t.es * N;
+  Phi.diagonal().array() += t.ec;
+  Eigen::Matrix2d Phi_minus_I = t.es * N;  // on its own: Phi may be 1e-20 and Phi - I near -I
+  Phi_minus_I.diagonal().array() += t.ec_minus_1;
+  Gamma.noalias() = A_inv * (Phi_minus_I * B);
 }
 
 /// zoh_discretize for a 2 x 2 A with det A > 0 (the joint responses; A_inv its inverse) in
@@ -156,16 +185,8 @@ inline void zoh_discretize_2x2(const Eigen::Matrix2d& A, const Eigen::Matrix2d& 
     zoh_discretize<2>(A, B, T, Phi, Gamma);
     return;
   }
-  const double mu = 0.5 * A.trace();
-  const double d = 0.25 * (A(0, 0) - A(1, 1)) * (A(0, 0) - A(1, 1)) + A(0, 1) * A(1, 0);
-  const ExponentialTerms t = exponential_terms(mu, d, T);
-  Eigen::Matrix2d N = A;
-  N.diagonal().array() -= mu;
-  Phi = t.es * N;
-  Phi.diagonal().array() += t.ec;
-  Eigen::Matrix2d Phi_minus_I = t.es * N;  // on its own: Phi may be 1e-20 and Phi - I near -I
-  Phi_minus_I.diagonal().array() += t.ec_minus_1;
-  Gamma.noalias() = A_inv * (Phi_minus_I * B);
+  const TracelessPart p = traceless_part(A);
+  closed_form_zoh(p.N, A_inv, B, exponential_terms(p.mu, p.d, T), Phi, Gamma);
 }
 
 /// The cascade x' = A x + B u, w' = A w + E x (a second copy of the system, driven by E x), u
@@ -213,6 +234,53 @@ inline void zoh_discretize_cascade(const Eigen::Matrix<double, N, N>& A,
     L = (L * Phi + Phi * L).eval();
     Phi = (Phi * Phi).eval();
   }
+}
+
+/// Below this T sqrt(det A) zoh_discretize_cascade_2x2 takes the series: Lambda = A^-1 (L B -
+/// E Gamma) cancels further than Gamma (for the joint responses' E, L B and E Gamma agree to
+/// order T^2 and Lambda is of order T^3), and carries Gamma's own rounding up by 1 / (wn T)^2.
+inline constexpr double kMinCascadeClosedFormArgument = 0.03;
+
+/// Below this w T the cascade's q = (T c - s) / (2 d) takes its series (T c - s cancels to T^3 / 3).
+inline constexpr double kMinCascadeOscillation = 0.1;
+
+/// e^{mu T} q, q = ds/dd = (T c - s) / (2 d), of zoh_discretize_cascade_2x2: below w T = 0.1
+/// its series e^{mu T} T^3 / 2 sum_k 2k (d T^2)^(k-1) / (2k + 1)! (to 1e-14; d T^2 = +-(w T)^2).
+inline double exponential_derivative_term(double d, double T, const ExponentialTerms& t) noexcept {
+  const double u = d * T * T;
+  if (std::abs(u) < kMinCascadeOscillation * kMinCascadeOscillation) {
+    return t.e * (0.5 * T * T * T) * (1.0 / 3.0 + u * (1.0 / 30.0 + u * (1.0 / 840.0 + u / 45360.0)));
+  }
+  return (T * t.ec - t.es) / (2.0 * d);
+}
+
+/// zoh_discretize_cascade for a 2 x 2 A with det A > 0 (A_inv its inverse) in closed form. The
+/// cascade is the derivative of the system in A along E (for x' = (A + eps E) x + B u, dx/deps
+/// is w), so L = DPhi(A)[E] and Lambda = DGamma(A)[E]: from zoh_discretize_2x2's
+/// Phi = e^{mu T} (c I + s N), c and s functions of d with dc/dd = T s / 2, ds/dd = q,
+///   L = T dmu Phi + e^{mu T} ((T s / 2) dd I + q dd N + s dN),
+///   dmu = tr E / 2, dN = E - dmu I, dd = (a00 - a11) (e00 - e11) / 2 + a01 e10 + a10 e01,
+///   Lambda = A^-1 (L B - E Gamma)   (the derivative of A Gamma = (Phi - I) B).
+/// Below T sqrt(det A) = 0.03 the series (zoh_discretize_cascade). Not the series' bits: within
+/// 1e-12 of the exponential (joint_response_model_test).
+inline void zoh_discretize_cascade_2x2(const Eigen::Matrix2d& A, const Eigen::Matrix2d& A_inv,
+                                       const Eigen::Vector2d& B, const Eigen::Matrix2d& E, double T,
+                                       Eigen::Matrix2d& Phi, Eigen::Vector2d& Gamma,
+                                       Eigen::Matrix2d& L, Eigen::Vector2d& Lambda) noexcept {
+  if (!(T * std::sqrt(A.determinant()) >= kMinCascadeClosedFormArgument)) {
+    zoh_discretize_cascade<2>(A, B, E, T, Phi, Gamma, L, Lambda);
+    return;
+  }
+  const TracelessPart p = traceless_part(A);
+  const ExponentialTerms t = exponential_terms(p.mu, p.d, T);
+  closed_form_zoh(p.N, A_inv, B, t, Phi, Gamma);
+  const double dmu = 0.5 * E.trace();
+  const double dd = 0.5 * (A(0, 0) - A(1, 1)) * (E(0, 0) - E(1, 1)) + A(0, 1) * E(1, 0) + A(1, 0) * E(0, 1);
+  Eigen::Matrix2d dN = E;
+  dN.diagonal().array() -= dmu;
+  L = (T * dmu) * Phi + (exponential_derivative_term(p.d, T, t) * dd) * p.N + t.es * dN;
+  L.diagonal().array() += 0.5 * T * t.es * dd;
+  Lambda.noalias() = A_inv * (L * B - E * Gamma);
 }
 
 }  // namespace gazestab::lti

@@ -63,16 +63,17 @@ void NeckAdaptation::discretize_cascade(double dt) noexcept {
   lti::second_order(r.gain, r.natural_period_s, r.damping, A, B);
   Eigen::Matrix2d E = Eigen::Matrix2d::Zero();  // z'' = wn^2 (y - z) - 2 zeta wn z'
   E(1, 0) = -A(1, 0);
+  const Eigen::Matrix2d A_inv = A.inverse();  // det = 1/Tw^2 > 0
   // The delayed input changes f into the step, as in the model: the f part, then the rest.
   const double f = model_.delay_fraction_s();
   Eigen::Matrix2d Phi_rest, L_rest;
   Eigen::Vector2d Gamma_rest, Lambda_rest;
-  lti::zoh_discretize_cascade(A, B, E, dt - f, Phi_rest, Gamma_rest, L_rest, Lambda_rest);
+  lti::zoh_discretize_cascade_2x2(A, A_inv, B, E, dt - f, Phi_rest, Gamma_rest, L_rest, Lambda_rest);
   cascade_Lambda0_ = Lambda_rest;
   if (f > 0.0) {
     Eigen::Matrix2d Phi_f, L_f;
     Eigen::Vector2d Gamma_f, Lambda_f;
-    lti::zoh_discretize_cascade(A, B, E, f, Phi_f, Gamma_f, L_f, Lambda_f);
+    lti::zoh_discretize_cascade_2x2(A, A_inv, B, E, f, Phi_f, Gamma_f, L_f, Lambda_f);
     cascade_Phi_.noalias() = Phi_rest * Phi_f;
     delay_sensitivity_.discretize(A, B, cascade_Phi_, Phi_rest);
     cascade_L_.noalias() = Phi_rest * L_f + L_rest * Phi_f;

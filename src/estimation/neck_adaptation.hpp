@@ -16,7 +16,7 @@
 // equations: dG/dzeta = -2 Tw s G / den, dG/dTw = -(2 Tw s^2 + 2 zeta s) G / den),
 //   d dq_hat / d zeta = -2 Tw dz,   d dq_hat / d Tw = -2 zeta dz - 2 Tw dz',
 // dz, dz' the change of [z, z'] over the increment, propagated exactly alongside the model
-// (lti::zoh_discretize_cascade); and d dq_hat / d Td from the model state's sensitivity to its
+// (lti::zoh_discretize_cascade_2x2); and d dq_hat / d Td from the model state's sensitivity to its
 // delay, carried across the re-discretizations (DelaySensitivity; not -dy, the shift of the
 // integral's ends, which after each change of the delay is wrong for a few time constants).
 // Bounded so that nothing external can drag the model away: each parameter within +-bound of the

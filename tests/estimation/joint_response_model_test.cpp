@@ -312,6 +312,72 @@ TEST(JointResponseDiscretization, TheClosedFormIsTheExponentialFromCriticalDampi
   EXPECT_GT(2 * closed_forms, cases);  // most of the grid is the closed form's, not the series'
 }
 
+/// Phi, Gamma, L and Lambda of the cascade from Eigen's matrix exponential of
+/// [[A, 0, B], [E, A, 0], [0, 0, 0]] T in long double, balanced as reference_zoh (both states
+/// scaled by diag(1, wn)).
+struct CascadeBlocks {
+  Eigen::Matrix2d Phi, L;
+  Eigen::Vector2d Gamma, Lambda;
+};
+
+CascadeBlocks reference_cascade(const Eigen::Matrix2d& A, const Eigen::Vector2d& B,
+                                const Eigen::Matrix2d& E, double T) {
+  using Matrix5l = Eigen::Matrix<long double, 5, 5>;
+  const long double wn = std::sqrt(static_cast<long double>(std::abs(A(1, 0))));
+  Matrix5l S = Matrix5l::Identity();
+  S(1, 1) = S(3, 3) = wn;
+  Matrix5l M = Matrix5l::Zero();
+  const long double Tl = T;
+  M.block<2, 2>(0, 0) = A.cast<long double>() * Tl;
+  M.block<2, 2>(2, 0) = E.cast<long double>() * Tl;
+  M.block<2, 2>(2, 2) = A.cast<long double>() * Tl;
+  M.block<2, 1>(0, 4) = B.cast<long double>() * Tl;
+  const Matrix5l S_inv = S.inverse();
+  const Matrix5l X = S * (S_inv * M * S).exp() * S_inv;
+  return {X.block<2, 2>(0, 0).cast<double>(), X.block<2, 2>(2, 0).cast<double>(),
+          X.block<2, 1>(0, 4).cast<double>(), X.block<2, 1>(2, 4).cast<double>()};
+}
+
+TEST(JointResponseDiscretization, TheCascadesClosedFormIsTheExponentialOverTheSameRanges) {
+  // The cascade's own E (trace 0, dd from wn^2 alone) and a full one (dmu and every dd term).
+  int closed_forms = 0, cases = 0;
+  for (const double Tw : {1e-4, 0.008, 0.016, 0.1}) {
+    for (const double zeta : {1e-3, 0.286, 0.7, 1.0 - 1e-9, 1.0 - 1e-6, 1.0, 1.0 + 1e-6, 1.5, 5.0}) {
+      for (const double T : {1e-9, 1e-6, 1e-4, 1e-3, 0.0037, 0.01, 0.1, 1.0}) {
+        if (T / Tw > 1e3) continue;  // as the 2 x 2's test: the rounding of w T in the phase
+        Eigen::Matrix2d A;
+        Eigen::Vector2d B;
+        lti::second_order(0.978, Tw, zeta, A, B);
+        const double wn = 1.0 / Tw;
+        Eigen::Matrix2d E_full;
+        E_full << 0.3 * wn, -0.2, 0.7 * wn * wn, -0.4 * wn;
+        for (const Eigen::Matrix2d& E : {cascade_input(A), E_full}) {
+          CascadeBlocks c;
+          lti::zoh_discretize_cascade_2x2(A, A.inverse(), B, E, T, c.Phi, c.Gamma, c.L, c.Lambda);
+          const CascadeBlocks ref = reference_cascade(A, B, E, T);
+          const std::string at = "Tw " + std::to_string(Tw) + " zeta " + std::to_string(zeta) +
+                                 " T " + std::to_string(T) + " E(0, 0) " + std::to_string(E(0, 0));
+          ++cases;
+          // Beyond 8 periods L's secular terms (T s, T c) carry the rounding of w T times w T.
+          const double L_tolerance = T / Tw > 50.0 ? 1e-11 : 1e-12;
+          EXPECT_LT(relative(c.Phi, ref.Phi), 1e-12) << at;
+          EXPECT_LT(relative(c.Gamma, ref.Gamma), 1e-12) << at;
+          EXPECT_LT(relative(c.L, ref.L), L_tolerance) << at;
+          EXPECT_LT(relative(c.Lambda, ref.Lambda), 1e-12) << at;
+          if (T / (Tw * Tw) <= 300.0) {  // the series it replaces, where its squarings do not show
+            CascadeBlocks series;
+            lti::zoh_discretize_cascade<2>(A, B, E, T, series.Phi, series.Gamma, series.L, series.Lambda);
+            EXPECT_LT(relative(c.L, series.L), 1e-12) << at;
+            EXPECT_LT(relative(c.Lambda, series.Lambda), 1e-12) << at;
+          }
+          if (T / Tw >= lti::kMinCascadeClosedFormArgument) ++closed_forms;
+        }
+      }
+    }
+  }
+  EXPECT_GT(2 * closed_forms, cases);
+}
+
 TEST(JointResponseDiscretization, TheClosedFormOfAFirstOrderResponse) {
   for (const double tau : {1e-4, 0.05, 1.0}) {
     for (const double T : {1e-6, 0.001, 0.01, 0.1}) {
