@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 
 namespace gazestab::kin {
 namespace {
@@ -99,7 +100,13 @@ void compose(const Matrix4d& a, const Matrix4d& b, Matrix4d& out) noexcept {
   out.row(3) << 0.0, 0.0, 0.0, 1.0;
 }
 
+/// J_TN's robot-part column of torso+neck chain link k.
+Eigen::Index part_column(const HeadKinematics& kin, std::size_t k) noexcept {
+  return k < 3 ? static_cast<Eigen::Index>(kin.torso_chain_from_part()[k]) : static_cast<Eigen::Index>(k);
+}
+
 void reset(HeadKinematicsData& data) noexcept {
+  data.frames_valid = false;
   for (auto& H : data.oMi) H.setIdentity();
   data.H_left.setIdentity();
   data.H_right.setIdentity();
@@ -195,29 +202,50 @@ KinStatus compute(const HeadKinematicsModel& model, const TorsoChainMap& torso_c
   return compute(HeadKinematics(model, torso_chain_from_part), q_part_rad, data);
 }
 
-KinStatus compute(const HeadKinematics& kin, const JointVector& q_part_rad,
-                  HeadKinematicsData& data) noexcept {
-  if (!q_part_rad.allFinite()) {
-    reset(data);
-    return KinStatus::non_finite_joints;
-  }
+namespace {
 
-  // One sin/cos pair per joint, in chain order: torso (as mapped), neck, then the eyes' tilt,
-  // version and half the vergence (the pans, eq 6, by the angle sums).
+/// The torso+neck frames oMi, the IMU's pose and the rotational rows of J_TN (the joints' axes),
+/// from the torso and neck angles alone.
+void torso_neck_frames(const HeadKinematics& kin, const JointVector& q_part_rad,
+                       HeadKinematicsData& data) noexcept {
+  // One sin/cos pair per joint, in chain order: torso (as mapped), then neck.
   std::array<SinCos, 6> q_TN;
   for (std::size_t i = 0; i < 3; ++i) {
     q_TN[i] = SinCos(q_part_rad(kin.torso_chain_from_part()[i]));
     q_TN[i + 3] = SinCos(q_part_rad(index(Joint::neck_pitch) + static_cast<int>(i)));
   }
+  data.oMi[0] = kin.H0();
+  for (std::size_t k = 0; k < 6; ++k) append_link(data.oMi[k], kin.torso_neck()[k], q_TN[k], data.oMi[k + 1]);
+
+  // IMU chain: its own rows after those it shares with the torso+neck chain (same joints).
+  Matrix4d H_imu = data.oMi[kin.imu_shared()];
+  for (std::size_t k = kin.imu_shared(); k < 6; ++k) {
+    Matrix4d H_next;
+    append_link(H_imu, kin.imu()[k], q_TN[k], H_next);
+    H_imu = H_next;
+  }
+  compose(H_imu, kin.imu_HN(), data.H_imu);
+  data.x_imu = origin(data.H_imu);
+  data.R_root_imu = data.H_imu.block<3, 3>(0, 0);
+
+  // Rotational rows of J_TN: the joint axes (z of the frame before each joint).
+  for (std::size_t k = 0; k < 6; ++k) {
+    data.J_TN.block<3, 1>(3, part_column(kin, k)) = z_axis(data.oMi[k]);
+  }
+  data.q_TN_of_frames = q_part_rad.head<6>();
+  data.frames_valid = true;
+}
+
+/// The rest of compute(), on the head frame oMi[6]: the cameras, x_fp, J_E, J_E_w and the
+/// translational rows of J_TN.
+KinStatus eyes_and_fixation(const HeadKinematics& kin, const JointVector& q_part_rad,
+                            HeadKinematicsData& data) noexcept {
+  // The eyes' tilt, version and half the vergence (the pans, eq 6, by the angle sums).
   const SinCos tilt(q_part_rad(index(Joint::eyes_tilt)));
   const SinCos version(q_part_rad(index(Joint::eyes_version)));
   const SinCos half_vergence(0.5 * q_part_rad(index(Joint::eyes_vergence)));
   const SinCos pan_l = version.plus(half_vergence);
   const SinCos pan_r = version.minus(half_vergence);
-
-  // Torso and neck frames.
-  data.oMi[0] = kin.H0();
-  for (std::size_t k = 0; k < 6; ++k) append_link(data.oMi[k], kin.torso_neck()[k], q_TN[k], data.oMi[k + 1]);
   const Matrix4d& H_head = data.oMi[6];
 
   // Cameras: tilt then pan, then the camera end transform.
@@ -236,17 +264,6 @@ KinStatus compute(const HeadKinematics& kin, const JointVector& q_part_rad,
   data.z_left = z_axis(data.H_left);
   data.z_right = z_axis(data.H_right);
 
-  // IMU chain: its own rows after those it shares with the torso+neck chain (same joints).
-  Matrix4d H_imu = data.oMi[kin.imu_shared()];
-  for (std::size_t k = kin.imu_shared(); k < 6; ++k) {
-    Matrix4d H_next;
-    append_link(H_imu, kin.imu()[k], q_TN[k], H_next);
-    H_imu = H_next;
-  }
-  compose(H_imu, kin.imu_HN(), data.H_imu);
-  data.x_imu = origin(data.H_imu);
-  data.R_root_imu = data.H_imu.block<3, 3>(0, 0);
-
   // Joint axes (z of the frame before each joint) and their origins.
   const Vector3d a_t = z_axis(H_head);  // common tilt axis, through origin(H_head)
   const Vector3d p_t = origin(H_head);
@@ -259,15 +276,6 @@ KinStatus compute(const HeadKinematics& kin, const JointVector& q_part_rad,
   data.J_E_w.col(0) = a_t;
   data.J_E_w.col(1) = 0.5 * (a_pl + a_pr);
   data.J_E_w.col(2) = 0.25 * (a_pl - a_pr);
-
-  // Rotational rows of J_TN: the joint axes, placed in robot-part columns.
-  auto part_column = [&](std::size_t k) -> Eigen::Index {
-    return k < 3 ? static_cast<Eigen::Index>(kin.torso_chain_from_part()[k])
-                 : static_cast<Eigen::Index>(k);
-  };
-  for (std::size_t k = 0; k < 6; ++k) {
-    data.J_TN.block<3, 1>(3, part_column(k)) = z_axis(data.oMi[k]);
-  }
 
   RayPair rp;
   if (!ray_pair(data.o_left, data.z_left, data.o_right, data.z_right, rp)) {
@@ -304,10 +312,36 @@ KinStatus compute(const HeadKinematics& kin, const JointVector& q_part_rad,
 
   // Translational rows of J_TN: x_fp rigid with the head.
   for (std::size_t k = 0; k < 6; ++k) {
-    data.J_TN.block<3, 1>(0, part_column(k)) =
+    data.J_TN.block<3, 1>(0, part_column(kin, k)) =
         z_axis(data.oMi[k]).cross(data.x_fp - origin(data.oMi[k]));
   }
   return KinStatus::ok;
+}
+
+
+}  // namespace
+
+KinStatus compute(const HeadKinematics& kin, const JointVector& q_part_rad,
+                  HeadKinematicsData& data) noexcept {
+  if (!q_part_rad.allFinite()) {
+    reset(data);
+    return KinStatus::non_finite_joints;
+  }
+  torso_neck_frames(kin, q_part_rad, data);
+  return eyes_and_fixation(kin, q_part_rad, data);
+}
+
+KinStatus compute_moved(const HeadKinematics& kin, const JointVector& q_part_rad,
+                        HeadKinematicsData& data) noexcept {
+  if (!q_part_rad.allFinite()) {
+    reset(data);
+    return KinStatus::non_finite_joints;
+  }
+  // Bit for bit (memcmp: -0 and +0 have different sines' signs): the frames are a function of these.
+  const bool unmoved = data.frames_valid &&
+                       std::memcmp(data.q_TN_of_frames.data(), q_part_rad.data(), 6 * sizeof(double)) == 0;
+  if (!unmoved) torso_neck_frames(kin, q_part_rad, data);
+  return eyes_and_fixation(kin, q_part_rad, data);
 }
 
 KinStatus compute(const RobotDescription& robot, const JointVector& q_part_rad,

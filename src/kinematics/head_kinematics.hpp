@@ -74,6 +74,11 @@ struct HeadKinematicsData {
 
   Eigen::Vector3d x_imu = Eigen::Vector3d::Zero();             ///< IMU origin, m
   Eigen::Matrix3d R_root_imu = Eigen::Matrix3d::Identity();    ///< IMU orientation in root
+
+  /// The torso and neck angles (robot-part order) oMi, the IMU's pose and J_TN's rotational
+  /// rows were computed for, when frames_valid (compute_moved() reuses them).
+  Eigen::Matrix<double, 6, 1> q_TN_of_frames = Eigen::Matrix<double, 6, 1>::Zero();
+  bool frames_valid = false;
 };
 
 /// sin and cos of `angle` together, for the joint angles: one reduction to [-pi/4, pi/4] and two
@@ -140,6 +145,13 @@ class HeadKinematics {
 ///         (all outputs zeroed, rotations identity).
 KinStatus compute(const HeadKinematics& kinematics, const JointVector& q_part_rad,
                   HeadKinematicsData& data) noexcept;
+
+/// compute() for a caller that computes the same `kinematics` into the same `data` every cycle
+/// (the controller): the torso+neck frames, the IMU's pose and J_TN's rotational rows are kept
+/// from the last call when the torso and neck angles are bit for bit those it computed them for
+/// (the encoders often have not moved in a cycle); the same results as compute().
+KinStatus compute_moved(const HeadKinematics& kinematics, const JointVector& q_part_rad,
+                        HeadKinematicsData& data) noexcept;
 
 /// compute() on chains prepared for this one call (off the loop: tools, tests).
 KinStatus compute(const HeadKinematicsModel& model, const TorsoChainMap& torso_chain_from_part,

@@ -169,7 +169,7 @@ void GazeController::update_kinematics(const HeadState& head) noexcept {
   kin::JointVector q_kin = q_;
   auto& vergence = q_kin(index(Joint::eyes_vergence));
   vergence = std::max(vergence, params_.kinematics_vergence_min_rad);
-  kin_status_ = kin::compute(kinematics_, q_kin, kin_data_);
+  kin_status_ = kin::compute_moved(kinematics_, q_kin, kin_data_);
 }
 
 void GazeController::stabilize(const HeadState& head) noexcept {

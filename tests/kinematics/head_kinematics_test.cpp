@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <random>
 
@@ -184,6 +185,49 @@ TEST(HeadKinematics, NonFiniteJointsGiveStatusAndNoNaN) {
   q(index(Joint::neck_roll)) = std::numeric_limits<double>::infinity();
   EXPECT_EQ(compute(r, q, d), KinStatus::non_finite_joints);
   EXPECT_TRUE(all_finite(d));
+}
+
+template <typename M>
+bool same_bits(const M& a, const M& b) {
+  return std::memcmp(a.data(), b.data(), sizeof(typename M::Scalar) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+TEST(HeadKinematics, ComputeMovedIsComputeBitForBit) {
+  // The torso and neck held over some cycles (one of them with -0 for +0: its sines differ in
+  // sign), the eyes moving, a non-finite cycle and a parallel-axes one among them.
+  const RobotDescription& r = robot("icub-v2");
+  const HeadKinematics kin(r);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> angle(-0.4, 0.4);
+  JointVector q = q_deg(0, 0, 0, 0, 0, 0, 0, 0, 10);
+  HeadKinematicsData moved;
+  int kept = 0;
+  for (int k = 0; k < 200; ++k) {
+    if (k % 3 == 0) {
+      for (int i = 0; i < 6; ++i) q(i) = angle(rng);
+    }
+    if (k % 7 == 0) q(index(Joint::neck_yaw)) = 0.0;
+    if (k % 7 == 1) q(index(Joint::neck_yaw)) = -0.0;
+    for (int i = 6; i < kNumJoints; ++i) q(i) = 0.2 + 0.5 * angle(rng);
+    JointVector q_k = q;
+    if (k == 50) q_k(index(Joint::torso_roll)) = std::numeric_limits<double>::quiet_NaN();
+    if (k == 80) q_k(index(Joint::eyes_vergence)) = 0.0;
+    const bool keeps = moved.frames_valid && std::memcmp(moved.q_TN_of_frames.data(), q_k.data(), 6 * sizeof(double)) == 0;
+    kept += keeps ? 1 : 0;
+    HeadKinematicsData fresh;
+    const KinStatus status = compute(kin, q_k, fresh);
+    ASSERT_EQ(compute_moved(kin, q_k, moved), status) << k;
+    EXPECT_EQ(status, k == 50 ? KinStatus::non_finite_joints : k == 80 ? KinStatus::parallel_axes : KinStatus::ok);
+    for (std::size_t i = 0; i < 7; ++i) EXPECT_TRUE(same_bits(moved.oMi[i], fresh.oMi[i])) << k;
+    EXPECT_TRUE(same_bits(moved.H_left, fresh.H_left) && same_bits(moved.H_right, fresh.H_right)) << k;
+    EXPECT_TRUE(same_bits(moved.H_imu, fresh.H_imu) && same_bits(moved.R_root_imu, fresh.R_root_imu)) << k;
+    EXPECT_TRUE(same_bits(moved.x_imu, fresh.x_imu) && same_bits(moved.x_fp, fresh.x_fp)) << k;
+    EXPECT_TRUE(same_bits(moved.J_E, fresh.J_E) && same_bits(moved.J_E_w, fresh.J_E_w)) << k;
+    EXPECT_TRUE(same_bits(moved.J_TN, fresh.J_TN)) << k;
+    EXPECT_EQ(moved.tau_left, fresh.tau_left);
+    EXPECT_EQ(moved.tau_right, fresh.tau_right);
+  }
+  EXPECT_GT(kept, 50);  // the frames were kept on many cycles
 }
 
 TEST(HeadKinematics, StatusNames) {
