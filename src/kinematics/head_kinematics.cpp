@@ -333,15 +333,10 @@ KinStatus compute(const HeadKinematics& kin, const JointVector& q_part_rad,
 
 KinStatus compute_moved(const HeadKinematics& kin, const JointVector& q_part_rad,
                         HeadKinematicsData& data) noexcept {
-  if (!q_part_rad.allFinite()) {
-    reset(data);
-    return KinStatus::non_finite_joints;
-  }
   // Bit for bit (memcmp: -0 and +0 have different sines' signs): the frames are a function of these.
-  const bool unmoved = data.frames_valid &&
+  const bool unmoved = data.frames_valid && q_part_rad.allFinite() &&
                        std::memcmp(data.q_TN_of_frames.data(), q_part_rad.data(), 6 * sizeof(double)) == 0;
-  if (!unmoved) torso_neck_frames(kin, q_part_rad, data);
-  return eyes_and_fixation(kin, q_part_rad, data);
+  return unmoved ? eyes_and_fixation(kin, q_part_rad, data) : compute(kin, q_part_rad, data);
 }
 
 KinStatus compute(const RobotDescription& robot, const JointVector& q_part_rad,

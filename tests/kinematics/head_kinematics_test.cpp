@@ -194,7 +194,8 @@ bool same_bits(const M& a, const M& b) {
 
 TEST(HeadKinematics, ComputeMovedIsComputeBitForBit) {
   // The torso and neck held over some cycles (one of them with -0 for +0: its sines differ in
-  // sign), the eyes moving, a non-finite cycle and a parallel-axes one among them.
+  // sign), the eyes moving, non-finite cycles (a torso angle; an eye's, the torso and neck
+  // held) and a parallel-axes one among them.
   const RobotDescription& r = robot("icub-v2");
   const HeadKinematics kin(r);
   std::mt19937_64 rng(11);
@@ -211,13 +212,16 @@ TEST(HeadKinematics, ComputeMovedIsComputeBitForBit) {
     for (int i = 6; i < kNumJoints; ++i) q(i) = 0.2 + 0.5 * angle(rng);
     JointVector q_k = q;
     if (k == 50) q_k(index(Joint::torso_roll)) = std::numeric_limits<double>::quiet_NaN();
+    if (k == 121) q_k(index(Joint::eyes_version)) = std::numeric_limits<double>::infinity();
     if (k == 80) q_k(index(Joint::eyes_vergence)) = 0.0;
     const bool keeps = moved.frames_valid && std::memcmp(moved.q_TN_of_frames.data(), q_k.data(), 6 * sizeof(double)) == 0;
     kept += keeps ? 1 : 0;
     HeadKinematicsData fresh;
     const KinStatus status = compute(kin, q_k, fresh);
     ASSERT_EQ(compute_moved(kin, q_k, moved), status) << k;
-    EXPECT_EQ(status, k == 50 ? KinStatus::non_finite_joints : k == 80 ? KinStatus::parallel_axes : KinStatus::ok);
+    EXPECT_EQ(status, k == 50 || k == 121 ? KinStatus::non_finite_joints
+                      : k == 80              ? KinStatus::parallel_axes
+                                             : KinStatus::ok);
     for (std::size_t i = 0; i < 7; ++i) EXPECT_TRUE(same_bits(moved.oMi[i], fresh.oMi[i])) << k;
     EXPECT_TRUE(same_bits(moved.H_left, fresh.H_left) && same_bits(moved.H_right, fresh.H_right)) << k;
     EXPECT_TRUE(same_bits(moved.H_imu, fresh.H_imu) && same_bits(moved.R_root_imu, fresh.R_root_imu)) << k;
