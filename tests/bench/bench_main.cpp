@@ -169,12 +169,14 @@ void BM_MtParse(benchmark::State& state) {
 }
 BENCHMARK(BM_MtParse);
 
-/// Collects the fastest repetition of every benchmark.
+/// Collects the fastest repetition of every benchmark, or its median where only the aggregates
+/// are reported (--benchmark_report_aggregates_only).
 class Collector : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const auto& run : runs) {
-      if (run.run_type != Run::RT_Iteration) continue;
+      const bool median = run.run_type == Run::RT_Aggregate && run.aggregate_name == "median";
+      if (run.run_type != Run::RT_Iteration && !median) continue;
       const double ns = run.GetAdjustedCPUTime();
       auto [it, fresh] = best_ns.try_emplace(run.run_name.function_name, ns);
       if (!fresh) it->second = std::min(it->second, ns);
@@ -236,7 +238,7 @@ int main(int argc, char** argv) {
   for (const auto& t : targets) {
     const double fast = collector.best_ns[t.fast];
     const double slow = collector.best_ns[t.slow];
-    if (!(fast > 0) || !(slow > 0)) {  // filtered out, or only aggregates reported
+    if (!(fast > 0) || !(slow > 0)) {  // filtered out
       ++failed;
       fmt::print("FAIL: {}: not measured ({} and {} did not both report a run)\n", t.what, t.fast, t.slow);
       continue;
