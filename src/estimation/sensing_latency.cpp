@@ -139,7 +139,7 @@ bool SensingLatency::correlate(const Eigen::Vector3d& g, double g_offset_s, doub
   return true;
 }
 
-bool SensingLatency::peak(double h, double dt, double& L) noexcept {
+bool SensingLatency::peak(double h, double& L) noexcept {
   const int lags = std::clamp(static_cast<int>(std::ceil(params_.max_s / h)) + kGyroDelayCycles + 2,
                               3, kMaxLags);
   int best = 0;
@@ -157,7 +157,7 @@ bool SensingLatency::peak(double h, double dt, double& L) noexcept {
     if (curvature < 0.0) delta = std::clamp(0.5 * (c_m - c_p) / curvature, -0.5, 0.5);
   }
   L = (best + delta - kGyroDelayCycles) * h + offset_sum_ / weight_ + kBoardCycleS -
-      kReadWaitCycles * dt;
+      kSampleHoldFraction * h;
   return std::isfinite(L);
 }
 
@@ -197,7 +197,7 @@ void SensingLatency::correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w,
   // The oldest entry of the ring: the gyro kGyroDelayCycles samples ago.
   const auto delayed = static_cast<std::size_t>((g_head_ + 1) % (kGyroDelayCycles + 1));
   double L = 0.0;
-  if (g_valid_[delayed] && correlate(g_[delayed], g_offset_[delayed], h) && peak(h, dt, L)) {
+  if (g_valid_[delayed] && correlate(g_[delayed], g_offset_[delayed], h) && peak(h, L)) {
     measured_s_ = std::clamp(L, params_.min_s, std::max(params_.max_s, configured_s_));
     const double step = params_.max_rate_s_per_s * h;
     estimate_s_ += std::clamp(measured_s_ - estimate_s_, -step, step);

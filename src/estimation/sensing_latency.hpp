@@ -12,11 +12,12 @@
 // interpolated, never extrapolated). The peak j* of C, refined by a parabola through C(j*-1),
 // C(j*), C(j*+1), is the gyro's lag behind e in samples; e_k stands for the motion at tau_k - d - h/2 and the joints
 // move 1 ms (the boards' cycle) after a command reaches them, so
-//   L = (j* + delta - D) h + d + h/2 + mean(r - tau) + 1 ms - dt/2,
+//   L = (j* + delta - D) h + d + h/2 + mean(r - tau) + 1 ms - h/2,
 // the last term the convention of model_sensing_latency_ms and of `gazestab identify`: the gyro's
-// age counts from the loop's read r, and its bytes arrived on average half a loop period dt
-// before it (the wait for the read, 0..dt and fixed by the MTx's clock against the loop's, is
-// left out: with it in, measured, Exp B and C lose 1-2 points on the nominal plant). Per sample
+// age counts from the loop's read r, less half the samples' period h (not the loop's: at 100 Hz
+// they are the same; with dt/2 a 250 Hz loop was given 3 ms more than the model wants, Exp B and
+// C neck+eyes 0.4-0.6 points lower; with the whole read in, measured at 100 Hz, Exp B and C lose
+// 1-2 points on the nominal plant). Per sample
 // on the sample's own time, not per cycle: a 200 Hz loop holding the 100 Hz sample every other
 // cycle biased L by 2-3 ms, and lags counted in arrivals 8 and 12 ms apart smeared C.
 // A push moves the torso joints and the gyro alike, so it is signal, not a model error. The
@@ -100,8 +101,8 @@ class SensingLatency {
   /// A VELOCITY_MOVE acts from the boards' next 1 ms cycle: part of L, not of the encoders'
   /// motion, s.
   static constexpr double kUpdatePeriodS = 0.1;
-  /// The gyro's bytes arrived this many cycles, on average, before the loop read them.
-  static constexpr double kReadWaitCycles = 0.5;
+  /// L is counted to this fraction of the samples' period h before the read.
+  static constexpr double kSampleHoldFraction = 0.5;
   /// A cycle enters the correlation when the gyro turns faster than this, rad/s (3 deg/s:
   /// four times the MTx's noise at 100 Hz), and the encoders moved.
   static constexpr double kMinRate = 3.0 * 0.017453292519943295;
@@ -155,8 +156,8 @@ class SensingLatency {
   /// One gyro sample: the encoders' rotation since the last one, and C. \param dt the loop's period.
   void correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w, const Eigen::Vector3d& g,
                         double gyro_age_s, double dt) noexcept;
-  /// The peak of C in L, s, for samples h apart and the loop's period dt; false while it is not clear.
-  bool peak(double h, double dt, double& L) noexcept;
+  /// The peak of C in L, s, for samples h apart; false while it is not clear.
+  bool peak(double h, double& L) noexcept;
   const Eigen::Vector3d* encoder_rate(int lag) const noexcept;
 
   SensingLatencyParams params_;

@@ -18,6 +18,7 @@ namespace gazestab::est {
 namespace {
 
 constexpr double kDt = 0.01;
+constexpr double kImuPeriod = 0.01;
 constexpr double kDeg = 0.017453292519943295;
 constexpr double kTickRad = kDeg / 11.375;
 constexpr double kConfiguredS = 0.005;
@@ -98,10 +99,9 @@ TEST_P(KnownLag, IsRecoveredWithin1_5ms) {
   TurningHead head(gyro_lag_s);
   std::mt19937_64 rng(3);
   run(est, head, 0.024, 20.0, rng);
-  // L counts the boards' 1 ms before a joint moves on top of the gyro's lag behind the joints,
-  // less the half cycle the gyro's bytes wait for the read on average (here they never wait).
-  const double truth_s = gyro_lag_s + kBoardCycleS -
-                         SensingLatency::kReadWaitCycles * kDt;
+  // L counts the boards' 1 ms before a joint moves on top of the gyro's lag behind the joints
+  // (here read as soon as made), less half the samples' period.
+  const double truth_s = gyro_lag_s + kBoardCycleS - SensingLatency::kSampleHoldFraction * kImuPeriod;
   EXPECT_NEAR(est.latency_s(), truth_s, 0.0015) << "measured " << est.measured_s();
   EXPECT_GT(est.correlation(), 0.8);
 }
@@ -111,16 +111,20 @@ INSTANTIATE_TEST_SUITE_P(SensingLatency, KnownLag, ::testing::Values(0.0073, 0.0
                            return "Lag" + std::to_string(static_cast<int>(std::lround(p.param * 1e6))) + "us";
                          });
 
-TEST_P(KnownLag, IsRecoveredWithin1_5msAt200HzWithThe100HzImu) {
+// The loop's period does not enter L, only the samples' (with dt/2 in its place, a 200 Hz loop
+// reading the samples as soon as made gave 2.5 ms more than a 100 Hz one).
+TEST_P(KnownLag, IsRecoveredWithin1_5msAt200HzWithThe100HzImuAsAt100Hz) {
   const double gyro_lag_s = GetParam();
   constexpr double kDt200 = 0.005;
-  SensingLatency est({}, kConfiguredS);
+  SensingLatency est({}, kConfiguredS), at_100hz({}, kConfiguredS);
   TurningHead head(gyro_lag_s);
   std::mt19937_64 rng(3);
   double t = 0.024;
   for (int k = 0; k < 4000; ++k, t += kDt200) head.step(est, t, rng, kDt200, k % 2 == 0);
-  const double truth_s = gyro_lag_s + kBoardCycleS - SensingLatency::kReadWaitCycles * kDt200;
+  run(at_100hz, head, 0.024, 20.0, rng);
+  const double truth_s = gyro_lag_s + kBoardCycleS - SensingLatency::kSampleHoldFraction * kImuPeriod;
   EXPECT_NEAR(est.latency_s(), truth_s, 0.0015) << "measured " << est.measured_s();
+  EXPECT_NEAR(est.latency_s(), at_100hz.latency_s(), 0.0005);
   EXPECT_GT(est.correlation(), 0.8);
 }
 
@@ -129,7 +133,7 @@ TEST_P(KnownLag, IsRecoveredWithin1_5msAt200HzWithThe100HzImu) {
 /// 5 ms. \return the samples' mean wait for the read, s.
 constexpr double kDt250 = 0.004;
 double run_250hz_loop(SensingLatency& est, TurningHead& head, std::mt19937_64& rng) {
-  constexpr double kImuPeriod = 0.01, kEncoderPeriod = 0.005;
+  constexpr double kEncoderPeriod = 0.005;
   int made = 0;
   double waited_s = 0.0;
   for (int k = 0; k < 5000; ++k) {
@@ -156,10 +160,11 @@ TEST_P(KnownLag, IsRecoveredAt250HzWithThe100HzImuAsAt100Hz) {
   std::mt19937_64 rng(3);
   const double waited_s = run_250hz_loop(est, head, rng);
   run(at_100hz, head, 1.0, 20.0, rng);
-  // The convention counts from the loop's read, less half a cycle: the mean wait (1 ms) is in.
+  // The convention counts from the loop's read, less half the samples' period: the mean wait
+  // (1 ms) is in, the loop's period is not (with dt/2 the estimate was 3 ms above this).
   const double truth_s =
-      gyro_lag_s + waited_s + kBoardCycleS - SensingLatency::kReadWaitCycles * kDt250;
-  const double truth_100hz_s = gyro_lag_s + kBoardCycleS - SensingLatency::kReadWaitCycles * kDt;
+      gyro_lag_s + waited_s + kBoardCycleS - SensingLatency::kSampleHoldFraction * kImuPeriod;
+  const double truth_100hz_s = gyro_lag_s + kBoardCycleS - SensingLatency::kSampleHoldFraction * kImuPeriod;
   EXPECT_NEAR(est.latency_s(), truth_s, 0.0015) << "measured " << est.measured_s();
   EXPECT_NEAR(est.latency_s() - truth_s, at_100hz.latency_s() - truth_100hz_s, 0.0005);
   EXPECT_GT(est.correlation(), 0.8);
