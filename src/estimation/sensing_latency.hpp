@@ -10,16 +10,16 @@
 //   C(j) = sum_k lambda^(age) g_{k-D} . e_{k-j},   j = 0 .. lags-1,   lambda = exp(-h / memory)
 // d is the most the gyro's time has led the newest encoder sample, at most h (so e is
 // interpolated, never extrapolated). The peak j* of C, refined by a parabola through C(j*-1),
-// C(j*), C(j*+1), is the gyro's lag behind e in samples; e_k stands for the motion at tau_k - d - h/2 and the joints
-// move 1 ms (the boards' cycle) after a command reaches them, so
+// C(j*), C(j*+1), is the gyro's lag behind e in samples; e_k stands for the motion at
+// tau_k - d - h/2 and the joints move 1 ms (the boards' cycle) after a command reaches them, so
 //   L = (j* + delta - D) h + d + h/2 + mean(r - tau) + 1 ms - h/2,
-// the last term the convention of model_sensing_latency_ms and of `gazestab identify`: the gyro's
-// age counts from the loop's read r, less half the samples' period h (not the loop's: at 100 Hz
-// they are the same; with dt/2 a 250 Hz loop was given 3 ms more than the model wants, Exp B and
-// C neck+eyes 0.4-0.6 points lower; with the whole read in, measured at 100 Hz, Exp B and C lose
-// 1-2 points on the nominal plant). Per sample
-// on the sample's own time, not per cycle: a 200 Hz loop holding the 100 Hz sample every other
-// cycle biased L by 2-3 ms, and lags counted in arrivals 8 and 12 ms apart smeared C.
+// the last term the convention of model_sensing_latency_ms and of `gazestab identify`: the
+// gyro's age counts from the loop's read r, less half the samples' period h (not the loop's: at
+// 100 Hz they are the same; with dt/2 a 250 Hz loop was given 3 ms more than the model wants,
+// Exp B and C neck+eyes 0.4-0.6 points lower; with the whole read in, measured at 100 Hz, Exp B
+// and C lose 1-2 points on the nominal plant). Per sample on the sample's own time, not per
+// cycle: a 200 Hz loop holding the 100 Hz sample every other cycle biased L by 2-3 ms, and lags
+// counted in arrivals 8 and 12 ms apart smeared C.
 // A push moves the torso joints and the gyro alike, so it is signal, not a model error. The
 // encoders' coarse ticks (0.088 deg) are noise uncorrelated with the gyro: the window averages
 // them out. Only samples with a new encoder sample that moved and a turning head (|g| above
