@@ -327,7 +327,7 @@ CascadeBlocks reference_cascade(const Eigen::Matrix2d& A, const Eigen::Vector2d&
   Matrix5l S = Matrix5l::Identity();
   S(1, 1) = S(3, 3) = wn;
   Matrix5l M = Matrix5l::Zero();
-  const long double Tl = T;
+  const auto Tl = static_cast<long double>(T);
   M.block<2, 2>(0, 0) = A.cast<long double>() * Tl;
   M.block<2, 2>(2, 0) = E.cast<long double>() * Tl;
   M.block<2, 2>(2, 2) = A.cast<long double>() * Tl;
