@@ -90,19 +90,19 @@ const HeadState& HeadIo::read(Transport& transport, std::int64_t now_ns) noexcep
 void HeadIo::drain_can(Transport& transport, std::int64_t now_ns) noexcept {
   const CanBatch batch = transport.can_receive_batch(rx_frames_);
   if (batch.end == hal::IoResult::error) ++counters_.can_rx_errors;
-  for (std::size_t i = 0; i < batch.count; ++i) {
-    const hal::CanFrame& frame = rx_frames_[i];
+  const std::span<hal::CanFrame> frames(rx_frames_.data(), batch.count);
+  for (hal::CanFrame& frame : frames) {
     // The hardware stamps with its read, a little after the cycle's `now`: clamp to now. A
     // frame stamped 0 (a transport that does not stamp) or far ahead (another clock) would make
     // an encoder look fresh for ever or never: use now, and count it.
-    std::int64_t stamp = frame.rx_time_ns;
+    std::int64_t& stamp = frame.rx_time_ns;
     if ((stamp <= 0 && stamp != now_ns) || stamp > now_ns + kMaxStampLeadNs) {
       ++counters_.can_rx_unstamped;
       stamp = now_ns;
     }
     stamp = std::min(stamp, now_ns);
-    frames_.apply(frame, stamp, encoders_, state_.joints);
   }
+  frames_.apply(frames, encoders_, state_.joints);
   state_.can_frames = static_cast<std::uint32_t>(batch.count);
 }
 

@@ -8,15 +8,14 @@ using icub_can::PollingHeader;
 
 std::size_t at(std::int8_t joint) { return static_cast<std::size_t>(joint); }
 
-void apply_status(const std::array<std::int8_t, 2>& joints, const hal::CanFrame& f,
-                  std::int64_t rx_ns, JointFeedback& fb) {
+void apply_status(const std::array<std::int8_t, 2>& joints, const hal::CanFrame& f, JointFeedback& fb) {
   for (std::uint8_t axis = 0; axis < 2; ++axis) {
     const std::int8_t j = joints[axis];
     if (j < 0) continue;
     const icub_can::AxisStatus s = icub_can::status_axis(f, axis);
     fb.mode[at(j)] = s.mode;
     fb.fault[at(j)] = s.fault_flags;
-    fb.mode_stamp_ns[at(j)] = rx_ns;
+    fb.mode_stamp_ns[at(j)] = f.rx_time_ns;
     fb.status_seen[at(j)] = true;
   }
   ++fb.counters.statuses;
@@ -72,25 +71,35 @@ FrameDecoder::FrameDecoder(const JointMap& map) noexcept {
 
 void FrameDecoder::apply(const hal::CanFrame& frame, std::int64_t rx_ns,
                          EncoderPlausibility& encoders, JointFeedback& fb) const noexcept {
-  if (frame.id < kRoutedIds) {
-    const Route& r = routes_[frame.id];
-    if (icub_can::dlc_fits(r.kind, frame.dlc)) {
-      switch (r.kind) {
-        case FrameKind::position: apply_position(r, frame, rx_ns, encoders, fb); return;
-        case FrameKind::status: apply_status(r.source, frame, rx_ns, fb); return;
-        case FrameKind::polling:
-          if (apply_polling(r, frame, rx_ns, fb)) return;
-          break;
-        case FrameKind::other: break;
-      }
-    }
-  }
-  ++fb.counters.other;
+  hal::CanFrame stamped = frame;
+  stamped.rx_time_ns = rx_ns;
+  apply(std::span(&stamped, 1), encoders, fb);
 }
 
-void FrameDecoder::apply_position(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
-                                  EncoderPlausibility& encoders, JointFeedback& fb) const noexcept {
+void FrameDecoder::apply(std::span<const hal::CanFrame> frames, EncoderPlausibility& encoders,
+                         JointFeedback& fb) const noexcept {
+  for (const hal::CanFrame& frame : frames) {
+    if (frame.id < kRoutedIds) {
+      const Route& r = routes_[frame.id];
+      if (icub_can::dlc_fits(r.kind, frame.dlc)) {
+        switch (r.kind) {
+          case FrameKind::position: apply_position(r, frame, encoders, fb); continue;
+          case FrameKind::status: apply_status(r.source, frame, fb); continue;
+          case FrameKind::polling:
+            if (apply_polling(r, frame, fb)) continue;
+            break;
+          case FrameKind::other: break;
+        }
+      }
+    }
+    ++fb.counters.other;
+  }
+}
+
+void FrameDecoder::apply_position(const Route& r, const hal::CanFrame& f, EncoderPlausibility& encoders,
+                                  JointFeedback& fb) const noexcept {
   using Verdict = EncoderPlausibility::Verdict;
+  const std::int64_t rx_ns = f.rx_time_ns;
   for (std::uint8_t axis = 0; axis < 2; ++axis) {
     const std::int8_t j = r.source[axis];
     if (j < 0) continue;
@@ -113,10 +122,10 @@ void FrameDecoder::apply_position(const Route& r, const hal::CanFrame& f, std::i
   ++fb.counters.positions;
 }
 
-bool FrameDecoder::apply_polling(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
-                                 JointFeedback& fb) const noexcept {
+bool FrameDecoder::apply_polling(const Route& r, const hal::CanFrame& f, JointFeedback& fb) const noexcept {
   const PollingHeader m = icub_can::polling_header(f);  // apply() checked the DLC
   const std::int8_t from = r.source[m.axis];
+  const std::int64_t rx_ns = f.rx_time_ns;
   return apply_command(r, m, f, rx_ns, fb) || apply_mode_reply(from, m, f, rx_ns, fb) ||
          apply_firmware_reply(from, m, rx_ns, fb);
 }

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 
 #include "robot/robot_description.hpp"
 #include "icub_can/icub_can_codec.hpp"
@@ -81,6 +82,10 @@ class FrameDecoder {
   /// when `encoders` finds it plausible. Real-time safe.
   void apply(const hal::CanFrame& frame, std::int64_t rx_ns, EncoderPlausibility& encoders,
              JointFeedback& fb) const noexcept;
+  /// apply() of each frame of a cycle's batch in order, each at its own rx_time_ns (the caller
+  /// made the stamps usable): one call a batch instead of two a frame. Real-time safe.
+  void apply(std::span<const hal::CanFrame> frames, EncoderPlausibility& encoders,
+             JointFeedback& fb) const noexcept;
 
  private:
   static constexpr std::int8_t kNone = -1;
@@ -93,10 +98,11 @@ class FrameDecoder {
     std::array<std::int8_t, 2> dest{kNone, kNone};    ///< by axis, at a polling ID's destination
   };
 
-  void apply_position(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
-                      EncoderPlausibility& encoders, JointFeedback& fb) const noexcept;
-  bool apply_polling(const Route& r, const hal::CanFrame& f, std::int64_t rx_ns,
-                     JointFeedback& fb) const noexcept;
+  /// Inlined into the batch's loop (most frames are POSITION broadcasts): no call a frame.
+  [[gnu::always_inline]] inline void apply_position(const Route& r, const hal::CanFrame& f,
+                                                    EncoderPlausibility& encoders,
+                                                    JointFeedback& fb) const noexcept;
+  bool apply_polling(const Route& r, const hal::CanFrame& f, JointFeedback& fb) const noexcept;
   bool apply_command(const Route& r, const icub_can::PollingHeader& m, const hal::CanFrame& f,
                      std::int64_t rx_ns, JointFeedback& fb) const noexcept;
 

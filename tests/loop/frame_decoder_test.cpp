@@ -4,8 +4,10 @@
 // lands on the joints of the board its ID names.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <filesystem>
 #include <random>
+#include <vector>
 
 #include "config/robot_loader.hpp"
 #include "loop/joint_feedback.hpp"
@@ -156,6 +158,117 @@ TEST(FrameDecoder, RepeatedTicksAreJudgedAsTheirDegreesWouldBe) {
   EXPECT_GT(reference.counters().out_of_limits, 100U);
   EXPECT_GT(reference.counters().jumps, 100U);
   EXPECT_GT(reference.counters().reanchors, 10U);
+}
+
+/// Every field of the feedback and the plausibility's counts, for the batch comparison.
+void expect_same(const Rig& a, const Rig& b, int n) {
+  const JointFeedback& x = a.fb;
+  const JointFeedback& y = b.fb;
+  for (std::size_t i = 0; i < kNumJoints; ++i) {
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(x.q_deg[i]), std::bit_cast<std::uint64_t>(y.q_deg[i])) << n;
+    ASSERT_EQ(x.q_stamp_ns[i], y.q_stamp_ns[i]) << n;
+    ASSERT_EQ(x.q_ticks[i], y.q_ticks[i]) << n;
+    ASSERT_EQ(x.position_rx_ns[i], y.position_rx_ns[i]) << n;
+    ASSERT_EQ(x.mode[i], y.mode[i]) << n;
+    ASSERT_EQ(x.fault[i], y.fault[i]) << n;
+    ASSERT_EQ(x.mode_stamp_ns[i], y.mode_stamp_ns[i]) << n;
+    ASSERT_EQ(x.status_seen[i], y.status_seen[i]) << n;
+    ASSERT_EQ(x.firmware_stamp_ns[i], y.firmware_stamp_ns[i]) << n;
+  }
+  for (std::size_t i = 0; i < kNumTorsoJoints; ++i) {
+    ASSERT_EQ(x.torso_cmd_deg_s[i], y.torso_cmd_deg_s[i]) << n;
+    ASSERT_EQ(x.torso_cmd_accel_deg_s2[i], y.torso_cmd_accel_deg_s2[i]) << n;
+    ASSERT_EQ(x.torso_cmd_stamp_ns[i], y.torso_cmd_stamp_ns[i]) << n;
+  }
+  for (std::size_t g = 0; g < kNumHeadGroups; ++g) {
+    ASSERT_EQ(x.foreign[g].stamp_ns, y.foreign[g].stamp_ns) << n;
+    ASSERT_EQ(x.foreign[g].joint, y.foreign[g].joint) << n;
+    ASSERT_EQ(x.foreign[g].command, y.foreign[g].command) << n;
+  }
+  ASSERT_EQ(x.counters.positions, y.counters.positions) << n;
+  ASSERT_EQ(x.counters.statuses, y.counters.statuses) << n;
+  ASSERT_EQ(x.counters.torso_commands, y.counters.torso_commands) << n;
+  ASSERT_EQ(x.counters.firmware_replies, y.counters.firmware_replies) << n;
+  ASSERT_EQ(x.counters.foreign_commands, y.counters.foreign_commands) << n;
+  ASSERT_EQ(x.counters.other, y.counters.other) << n;
+  ASSERT_EQ(a.encoders.counters().out_of_limits, b.encoders.counters().out_of_limits) << n;
+  ASSERT_EQ(a.encoders.counters().jumps, b.encoders.counters().jumps) << n;
+  ASSERT_EQ(a.encoders.counters().reanchors, b.encoders.counters().reanchors) << n;
+  ASSERT_EQ(a.encoders.implausible_mask(), b.encoders.implausible_mask()) << n;
+}
+
+/// A cycle's batch decoded in one call against its frames one by one, each at its own stamp:
+/// batches of 0-40 frames of every board's POSITION broadcasts (a random walk of the ticks, with
+/// jumps and garbage), STATUS, replies and commands to our joints, and hostile frames (random
+/// IDs, DLCs and bytes); after every batch the same feedback, counts and verdicts, bit for bit.
+TEST(FrameDecoder, BatchDecodesAsItsFramesOneByOne) {
+  Rig batched;
+  Rig single;
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<int> pick(0, 99);
+  std::uniform_int_distribution<int> count(0, 40);
+  std::uniform_int_distribution<std::int32_t> step(-40, 40);
+  std::uniform_int_distribution<std::uint32_t> any_id(0, 0x7FF);
+  std::uniform_int_distribution<int> any_byte(0, 255);
+  std::uniform_int_distribution<int> any_dlc(0, 9);
+  std::uniform_int_distribution<std::int64_t> gap(0, 3'000'000);
+  std::array<std::array<std::int32_t, 2>, 16> mid{};  // by board address: 0 deg where a joint is
+  for (int j = 0; j < kNumJoints; ++j) {
+    const icub_can::JointCan& can = robot().joint(static_cast<Joint>(j)).can;
+    mid[can.address][can.axis] = icub_can::deg_to_ticks(0.0, can);
+  }
+  auto walk = mid;
+  std::vector<hal::CanFrame> frames;
+  std::int64_t rx_ns = 1'000'000'000;
+  for (int n = 0; n < 4000; ++n) {
+    frames.clear();
+    for (int k = count(rng); k > 0; --k) {
+      const int p = pick(rng);
+      const auto board = static_cast<std::uint8_t>(1 + pick(rng) % 8);
+      hal::CanFrame f;
+      if (p < 60) {
+        auto& w = walk[board];
+        for (std::size_t axis = 0; axis < 2; ++axis) {
+          std::int32_t& t = w[axis];
+          t = p < 2 ? t + 20 * step(rng) : pick(rng) < 50 ? t : t + step(rng);  // a jump, rest, a move
+          t = std::clamp(t, mid[board][axis] - 400, mid[board][axis] + 400);
+        }
+        f = icub_can::encode_position({board, w});
+        if (p == 2) f.data[3] = 0x7F;  // garbage ticks, once
+      } else if (p < 70) {
+        f = frame(icub_can::periodic_id(board, icub_can::PeriodicType::STATUS), 8,
+                  static_cast<std::uint8_t>(any_byte(rng)));
+        f.data[1] = static_cast<std::uint8_t>(pick(rng) % 8);
+      } else if (p < 80) {
+        const auto j = static_cast<Joint>(pick(rng) % kNumJoints);
+        f = p < 75 ? icub_can::velocity_move(robot().joint(j).can, step(rng))
+                   : icub_can::encode_firmware_version_reply(batched.map.address_of(j), 0, {});
+      } else if (p < 85) {
+        f = icub_can::encode_control_mode_reply(batched.map.address_of(static_cast<Joint>(pick(rng) % kNumJoints)),
+                                                0, icub_can::ControlMode::velocity);
+      } else {
+        f.id = any_id(rng);
+        f.dlc = static_cast<std::uint8_t>(any_dlc(rng));
+        for (auto& b : f.data) b = static_cast<std::uint8_t>(any_byte(rng));
+      }
+      rx_ns += gap(rng);
+      f.rx_time_ns = rx_ns;
+      frames.push_back(f);
+    }
+    batched.decoder.apply(frames, batched.encoders, batched.fb);
+    for (const auto& f : frames) single.decoder.apply(f, f.rx_time_ns, single.encoders, single.fb);
+    expect_same(batched, single, n);
+    if (HasFatalFailure()) return;
+  }
+  // Every kind was decoded and judged.
+  const auto& c = batched.fb.counters;
+  EXPECT_GT(c.positions, 10000U);
+  EXPECT_GT(c.statuses, 1000U);
+  EXPECT_GT(c.torso_commands + c.foreign_commands, 1000U);
+  EXPECT_GT(c.firmware_replies, 100U);
+  EXPECT_GT(c.other, 1000U);
+  EXPECT_GT(batched.encoders.counters().jumps, 100U);
+  EXPECT_GT(batched.encoders.counters().out_of_limits, 100U);
 }
 
 }  // namespace
