@@ -16,22 +16,6 @@ void put_u32(CanFrame& f, std::size_t at, std::uint32_t v) {
   for (std::size_t i = 0; i < 4; ++i) f.data[at + i] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFU);
 }
 
-/// std::round (halves away from zero) of an x within +-2^62, without the libm call it is on
-/// x86-64 (the truncating conversion is exact there, and so is the fraction x - trunc(x)).
-double round_half_away(double x) {
-  const double t = static_cast<double>(static_cast<std::int64_t>(x));
-  const double fraction = x - t;
-  return fraction >= 0.5 ? t + 1.0 : fraction <= -0.5 ? t - 1.0 : t;
-}
-
-/// round(x) saturated to the symmetric range +-max of Int (S_16 in CanBusMotionControl: +-32767).
-template <typename Int>
-Int saturate_round(double x) {
-  constexpr double hi = static_cast<double>(std::numeric_limits<Int>::max());
-  if (std::isnan(x)) return 0;
-  return static_cast<Int>(std::clamp(round_half_away(std::clamp(x, -hi - 1.0, hi + 1.0)), -hi, hi));
-}
-
 /// 2^vel_shift.
 double scale(const JointCan& c) {
   return c.vel_shift < 64 ? static_cast<double>(std::uint64_t{1} << c.vel_shift)
@@ -112,24 +96,20 @@ constexpr NamedMode kModeNames[] = {
 
 // ---- units -------------------------------------------------------------------------------------------
 std::int32_t deg_to_ticks(double deg, const JointCan& c) {
-  return saturate_round<std::int32_t>((deg + c.zero_deg) * c.encoder);
+  return detail::saturate_round<std::int32_t>((deg + c.zero_deg) * c.encoder);
 }
 
 double velocity_factor(const JointCan& c) { return c.encoder * scale(c); }
-std::int16_t velocity_to_can(double deg_per_s, double factor) {
-  return saturate_round<std::int16_t>(deg_per_s * factor / 1000.0);
-}
 std::int16_t velocity_to_can(double deg_per_s, const JointCan& c) {
   return velocity_to_can(deg_per_s, velocity_factor(c));
 }
 double velocity_from_can(double v_can, const JointCan& c) {
-  return v_can * 1000.0 / (c.encoder * scale(c));
+  return velocity_from_can(v_can, velocity_factor(c));
 }
-double accel_from_can(double a_can, const JointCan& c) {
-  return a_can > 0.0 ? a_can * 1e6 / (std::fabs(c.encoder) * scale(c)) : 0.0;
-}
+double accel_factor(const JointCan& c) { return std::fabs(c.encoder) * scale(c); }
+double accel_from_can(double a_can, const JointCan& c) { return accel_from_can(a_can, accel_factor(c)); }
 std::int16_t accel_to_can(double deg_per_s2, const JointCan& c) {
-  const auto a = saturate_round<std::int16_t>(deg_per_s2 * std::fabs(c.encoder) * scale(c) / 1e6);
+  const auto a = detail::saturate_round<std::int16_t>(deg_per_s2 * accel_factor(c) / 1e6);
   return std::max<std::int16_t>(1, a);
 }
 

@@ -3,8 +3,11 @@
 // No I/O, no heap, no exceptions: every function here is real-time safe.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string_view>
 
@@ -24,6 +27,24 @@ struct AxisAddress {
 };
 constexpr AxisAddress axis_address(const JointCan& c) { return {c.address, c.axis}; }
 
+namespace detail {
+/// std::round (halves away from zero) of an x within +-2^62, without the libm call it is on
+/// x86-64 (the truncating conversion is exact there, and so is the fraction x - trunc(x)).
+inline double round_half_away(double x) noexcept {
+  const double t = static_cast<double>(static_cast<std::int64_t>(x));
+  const double fraction = x - t;
+  return fraction >= 0.5 ? t + 1.0 : fraction <= -0.5 ? t - 1.0 : t;
+}
+
+/// round(x) saturated to the symmetric range +-max of Int (S_16 in CanBusMotionControl: +-32767).
+template <typename Int>
+Int saturate_round(double x) noexcept {
+  constexpr double hi = static_cast<double>(std::numeric_limits<Int>::max());
+  if (std::isnan(x)) return 0;
+  return static_cast<Int>(std::clamp(round_half_away(std::clamp(x, -hi - 1.0, hi + 1.0)), -hi, hi));
+}
+}  // namespace detail
+
 // ---- Units (§3, ControlBoardHelper + CanBusMotionControl::velocityMoveRaw) ------------------------
 /// ticks = round((deg + zero) * encoder), saturated to int32.
 std::int32_t deg_to_ticks(double deg, const JointCan& c);
@@ -35,14 +56,26 @@ std::int16_t velocity_to_can(double deg_per_s, const JointCan& c);
 /// keeps it, and velocity_to_can(v, velocity_factor(c)) == velocity_to_can(v, c) (a power of two
 /// scales exactly).
 double velocity_factor(const JointCan& c);
-std::int16_t velocity_to_can(double deg_per_s, double factor);
+inline std::int16_t velocity_to_can(double deg_per_s, double factor) noexcept {
+  return detail::saturate_round<std::int16_t>(deg_per_s * factor / 1000.0);
+}
 double velocity_from_can(double v_can, const JointCan& c);  ///< deg/s, inverse of the above
+/// velocity_from_can(v, velocity_factor(c)) == velocity_from_can(v, c): a caller decoding every
+/// frame keeps the factor.
+inline double velocity_from_can(double v_can, double factor) noexcept { return v_can * 1000.0 / factor; }
 /// a_can = max(1, round(a * |encoder| * 2^shift / 1e6)), saturated to 32767. a <= 0 means
 /// "no acceleration set", which CanBusMotionControl sends as 1.
 std::int16_t accel_to_can(double deg_per_s2, const JointCan& c);
+/// |encoder| * 2^shift, the joint's factor in accel_to_can and accel_from_can (exact, as
+/// velocity_factor).
+double accel_factor(const JointCan& c);
 /// deg/s^2 of a VELOCITY_MOVE's acceleration, the inverse of the above (the boards ramp their
 /// velocity reference by a_can each ms); 0 for a_can <= 0.
 double accel_from_can(double a_can, const JointCan& c);
+/// accel_from_can(a, accel_factor(c)) == accel_from_can(a, c).
+inline double accel_from_can(double a_can, double factor) noexcept {
+  return a_can > 0.0 ? a_can * 1e6 / factor : 0.0;
+}
 inline constexpr double kNoAccel = 0.0;
 
 // ---- Host -> board polling commands (class 0, source = host) -------------------------------------

@@ -67,6 +67,11 @@ FrameDecoder::FrameDecoder(const JointMap& map) noexcept {
     }
   }
   for (int j = 0; j < kNumJoints; ++j) can_[static_cast<std::size_t>(j)] = map.can(static_cast<Joint>(j));
+  for (int j = 0; j < kNumTorsoJoints; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    torso_velocity_factor_[k] = icub_can::velocity_factor(can_[k]);
+    torso_accel_factor_[k] = icub_can::accel_factor(can_[k]);
+  }
 }
 
 void FrameDecoder::apply(const hal::CanFrame& frame, std::int64_t rx_ns,
@@ -147,8 +152,8 @@ bool FrameDecoder::apply_command(const Route& r, const PollingHeader& m, const h
   }
   if (!velocity || m.nargs < 4) return false;
   const auto i = static_cast<std::size_t>(j);
-  fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(icub_can::arg_i16(f, 0), can_[i]);
-  fb.torso_cmd_accel_deg_s2[i] = icub_can::accel_from_can(icub_can::arg_i16(f, 2), can_[i]);
+  fb.torso_cmd_deg_s[i] = icub_can::velocity_from_can(icub_can::arg_i16(f, 0), torso_velocity_factor_[i]);
+  fb.torso_cmd_accel_deg_s2[i] = icub_can::accel_from_can(icub_can::arg_i16(f, 2), torso_accel_factor_[i]);
   fb.torso_cmd_stamp_ns[i] = rx_ns;
   ++fb.counters.torso_commands;
   return true;

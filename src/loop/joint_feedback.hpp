@@ -108,6 +108,9 @@ class FrameDecoder {
 
   std::array<Route, kRoutedIds> routes_{};
   std::array<icub_can::JointCan, kNumJoints> can_{};
+  /// icub_can::velocity_factor and accel_factor of the torso joints, for their commands.
+  std::array<double, kNumTorsoJoints> torso_velocity_factor_{};
+  std::array<double, kNumTorsoJoints> torso_accel_factor_{};
 };
 
 /// True when every joint's position is younger than `timeout_ns`.

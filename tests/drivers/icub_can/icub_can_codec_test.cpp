@@ -90,6 +90,29 @@ TEST(IcubCanCodec, UnitRoundTrips) {
   EXPECT_EQ(accel_to_can(-5.0, v), 1);
 }
 
+/// The kept factors (a decoder reading every frame) give the bits of the conversions written out:
+/// every joint of the robot, inverted encoders among them, and shifts up to 15, over every int16.
+TEST(IcubCanCodec, KeptFactorsConvertAsTheJointsUnits) {
+  std::vector<JointCan> joints;
+  for (const auto& spec : robot().joints) joints.push_back(spec.can);
+  for (std::uint8_t shift = 0; shift < 16; ++shift) joints.push_back({1, 0, -284.44, 0.0, shift});
+  for (const JointCan& c : joints) {
+    const double two_shift = std::ldexp(1.0, c.vel_shift);
+    const double velocity = velocity_factor(c);
+    const double accel = accel_factor(c);
+    for (int v = -32768; v <= 32767; ++v) {
+      const double x = v;
+      ASSERT_EQ(velocity_from_can(x, velocity), x * 1000.0 / (c.encoder * two_shift)) << v;
+      ASSERT_EQ(velocity_from_can(x, c), velocity_from_can(x, velocity)) << v;
+      ASSERT_EQ(accel_from_can(x, accel), v > 0 ? x * 1e6 / (std::fabs(c.encoder) * two_shift) : 0.0) << v;
+      ASSERT_EQ(accel_from_can(x, c), accel_from_can(x, accel)) << v;
+    }
+    for (const double deg_s : {0.0, 0.1, -0.1, 10.0, -33.3, 1e3, -1e9}) {
+      ASSERT_EQ(velocity_to_can(deg_s, velocity), velocity_to_can(deg_s, c)) << deg_s;
+    }
+  }
+}
+
 /// The codec rounds as std::round does (halves away from zero), saturated, NaN to 0.
 TEST(IcubCanCodec, TicksRoundHalvesAwayFromZeroAndSaturate) {
   const JointCan unit{};  // 1 tick per degree, no offset
