@@ -15,6 +15,8 @@ bool needs_imu(est::Source source) {
 
 Joint head_joint(int i) { return static_cast<Joint>(kNumTorsoJoints + i); }
 
+bool finite(const stab::StabilizerCommand& c) { return c.q_N_dot.allFinite() && c.q_E_dot.allFinite(); }
+
 }  // namespace
 
 HeadIoParams head_io_params(const ControllerParams& p) {
@@ -87,9 +89,13 @@ const CycleReport& GazeController::cycle(Transport& transport, std::int64_t now_
   update_kinematics(head);
   advance_phase(head);
   // The estimator and the stabilizer step only on safe inputs (their state must not integrate
-  // anything else); the same function then judges the command they produced.
-  if (safe_reason(head) == SafeReason::none) stabilize(head);
+  // anything else); then the command they produced is judged, by safe_reason's last check (the
+  // others read nothing stabilize() changes).
   safe_ = safe_reason(head);
+  if (safe_ == SafeReason::none) {
+    stabilize(head);
+    if (!finite(command_)) safe_ = SafeReason::non_finite;
+  }
   if (safe_ != SafeReason::none) {
     command_ = stab::StabilizerCommand{};
     stabilizer_.reset();
@@ -156,7 +162,7 @@ SafeReason GazeController::safe_reason(const HeadState& head) const noexcept {
   if (head.any_board_failed()) return SafeReason::board_failed;
   if (!head.all_boards_streaming()) return SafeReason::board_not_in_velocity;
   if (kin_status_ == kin::KinStatus::non_finite_joints) return SafeReason::non_finite;
-  if (!command_.q_N_dot.allFinite() || !command_.q_E_dot.allFinite()) return SafeReason::non_finite;
+  if (!finite(command_)) return SafeReason::non_finite;
   return SafeReason::none;
 }
 
