@@ -37,8 +37,8 @@ MotionPlausibility::MotionPlausibility(const MotionPlausibilityParams& params,
   for (int i = 0; i < kNumHeadJoints; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const JointSpec& spec = robot.joint(static_cast<Joint>(kNumTorsoJoints + i));
-    min_deg_[k] = std::min(spec.min_deg, spec.max_deg);
-    max_deg_[k] = std::max(spec.min_deg, spec.max_deg);
+    judged_min_deg_[k] = std::min(spec.min_deg, spec.max_deg) + params.limit_margin_deg;
+    judged_max_deg_[k] = std::max(spec.min_deg, spec.max_deg) - params.limit_margin_deg;
   }
   stamp_prev_ns_.fill(kNever);
 }
@@ -92,7 +92,7 @@ void MotionPlausibility::differentiate(int i, const JointMotionInput& in) noexce
 
 bool MotionPlausibility::near_limit(int i, double q_deg) const noexcept {
   const auto k = static_cast<std::size_t>(i);
-  return q_deg <= min_deg_[k] + params_.limit_margin_deg || q_deg >= max_deg_[k] - params_.limit_margin_deg;
+  return q_deg <= judged_min_deg_[k] || q_deg >= judged_max_deg_[k];
 }
 
 }  // namespace gazestab::loop

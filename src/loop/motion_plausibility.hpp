@@ -76,8 +76,9 @@ class MotionPlausibility {
   double alpha_;  ///< the LPF's step factor at the period
   est::JointResponseModel neck_;
   est::JointResponseModel eyes_;
-  std::array<double, kNumHeadJoints> min_deg_{};
-  std::array<double, kNumHeadJoints> max_deg_{};
+  /// The joint limits less the margin: judged strictly between them.
+  std::array<double, kNumHeadJoints> judged_min_deg_{};
+  std::array<double, kNumHeadJoints> judged_max_deg_{};
   std::array<double, kNumHeadJoints> q_prev_deg_{};
   std::array<std::int64_t, kNumHeadJoints> stamp_prev_ns_{};
   std::array<double, kNumHeadJoints> v_raw_{};  ///< latest finite difference, deg/s
