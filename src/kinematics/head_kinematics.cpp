@@ -70,26 +70,40 @@ HeadKinematics::Link prepare(const DhLink& row) noexcept {
           std::sin(row.alpha)};
 }
 
-bool same_link(const DhLink& a, const DhLink& b) noexcept {
-  return a.A == b.A && a.D == b.D && a.alpha == b.alpha && a.offset == b.offset;
+bool same_turn(const DhLink& a, const DhLink& b) noexcept {
+  return a.alpha == b.alpha && a.offset == b.offset;
 }
 
-/// out = H Rz(q + offset) Tz(D) Tx(A) Rx(alpha) (dh_transform's matrix), column by column: the
-/// joint turns H's x and y axes, D and A move the origin along z and the new x, alpha turns the
-/// new y and z. H affine; out is not H.
-void append_link(const Matrix4d& H, const HeadKinematics::Link& link, const SinCos& q,
-                 Matrix4d& out) noexcept {
+bool same_link(const DhLink& a, const DhLink& b) noexcept {
+  return a.A == b.A && a.D == b.D && same_turn(a, b);
+}
+
+/// out's axes those of H Rz(q + offset) Tz(D) Tx(A) Rx(alpha), column by column: the joint
+/// turns H's x and y axes, alpha the new y and z. H affine; out is not H.
+void turn_axes(const Matrix4d& H, const HeadKinematics::Link& link, const SinCos& q,
+               Matrix4d& out) noexcept {
   const SinCos theta = q.plus({link.cos_offset, link.sin_offset});
   const Vector3d x = H.block<3, 1>(0, 0);
   const Vector3d y = H.block<3, 1>(0, 1);
   const Vector3d z = H.block<3, 1>(0, 2);
-  const Vector3d x1 = theta.c * x + theta.s * y;
   const Vector3d y1 = theta.c * y - theta.s * x;
-  out.block<3, 1>(0, 0) = x1;
+  out.block<3, 1>(0, 0) = theta.c * x + theta.s * y;
   out.block<3, 1>(0, 1) = link.cos_alpha * y1 + link.sin_alpha * z;
   out.block<3, 1>(0, 2) = link.cos_alpha * z - link.sin_alpha * y1;
-  out.block<3, 1>(0, 3) = H.block<3, 1>(0, 3) + link.D * z + link.A * x1;
   out.row(3) << 0.0, 0.0, 0.0, 1.0;
+}
+
+/// out's origin that of H Rz(q + offset) Tz(D) Tx(A) Rx(alpha): H's moved by D along H's z and
+/// by A along the new x, out's (turned already).
+void move_origin(const Matrix4d& H, const HeadKinematics::Link& link, Matrix4d& out) noexcept {
+  out.block<3, 1>(0, 3) = H.block<3, 1>(0, 3) + link.D * H.block<3, 1>(0, 2) + link.A * out.block<3, 1>(0, 0);
+}
+
+/// out = H Rz(q + offset) Tz(D) Tx(A) Rx(alpha) (dh_transform's matrix). H affine; out is not H.
+void append_link(const Matrix4d& H, const HeadKinematics::Link& link, const SinCos& q,
+                 Matrix4d& out) noexcept {
+  turn_axes(H, link, q, out);
+  move_origin(H, link, out);
 }
 
 /// out = a b for affine a, b (the last rows are not multiplied out).
@@ -107,6 +121,7 @@ Eigen::Index part_column(const HeadKinematics& kin, std::size_t k) noexcept {
 
 void reset(HeadKinematicsData& data) noexcept {
   data.frames_valid = false;
+  data.status_of_outputs = KinStatus::non_finite_joints;
   for (auto& H : data.oMi) H.setIdentity();
   data.H_left.setIdentity();
   data.H_right.setIdentity();
@@ -137,7 +152,10 @@ void sin_cos(double angle, double& sin_angle, double& cos_angle) noexcept {
   constexpr double kTwoOverPi = 0.63661977236758134308;
   constexpr double kPiOver2[3] = {2 * 7.85398125648498535156e-1, 2 * 3.77489470793079817668e-8,
                                   2 * 2.69515142907905952645e-15};
-  const double n = std::nearbyint(angle * kTwoOverPi);
+  // std::nearbyint's n without its libm call: 1.5 * 2^52 leaves no fraction bit, so the sum
+  // rounds to the nearest integer (ties to even); copysign keeps -0's sign as nearbyint does.
+  constexpr double kRoundingShift = 6755399441055744.0;
+  const double n = std::copysign((angle * kTwoOverPi + kRoundingShift) - kRoundingShift, angle);
   const double z = ((angle - n * kPiOver2[0]) - n * kPiOver2[1]) - n * kPiOver2[2];
   const double zz = z * z;
   const double s = z + z * zz * (((((1.58962301576546568060e-10 * zz - 2.50507477628578072866e-8) * zz +
@@ -187,11 +205,14 @@ HeadKinematics::HeadKinematics(const HeadKinematicsModel& model,
     torso_neck_[k] = prepare(row);
     imu_[k] = prepare(model.imu[k]);
     if (imu_shared_ == k && same_link(row, model.imu[k])) ++imu_shared_;
+    if (imu_same_axes_ == k && same_turn(row, model.imu[k])) ++imu_same_axes_;
   }
   for (std::size_t k = 0; k < 2; ++k) {
     left_eye_[k] = prepare(model.left_eye[k]);
     right_eye_[k] = prepare(model.right_eye[k]);
   }
+  eyes_share_tilt_axes_ = same_turn(model.left_eye[0], model.right_eye[0]);
+  eye_HN_is_identity_ = model.eye_HN == Matrix4d::Identity();
 }
 
 HeadKinematics::HeadKinematics(const RobotDescription& robot) noexcept
@@ -217,11 +238,17 @@ void torso_neck_frames(const HeadKinematics& kin, const JointVector& q_part_rad,
   data.oMi[0] = kin.H0();
   for (std::size_t k = 0; k < 6; ++k) append_link(data.oMi[k], kin.torso_neck()[k], q_TN[k], data.oMi[k + 1]);
 
-  // IMU chain: its own rows after those it shares with the torso+neck chain (same joints).
+  // IMU chain: its own rows after those it shares with the torso+neck chain (same joints), the
+  // torso+neck frames' axes while its rows turn alike.
   Matrix4d H_imu = data.oMi[kin.imu_shared()];
   for (std::size_t k = kin.imu_shared(); k < 6; ++k) {
     Matrix4d H_next;
-    append_link(H_imu, kin.imu()[k], q_TN[k], H_next);
+    if (k < kin.imu_same_axes()) {
+      H_next = data.oMi[k + 1];
+      move_origin(H_imu, kin.imu()[k], H_next);
+    } else {
+      append_link(H_imu, kin.imu()[k], q_TN[k], H_next);
+    }
     H_imu = H_next;
   }
   compose(H_imu, kin.imu_HN(), data.H_imu);
@@ -232,8 +259,20 @@ void torso_neck_frames(const HeadKinematics& kin, const JointVector& q_part_rad,
   for (std::size_t k = 0; k < 6; ++k) {
     data.J_TN.block<3, 1>(3, part_column(kin, k)) = z_axis(data.oMi[k]);
   }
-  data.q_TN_of_frames = q_part_rad.head<6>();
   data.frames_valid = true;
+}
+
+/// A camera's frame: its pan link after its tilt frame, then the camera end transform (none
+/// when it is the identity: the product would change nothing but the signs of zeros).
+void camera_frame(const HeadKinematics& kin, const Matrix4d& H_tilt, const HeadKinematics::Link& pan_link,
+                  const SinCos& pan, Matrix4d& H_camera) noexcept {
+  if (kin.eye_HN_is_identity()) {
+    append_link(H_tilt, pan_link, pan, H_camera);
+    return;
+  }
+  Matrix4d H_pan;
+  append_link(H_tilt, pan_link, pan, H_pan);
+  compose(H_pan, kin.eye_HN(), H_camera);
 }
 
 /// The rest of compute(), on the head frame oMi[6]: the cameras, x_fp, J_E, J_E_w and the
@@ -251,13 +290,15 @@ KinStatus eyes_and_fixation(const HeadKinematics& kin, const JointVector& q_part
   // Cameras: tilt then pan, then the camera end transform.
   Matrix4d H_tilt_l;
   Matrix4d H_tilt_r;
-  Matrix4d H_pan;
   append_link(H_head, kin.left_eye()[0], tilt, H_tilt_l);
-  append_link(H_tilt_l, kin.left_eye()[1], pan_l, H_pan);
-  compose(H_pan, kin.eye_HN(), data.H_left);
-  append_link(H_head, kin.right_eye()[0], tilt, H_tilt_r);
-  append_link(H_tilt_r, kin.right_eye()[1], pan_r, H_pan);
-  compose(H_pan, kin.eye_HN(), data.H_right);
+  if (kin.eyes_share_tilt_axes()) {
+    H_tilt_r = H_tilt_l;
+    move_origin(H_head, kin.right_eye()[0], H_tilt_r);
+  } else {
+    append_link(H_head, kin.right_eye()[0], tilt, H_tilt_r);
+  }
+  camera_frame(kin, H_tilt_l, kin.left_eye()[1], pan_l, data.H_left);
+  camera_frame(kin, H_tilt_r, kin.right_eye()[1], pan_r, data.H_right);
 
   data.o_left = origin(data.H_left);
   data.o_right = origin(data.H_right);
@@ -318,6 +359,13 @@ KinStatus eyes_and_fixation(const HeadKinematics& kin, const JointVector& q_part
   return KinStatus::ok;
 }
 
+/// eyes_and_fixation(), its angles and status kept for compute_moved().
+KinStatus eyes_from_head(const HeadKinematics& kin, const JointVector& q_part_rad,
+                         HeadKinematicsData& data) noexcept {
+  data.status_of_outputs = eyes_and_fixation(kin, q_part_rad, data);
+  data.q_of_outputs = q_part_rad;
+  return data.status_of_outputs;
+}
 
 }  // namespace
 
@@ -328,15 +376,20 @@ KinStatus compute(const HeadKinematics& kin, const JointVector& q_part_rad,
     return KinStatus::non_finite_joints;
   }
   torso_neck_frames(kin, q_part_rad, data);
-  return eyes_and_fixation(kin, q_part_rad, data);
+  return eyes_from_head(kin, q_part_rad, data);
 }
 
 KinStatus compute_moved(const HeadKinematics& kin, const JointVector& q_part_rad,
                         HeadKinematicsData& data) noexcept {
-  // Bit for bit (memcmp: -0 and +0 have different sines' signs): the frames are a function of these.
-  const bool unmoved = data.frames_valid && q_part_rad.allFinite() &&
-                       std::memcmp(data.q_TN_of_frames.data(), q_part_rad.data(), 6 * sizeof(double)) == 0;
-  return unmoved ? eyes_and_fixation(kin, q_part_rad, data) : compute(kin, q_part_rad, data);
+  // Bit for bit (memcmp: the outputs are a function of the bits, -0 and +0 included).
+  const auto unmoved = [&](int first, int count) {
+    return std::memcmp(data.q_of_outputs.data() + first, q_part_rad.data() + first,
+                       static_cast<std::size_t>(count) * sizeof(double)) == 0;
+  };
+  if (!data.frames_valid || !unmoved(0, 6)) return compute(kin, q_part_rad, data);
+  if (unmoved(6, 3)) return data.status_of_outputs;
+  if (!q_part_rad.tail<3>().allFinite()) return compute(kin, q_part_rad, data);
+  return eyes_from_head(kin, q_part_rad, data);
 }
 
 KinStatus compute(const RobotDescription& robot, const JointVector& q_part_rad,

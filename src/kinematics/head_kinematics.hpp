@@ -75,9 +75,10 @@ struct HeadKinematicsData {
   Eigen::Vector3d x_imu = Eigen::Vector3d::Zero();             ///< IMU origin, m
   Eigen::Matrix3d R_root_imu = Eigen::Matrix3d::Identity();    ///< IMU orientation in root
 
-  /// The torso and neck angles (robot-part order) oMi, the IMU's pose and J_TN's rotational
-  /// rows were computed for, when frames_valid (compute_moved() reuses them).
-  Eigen::Matrix<double, 6, 1> q_TN_of_frames = Eigen::Matrix<double, 6, 1>::Zero();
+  /// The joint angles (robot-part order) every output was computed for and the status they
+  /// gave, when frames_valid (compute_moved() reuses them; the angles are then finite).
+  JointVector q_of_outputs = JointVector::Zero();
+  KinStatus status_of_outputs = KinStatus::non_finite_joints;
   bool frames_valid = false;
 };
 
@@ -119,6 +120,13 @@ class HeadKinematics {
   const Eigen::Matrix4d& imu_HN() const noexcept { return imu_HN_; }
   /// The IMU chain's first imu_shared() rows equal the torso+neck chain's.
   std::size_t imu_shared() const noexcept { return imu_shared_; }
+  /// The IMU chain's first imu_same_axes() rows turn as the torso+neck chain's (the same twist
+  /// and offset; A and D may differ): its frames' axes are the torso+neck frames'.
+  std::size_t imu_same_axes() const noexcept { return imu_same_axes_; }
+  /// Both eyes' tilt rows turn alike: the tilt frames differ in their origins alone.
+  bool eyes_share_tilt_axes() const noexcept { return eyes_share_tilt_axes_; }
+  /// eye_HN is the identity: the camera frame is the pan frame.
+  bool eye_HN_is_identity() const noexcept { return eye_HN_is_identity_; }
   const TorsoChainMap& torso_chain_from_part() const noexcept { return torso_chain_from_part_; }
 
  private:
@@ -130,6 +138,9 @@ class HeadKinematics {
   std::array<Link, 6> imu_{};
   Eigen::Matrix4d imu_HN_;
   std::size_t imu_shared_ = 0;
+  std::size_t imu_same_axes_ = 0;
+  bool eyes_share_tilt_axes_ = false;
+  bool eye_HN_is_identity_ = false;
   TorsoChainMap torso_chain_from_part_{};
 };
 
@@ -147,9 +158,10 @@ KinStatus compute(const HeadKinematics& kinematics, const JointVector& q_part_ra
                   HeadKinematicsData& data) noexcept;
 
 /// compute() for a caller that computes the same `kinematics` into the same `data` every cycle
-/// (the controller): the torso+neck frames, the IMU's pose and J_TN's rotational rows are kept
-/// from the last call when the torso and neck angles are bit for bit those it computed them for
-/// (the encoders often have not moved in a cycle); the same results as compute().
+/// (the controller): every output is kept from the last call when all nine angles are bit for
+/// bit those it computed them for, and the torso+neck frames, the IMU's pose and J_TN's
+/// rotational rows when the torso and neck angles are (the encoders often have not moved in a
+/// cycle); the same results as compute().
 KinStatus compute_moved(const HeadKinematics& kinematics, const JointVector& q_part_rad,
                         HeadKinematicsData& data) noexcept;
 

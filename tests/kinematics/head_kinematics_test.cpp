@@ -192,6 +192,19 @@ bool same_bits(const M& a, const M& b) {
   return std::memcmp(a.data(), b.data(), sizeof(typename M::Scalar) * static_cast<std::size_t>(a.size())) == 0;
 }
 
+void expect_same_outputs(const HeadKinematicsData& moved, const HeadKinematicsData& fresh, int k) {
+  for (std::size_t i = 0; i < 7; ++i) EXPECT_TRUE(same_bits(moved.oMi[i], fresh.oMi[i])) << k;
+  EXPECT_TRUE(same_bits(moved.H_left, fresh.H_left) && same_bits(moved.H_right, fresh.H_right)) << k;
+  EXPECT_TRUE(same_bits(moved.o_left, fresh.o_left) && same_bits(moved.o_right, fresh.o_right)) << k;
+  EXPECT_TRUE(same_bits(moved.z_left, fresh.z_left) && same_bits(moved.z_right, fresh.z_right)) << k;
+  EXPECT_TRUE(same_bits(moved.H_imu, fresh.H_imu) && same_bits(moved.R_root_imu, fresh.R_root_imu)) << k;
+  EXPECT_TRUE(same_bits(moved.x_imu, fresh.x_imu) && same_bits(moved.x_fp, fresh.x_fp)) << k;
+  EXPECT_TRUE(same_bits(moved.J_E, fresh.J_E) && same_bits(moved.J_E_w, fresh.J_E_w)) << k;
+  EXPECT_TRUE(same_bits(moved.J_TN, fresh.J_TN)) << k;
+  EXPECT_EQ(std::memcmp(&moved.tau_left, &fresh.tau_left, sizeof(double)), 0) << k;
+  EXPECT_EQ(std::memcmp(&moved.tau_right, &fresh.tau_right, sizeof(double)), 0) << k;
+}
+
 TEST(HeadKinematics, ComputeMovedIsComputeBitForBit) {
   // The torso and neck held over some cycles (one of them with -0 for +0: its sines differ in
   // sign), the eyes moving, non-finite cycles (a torso angle; an eye's, the torso and neck
@@ -214,7 +227,7 @@ TEST(HeadKinematics, ComputeMovedIsComputeBitForBit) {
     if (k == 50) q_k(index(Joint::torso_roll)) = std::numeric_limits<double>::quiet_NaN();
     if (k == 121) q_k(index(Joint::eyes_version)) = std::numeric_limits<double>::infinity();
     if (k == 80) q_k(index(Joint::eyes_vergence)) = 0.0;
-    const bool keeps = moved.frames_valid && std::memcmp(moved.q_TN_of_frames.data(), q_k.data(), 6 * sizeof(double)) == 0;
+    const bool keeps = moved.frames_valid && std::memcmp(moved.q_of_outputs.data(), q_k.data(), 6 * sizeof(double)) == 0;
     kept += keeps ? 1 : 0;
     HeadKinematicsData fresh;
     const KinStatus status = compute(kin, q_k, fresh);
@@ -222,16 +235,52 @@ TEST(HeadKinematics, ComputeMovedIsComputeBitForBit) {
     EXPECT_EQ(status, k == 50 || k == 121 ? KinStatus::non_finite_joints
                       : k == 80              ? KinStatus::parallel_axes
                                              : KinStatus::ok);
-    for (std::size_t i = 0; i < 7; ++i) EXPECT_TRUE(same_bits(moved.oMi[i], fresh.oMi[i])) << k;
-    EXPECT_TRUE(same_bits(moved.H_left, fresh.H_left) && same_bits(moved.H_right, fresh.H_right)) << k;
-    EXPECT_TRUE(same_bits(moved.H_imu, fresh.H_imu) && same_bits(moved.R_root_imu, fresh.R_root_imu)) << k;
-    EXPECT_TRUE(same_bits(moved.x_imu, fresh.x_imu) && same_bits(moved.x_fp, fresh.x_fp)) << k;
-    EXPECT_TRUE(same_bits(moved.J_E, fresh.J_E) && same_bits(moved.J_E_w, fresh.J_E_w)) << k;
-    EXPECT_TRUE(same_bits(moved.J_TN, fresh.J_TN)) << k;
-    EXPECT_EQ(moved.tau_left, fresh.tau_left);
-    EXPECT_EQ(moved.tau_right, fresh.tau_right);
+    expect_same_outputs(moved, fresh, k);
   }
   EXPECT_GT(kept, 50);  // the frames were kept on many cycles
+}
+
+TEST(HeadKinematics, ComputeMovedSkipsOnlyWhatDidNotMove) {
+  // Cycles moving different subsets of the joints by a step each output sees: none (everything
+  // kept), one eye joint, the eyes, one torso or neck joint, all; an eye at -0 after +0, a
+  // parallel-axes pose held (its status kept), a non-finite eye held over two cycles.
+  const RobotDescription& r = robot("icub-v2");
+  const HeadKinematics kin(r);
+  std::mt19937_64 rng(14);
+  std::uniform_int_distribution<int> pick(0, kNumJoints - 1);
+  JointVector q = q_deg(5, -3, 8, -4, 2, 6, -5, 3, 12);
+  HeadKinematicsData moved;
+  int all_kept = 0;
+  int eyes_only = 0;
+  for (int k = 0; k < 400; ++k) {
+    JointVector q_k = q;
+    switch (k % 8) {
+      case 0: case 1: break;  // nothing moved
+      case 2: q_k(6 + pick(rng) % 3) += 1e-3; break;
+      case 3: q_k.tail<3>() += Eigen::Vector3d(-1e-3, 2e-3, 1e-3); break;
+      case 4: q_k(pick(rng) % 6) -= 2e-3; break;
+      case 5: q_k.array() += 1e-3; break;
+      case 6: q_k(index(Joint::eyes_version)) = k % 16 == 6 ? 0.0 : -0.0; break;
+      default: break;
+    }
+    q = q_k;
+    if (k >= 100 && k < 104) q_k(index(Joint::eyes_vergence)) = 0.0;
+    if (k >= 200 && k < 203) q_k(index(Joint::eyes_tilt)) = std::numeric_limits<double>::quiet_NaN();
+    const bool nine_kept = moved.frames_valid && std::memcmp(moved.q_of_outputs.data(), q_k.data(), sizeof(q_k)) == 0;
+    const bool eyes_moved = moved.frames_valid && !nine_kept &&
+                            std::memcmp(moved.q_of_outputs.data(), q_k.data(), 6 * sizeof(double)) == 0;
+    all_kept += nine_kept ? 1 : 0;
+    eyes_only += eyes_moved ? 1 : 0;
+    HeadKinematicsData fresh;
+    const KinStatus status = compute(kin, q_k, fresh);
+    ASSERT_EQ(compute_moved(kin, q_k, moved), status) << k;
+    EXPECT_EQ(status, k >= 200 && k < 203   ? KinStatus::non_finite_joints
+                      : k >= 100 && k < 104 ? KinStatus::parallel_axes
+                                            : KinStatus::ok) << k;
+    expect_same_outputs(moved, fresh, k);
+  }
+  EXPECT_GT(all_kept, 80);
+  EXPECT_GT(eyes_only, 80);
 }
 
 TEST(HeadKinematics, StatusNames) {
