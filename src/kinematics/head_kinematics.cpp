@@ -38,8 +38,13 @@ bool ray_pair(const Vector3d& o_l, const Vector3d& z_l, const Vector3d& o_r, con
   return true;
 }
 
+// The helpers below are forced inline (always_inline): called a few times a cycle each, their
+// calls, arguments through memory and the 0.5 scalings of d_x_fp's third call not folded cost
+// about 220 instructions a cycle (tools/perf/callgrind-cycle.sh).
+
 /// Directional derivative of x_fp (eq 4) given the derivatives of o_l, z_l, o_r, z_r along one
 /// joint-space direction (the chain rule of eqs 8-12 with the quotient rule for tau).
+[[gnu::always_inline]] inline
 Vector3d d_x_fp(const RayPair& rp, const Vector3d& z_l, const Vector3d& z_r,
                 const Vector3d& d_o_l, const Vector3d& d_z_l, const Vector3d& d_o_r,
                 const Vector3d& d_z_r) noexcept {
@@ -55,11 +60,44 @@ Vector3d d_x_fp(const RayPair& rp, const Vector3d& z_l, const Vector3d& z_r,
                 rp.tau_r * d_z_r);
 }
 
+/// sin_cos() itself, for the chains here.
+[[gnu::always_inline]] inline
+void sin_cos_of(double angle, double& sin_angle, double& cos_angle) noexcept {
+  if (!(std::abs(angle) <= 1e5)) {
+    sin_angle = std::sin(angle);
+    cos_angle = std::cos(angle);
+    return;
+  }
+  // angle = n pi/2 + z, pi/2 subtracted in three parts (Cody-Waite) so z keeps its digits.
+  constexpr double kTwoOverPi = 0.63661977236758134308;
+  constexpr double kPiOver2[3] = {2 * 7.85398125648498535156e-1, 2 * 3.77489470793079817668e-8,
+                                  2 * 2.69515142907905952645e-15};
+  // std::nearbyint's n without its libm call: 1.5 * 2^52 leaves no fraction bit, so the sum
+  // rounds to the nearest integer (ties to even); copysign keeps -0's sign as nearbyint does.
+  constexpr double kRoundingShift = 6755399441055744.0;
+  const double n = std::copysign((angle * kTwoOverPi + kRoundingShift) - kRoundingShift, angle);
+  const double z = ((angle - n * kPiOver2[0]) - n * kPiOver2[1]) - n * kPiOver2[2];
+  const double zz = z * z;
+  const double s = z + z * zz * (((((1.58962301576546568060e-10 * zz - 2.50507477628578072866e-8) * zz +
+                                     2.75573136213857245213e-6) * zz - 1.98412698295895385996e-4) * zz +
+                                   8.33333333332211858878e-3) * zz - 1.66666666666666307295e-1);
+  const double c = 1.0 - 0.5 * zz +
+                   zz * zz * (((((-1.13585365213876817300e-11 * zz + 2.08757008419747316778e-9) * zz -
+                                 2.75573141792967388112e-7) * zz + 2.48015872888517045348e-5) * zz -
+                               1.38888888888730564116e-3) * zz + 4.16666666666665929218e-2);
+  switch (static_cast<long>(n) & 3) {  // the quadrant
+    case 0: sin_angle = s; cos_angle = c; return;
+    case 1: sin_angle = c; cos_angle = -s; return;
+    case 2: sin_angle = -s; cos_angle = -c; return;
+    default: sin_angle = -c; cos_angle = s; return;
+  }
+}
+
 /// cos and sin of one angle, and of its sum and difference with another.
 struct SinCos {
   double c = 1.0, s = 0.0;
   SinCos() = default;
-  explicit SinCos(double angle) noexcept { sin_cos(angle, s, c); }
+  explicit SinCos(double angle) noexcept { sin_cos_of(angle, s, c); }
   SinCos(double cos_angle, double sin_angle) noexcept : c(cos_angle), s(sin_angle) {}
   SinCos plus(const SinCos& b) const noexcept { return {c * b.c - s * b.s, s * b.c + c * b.s}; }
   SinCos minus(const SinCos& b) const noexcept { return {c * b.c + s * b.s, s * b.c - c * b.s}; }
@@ -80,6 +118,7 @@ bool same_link(const DhLink& a, const DhLink& b) noexcept {
 
 /// out's axes those of H Rz(q + offset) Tz(D) Tx(A) Rx(alpha), column by column: the joint
 /// turns H's x and y axes, alpha the new y and z. H affine; out is not H.
+[[gnu::always_inline]] inline
 void turn_axes(const Matrix4d& H, const HeadKinematics::Link& link, const SinCos& q,
                Matrix4d& out) noexcept {
   const SinCos theta = q.plus({link.cos_offset, link.sin_offset});
@@ -95,11 +134,14 @@ void turn_axes(const Matrix4d& H, const HeadKinematics::Link& link, const SinCos
 
 /// out's origin that of H Rz(q + offset) Tz(D) Tx(A) Rx(alpha): H's moved by D along H's z and
 /// by A along the new x, out's (turned already).
+[[gnu::always_inline]] inline
 void move_origin(const Matrix4d& H, const HeadKinematics::Link& link, Matrix4d& out) noexcept {
-  out.block<3, 1>(0, 3) = H.block<3, 1>(0, 3) + link.D * H.block<3, 1>(0, 2) + link.A * out.block<3, 1>(0, 0);
+  out.block<3, 1>(0, 3) =
+      H.block<3, 1>(0, 3) + link.D * H.block<3, 1>(0, 2) + link.A * out.block<3, 1>(0, 0);
 }
 
 /// out = H Rz(q + offset) Tz(D) Tx(A) Rx(alpha) (dh_transform's matrix). H affine; out is not H.
+[[gnu::always_inline]] inline
 void append_link(const Matrix4d& H, const HeadKinematics::Link& link, const SinCos& q,
                  Matrix4d& out) noexcept {
   turn_axes(H, link, q, out);
@@ -143,34 +185,7 @@ void reset(HeadKinematicsData& data) noexcept {
 }  // namespace
 
 void sin_cos(double angle, double& sin_angle, double& cos_angle) noexcept {
-  if (!(std::abs(angle) <= 1e5)) {
-    sin_angle = std::sin(angle);
-    cos_angle = std::cos(angle);
-    return;
-  }
-  // angle = n pi/2 + z, pi/2 subtracted in three parts (Cody-Waite) so z keeps its digits.
-  constexpr double kTwoOverPi = 0.63661977236758134308;
-  constexpr double kPiOver2[3] = {2 * 7.85398125648498535156e-1, 2 * 3.77489470793079817668e-8,
-                                  2 * 2.69515142907905952645e-15};
-  // std::nearbyint's n without its libm call: 1.5 * 2^52 leaves no fraction bit, so the sum
-  // rounds to the nearest integer (ties to even); copysign keeps -0's sign as nearbyint does.
-  constexpr double kRoundingShift = 6755399441055744.0;
-  const double n = std::copysign((angle * kTwoOverPi + kRoundingShift) - kRoundingShift, angle);
-  const double z = ((angle - n * kPiOver2[0]) - n * kPiOver2[1]) - n * kPiOver2[2];
-  const double zz = z * z;
-  const double s = z + z * zz * (((((1.58962301576546568060e-10 * zz - 2.50507477628578072866e-8) * zz +
-                                     2.75573136213857245213e-6) * zz - 1.98412698295895385996e-4) * zz +
-                                   8.33333333332211858878e-3) * zz - 1.66666666666666307295e-1);
-  const double c = 1.0 - 0.5 * zz +
-                   zz * zz * (((((-1.13585365213876817300e-11 * zz + 2.08757008419747316778e-9) * zz -
-                                 2.75573141792967388112e-7) * zz + 2.48015872888517045348e-5) * zz -
-                               1.38888888888730564116e-3) * zz + 4.16666666666665929218e-2);
-  switch (static_cast<long>(n) & 3) {  // the quadrant
-    case 0: sin_angle = s; cos_angle = c; return;
-    case 1: sin_angle = c; cos_angle = -s; return;
-    case 2: sin_angle = -s; cos_angle = -c; return;
-    default: sin_angle = -c; cos_angle = s; return;
-  }
+  sin_cos_of(angle, sin_angle, cos_angle);
 }
 
 void dh_transform(const DhLink& link, double q, Matrix4d& H) noexcept {
@@ -264,6 +279,7 @@ void torso_neck_frames(const HeadKinematics& kin, const JointVector& q_part_rad,
 
 /// A camera's frame: its pan link after its tilt frame, then the camera end transform (none
 /// when it is the identity: the product would change nothing but the signs of zeros).
+[[gnu::always_inline]] inline
 void camera_frame(const HeadKinematics& kin, const Matrix4d& H_tilt, const HeadKinematics::Link& pan_link,
                   const SinCos& pan, Matrix4d& H_camera) noexcept {
   if (kin.eye_HN_is_identity()) {
