@@ -109,7 +109,12 @@ const Eigen::Vector3d& JointResponseModel::step(const Eigen::Vector3d& u, double
   if (dt != dt_) discretize(dt);
   head_ = (head_ + 1) & (kMaxInputs - 1);
   Eigen::Vector3d& newest = u_[static_cast<std::size_t>(head_)];
-  for (int i = 0; i < 3; ++i) newest(i) = std::isfinite(u(i)) ? u(i) : 0.0;
+  // A finite sum has finite terms (an infinity or a NaN among them makes it infinite or NaN).
+  if (std::isfinite(u.sum())) {
+    newest = u;
+  } else {
+    for (int i = 0; i < 3; ++i) newest(i) = std::isfinite(u(i)) ? u(i) : 0.0;
+  }
   const Eigen::Vector3d& u_old = delayed_input(2);
   const Eigen::Vector3d& u_new = delayed_input(1);
   x_prev_ = x_;
