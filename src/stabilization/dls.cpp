@@ -11,10 +11,17 @@ namespace gazestab::stab {
 
 namespace {
 
+/// Every component finite: one check of the sum (finite only if they all are), per component
+/// only when the sum is not (it may have overflowed).
+template <typename Derived>
+bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
+  return std::isfinite(m.sum()) || m.allFinite();
+}
+
 /// The well-conditioned case without the SVD: when 1/|J^-1|_F (a lower bound of sigma_min)
 /// reaches the threshold there is no damping, x = J^-1 b, and sigma_min comes from the
 /// eigenvalues of J^T J in closed form (accurate there: sigma_min is not small). False when J
-/// may be near the threshold or singular (the SVD decides).
+/// may be near the threshold or singular (the SVD decides), or J or b is not finite.
 template <int N>
 bool solve_undamped(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<double, N, 1>& b,
                     const DlsParams& params, SigmaMin sigma_min, Eigen::Matrix<double, N, 1>& x,
@@ -22,12 +29,17 @@ bool solve_undamped(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<do
   if constexpr (N != 3) {
     return false;
   } else {
+    // J is not checked: a NaN in it makes the determinant NaN (not invertible), an infinity
+    // the cofactors of the minors holding it, and with them J^-1, not finite (rejected below).
+    if (!all_finite(b)) return false;
     Eigen::Matrix3d J_inv;
     bool invertible = false;
     J.computeInverseWithCheck(J_inv, invertible, 0.0);
-    if (!invertible || !J_inv.allFinite()) return false;
+    if (!invertible) return false;
+    const double J_inv_norm2 = J_inv.squaredNorm();  // finite only if J_inv is
+    if (!std::isfinite(J_inv_norm2) && !J_inv.allFinite()) return false;
     const double threshold = std::max(params.sigma_threshold, 0.0);
-    if (J_inv.squaredNorm() * threshold * threshold > 1.0) return false;
+    if (J_inv_norm2 * threshold * threshold > 1.0) return false;
     x.noalias() = J_inv * b;
     result.lambda = 0.0;
     if (sigma_min == SigmaMin::skipped) {
@@ -48,9 +60,9 @@ DlsResult dls_solve(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<do
                     const DlsParams& params, Eigen::Matrix<double, N, 1>& x,
                     SigmaMin sigma_min) noexcept {
   DlsResult result;
-  x.setZero();
-  if (!J.allFinite() || !b.allFinite()) return result;
   if (solve_undamped(J, b, params, sigma_min, x, result)) return result;
+  x.setZero();
+  if (!all_finite(J) || !all_finite(b)) return result;
   // Square fixed-size input: no QR preconditioner needed. GCC's -Wmaybe-uninitialized fires
   // inside Eigen's JacobiSVD on fixed sizes (a known false positive: the SVD writes every
   // singular value before returning).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <cstdio>
 #include <algorithm>
@@ -268,6 +269,79 @@ TEST(Dls, ExactAboveThresholdBoundedAtSingularity) {
   J6(0, 0) = std::nan("");
   dls_solve<6>(J6, b6, p, x6);
   EXPECT_EQ(x6.norm(), 0.0);
+}
+
+/// dls_solve<3> as it was before its finiteness checks were taken from sums: every component
+/// checked, J^-1 checked element by element (the reference for the shortcut).
+DlsResult dls_solve_elementwise(const Eigen::Matrix3d& J, const Eigen::Vector3d& b,
+                                const DlsParams& params, Eigen::Vector3d& x) {
+  x.setZero();
+  if (!J.allFinite() || !b.allFinite()) return {};
+  Eigen::Matrix3d J_inv;
+  bool invertible = false;
+  J.computeInverseWithCheck(J_inv, invertible, 0.0);
+  const double threshold = std::max(params.sigma_threshold, 0.0);
+  if (invertible && J_inv.allFinite() && !(J_inv.squaredNorm() * threshold * threshold > 1.0)) {
+    x = J_inv * b;
+    return {std::numeric_limits<double>::quiet_NaN(), 0.0};
+  }
+  Eigen::Vector3d x_svd;
+  const DlsResult r = dls_solve<3>(J, b, params, x_svd);  // J singular or near: the SVD's
+  x = x_svd;
+  return r;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+TEST(Dls, TheFinitenessShortcutsGiveTheElementwiseChecksResults) {
+  // Random, ill-conditioned (near-singular: a column nearly the sum of the others, at the
+  // threshold and below), overflowing and non-finite J and b, each component in turn.
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  int undamped = 0, damped = 0, zero = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    Eigen::Matrix3d J;
+    Eigen::Vector3d b;
+    for (int i = 0; i < 9; ++i) J(i) = uniform(rng);
+    for (int i = 0; i < 3; ++i) b(i) = uniform(rng);
+    const int kind = trial % 8;
+    if (kind == 1 || kind == 2) {  // sigma_min near and far below the threshold
+      const double eps = kind == 1 ? 0.1 * uniform(rng) : 1e-9 * uniform(rng);
+      J.col(2) = J.col(0) + J.col(1) + eps * Eigen::Vector3d(uniform(rng), uniform(rng), uniform(rng));
+    }
+    if (kind == 3) J.col(1) = J.col(0);  // exactly singular
+    if (kind == 4) J *= 1e154 * (1.0 + uniform(rng));  // J^-1 tiny, the sums may overflow
+    if (kind == 5) J.row(trial % 3) *= 1e-160;  // J^-1's squared norm overflows
+    if (kind == 6) {  // one to three non-finite components, where the trial puts them
+      const double bad[] = {inf, -inf, nan};
+      for (int k = 0; k <= (trial / 8) % 3; ++k) J((trial / 24 + 4 * k) % 9) = bad[(trial / 8 + k) % 3];
+    }
+    if (kind == 7) b(trial % 3) = trial % 2 ? nan : inf;
+    if (trial % 5 == 0) b *= 1e308;  // b's sum overflows
+    for (const DlsParams params : {DlsParams{}, DlsParams{0.0, 0.1}, DlsParams{0.5, 0.2}}) {
+      Eigen::Vector3d x, x_ref;
+      const DlsResult r = dls_solve<3>(J, b, params, x, SigmaMin::skipped);
+      const DlsResult r_ref = dls_solve_elementwise(J, b, params, x_ref);
+      for (int i = 0; i < 3; ++i) {
+        ASSERT_TRUE(same_bits(x(i), x_ref(i))) << trial << " " << i << ": " << x(i) << " " << x_ref(i);
+      }
+      ASSERT_TRUE(same_bits(r.lambda, r_ref.lambda)) << trial;
+      ASSERT_TRUE(same_bits(r.sigma_min, r_ref.sigma_min) || (std::isnan(r.sigma_min) && std::isnan(r_ref.sigma_min))) << trial;
+      if (x.isZero(0.0)) {
+        ++zero;
+      } else if (r.lambda == 0.0) {
+        ++undamped;
+      } else {
+        ++damped;
+      }
+    }
+  }
+  // Every path taken.
+  EXPECT_GT(undamped, 1000);
+  EXPECT_GT(damped, 500);
+  EXPECT_GT(zero, 500);
 }
 
 TEST(Dls, FullLawBoundedAtSingularPose) {
