@@ -4,6 +4,8 @@
 
 #include <Eigen/Core>
 
+#include "common/finite.hpp"
+
 namespace gazestab::est {
 
 /// Fixation-point velocity [v; w] in the root frame.
@@ -38,7 +40,8 @@ struct FixationVelocity {
     has_own_neck_translation = false;
   }
   bool all_finite() const noexcept {
-    return v.allFinite() && w.allFinite() && v_own_neck.allFinite() && w_at_eyes.allFinite();
+    return gazestab::all_finite(v) && gazestab::all_finite(w) && gazestab::all_finite(v_own_neck) &&
+           gazestab::all_finite(w_at_eyes);
   }
 };
 

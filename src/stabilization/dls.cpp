@@ -7,16 +7,11 @@
 #include <cmath>
 #include <limits>
 
+#include "common/finite.hpp"
+
 namespace gazestab::stab {
 
 namespace {
-
-/// Every component finite: one check of the sum (finite only if they all are), per component
-/// only when the sum is not (it may have overflowed).
-template <typename Derived>
-bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
-  return std::isfinite(m.sum()) || m.allFinite();
-}
 
 /// The well-conditioned case without the SVD: when 1/|J^-1|_F (a lower bound of sigma_min)
 /// reaches the threshold there is no damping, x = J^-1 b, and sigma_min comes from the

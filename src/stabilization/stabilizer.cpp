@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "common/finite.hpp"
+
 namespace gazestab::stab {
 
 const char* to_string(Law law) noexcept {
@@ -98,7 +100,7 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
                               const kin::JointVector& q, const est::FixationVelocity& x_fp_dot,
                               double dt, StabilizerCommand& command) noexcept {
   command.limited = 0;
-  if (kin_status == kin::KinStatus::non_finite_joints || !q.allFinite()) {
+  if (kin_status == kin::KinStatus::non_finite_joints || !all_finite(q)) {
     return stop(StabStatus::invalid_kinematics, command);
   }
   if (!x_fp_dot.all_finite() || !std::isfinite(dt) || !(dt > 0.0)) {
@@ -167,7 +169,7 @@ StabStatus Stabilizer::update(const kin::HeadKinematicsData& data, kin::KinStatu
   }
   if (vergence_floor(q_E_dot(2), q_E(2), lim.vergence_min, dt)) command.limited |= kVergenceFloor;
 
-  if (!q_N_dot.allFinite() || !q_E_dot.allFinite()) {
+  if (!all_finite(q_N_dot) || !all_finite(q_E_dot)) {
     return stop(StabStatus::non_finite_output, command);
   }
   command.q_N_dot = q_N_dot;
