@@ -3,9 +3,11 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/lti.hpp"
@@ -86,6 +88,26 @@ TEST(JointResponseModel, FirstOrderTorsoAndGuards) {
   slow.step(Eigen::Vector3d::Ones(), dt);
   EXPECT_EQ(slow.delay_cycles(), JointResponseModel::kMaxInputs - 3);
   EXPECT_EQ(slow.delay_fraction_s(), 0.0);
+}
+
+TEST(JointResponseModel, EachNonFiniteComponentCountsAsZeroTheFiniteOnesAsTheyAre) {
+  // The finiteness is checked on the sum first: finite components whose sum overflows are kept.
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::array<std::pair<Eigen::Vector3d, Eigen::Vector3d>, 5> cases{{
+      {{0.1, -0.2, 0.3}, {0.1, -0.2, 0.3}},
+      {{nan, -0.2, 0.3}, {0.0, -0.2, 0.3}},
+      {{0.1, inf, -inf}, {0.1, 0.0, 0.0}},
+      {{1e308, 1e308, 0.5}, {1e308, 1e308, 0.5}},
+      {{-1e308, -1e308, nan}, {-1e308, -1e308, 0.0}},
+  }};
+  for (const auto& [u, counted] : cases) {
+    JointResponseModel m = JointResponseModel::first_order(1.0, 0.05, 0.0);
+    m.step(u, 0.01);
+    m.step(Eigen::Vector3d::Zero(), 0.01);
+    const Eigen::Vector3d& read = m.delayed_input(1);  // no delay: the previous cycle's input
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(read(i), counted(i)) << u.transpose();
+  }
 }
 
 TEST(JointResponseModel, DisplacementIsTheExactIntegralOfTheVelocity) {
