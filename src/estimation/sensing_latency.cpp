@@ -11,7 +11,8 @@ SensingLatency::SensingLatency(const SensingLatencyParams& params, double config
       configured_s_(std::max(configured_s, params.min_s)),
       estimate_s_(configured_s_),
       measured_s_(configured_s_),
-      offered_s_(configured_s_) {
+      offered_s_(configured_s_),
+      offered_own_s_(configured_s_) {
   restart();
 }
 
@@ -19,6 +20,7 @@ void SensingLatency::restart() noexcept {
   estimate_s_ = configured_s_;
   measured_s_ = configured_s_;
   offered_s_ = configured_s_;
+  offered_own_s_ = configured_s_;
   samples_ = 0;
   reset();
 }
@@ -56,6 +58,13 @@ bool SampleClock::tick(double r) noexcept {
   time_s_ += skip * period_s_ + alpha * err;
   period_s_ += beta * err / skip;
   return period_s_ > 0.0;
+}
+
+double SensingLatency::own_motion_latency_s() const noexcept {
+  const double excess = clock_.period_s() - dt_;
+  // A period within the clock's jitter of the loop's: a loop as slow as the IMU.
+  if (!(excess > kSamePeriodS) || !std::isfinite(excess)) return estimate_s_;
+  return std::max(estimate_s_ - kOwnMotionLeadFraction * excess, 0.0);
 }
 
 const Eigen::Vector3d* SensingLatency::encoder_rate(int lag) const noexcept {
@@ -168,11 +177,17 @@ bool SensingLatency::update(const Eigen::Matrix<double, 3, 6>& J_w,
   if (!(dt > 0.0) || !std::isfinite(dt)) return false;
   since_offer_s_ += dt;
   now_s_ += dt;
+  dt_ = dt;
   push_encoder_sample(q_TN, q_age_s, dt);
   if (gyro_new) correlate_sample(J_w, g, gyro_age_s, dt);
-  if (since_offer_s_ < kUpdatePeriodS || std::abs(estimate_s_ - offered_s_) < 1e-5) return false;
+  const double own_s = own_motion_latency_s();
+  if (since_offer_s_ < kUpdatePeriodS ||
+      (std::abs(estimate_s_ - offered_s_) < 1e-5 && std::abs(own_s - offered_own_s_) < 1e-5)) {
+    return false;
+  }
   since_offer_s_ = 0.0;
   offered_s_ = estimate_s_;
+  offered_own_s_ = own_s;
   return true;
 }
 
