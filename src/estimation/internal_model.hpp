@@ -256,8 +256,9 @@ class InternalModelEstimator {
   /// Changes the sensing latency L at run time (latency adaptation): the torso's and the neck's
   /// delayed models keep their state and input history, the horizons follow. Those models (the
   /// own motion the residual takes off the gyro) are delayed by own_motion_latency_s, the
-  /// horizons extrapolate over L (SensingLatency::own_motion_latency_s(): they want different
-  /// values when the loop is faster than the IMU); non-finite own_motion_latency_s: L.
+  /// horizons extrapolate over latency_s (SensingLatency::own_motion_latency_s() and
+  /// horizon_latency_s(): they want different values when the loop is faster than the IMU);
+  /// non-finite own_motion_latency_s: latency_s.
   void set_sensing_latency(double latency_s,
                            double own_motion_latency_s = std::numeric_limits<double>::quiet_NaN()) noexcept;
   /// The delay of the own-motion models (torso, neck) before their dynamics, s.

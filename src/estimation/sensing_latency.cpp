@@ -12,7 +12,7 @@ SensingLatency::SensingLatency(const SensingLatencyParams& params, double config
       estimate_s_(configured_s_),
       measured_s_(configured_s_),
       offered_s_(configured_s_),
-      offered_own_s_(configured_s_) {
+      offered_lead_s_(0.0) {
   restart();
 }
 
@@ -20,7 +20,7 @@ void SensingLatency::restart() noexcept {
   estimate_s_ = configured_s_;
   measured_s_ = configured_s_;
   offered_s_ = configured_s_;
-  offered_own_s_ = configured_s_;
+  offered_lead_s_ = 0.0;
   samples_ = 0;
   reset();
 }
@@ -60,12 +60,18 @@ bool SampleClock::tick(double r) noexcept {
   return period_s_ > 0.0;
 }
 
-double SensingLatency::own_motion_latency_s() const noexcept {
+double SensingLatency::period_lead_s() const noexcept {
   const double excess = clock_.period_s() - dt_;
   // A period within the clock's jitter of the loop's: a loop as slow as the IMU.
-  if (!(excess > kSamePeriodS) || !std::isfinite(excess)) return estimate_s_;
-  return std::max(estimate_s_ - kOwnMotionLeadFraction * excess, 0.0);
+  if (!(excess > kSamePeriodS) || !std::isfinite(excess)) return 0.0;
+  return kPeriodLeadFraction * excess;
 }
+
+double SensingLatency::own_motion_latency_s() const noexcept {
+  return std::max(estimate_s_ - period_lead_s(), 0.0);
+}
+
+double SensingLatency::horizon_latency_s() const noexcept { return estimate_s_ + period_lead_s(); }
 
 const Eigen::Vector3d* SensingLatency::encoder_rate(int lag) const noexcept {
   const auto i = static_cast<std::size_t>(head_ - lag) & (kMaxLags - 1);  // kMaxLags: a power of two
@@ -180,14 +186,14 @@ bool SensingLatency::update(const Eigen::Matrix<double, 3, 6>& J_w,
   dt_ = dt;
   push_encoder_sample(q_TN, q_age_s, dt);
   if (gyro_new) correlate_sample(J_w, g, gyro_age_s, dt);
-  const double own_s = own_motion_latency_s();
+  const double lead_s = period_lead_s();
   if (since_offer_s_ < kUpdatePeriodS ||
-      (std::abs(estimate_s_ - offered_s_) < 1e-5 && std::abs(own_s - offered_own_s_) < 1e-5)) {
+      (std::abs(estimate_s_ - offered_s_) < 1e-5 && std::abs(lead_s - offered_lead_s_) < 1e-5)) {
     return false;
   }
   since_offer_s_ = 0.0;
   offered_s_ = estimate_s_;
-  offered_own_s_ = own_s;
+  offered_lead_s_ = lead_s;
   return true;
 }
 

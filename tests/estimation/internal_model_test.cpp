@@ -223,12 +223,14 @@ TEST_F(InternalModelFixture, HorizonsComeFromThePlantLatencies) {
 }
 
 // The own-motion models take their own latency (SensingLatency::own_motion_latency_s()), the
-// horizons keep L, and a re-parametrized neck (the adaptation) keeps the own-motion one.
+// horizons the other (horizon_latency_s()), and a re-parametrized neck (the adaptation) keeps
+// the own-motion one.
 TEST_F(InternalModelFixture, OwnMotionModelsAndHorizonsTakeTheirOwnLatencies) {
   InternalModelEstimator model(InternalModelParams{});
   model.set_sensing_latency(0.012, 0.009);
   EXPECT_EQ(model.own_motion_latency_s(), 0.009);
   EXPECT_NEAR(model.params().neck_horizon_s(), 0.012 + model.params().neck_latency_s(), 1e-15);
+  EXPECT_NEAR(model.params().eye_horizon_s(), 0.012 + model.params().eye_latency_s(), 1e-15);
   const auto delay_s = [&](const JointResponseModel& m) {
     return m.delay_cycles() * dt + m.delay_fraction_s();
   };
