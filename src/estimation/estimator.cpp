@@ -131,7 +131,7 @@ void Estimator::adapt_model(const kin::HeadKinematicsData& data, const Estimator
   g.noalias() = data.R_root_imu * w_S;
   if (latency_.update(data.J_TN.bottomRows<3>(), inputs.q.head<6>(), inputs.q_TN_age_s, g,
                       gyro_ok && inputs.gyro_new, inputs.w_S_age_s, dt)) {
-    model_.set_sensing_latency(latency_.horizon_latency_s(), latency_.own_motion_latency_s());
+    model_.set_sensing_latency(latency_.latency_s());
   }
 }
 

@@ -128,7 +128,6 @@ Eigen::Vector3d JointResponseModel::displacement() const noexcept {
 
 InternalModelEstimator::InternalModelEstimator(const InternalModelParams& params) noexcept
     : params_(params),
-      own_motion_latency_s_(params.sensing_latency_s),
       torso_(JointResponseModel::first_order(1.0, params.torso_time_constant_s,
                                              params.sensing_latency_s)),
       torso_now_(JointResponseModel::first_order(1.0, params.torso_time_constant_s, 0.0)) {
@@ -147,18 +146,16 @@ void InternalModelEstimator::set_neck_response(const SecondOrderResponse& neck) 
   params_.neck_damping = neck.damping;
   params_.neck_dead_time_s = neck.dead_time_s;
   neck_.set_second_order(neck.gain, neck.natural_period_s, neck.damping,
-                         own_motion_latency_s_ + neck.dead_time_s);
+                         params_.sensing_latency_s + neck.dead_time_s);
   neck_at_eyes_.set_second_order(neck.gain, neck.natural_period_s, neck.damping,
                                  std::max(neck.dead_time_s - params_.eye_latency_s(), 0.0));
   torso_decay_neck_ = torso_decay(params_.neck_latency_s());
 }
 
-void InternalModelEstimator::set_sensing_latency(double latency_s,
-                                                 double own_motion_latency_s) noexcept {
+void InternalModelEstimator::set_sensing_latency(double latency_s) noexcept {
   params_.sensing_latency_s = std::max(finite_or(latency_s, params_.sensing_latency_s), 0.0);
-  own_motion_latency_s_ = std::max(finite_or(own_motion_latency_s, params_.sensing_latency_s), 0.0);
-  torso_.set_delay(own_motion_latency_s_);
-  neck_.set_delay(own_motion_latency_s_ + params_.neck_dead_time_s);
+  torso_.set_delay(params_.sensing_latency_s);
+  neck_.set_delay(params_.sensing_latency_s + params_.neck_dead_time_s);
 }
 
 void InternalModelEstimator::reset() noexcept {

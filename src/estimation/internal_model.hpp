@@ -36,7 +36,6 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
-#include <limits>
 #include <string_view>
 
 #include "common/per_period.hpp"
@@ -254,15 +253,8 @@ class InternalModelEstimator {
   /// their state and input history, the latencies and horizons follow. Bounded work, no heap.
   void set_neck_response(const SecondOrderResponse& neck) noexcept;
   /// Changes the sensing latency L at run time (latency adaptation): the torso's and the neck's
-  /// delayed models keep their state and input history, the horizons follow. Those models (the
-  /// own motion the residual takes off the gyro) are delayed by own_motion_latency_s, the
-  /// horizons extrapolate over latency_s (SensingLatency::own_motion_latency_s() and
-  /// horizon_latency_s(): they want different values when the loop is faster than the IMU);
-  /// non-finite own_motion_latency_s: latency_s.
-  void set_sensing_latency(double latency_s,
-                           double own_motion_latency_s = std::numeric_limits<double>::quiet_NaN()) noexcept;
-  /// The delay of the own-motion models (torso, neck) before their dynamics, s.
-  double own_motion_latency_s() const noexcept { return own_motion_latency_s_; }
+  /// delayed models keep their state and input history, the horizons follow.
+  void set_sensing_latency(double latency_s) noexcept;
 
   /// A cycle without a gyro sample (the IMU stale, a source without the gyro, bad kinematics):
   /// r, r' and their filters restart, so estimate() is the model's prediction alone.
@@ -323,7 +315,6 @@ class InternalModelEstimator {
   static constexpr double kMinTorsoAxesDeterminant = 0.1;
 
   InternalModelParams params_;
-  double own_motion_latency_s_;  ///< the torso's and the neck's models' delay before their dynamics
   JointResponseModel torso_;
   JointResponseModel torso_now_;
   JointResponseModel neck_;

@@ -11,8 +11,7 @@ SensingLatency::SensingLatency(const SensingLatencyParams& params, double config
       configured_s_(std::max(configured_s, params.min_s)),
       estimate_s_(configured_s_),
       measured_s_(configured_s_),
-      offered_s_(configured_s_),
-      offered_lead_s_(0.0) {
+      offered_s_(configured_s_) {
   restart();
 }
 
@@ -20,7 +19,6 @@ void SensingLatency::restart() noexcept {
   estimate_s_ = configured_s_;
   measured_s_ = configured_s_;
   offered_s_ = configured_s_;
-  offered_lead_s_ = 0.0;
   samples_ = 0;
   reset();
 }
@@ -59,19 +57,6 @@ bool SampleClock::tick(double r) noexcept {
   period_s_ += beta * err / skip;
   return period_s_ > 0.0;
 }
-
-double SensingLatency::period_lead_s() const noexcept {
-  const double excess = clock_.period_s() - dt_;
-  // A period within the clock's jitter of the loop's: a loop as slow as the IMU.
-  if (!(excess > kSamePeriodS) || !std::isfinite(excess)) return 0.0;
-  return kPeriodLeadFraction * excess;
-}
-
-double SensingLatency::own_motion_latency_s() const noexcept {
-  return std::max(estimate_s_ - period_lead_s(), 0.0);
-}
-
-double SensingLatency::horizon_latency_s() const noexcept { return estimate_s_ + period_lead_s(); }
 
 const Eigen::Vector3d* SensingLatency::encoder_rate(int lag) const noexcept {
   const auto i = static_cast<std::size_t>(head_ - lag) & (kMaxLags - 1);  // kMaxLags: a power of two
@@ -183,17 +168,11 @@ bool SensingLatency::update(const Eigen::Matrix<double, 3, 6>& J_w,
   if (!(dt > 0.0) || !std::isfinite(dt)) return false;
   since_offer_s_ += dt;
   now_s_ += dt;
-  dt_ = dt;
   push_encoder_sample(q_TN, q_age_s, dt);
   if (gyro_new) correlate_sample(J_w, g, gyro_age_s, dt);
-  const double lead_s = period_lead_s();
-  if (since_offer_s_ < kUpdatePeriodS ||
-      (std::abs(estimate_s_ - offered_s_) < 1e-5 && std::abs(lead_s - offered_lead_s_) < 1e-5)) {
-    return false;
-  }
+  if (since_offer_s_ < kUpdatePeriodS || std::abs(estimate_s_ - offered_s_) < 1e-5) return false;
   since_offer_s_ = 0.0;
   offered_s_ = estimate_s_;
-  offered_lead_s_ = lead_s;
   return true;
 }
 

@@ -103,10 +103,6 @@ class SensingLatency {
   static constexpr double kUpdatePeriodS = 0.1;
   /// L is counted to this fraction of the samples' period h before the read.
   static constexpr double kSampleHoldFraction = 0.5;
-  /// own_motion_latency_s() takes this fraction of h - dt off L, horizon_latency_s() adds it.
-  static constexpr double kPeriodLeadFraction = 0.5;
-  /// h - dt below this is none (the sample clock's jitter), s.
-  static constexpr double kSamePeriodS = 1e-4;
   /// A cycle enters the correlation when the gyro turns faster than this, rad/s (3 deg/s:
   /// four times the MTx's noise at 100 Hz), and the encoders moved.
   static constexpr double kMinRate = 3.0 * 0.017453292519943295;
@@ -132,27 +128,13 @@ class SensingLatency {
   /// \param[in] g           bias-free gyro in the root frame, rad/s.
   /// \param[in] gyro_new    g is a new, usable sample.
   /// \param[in] gyro_age_s  how long ago the loop received it, s.
-  /// \return new latencies are ready (latency_s(), own_motion_latency_s(),
-  /// horizon_latency_s()): at most every kUpdatePeriodS.
+  /// \return a new latency is ready (latency_s()): at most every kUpdatePeriodS.
   bool update(const Eigen::Matrix<double, 3, 6>& J_w, const Eigen::Matrix<double, 6, 1>& q_TN,
               double q_age_s, const Eigen::Vector3d& g, bool gyro_new, double gyro_age_s,
               double dt) noexcept;
 
   /// The applied estimate, s.
   double latency_s() const noexcept { return estimate_s_; }
-  /// The samples' period h, s; 0 until known.
-  double sample_period_s() const noexcept { return clock_.period_s(); }
-  /// The delay the internal model's own-motion models want (what the gyro should see of our
-  /// commands, subtracted inside the neck's feedback loop), s: latency_s() less half of what
-  /// the samples' period h exceeds the loop's dt, (h - dt)/2 (0 while h is unknown or at most
-  /// dt); horizon_latency_s() is latency_s() plus the same. Measured, not derived
-  /// (docs/results.md, session 12): at 250 Hz with the 100 Hz IMU the subtraction at
-  /// latency_s() cost Exp B iFB neck+eyes 1.2 points against L - 3 ms, while the horizons'
-  /// extrapolation wanted L + 3 ms (B iFB eyes +0.8). At 100 Hz h = dt and nothing changes.
-  double own_motion_latency_s() const noexcept;
-  /// The sensing latency the internal model's horizons extrapolate over, s (see
-  /// own_motion_latency_s()).
-  double horizon_latency_s() const noexcept;
   /// What the correlation's peak gives now (before the rate limit), s; the configured latency
   /// until the peak is clear.
   double measured_s() const noexcept { return measured_s_; }
@@ -177,8 +159,6 @@ class SensingLatency {
   /// The peak of C in L, s, for samples h apart; false while it is not clear.
   bool peak(double h, double& L) noexcept;
   const Eigen::Vector3d* encoder_rate(int lag) const noexcept;
-  /// kPeriodLeadFraction of what h exceeds the loop's dt, s (0 while h is unknown or <= dt).
-  double period_lead_s() const noexcept;
 
   SensingLatencyParams params_;
   double configured_s_;
@@ -206,8 +186,6 @@ class SensingLatency {
   double estimate_s_;
   double measured_s_;
   double offered_s_;
-  double offered_lead_s_;  ///< period_lead_s() when last offered
-  double dt_ = 0.0;        ///< the loop's period at the last update(), s
   double peak_correlation_ = 0.0;
   double since_offer_s_ = 0.0;
   PerPeriod lambda_;  ///< the correlations' forgetting factor at the period

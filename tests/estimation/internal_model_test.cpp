@@ -222,29 +222,6 @@ TEST_F(InternalModelFixture, HorizonsComeFromThePlantLatencies) {
   EXPECT_EQ(params.eye_horizon_s(), 0.0);
 }
 
-// The own-motion models take their own latency (SensingLatency::own_motion_latency_s()), the
-// horizons the other (horizon_latency_s()), and a re-parametrized neck (the adaptation) keeps
-// the own-motion one.
-TEST_F(InternalModelFixture, OwnMotionModelsAndHorizonsTakeTheirOwnLatencies) {
-  InternalModelEstimator model(InternalModelParams{});
-  model.set_sensing_latency(0.012, 0.009);
-  EXPECT_EQ(model.own_motion_latency_s(), 0.009);
-  EXPECT_NEAR(model.params().neck_horizon_s(), 0.012 + model.params().neck_latency_s(), 1e-15);
-  EXPECT_NEAR(model.params().eye_horizon_s(), 0.012 + model.params().eye_latency_s(), 1e-15);
-  const auto delay_s = [&](const JointResponseModel& m) {
-    return m.delay_cycles() * dt + m.delay_fraction_s();
-  };
-  model.step(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), dt);
-  EXPECT_NEAR(delay_s(model.torso_model()), 0.009, 1e-12);
-  // The neck's command is a cycle old: its delay is L_own + Td - dt.
-  EXPECT_NEAR(delay_s(model.neck_model()), 0.009 + 0.027 - dt, 1e-12);
-  model.set_neck_response({0.978, 0.016, 0.286, 0.030});
-  model.step(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), dt);
-  EXPECT_NEAR(delay_s(model.neck_model()), 0.009 + 0.030 - dt, 1e-12);
-  model.set_sensing_latency(0.008);  // one latency for both
-  EXPECT_EQ(model.own_motion_latency_s(), 0.008);
-}
-
 TEST_F(InternalModelFixture, LatencyCompensationExtrapolatesAnExternalRampOverEachActuatorsHorizon) {
   InternalModelParams p{};
   p.residual_cutoff_hz = 0.0;

@@ -170,25 +170,6 @@ TEST_P(KnownLag, IsRecoveredAt250HzWithThe100HzImuAsAt100Hz) {
   EXPECT_GT(est.correlation(), 0.8);
 }
 
-// The own-motion models are delayed (h - dt)/2 less than L, the horizons extrapolate over as
-// much more: 3 ms at a 250 Hz loop with the 100 Hz IMU, nothing at 100 Hz (docs/results.md).
-TEST(SensingLatency, OwnMotionAndHorizonLatenciesSplitByHalfTheSamplesPeriodBeyondTheLoops) {
-  SensingLatency est({}, kConfiguredS), at_100hz({}, kConfiguredS);
-  TurningHead head(0.0226);
-  std::mt19937_64 rng(3);
-  run_250hz_loop(est, head, rng);
-  run(at_100hz, head, 1.0, 20.0, rng);
-  EXPECT_NEAR(est.sample_period_s(), kImuPeriod, 1e-5);
-  EXPECT_NEAR(est.own_motion_latency_s(), est.latency_s() - 0.5 * (kImuPeriod - kDt250), 1e-5);
-  EXPECT_NEAR(est.horizon_latency_s(), est.latency_s() + 0.5 * (kImuPeriod - kDt250), 1e-5);
-  EXPECT_EQ(at_100hz.own_motion_latency_s(), at_100hz.latency_s());
-  EXPECT_EQ(at_100hz.horizon_latency_s(), at_100hz.latency_s());
-  // Before the samples' period is known: L.
-  const SensingLatency fresh({}, kConfiguredS);
-  EXPECT_EQ(fresh.own_motion_latency_s(), kConfiguredS);
-  EXPECT_EQ(fresh.horizon_latency_s(), kConfiguredS);
-}
-
 TEST(SampleClock, ReadsEightAndTwelveMsApartGiveUniformTimes) {
   SampleClock clock;
   double worst_s = 0.0;
