@@ -25,6 +25,7 @@ void SensingLatency::restart() noexcept {
 
 void SensingLatency::reset() noexcept {
   e_valid_.fill(false);
+  e_.fill(Eigen::Vector3d::Zero());
   g_valid_.fill(false);
   head_ = 0;
   g_head_ = 0;
@@ -101,6 +102,7 @@ void SensingLatency::push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w, d
   head_ = (head_ + 1) % kMaxLags;
   const auto i = static_cast<std::size_t>(head_);
   e_valid_[i] = false;
+  e_[i].setZero();  // an invalid e adds g.e = 0 to its lag in correlate()
   // At most a period: the lags' room below (kGyroDelayCycles) as with the encoders' age; a
   // later encoder sample leaves e invalid.
   if (q_count_ > 0) {
@@ -127,9 +129,10 @@ bool SensingLatency::correlate(const Eigen::Vector3d& g, double g_offset_s, doub
   const Eigen::Vector3d* e_now = encoder_rate(0);
   if (e_now == nullptr || e_now->isZero() || g.norm() < kMinRate) return false;
   const double lambda = lambda_(h, [this](double p) { return std::exp(-p / params_.memory_s); });
+  // Invalid entries of e_ are zero: g.e = +-0 leaves lambda C as a skipped lag would.
   for (int j = 0; j < kMaxLags; ++j) {
-    const Eigen::Vector3d* e = encoder_rate(j);
-    C_[static_cast<std::size_t>(j)] = lambda * C_[static_cast<std::size_t>(j)] + (e ? g.dot(*e) : 0.0);
+    const auto i = static_cast<std::size_t>(head_ - j) & (kMaxLags - 1);
+    C_[static_cast<std::size_t>(j)] = lambda * C_[static_cast<std::size_t>(j)] + g.dot(e_[i]);
   }
   energy_g_ = lambda * energy_g_ + g.squaredNorm();
   energy_e_ = lambda * energy_e_ + e_now->squaredNorm();
