@@ -28,9 +28,9 @@ constexpr std::uint8_t checksum_of(std::span<const std::uint8_t> body) {
 
 /// True when the bytes after the preamble, checksum included, sum to 0 mod 256.
 constexpr bool checksum_valid(std::span<const std::uint8_t> body_with_cs) {
-  unsigned sum = 0;
-  for (const std::uint8_t byte : body_with_cs) sum += byte;
-  return (sum & 0xFFU) == 0U;
+  std::uint8_t sum = 0;  // wraps mod 256 itself: the loop adds bytes, no widening
+  for (const std::uint8_t byte : body_with_cs) sum = static_cast<std::uint8_t>(sum + byte);
+  return sum == 0U;
 }
 
 /// Size of the whole frame for a payload of `data_len` bytes (extended header above 254).
