@@ -99,7 +99,7 @@ bool SensingLatency::encoder_at(double x, JointPositions& q) const noexcept {
 
 void SensingLatency::push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w, double tau,
                                        double h) noexcept {
-  head_ = (head_ + 1) % kMaxLags;
+  head_ = (head_ + 1) & (kMaxLags - 1);
   const auto i = static_cast<std::size_t>(head_);
   e_valid_[i] = false;
   e_[i].setZero();  // an invalid e adds g.e = 0 to its lag in correlate()
