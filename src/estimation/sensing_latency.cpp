@@ -5,6 +5,13 @@
 
 namespace gazestab::est {
 
+namespace {
+/// J.allFinite() without a branch per element: x * 0 is +-0 when x is finite, NaN otherwise.
+bool all_finite(const Eigen::Matrix<double, 3, 6>& J) noexcept {
+  return (J.array() * 0.0).sum() == 0.0;
+}
+}  // namespace
+
 SensingLatency::SensingLatency(const SensingLatencyParams& params, double configured_s) noexcept
     : params_(params),
       // A configured latency beyond the bounds widens them: the settings' value is never cut.
@@ -110,7 +117,7 @@ void SensingLatency::push_encoder_rate(const Eigen::Matrix<double, 3, 6>& J_w, d
   }
   const double x = tau - lead_s_;
   JointPositions q;
-  if (!J_w.allFinite() || !encoder_at(x, q)) {
+  if (!all_finite(J_w) || !encoder_at(x, q)) {
     have_last_ = false;
     return;
   }
