@@ -136,10 +136,12 @@ bool SensingLatency::correlate(const Eigen::Vector3d& g, double g_offset_s, doub
   const Eigen::Vector3d* e_now = encoder_rate(0);
   if (e_now == nullptr || e_now->isZero() || g.norm() < kMinRate) return false;
   const double lambda = lambda_(h, [this](double p) { return std::exp(-p / params_.memory_s); });
-  // Invalid entries of e_ are zero: g.e = +-0 leaves lambda C as a skipped lag would.
+  // Invalid entries of e_ are zero: g.e = +-0 leaves lambda C as a skipped lag would. g held in
+  // registers: a reference might alias C_, read again after every store.
+  const Eigen::Vector3d g_k = g;
   for (int j = 0; j < kMaxLags; ++j) {
     const auto i = static_cast<std::size_t>(head_ - j) & (kMaxLags - 1);
-    C_[static_cast<std::size_t>(j)] = lambda * C_[static_cast<std::size_t>(j)] + g.dot(e_[i]);
+    C_[static_cast<std::size_t>(j)] = lambda * C_[static_cast<std::size_t>(j)] + g_k.dot(e_[i]);
   }
   energy_g_ = lambda * energy_g_ + g.squaredNorm();
   energy_e_ = lambda * energy_e_ + e_now->squaredNorm();
