@@ -32,6 +32,7 @@ class TurningHead {
         0.1, 0.0, 1.0, 0.2, 0.0, 1.0;
   }
   void set_still(bool still) { still_ = still; }
+  void set_J_w(int row, int col, double value) { J_w_(row, col) = value; }
 
   /// Position of the joints at t (rad), the integral of q_dot.
   Eigen::Matrix<double, 6, 1> q(double t) const {
@@ -209,6 +210,38 @@ TEST(SensingLatency, StaysWithinItsBounds) {
   std::mt19937_64 rng(7);
   run(est, head, 0.024, 20.0, rng);
   EXPECT_NEAR(est.latency_s(), params.max_s, 1e-12);
+}
+
+// A non-finite J_w (inf or NaN in any one entry) gives no encoder rate: nothing is correlated.
+TEST(SensingLatency, ANonFiniteJacobianCorrelatesNothing) {
+  for (const double bad : {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                           std::numeric_limits<double>::quiet_NaN()}) {
+    for (int entry = 0; entry < 18; ++entry) {
+      SensingLatency est({}, kConfiguredS);
+      TurningHead head(0.015);
+      head.set_J_w(entry % 3, entry / 3, bad);
+      std::mt19937_64 rng(11);
+      run(est, head, 0.024, 2.0, rng);
+      EXPECT_EQ(est.samples(), 0u) << "entry " << entry << " = " << bad;
+    }
+  }
+}
+
+// restart() forgets the encoder rates too: afterwards it correlates as a new estimator does
+// (a stale rate at a lag not yet refilled would enter that lag's correlation).
+TEST(SensingLatency, RestartedCorrelatesAsNew) {
+  SensingLatency restarted({}, kConfiguredS), fresh({}, kConfiguredS);
+  TurningHead head(0.02);
+  std::mt19937_64 rng(13);
+  const double t = run(restarted, head, 0.024, 5.0, rng);
+  restarted.restart();
+  std::mt19937_64 rng_a(17), rng_b(17);
+  run(restarted, head, t, 3.0, rng_a);
+  run(fresh, head, t, 3.0, rng_b);
+  ASSERT_GT(fresh.samples(), 100u);
+  EXPECT_EQ(restarted.samples(), fresh.samples());
+  EXPECT_EQ(restarted.correlation(), fresh.correlation());
+  EXPECT_EQ(restarted.measured_s(), fresh.measured_s());
 }
 
 TEST(SensingLatency, AllocatesNothingInTheLoop) {

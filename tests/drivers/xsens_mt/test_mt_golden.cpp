@@ -152,6 +152,18 @@ TEST(XsensGoldenFrameBuilder, ExtendedLengthAboveMaxShortDataLen) {
   EXPECT_EQ(message.data[299], 0xAB);
 }
 
+// The sum is mod 256 however many times the bytes wrap it (checksum_valid adds in a uint8_t).
+TEST(XsensGoldenChecksum, IsTheByteSumModulo256) {
+  std::vector<std::uint8_t> body(1000, 0xFF);  // 255000 = 0x3E418: 0x18 mod 256
+  EXPECT_FALSE(checksum_valid(body));
+  body.back() = static_cast<std::uint8_t>(0xFF - 0x18);  // 0x3E400: 0 mod 256
+  EXPECT_TRUE(checksum_valid(body));
+  body.front() = 0xFE;
+  EXPECT_FALSE(checksum_valid(body));
+  EXPECT_TRUE(checksum_valid(std::vector<std::uint8_t>{0x80, 0x80}));
+  EXPECT_FALSE(checksum_valid(std::vector<std::uint8_t>{0x80, 0x7F}));
+}
+
 TEST(XsensGoldenFrameBuilder, RefusesTooSmallBufferAndTooLongData) {
   std::array<std::uint8_t, 4> small{};
   EXPECT_EQ(build_frame(Mid::GoToConfig, {}, small), 0U);
