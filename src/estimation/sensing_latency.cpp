@@ -3,14 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-namespace gazestab::est {
+#include "common/finite.hpp"
 
-namespace {
-/// J.allFinite() without a branch per element: x * 0 is +-0 when x is finite, NaN otherwise.
-bool all_finite(const Eigen::Matrix<double, 3, 6>& J) noexcept {
-  return (J.array() * 0.0).sum() == 0.0;
-}
-}  // namespace
+namespace gazestab::est {
 
 SensingLatency::SensingLatency(const SensingLatencyParams& params, double configured_s) noexcept
     : params_(params),
