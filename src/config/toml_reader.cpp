@@ -135,6 +135,7 @@ class Screen {
         context_ = Context::kCode;  // a comment ends; an unterminated string is toml++'s error
         blank_so_far_ = true;
         in_header_ = false;
+        if (open_.empty()) in_key_ = true;
       }
       ++i_;
       return;
@@ -167,24 +168,39 @@ class Screen {
     if (c == '#') {
       context_ = Context::kComment;
     } else if (c == '"' || c == '\'') {
-      if (!first && std::string_view("=[,{.").find(previous) == std::string_view::npos) {
-        refuse(fmt::format("a string must begin its line or follow '=', '[', ',', '{{' or '.', "
-                           "not '{}': toml++ 3.3 reads it as part of the value before it "
-                           "(undefined behaviour on non-ASCII)",
+      const bool dotted_key = previous == '.' && (in_key_ || in_header_);
+      if (!first && !dotted_key && std::string_view("=[,{").find(previous) == std::string_view::npos) {
+        refuse(fmt::format("a string must begin its line or follow '=', '[', ',', '{{' or a "
+                           "key's '.', not '{}': toml++ 3.3 reads it as part of the value before "
+                           "it (undefined behaviour on non-ASCII)",
                            previous));
       }
       const bool multi = run_of(c) >= 3;
       if (c == '"') context_ = multi ? Context::kMultiBasic : Context::kBasic;
       if (c == '\'') context_ = multi ? Context::kMultiLiteral : Context::kLiteral;
       if (multi) i_ += 2;
-    } else if (c == '[' && first && nesting_ == 0) {
+    } else if (c == '[' && first && open_.empty()) {
       table_header();
-    } else if (!in_header_ && (c == '[' || c == '{')) {
-      ++nesting_;  // an array or inline table value (may span lines)
-    } else if (!in_header_ && (c == ']' || c == '}') && nesting_ > 0) {
-      --nesting_;
+    } else if (!in_header_) {
+      value_structure(c);
     }
     ++i_;
+  }
+
+  /// Outside a table header: which arrays and inline tables are open (values may span lines),
+  /// and whether a key or a value comes next.
+  void value_structure(char c) {
+    if (c == '=') {
+      in_key_ = false;
+    } else if (c == '[' || c == '{') {
+      open_.push_back(c);
+      in_key_ = c == '{';
+    } else if ((c == ']' || c == '}') && !open_.empty()) {
+      open_.pop_back();
+      in_key_ = false;
+    } else if (c == ',') {
+      in_key_ = !open_.empty() && open_.back() == '{';
+    }
   }
 
   /// At the '[' that opens a table header (first on its line, outside any value): what follows
@@ -268,7 +284,8 @@ class Screen {
   bool line_start_ = true;
   bool blank_so_far_ = true;  ///< only blanks since the line began (outside strings)
   bool in_header_ = false;    ///< in a table header's line
-  int nesting_ = 0;           ///< open arrays and inline tables of a value
+  std::string open_;          ///< the value's open arrays ('[') and inline tables ('{')
+  bool in_key_ = true;        ///< a key comes next (not a value): a '.' there separates keys
   char last_code_ = '\0';     ///< the last character outside blanks, comments and strings' insides
   Context context_ = Context::kCode;
 };

@@ -122,12 +122,28 @@ TEST(TomlScreen, RefusesAStringWhereTomlPutsNone) {
         << e.what();
   }
   const toml::table t = parse_text(
-      "\"a\" . 'b' = 1\nc = [ # x\n \"d\", 'e']\nf = { \"g\" = 1, h = \"\xC2\xA7\" }\n[ \"i\" ]\n",
+      "\"a\" . 'b' = 1\nc = [ # x\n \"d\", 'e']\nf = { \"g\" = 1, h = \"\xC2\xA7\" }\n"
+      "j = [{ k.\"l\" = 1 }, { m = 2, n.'o' = 3 }]\n[ \"i\" ]\n[p.\"q\"]\n",
       "screen.toml");
   EXPECT_EQ(t["a"]["b"].value_or(0), 1);
+  EXPECT_EQ(t["j"][0]["k"]["l"].value_or(0), 1);
+  EXPECT_EQ(t["j"][1]["n"]["o"].value_or(0), 3);
+  EXPECT_TRUE(t["p"]["q"].is_table());
   EXPECT_EQ(t["c"][1].value_or(std::string()), "e");
   EXPECT_EQ(t["f"]["h"].value_or(std::string()), "\xC2\xA7");
   EXPECT_TRUE(t["i"].is_table());
+}
+
+// fuzz_robot_description's next finding (CI, session 12): "0." then a string is one number to
+// toml++ as "1" then a string is; a '.' separates keys only where a key stands.
+TEST(TomlScreen, RefusesAStringAfterTheDotOfAValue) {
+  for (const std::string text :
+       {"a = 0.\"\xC3\xA9\"\n", "a = [[1.0, 0.\"\"\"_\"\xC3\xA9\":\"20]]\n", "a = { b = 1.'x' }\n",
+        "a = [1,\n2.\"\xC2\xA7\"]\n", "a = { b = [1], c = 0.\"x\" }\n"}) {
+    const ConfigError e = refusal(text);
+    EXPECT_NE(e.reason().find("a string must begin its line or follow"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(TomlScreen, ReadsHeadersAndArraysThatBeginOtherwise) {
