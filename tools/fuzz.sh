@@ -5,7 +5,8 @@
 # tree (tools/clang-trees.sh; configured and built when needed). Each starts from its seeds
 # (tests/fuzz/NAME/, plus config/ for settings and config/robots/ for robot_description) and the
 # corpus earlier runs grew (build-san/fuzz/corpus/NAME/). Prints the executions per target and
-# every crash, leak or timeout file (build-san/fuzz/crashes/NAME/); exits 1 when there is one.
+# every crash, leak or timeout file (build-san/fuzz/crashes/NAME/) with its first KiB in hex;
+# exits 1 when there is one.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -48,7 +49,10 @@ report() {  # NAME: its executions and findings; 1 when it found something or di
   fi
   if [ -n "$found" ] || grep -q '^SUMMARY: ' "$log"; then
     grep -m1 '^SUMMARY: ' "$log" | sed 's/^/  /' || true
-    echo "$found" | sed '/^$/d; s/^/  finding: /'
+    while read -r file; do  # the input itself, so that a CI log is enough to reproduce it
+      echo "  finding: $file"
+      od -A x -t x1z -v -N 1024 "$file" | sed 's/^/    /'
+    done <<<"$found"
     return 1
   fi
 }

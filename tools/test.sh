@@ -61,13 +61,19 @@ sanitizers() {  # tools/sanitize.sh, its output kept so that the summary names t
   return "${PIPESTATUS[0]}"
 }
 
+fuzzers() {  # tools/fuzz.sh for 25 s each, its output kept so that the summary names what it found
+  tools/fuzz.sh 0.42 2>&1 | tee "$build/fuzz.log"
+  return "${PIPESTATUS[0]}"
+}
+
 summary() {  # the last lines CI shows: skips, step times, what failed
-  grep -h '^SKIP:' "$build/Testing/Temporary/LastTest.log" 2>/dev/null | sort -u | sed 's/^/test.sh: /'
+  { grep -h '^SKIP:' "$build/Testing/Temporary/LastTest.log" 2>/dev/null || true; } | sort -u | sed 's/^/test.sh: /'
   printf 'test.sh: %s\n' "${times[@]}"
   echo "test.sh: $((SECONDS / 60)) min $((SECONDS % 60)) s in all"
   if [ "$status" -ne 0 ]; then
     printf 'test.sh: FAILED: %s\n' "${failed_steps[@]}" >&2
-    [ "$build/sanitize.log" -nt "$started" ] && grep -h '^sanitize: FAILED' "$build/sanitize.log" | sed 's/^/test.sh: /' >&2
+    [ "$build/sanitize.log" -nt "$started" ] && { grep -h '^sanitize: FAILED' "$build/sanitize.log" || true; } | sed 's/^/test.sh: /' >&2
+    [ "$build/fuzz.log" -nt "$started" ] && { grep -h -B1 '^  ' "$build/fuzz.log" || true; } | sed 's/^/test.sh: /' >&2
     for tree in "$build" "$root/build-aarch64" "$root/build-san" "$root/build-tsan"; do
       for log in "$tree"/Testing/Temporary/LastTestsFailed*.log; do
         [ "$log" -nt "$started" ] && sed "s|^|test.sh: failed in $tree: |" "$log" >&2
@@ -86,7 +92,7 @@ step "aarch64 cross build (tools/cross-setup.sh arm64, preset aarch64)" build_aa
 step "aarch64 unit tests under qemu-user (ctest --preset aarch64)" ctest --preset aarch64 -j"$jobs"
 step "Debian packages: amd64 and arm64 (tools/deploy/check-package.sh)" packages
 step "sanitizers: clang ASan+UBSan unit tests, TSan daemon (tools/sanitize.sh)" sanitizers
-step "each libFuzzer target for 25 s (tools/fuzz.sh; longer: tools/fuzz.sh MINUTES)" tools/fuzz.sh 0.42
+step "each libFuzzer target for 25 s (tools/fuzz.sh; longer: tools/fuzz.sh MINUTES)" fuzzers
 step "vcan and fault-injection tests (real SocketCAN, inside tools/vcan.sh, one guest)" vcan_and_faults
 step "tools/vcan.sh forced onto each path (from the host)" \
   ctest --test-dir "$build" --no-tests=error -L vcan_paths --output-on-failure

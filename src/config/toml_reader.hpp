@@ -21,12 +21,13 @@ toml::table parse_file(const std::filesystem::path& file);
 /// parse_file on `text` read from `file` (named in refusals and kept as the nodes' source).
 toml::table parse_text(std::string_view text, const std::string& file);
 
-/// Refuses (ConfigError naming `file` and the line) the bytes that take Debian's toml++ 3.3 into
-/// undefined behaviour before toml++ sees them: malformed UTF-8, and a non-ASCII character where
-/// toml++ asks whether it is whitespace, i.e. anywhere outside a comment or a string, and in a
-/// multi-line basic string right after a backslash or after the whitespace a line-ending
-/// backslash skips. Non-ASCII inside comments and strings otherwise stays accepted.
-void screen_toml_text(std::string_view text, const std::string& file);
+/// What toml++ is given for `text`: the same TOML in ASCII alone, since Debian's toml++ 3.3 has
+/// undefined behaviour on some non-ASCII characters. A comment's non-ASCII characters become '?',
+/// a string's their \u or \U escapes, and a literal string the basic string of the same value.
+/// Refuses (ConfigError naming `file` and the line) malformed UTF-8, non-ASCII outside comments
+/// and strings, a backslash before a non-ASCII character, and the two ASCII inputs that also take
+/// toml++ 3.3 into undefined behaviour. Lines are kept; a column after an escape is toml++'s.
+std::string screen_toml_text(std::string_view text, const std::string& file);
 
 /// Parses `file` and, when its root has `include = "BASE"` (a path relative to `file`), the base
 /// first (recursively): the result is the base with `file`'s keys laid over it, table by table

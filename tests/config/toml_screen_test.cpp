@@ -1,10 +1,13 @@
-// The screen in front of toml++ (config::screen_toml_text): the inputs that take Debian's toml++
-// 3.3 into undefined behaviour (each one reached TOML_UNREACHABLE in a UBSan build of toml++'s
-// parser) are refused naming the file and line before toml++ sees them; non-ASCII in comments and
-// strings, where toml++ is safe, is still read. tools/sanitize.sh runs these under ASan+UBSan with
-// toml++ compiled in (GAZESTAB_TOML_FROM_SOURCE), so a screen that lets one through fails there.
+// The screen in front of toml++ (config::screen_toml_text): toml++ is given ASCII alone, the same
+// TOML (strings' non-ASCII as escapes, literal strings as basic ones), so that Debian's toml++
+// 3.3 never meets the non-ASCII characters it has undefined behaviour on; what must still be
+// refused (non-ASCII outside comments and strings, malformed UTF-8, two ASCII triggers) is
+// refused naming the file and line. tools/sanitize.sh runs these under ASan+UBSan with toml++
+// compiled in (GAZESTAB_TOML_FROM_SOURCE), so an input that reaches the undefined behaviour fails
+// there.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -26,12 +29,9 @@ ConfigError refusal(const std::string& text) {
   return ConfigError("", "", "");
 }
 
-TEST(TomlScreen, RefusesTheMultiLineStringOfTomlplusplusIssue190) {
-  // marzer/tomlplusplus#190: a line-ending backslash, then U+00A7 first on the next line.
-  const ConfigError e = refusal("s = \"\"\"\\\n\xC2\xA7\"\"\"\n");
-  EXPECT_EQ(e.file(), "screen.toml");
-  EXPECT_EQ(e.key(), "line 2");
-  EXPECT_NE(e.reason().find("after a line-ending backslash"), std::string::npos) << e.what();
+bool is_ascii(const std::string& text) {
+  return std::all_of(text.begin(), text.end(),
+                     [](char c) { return static_cast<unsigned char>(c) < 0x80; });
 }
 
 TEST(TomlScreen, RefusesANonAsciiCharacterAtTheStartOfALine) {
@@ -44,7 +44,7 @@ TEST(TomlScreen, RefusesANonAsciiCharacterAtTheStartOfALine) {
   EXPECT_NE(std::string(e.what()).find("screen.toml: line 3: "), std::string::npos) << e.what();
 }
 
-TEST(TomlScreen, RefusesNonAsciiWhereverTomlplusplusAsksIfItIsWhitespace) {
+TEST(TomlScreen, RefusesNonAsciiOutsideCommentsAndStrings) {
   for (const std::string text : {"a = \xC3\xA9\n", "a = 1\xC3\xA9\n", "a = [\n\xC2\xA7]\n",
                                  "a = 1\n\xEF\xAC\xB0\n", "  \xC2\xA0 = 1\n"}) {
     const ConfigError e = refusal(text);
@@ -52,12 +52,13 @@ TEST(TomlScreen, RefusesNonAsciiWhereverTomlplusplusAsksIfItIsWhitespace) {
   }
 }
 
-TEST(TomlScreen, RefusesNonAsciiAfterABackslashInAMultiLineString) {
-  EXPECT_EQ(refusal("s = \"\"\"\\\xC2\xA7\"\"\"\n").key(), "line 1");
-  // The whitespace and empty lines a line-ending backslash skips: refused where it stands.
-  const ConfigError e = refusal("s = \"\"\"\\  \n\n   \xC3\xA9\"\"\"\n");
-  EXPECT_EQ(e.key(), "line 3");
-  EXPECT_EQ(refusal("s = \"\\\xC2\xA7\"\n").key(), "line 1");
+TEST(TomlScreen, RefusesNonAsciiAfterABackslashInAString) {
+  // As an escape of its own, the character would make an escape of the backslash ("\\u00E9").
+  for (const std::string text : {"s = \"\"\"\\\xC2\xA7\"\"\"\n", "s = \"\\\xC2\xA7\"\n"}) {
+    const ConfigError e = refusal(text);
+    EXPECT_EQ(e.key(), "line 1");
+    EXPECT_NE(e.reason().find("after a backslash"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TomlScreen, RefusesMalformedUtf8EvenInAComment) {
@@ -69,24 +70,38 @@ TEST(TomlScreen, RefusesMalformedUtf8EvenInAComment) {
   }
 }
 
-TEST(TomlScreen, ReadsNonAsciiInCommentsAndStrings) {
-  const toml::table t = parse_text(
+TEST(TomlScreen, GivesTomlplusplusAsciiWithTheValuesAsWritten) {
+  const std::string text =
       "\xEF\xBB\xBF# \xC2\xA7 a comment \xC3\xA9\n"
-      "a = \"\xC2\xA7\xC3\xA9\"  # \xC2\xA7\n"
+      "a = \"\xC2\xA7\xC3\xA9\xF0\x9F\x98\x80\"  # \xC2\xA7\n"
       "b = '\xC2\xA7'\n"
       "\"\xC3\xA9\" = 2\n"
       "c = \"\"\"\n\xC2\xA7 first column\n\xC3\xA9\"\"\"\n"
       "d = '''\n\xC2\xA7\n'''\n"
       "e = \"\"\"x\"\"\"\"\n"
-      "f = \"\\\"\xC2\xA7\"\n",
-      "screen.toml");
-  EXPECT_EQ(t["a"].value_or(std::string()), "\xC2\xA7\xC3\xA9");
+      "f = \"\\\"\xC2\xA7\"\n"
+      "'\xC2\xA7'.g = 'C:\\x\"\xC3\xA9\"'\n"
+      "h = '''a\"\"\"\\\n\xC2\xA7'''''\n";
+  EXPECT_TRUE(is_ascii(screen_toml_text(text, "screen.toml")));
+  const toml::table t = parse_text(text, "screen.toml");
+  EXPECT_EQ(t["a"].value_or(std::string()), "\xC2\xA7\xC3\xA9\xF0\x9F\x98\x80");
   EXPECT_EQ(t["b"].value_or(std::string()), "\xC2\xA7");
   EXPECT_EQ(t["\xC3\xA9"].value_or(0), 2);
   EXPECT_EQ(t["c"].value_or(std::string()), "\xC2\xA7 first column\n\xC3\xA9");
   EXPECT_EQ(t["d"].value_or(std::string()), "\xC2\xA7\n");
   EXPECT_EQ(t["e"].value_or(std::string()), "x\"");
   EXPECT_EQ(t["f"].value_or(std::string()), "\"\xC2\xA7");
+  EXPECT_EQ(t["\xC2\xA7"]["g"].value_or(std::string()), "C:\\x\"\xC3\xA9\"");
+  EXPECT_EQ(t["h"].value_or(std::string()), "a\"\"\"\\\n\xC2\xA7''");
+}
+
+TEST(TomlScreen, ReadsTheMultiLineStringOfTomlplusplusIssue190) {
+  // marzer/tomlplusplus#190: a line-ending backslash, then U+00A7 first on the next line; and
+  // the same after blank lines.
+  const toml::table t = parse_text(
+      "s = \"\"\"\\\n\xC2\xA7\"\"\"\nu = \"\"\"\\  \n\n   \xC3\xA9\"\"\"\n", "screen.toml");
+  EXPECT_EQ(t["s"].value_or(std::string()), "\xC2\xA7");
+  EXPECT_EQ(t["u"].value_or(std::string()), "\xC3\xA9");
 }
 
 // fuzz_settings' finding: parse_table_header hands parse_key whatever follows '[', and parse_key
@@ -112,38 +127,28 @@ TEST(TomlScreen, RefusesAClosingBraceWhereAnArrayExpectsAValue) {
   EXPECT_EQ(t["a"][1]["c"].value_or(std::string()), "}");
 }
 
-// fuzz_robot_description's finding: toml++ scans a value that begins like a number up to the next
-// value terminator, quotes included, asking of each character whether it is whitespace.
-TEST(TomlScreen, RefusesAStringWhereTomlPutsNone) {
-  for (const std::string text : {"s = 1=__\"\x02\xC2\xA7 }__\"\"\"\"\"", "a = 1\"\xC2\xA7\"\n",
-                                 "a = 2024-01-01 \"\xC2\xA7\"\n", "a = 1'x'\n"}) {
+// fuzz_robot_description's findings (the second failed session 12's CI): toml++ scans a value
+// that begins like a number up to the next value terminator, quotes included, asking of each
+// character whether it is whitespace. In ASCII that is toml++'s own error (its column named).
+TEST(TomlScreen, AStringWhereTomlPutsNoneIsTomlplusplussError) {
+  for (const std::string text :
+       {"s = 1=__\"\x02\xC2\xA7 }__\"\"\"\"\"", "a = 1\"\xC2\xA7\"\n", "a = 2024-01-01 \"\xC2\xA7\"\n",
+        "a = 1'\xC2\xA7'\n", "a = 0.\"\xC3\xA9\"\n", "a = [[1.0, 0.\"\"\"_\"\xC3\xA9\":\"20]]\n",
+        "a = { b = 1.'\xC3\xA9' }\n", "a = [1,\n2.\"\xC2\xA7\"]\n"}) {
     const ConfigError e = refusal(text);
-    EXPECT_NE(e.reason().find("a string must begin its line or follow"), std::string::npos)
-        << e.what();
+    EXPECT_NE(e.key().find("column"), std::string::npos) << "not toml++'s: " << e.what();
   }
   const toml::table t = parse_text(
       "\"a\" . 'b' = 1\nc = [ # x\n \"d\", 'e']\nf = { \"g\" = 1, h = \"\xC2\xA7\" }\n"
       "j = [{ k.\"l\" = 1 }, { m = 2, n.'o' = 3 }]\n[ \"i\" ]\n[p.\"q\"]\n",
       "screen.toml");
   EXPECT_EQ(t["a"]["b"].value_or(0), 1);
-  EXPECT_EQ(t["j"][0]["k"]["l"].value_or(0), 1);
-  EXPECT_EQ(t["j"][1]["n"]["o"].value_or(0), 3);
-  EXPECT_TRUE(t["p"]["q"].is_table());
   EXPECT_EQ(t["c"][1].value_or(std::string()), "e");
   EXPECT_EQ(t["f"]["h"].value_or(std::string()), "\xC2\xA7");
+  EXPECT_EQ(t["j"][0]["k"]["l"].value_or(0), 1);
+  EXPECT_EQ(t["j"][1]["n"]["o"].value_or(0), 3);
   EXPECT_TRUE(t["i"].is_table());
-}
-
-// fuzz_robot_description's next finding (CI, session 12): "0." then a string is one number to
-// toml++ as "1" then a string is; a '.' separates keys only where a key stands.
-TEST(TomlScreen, RefusesAStringAfterTheDotOfAValue) {
-  for (const std::string text :
-       {"a = 0.\"\xC3\xA9\"\n", "a = [[1.0, 0.\"\"\"_\"\xC3\xA9\":\"20]]\n", "a = { b = 1.'x' }\n",
-        "a = [1,\n2.\"\xC2\xA7\"]\n", "a = { b = [1], c = 0.\"x\" }\n"}) {
-    const ConfigError e = refusal(text);
-    EXPECT_NE(e.reason().find("a string must begin its line or follow"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_TRUE(t["p"]["q"].is_table());
 }
 
 TEST(TomlScreen, ReadsHeadersAndArraysThatBeginOtherwise) {
