@@ -52,6 +52,7 @@ void Estimator::reset() noexcept {
   reset_motion();
   bias_.reset();
   guard_.reset();
+  guard_.set_model_latency(model_.params().sensing_latency_s, latency_.settled());
   model_.set_horizon_scale(guard_.status().horizon_scale);
   status_ = EstimatorStatus{};
   status_.configured = params_.source;
@@ -74,6 +75,7 @@ void Estimator::set_source(Source source) noexcept {
   params_.source = source;
   apply_residual_filters(source);
   guard_ = StabilityGuard(guard_params(params_));
+  guard_.set_model_latency(model_.params().sensing_latency_s, latency_.settled());
   model_.set_horizon_scale(guard_.status().horizon_scale);
   reset_motion();
   status_.configured = source;
@@ -132,6 +134,9 @@ void Estimator::adapt_model(const kin::HeadKinematicsData& data, const Estimator
   if (latency_.update(data.J_TN.bottomRows<3>(), inputs.q.head<6>(), inputs.q_TN_age_s, g,
                       gyro_ok && inputs.gyro_new, inputs.w_S_age_s, dt)) {
     model_.set_sensing_latency(latency_.latency_s());
+    guard_.set_model_latency(latency_.latency_s(), latency_.settled());
+    model_.set_horizon_scale(guard_.status().horizon_scale);
+    status_.guard = guard_.status();
   }
 }
 

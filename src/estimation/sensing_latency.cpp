@@ -21,6 +21,7 @@ void SensingLatency::restart() noexcept {
   estimate_s_ = configured_s_;
   measured_s_ = configured_s_;
   offered_s_ = configured_s_;
+  settled_ = false;
   samples_ = 0;
   reset();
 }
@@ -207,7 +208,9 @@ void SensingLatency::correlate_sample(const Eigen::Matrix<double, 3, 6>& J_w,
   if (g_valid_[delayed] && correlate(g_[delayed], g_offset_[delayed], h) && peak(h, L)) {
     measured_s_ = std::clamp(L, params_.min_s, std::max(params_.max_s, configured_s_));
     const double step = params_.max_rate_s_per_s * h;
-    estimate_s_ += std::clamp(measured_s_ - estimate_s_, -step, step);
+    const double move = measured_s_ - estimate_s_;
+    estimate_s_ += std::clamp(move, -step, step);
+    settled_ = std::abs(move) <= step;
   }
 }
 

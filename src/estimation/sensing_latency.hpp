@@ -138,6 +138,9 @@ class SensingLatency {
   /// What the correlation's peak gives now (before the rate limit), s; the configured latency
   /// until the peak is clear.
   double measured_s() const noexcept { return measured_s_; }
+  /// The estimate has reached the correlation's clear peak (it no longer moves at its rate
+  /// limit); false from restart() until then.
+  bool settled() const noexcept { return settled_; }
   /// Normalised correlation at the peak.
   double correlation() const noexcept { return peak_correlation_; }
   /// Cycles that entered the correlation since restart().
@@ -187,6 +190,7 @@ class SensingLatency {
   double measured_s_;
   double offered_s_;
   double peak_correlation_ = 0.0;
+  bool settled_ = false;
   double since_offer_s_ = 0.0;
   PerPeriod lambda_;  ///< the correlations' forgetting factor at the period
   std::uint32_t samples_ = 0;

@@ -105,6 +105,7 @@ bool StabilityGuard::limit_cycle(int i) noexcept {
 void StabilityGuard::trip() noexcept {
   ++status_.trips;
   status_.horizon_scale = 0.0;
+  trip_latency_s_ = latency_s_;
   const bool retries_left = static_cast<int>(status_.retries) < params_.max_retries;
   status_.state = retries_left ? GuardState::fallen_back : GuardState::locked;
   fallen_back_at_s_ = t_s_;
@@ -113,6 +114,7 @@ void StabilityGuard::trip() noexcept {
 
 void StabilityGuard::open_loop() noexcept {
   ++status_.trips;
+  trip_latency_s_ = latency_s_;
   status_.state = GuardState::open_loop;
   clear_history();
 }
@@ -122,6 +124,18 @@ void StabilityGuard::retry() noexcept {
   status_.horizon_scale = std::pow(kRetryHorizonFactor, static_cast<double>(status_.retries));
   status_.state = GuardState::watching;
   clear_history();
+}
+
+void StabilityGuard::set_model_latency(double latency_s, bool settled) noexcept {
+  if (!std::isfinite(latency_s)) return;
+  latency_s_ = latency_s;
+  const bool tripped = status_.state == GuardState::fallen_back ||
+                       status_.state == GuardState::locked || status_.state == GuardState::open_loop;
+  if (tripped && settled && static_cast<int>(status_.rearms) < kMaxRearms &&
+      std::abs(latency_s - trip_latency_s_) >= kRearmLatencyS) {
+    ++status_.rearms;
+    retry();
+  }
 }
 
 }  // namespace gazestab::est

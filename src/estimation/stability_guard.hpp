@@ -13,7 +13,10 @@
 // extrapolation; stable for each model error above, whose limit cycles die out within 0.3 s).
 // After retry_after_s in robust mode it retries with the horizon scaled by
 // kRetryHorizonFactor^retries (0.25, 0.0625, ...), never back to one that tripped, and watched
-// with half the swing; a trip after max_retries retries keeps the robust mode for good. The
+// with half the swing; a trip after max_retries retries keeps the robust mode for good. A trip
+// with a sensing latency that the latency estimate has since moved by kRearmLatencyS (the
+// estimate has only the configured latency to offer for its first second of motion, and the
+// spread's IMUs are up to 20 ms late) retries at once, from any tripped state. The
 // robust mode is watched too (from a window after the trip, when the tripped limit cycle has
 // died out): a plant far enough from the model (e.g. 20 ms more IMU latency and its neck 25 %
 // slower) shakes the head even without extrapolation, and a trip there opens the loop for good
@@ -61,6 +64,7 @@ struct GuardStatus {
   GuardState state = GuardState::off;
   std::uint32_t trips = 0;    ///< limit cycles detected
   std::uint32_t retries = 0;  ///< returns from the robust mode with a shorter horizon
+  std::uint32_t rearms = 0;   ///< of the retries, those made early for a moved latency
   double horizon_scale = 1.0;  ///< factor on the internal model's latency horizons now
 };
 
@@ -76,6 +80,13 @@ class StabilityGuard {
   /// 0.5: with a model Tw 30 % long, x0.5 grows a new limit cycle within 3.5 s and x0.25 does not
   /// (Exp A iFB neck+eyes 69 % against 63 % with 0.5, mean of seeds 1-5).
   static constexpr double kRetryHorizonFactor = 0.25;
+
+  /// A trip judges the model it happened with: once the model's sensing latency has settled at
+  /// least this far from the latency at the last trip, the guard retries at once (the next
+  /// horizon, whatever its state, the open loop too) instead of after retry_after_s, s.
+  static constexpr double kRearmLatencyS = 0.003;
+  /// Early retries for a moved latency, at most.
+  static constexpr int kMaxRearms = 2;
 
   explicit StabilityGuard(const StabilityGuardParams& params = {}) noexcept;
 
@@ -95,6 +106,11 @@ class StabilityGuard {
   /// so a command before the gap is never taken for half of a reversal after it.
   void clear_history() noexcept;
 
+  /// The internal model's sensing latency from now on, s; \p settled: the latency estimate has
+  /// reached what its correlation measures (it no longer moves at its rate limit). A settled
+  /// latency kRearmLatencyS or more from the last trip's retries a tripped guard at once.
+  void set_model_latency(double latency_s, bool settled) noexcept;
+
  private:
   /// Zig-zag of joint i. \return a reversal of at least the swing happened at this sample.
   bool reversed(int i, double u) noexcept;
@@ -112,6 +128,8 @@ class StabilityGuard {
   GuardStatus status_{};
   double t_s_ = 0.0;            ///< time the guard has run, s
   double fallen_back_at_s_ = 0.0;
+  double latency_s_ = 0.0;       ///< the model's sensing latency now, s
+  double trip_latency_s_ = 0.0;  ///< and at the last trip, s
   std::array<std::int8_t, 3> direction_{};  ///< +1 rising, -1 falling, 0 not yet known
   Eigen::Vector3d high_ = Eigen::Vector3d::Zero();  ///< extremes since the last reversal
   Eigen::Vector3d low_ = Eigen::Vector3d::Zero();
