@@ -185,6 +185,27 @@ TEST(SampleClock, ReadsEightAndTwelveMsApartGiveUniformTimes) {
   EXPECT_LT(worst_s, 0.00015);  // the reads' +-1 ms about their mean, left as +-0.1 ms
 }
 
+// Settled: the estimate has reached the correlation's clear peak, never while it still moves at
+// its rate limit toward it, nor before the peak is clear.
+TEST(SensingLatency, IsSettledOnlyOnceTheEstimateHasReachedThePeak) {
+  SensingLatency est({}, kConfiguredS);
+  TurningHead head(0.0226);
+  std::mt19937_64 rng(5);
+  double t = 0.024;
+  bool moved_unsettled = false;
+  for (int k = 0; k < 2000; ++k, t += kDt) {
+    head.step(est, t, rng);
+    const bool far = std::abs(est.measured_s() - est.latency_s()) > 0.001;
+    if (far) moved_unsettled = moved_unsettled || !est.settled();
+    EXPECT_FALSE(far && est.settled()) << "t " << t;
+    EXPECT_FALSE(est.latency_s() == kConfiguredS && est.settled()) << "t " << t;
+  }
+  EXPECT_TRUE(moved_unsettled) << "the estimate never moved at its rate limit";
+  EXPECT_TRUE(est.settled());
+  est.restart();
+  EXPECT_FALSE(est.settled());
+}
+
 TEST(SensingLatency, AStillHeadDoesNotMoveTheEstimate) {
   SensingLatency est({}, kConfiguredS);
   TurningHead head(0.025);

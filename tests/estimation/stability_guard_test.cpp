@@ -1,6 +1,7 @@
 // The stability guard's monitor on synthetic neck commands: a limit cycle at the velocity limit
 // trips it, large smooth commands and small fast noise do not; the retries shorten the horizon
-// and end in the robust mode; a limit cycle the robust mode keeps opens the loop.
+// and end in the robust mode; a limit cycle the robust mode keeps opens the loop; a latency that
+// has since settled elsewhere retries a trip at once.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -132,6 +133,51 @@ TEST(StabilityGuard, ALimitCycleThatOutlivesTheRobustModeOpensTheLoop) {
   EXPECT_EQ(guard.status().trips, 2u);
   EXPECT_EQ(guard.status().state, GuardState::open_loop);
   EXPECT_EQ(guard.status().horizon_scale, 0.0);
+}
+
+TEST(StabilityGuard, ALatencySettledElsewhereRetriesATripAtOnce) {
+  StabilityGuard guard;
+  guard.set_model_latency(0.005, false);
+  const auto limit_cycle = [](double time) { return triangle(50 * kDeg, 8.0, time); };
+  const double t = first_trip(guard, limit_cycle, 5.0);
+  ASSERT_GE(t, 0.0);
+  ASSERT_EQ(guard.status().state, GuardState::fallen_back);
+  // Still moving (at its rate limit), or settled too close to the trip's: no retry.
+  guard.set_model_latency(0.0145, false);
+  guard.set_model_latency(0.005 + 0.9 * StabilityGuard::kRearmLatencyS, true);
+  EXPECT_EQ(guard.status().state, GuardState::fallen_back);
+  EXPECT_EQ(guard.status().retries, 0u);
+  // The robust mode's own limit cycle opens the loop; the latency then settles at 14.5 ms.
+  ASSERT_GE(first_trip(guard, limit_cycle, 5.0, t + kDt), 0.0);
+  ASSERT_EQ(guard.status().state, GuardState::open_loop);
+  guard.set_model_latency(0.0145, true);
+  EXPECT_EQ(guard.status().state, GuardState::watching);
+  EXPECT_DOUBLE_EQ(guard.status().horizon_scale, StabilityGuard::kRetryHorizonFactor);
+  EXPECT_EQ(guard.status().retries, 1u);
+  EXPECT_EQ(guard.status().rearms, 1u);
+  // Watched as any retry: the limit cycle trips it back to the robust mode.
+  EXPECT_GE(first_trip(guard, limit_cycle, 5.0, t + 2.0), 0.0);
+  EXPECT_EQ(guard.status().state, GuardState::fallen_back);
+}
+
+TEST(StabilityGuard, EarlyRetriesForAMovedLatencyAreBounded) {
+  StabilityGuardParams p;
+  p.max_retries = 10;
+  StabilityGuard guard(p);
+  const auto limit_cycle = [](double time) { return triangle(50 * kDeg, 8.0, time); };
+  double t = 0.0;
+  double latency_s = 0.005;
+  guard.set_model_latency(latency_s, true);
+  for (int k = 0; k <= StabilityGuard::kMaxRearms; ++k) {
+    t = first_trip(guard, limit_cycle, 5.0, t + kDt);
+    ASSERT_GE(t, 0.0);
+    latency_s += 2.0 * StabilityGuard::kRearmLatencyS;
+    guard.set_model_latency(latency_s, true);
+  }
+  EXPECT_EQ(guard.status().rearms, static_cast<std::uint32_t>(StabilityGuard::kMaxRearms));
+  EXPECT_EQ(guard.status().state, GuardState::fallen_back);
+  guard.reset();
+  EXPECT_EQ(guard.status().rearms, 0u);
 }
 
 TEST(StabilityGuard, DisabledNeverTrips) {
