@@ -128,16 +128,17 @@ INSTANTIATE_TEST_SUITE_P(TwThirtyPercentLong, GuardedWrongModel,
 // A plant the robust mode cannot hold either (drawn by --plant-spread 0.3: the neck 17 % stronger
 // and 26 % slower, the gyro 19.5 ms later): the limit cycle outlives the fall-back and the guard
 // opens the loop (kFF, the IMU fall-back source), after which the neck stays below the bound.
+app::Settings far_plant(bool guard) {
+  auto s = settings(Source::ifb, false, guard);
+  s.sim.plant.neck.gain = 1.172;
+  s.sim.plant.neck.Tw_s = 0.0201;
+  s.sim.plant.neck.zeta = 0.292;
+  s.sim.plant.neck.dead_time_s = 0.0304;
+  s.sim.plant.imu_extra_latency_s = 0.0195;
+  return s;
+}
+
 TEST(GuardedFarPlant, ALimitCycleInTheRobustModeOpensTheLoop) {
-  auto far_plant = [](bool guard) {
-    auto s = settings(Source::ifb, false, guard);
-    s.sim.plant.neck.gain = 1.172;
-    s.sim.plant.neck.Tw_s = 0.0201;
-    s.sim.plant.neck.zeta = 0.292;
-    s.sim.plant.neck.dead_time_s = 0.0304;
-    s.sim.plant.imu_extra_latency_s = 0.0195;
-    return s;
-  };
   const double bound = 1.5 * peak_after(run(settings(Source::ifb, false, true)), 0.0);
   const Trace unguarded = run(far_plant(false));
   const Trace guarded = run(far_plant(true));
@@ -147,6 +148,18 @@ TEST(GuardedFarPlant, ALimitCycleInTheRobustModeOpensTheLoop) {
   const double settled_s = guarded.open_loop_s + kSettleS;
   EXPECT_LE(peak_after(guarded, settled_s), bound) << "opened at " << guarded.open_loop_s << " s";
   EXPECT_GT(peak_after(unguarded, settled_s), bound);
+}
+
+// The same plant with the latency adaptation: the trips judged the configured 5 ms, and once
+// the estimate has settled near the gyro's 20 ms more the guard retries at once (the loop had
+// been opened for good before).
+TEST(GuardedFarPlant, ALatencySettledSinceATripRetriesIt) {
+  auto s = far_plant(true);
+  s.controller.estimation.latency.enabled = true;
+  const Trace guarded = run(s);
+  EXPECT_GT(guarded.guard.trips, 0u);
+  EXPECT_GE(guarded.guard.rearms, 1u) << "trips " << guarded.guard.trips << " state "
+                                      << est::to_string(guarded.guard.state);
 }
 
 }  // namespace
