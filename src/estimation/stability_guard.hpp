@@ -13,14 +13,15 @@
 // extrapolation; stable for each model error above, whose limit cycles die out within 0.3 s).
 // After retry_after_s in robust mode it retries with the horizon scaled by
 // kRetryHorizonFactor^retries (0.25, 0.0625, ...), never back to one that tripped, and watched
-// with half the swing; a trip after max_retries retries keeps the robust mode for good. A trip
-// with a sensing latency that the latency estimate has since moved by kRearmLatencyS (the
-// estimate has only the configured latency to offer for its first second of motion, and the
-// spread's IMUs are up to 20 ms late) retries at once, from any tripped state. The
+// with half the swing; a trip after max_retries retries keeps the robust mode for good. The
 // robust mode is watched too (from a window after the trip, when the tripped limit cycle has
 // died out): a plant far enough from the model (e.g. 20 ms more IMU latency and its neck 25 %
 // slower) shakes the head even without extrapolation, and a trip there opens the loop for good
-// (the estimator then runs its IMU fall-back source: kFF, or nothing).
+// (the estimator then runs its IMU fall-back source: kFF, or nothing). "For good" is for the
+// model that tripped: a trip whose sensing latency the latency estimate has since left by
+// kRearmLatencyS, settled, retries at once from any of these states (the estimate has only the
+// configured latency to offer for its first second of motion, and the spread's IMUs are up to
+// 20 ms late: Exp B's worst spread seeds tripped twice within 1.2 s and ended open-loop).
 //
 // Fixed size, no heap, noexcept.
 #pragma once
