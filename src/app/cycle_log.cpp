@@ -171,8 +171,9 @@ void CycleLog::report_guard(const est::GuardStatus& g) const {
                guard_action(g.state));
   }
   if (g.retries != last_.guard.retries) {
-    say(Priority::info, "gazestab: stability guard: retry {} with the latency horizon x{:.2f}", g.retries,
-               g.horizon_scale);
+    say(Priority::info, "gazestab: stability guard: retry {} with the latency horizon x{:.2f}{}", g.retries,
+               g.horizon_scale,
+               g.rearms != last_.guard.rearms ? " (early: the sensing latency has settled away from the trip's)" : "");
   }
 }
 

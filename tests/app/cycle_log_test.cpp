@@ -66,6 +66,30 @@ TEST(CycleLog, AnImplausibleEncoderIsSaidOnceNamingTheJointAndItsRecovery) {
   EXPECT_EQ(count(out, "gazestab: stabilizing (kff)\n"), 2U);
 }
 
+TEST(CycleLog, AGuardRetryIsSaidOnceAndAnEarlyOneSaysWhy) {
+  std::vector<loop::CycleReport> reports(3, running());
+  auto tripped = running();
+  tripped.guard.state = est::GuardState::fallen_back;
+  tripped.guard.trips = 1;
+  tripped.guard.horizon_scale = 0.0;
+  reports.insert(reports.end(), 10, tripped);
+  auto early = tripped;
+  early.guard.state = est::GuardState::watching;
+  early.guard.retries = 1;
+  early.guard.rearms = 1;
+  early.guard.horizon_scale = 0.25;
+  reports.insert(reports.end(), 10, early);
+  auto later = early;
+  later.guard.retries = 2;
+  reports.insert(reports.end(), 10, later);
+  const auto out = log_of(reports, est::Source::ifb);
+  EXPECT_EQ(count(out, "gazestab: stability guard: the neck is in a limit cycle (trip 1)"), 1U) << out;
+  EXPECT_EQ(count(out, "gazestab: stability guard: retry 1 with the latency horizon x0.25 (early: the sensing "
+                       "latency has settled away from the trip's)\n"),
+            1U) << out;
+  EXPECT_EQ(count(out, "gazestab: stability guard: retry 2 with the latency horizon x0.25\n"), 1U) << out;
+}
+
 // A board resetting every 100 ms for 70 s: three lines per minute and board, and one with the count
 // of the rest, never a line per reset (the soak's episodes of a board re-enabled once a second).
 TEST(CycleLog, ABoardThatKeepsResettingIsSaidAtMostThreeTimesAMinute) {
