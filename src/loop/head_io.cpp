@@ -278,14 +278,25 @@ bool HeadIo::write(Transport& transport, const HeadCommand& command, std::int64_
 
 void HeadIo::send_references(Transport& transport, const HeadCommand& command) noexcept {
   state_.neck_sent_rad_s = command.q_N_dot;
+  std::array<double, kNumHeadJoints> deg_s;     // tx_frames_[m] asks deg_s[m] of
+  std::array<std::size_t, kNumHeadJoints> of;  // head joint of[m]
+  std::size_t n = 0;
   for (int i = 0; i < kNumHeadJoints; ++i) {
     const auto k = static_cast<std::size_t>(i);
     sent_deg_s_[k] = 0.0;
     if (foreign_joint(i)) continue;  // another host commands the group: we leave it alone
-    const double deg_s = (i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3)) / kDeg;
-    hal::CanFrame frame = velocity_move_[k];
-    icub_can::set_velocity_move_speed(frame, icub_can::velocity_to_can(deg_s, velocity_factor_[k]));
-    if (send(transport, frame)) sent_deg_s_[k] = deg_s;
+    deg_s[n] = (i < 3 ? command.q_N_dot(i) : command.q_E_dot(i - 3)) / kDeg;
+    tx_frames_[n] = velocity_move_[k];
+    const auto speed = icub_can::velocity_to_can(deg_s[n], velocity_factor_[k]);
+    icub_can::set_velocity_move_speed(tx_frames_[n], speed);
+    of[n++] = k;
+  }
+  for (std::size_t m = 0; m < n;) {
+    const CanBatch batch = transport.can_send_batch(std::span(tx_frames_.data() + m, n - m));
+    for (const std::size_t sent = m + batch.count; m < sent; ++m) sent_deg_s_[of[m]] = deg_s[m];
+    if (m == n) break;
+    went_out(batch.end);  // frame m refused or failed, counted; the ones after it still go out
+    ++m;
   }
 }
 
@@ -392,7 +403,10 @@ bool HeadIo::shutdown_step(Transport& transport) noexcept {
 }
 
 bool HeadIo::send(Transport& transport, const hal::CanFrame& frame) noexcept {
-  const auto result = transport.can_send(frame);
+  return went_out(transport.can_send(frame));
+}
+
+bool HeadIo::went_out(hal::IoResult result) noexcept {
   if (result == hal::IoResult::nothing) ++counters_.can_tx_full;
   if (result == hal::IoResult::error) ++counters_.can_tx_errors;
   return result == hal::IoResult::ok;

@@ -224,6 +224,8 @@ class HeadIo {
   hal::CanFrame setup_frame(int head_joint, BoardLifecycle::Frame frame) const noexcept;
   /// Sends one frame and counts a refusal or a failure; true if it went out.
   bool send(Transport& transport, const hal::CanFrame& frame) noexcept;
+  /// Counts a send's refusal or failure; true if the frame went out.
+  bool went_out(hal::IoResult result) noexcept;
 
   HeadIoParams params_;
   JointMap map_;
@@ -237,6 +239,7 @@ class HeadIo {
   std::array<double, kNumHeadJoints> sent_deg_s_{};  ///< the references the boards execute
   /// Each head joint's VELOCITY_MOVE (its address, command_accel_deg_s2 in its units), speed 0.
   std::array<hal::CanFrame, kNumHeadJoints> velocity_move_{};
+  std::array<hal::CanFrame, kNumHeadJoints> tx_frames_{};  ///< the cycle's VELOCITY_MOVE batch
   std::array<double, kNumHeadJoints> velocity_factor_{};  ///< icub_can::velocity_factor of each joint
   int implausible_joint_ = MotionPlausibility::kNone;  ///< tripped, its board not streaming yet
   HeadState state_{};

@@ -11,21 +11,22 @@
 
 namespace gazestab::loop {
 
-/// What one can_receive_batch() call returned: `count` frames, then why it stopped: ok (the
-/// span was filled; more may be queued), nothing (the bus was drained), error (a receive
-/// failed after those frames).
+/// What one batch call did. can_receive_batch(): `count` frames, then why it stopped: ok (the
+/// span was filled; more may be queued), nothing (the bus was drained), error (a receive failed
+/// after those frames). can_send_batch(): the first `count` frames went out, then the next was
+/// refused (nothing: TX queue full) or failed (error) and the call stopped; ok when all went out.
 struct CanBatch {
   std::size_t count = 0;
   hal::IoResult end = hal::IoResult::nothing;
 };
 
-/// A batch from a transport that receives one frame at a time (`one(frame)` -> IoResult, as
-/// Transport::can_receive): called until it returns anything but ok or `out` is full.
-template <class ReceiveOne>
-CanBatch receive_each(std::span<hal::CanFrame> out, ReceiveOne&& one) noexcept {
+/// A batch done one frame at a time (`one(frame)` -> IoResult, as Transport::can_receive or
+/// can_send): called on each frame in order until it returns anything but ok.
+template <class Frame, class One>
+CanBatch each_frame(std::span<Frame> frames, One&& one) noexcept {
   CanBatch batch{0, hal::IoResult::ok};
-  while (batch.count < out.size()) {
-    batch.end = one(out[batch.count]);
+  while (batch.count < frames.size()) {
+    batch.end = one(frames[batch.count]);
     if (batch.end != hal::IoResult::ok) break;
     ++batch.count;
   }
@@ -37,6 +38,12 @@ class Transport {
   virtual ~Transport() = default;
   /// Real-time safe, non-blocking.
   virtual hal::IoResult can_send(const hal::CanFrame& frame) noexcept = 0;
+  /// The frames in order, each as can_send() would send it, up to the first one refused or
+  /// failed (the caller counts it and sends the rest with another call, as sendmmsg does). One
+  /// call for a cycle's VELOCITY_MOVE frames. Real-time safe, non-blocking.
+  virtual CanBatch can_send_batch(std::span<const hal::CanFrame> frames) noexcept {
+    return each_frame(frames, [this](const hal::CanFrame& frame) { return can_send(frame); });
+  }
   /// Real-time safe, non-blocking: the queued frames in arrival order, at most out.size(), in
   /// one call (the loop drains the bus with one a cycle). Each frame's rx_time_ns is when it
   /// arrived, on the loop's clock (CLOCK_MONOTONIC, or simulated time).

@@ -49,6 +49,9 @@ class ReplayTransport final : public loop::Transport {
     chunks_end_ = c.chunks_end;
   }
   hal::IoResult can_send(const hal::CanFrame&) noexcept override { return hal::IoResult::ok; }
+  loop::CanBatch can_send_batch(std::span<const hal::CanFrame> frames) noexcept override {
+    return {frames.size(), hal::IoResult::ok};
+  }
   loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
     const std::size_t n = std::min(out.size(), frames_end_ - frame_);
     std::copy_n(r_.frames.begin() + static_cast<std::ptrdiff_t>(frame_), n, out.begin());

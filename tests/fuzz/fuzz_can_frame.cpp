@@ -43,7 +43,7 @@ class FuzzTransport final : public loop::Transport {
     return sends_fail_ ? hal::IoResult::error : hal::IoResult::ok;
   }
   loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
-    return loop::receive_each(out, [this](hal::CanFrame& f) { return receive_one(f); });
+    return loop::each_frame(out, [this](hal::CanFrame& f) { return receive_one(f); });
   }
   const hal::CanBusStatus& can_status() const noexcept override { return status_; }
   std::ptrdiff_t imu_read(std::span<std::uint8_t>, std::int64_t&) noexcept override { return 0; }

@@ -1,6 +1,8 @@
 // The batched CAN receive: the loop drains the bus with one can_receive_batch() a cycle, at most
 // kMaxFramesPerCycle frames, counting a failed receive as before and keeping each frame's receive
-// time; the simulated transport and the per-frame adapter (receive_each) fill a batch in order.
+// time; the simulated transport and the per-frame adapter (each_frame) fill a batch in order.
+// The batched send: a cycle's VELOCITY_MOVE frames in one can_send_batch(), each tried and
+// counted as six can_send() calls would be.
 #include <gtest/gtest.h>
 
 #include <deque>
@@ -26,16 +28,20 @@ const RobotDescription& robot() {
 }
 
 /// A queue of frames, each receive taking one; `fail_before` queued frames ahead of a failed
-/// receive (negative: none). Counts its batch calls.
+/// receive (negative: none). Counts its batch calls. Its sends are tried in `tried`, the k-th
+/// answered with send_results[k] (ok past its end); batches by the default can_send_batch().
 class QueueTransport final : public loop::Transport {
  public:
   std::deque<hal::CanFrame> queue;
   int fail_before = -1;
   int batches = 0;
+  std::vector<hal::IoResult> send_results;
+  std::vector<hal::CanFrame> tried;
+  int send_batches = 0;
 
   loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
     ++batches;
-    return loop::receive_each(out, [this](hal::CanFrame& f) {
+    return loop::each_frame(out, [this](hal::CanFrame& f) {
       if (fail_before == 0) {
         fail_before = -1;
         return hal::IoResult::error;
@@ -47,7 +53,14 @@ class QueueTransport final : public loop::Transport {
       return hal::IoResult::ok;
     });
   }
-  hal::IoResult can_send(const hal::CanFrame&) noexcept override { return hal::IoResult::ok; }
+  hal::IoResult can_send(const hal::CanFrame& f) noexcept override {
+    tried.push_back(f);
+    return tried.size() <= send_results.size() ? send_results[tried.size() - 1] : hal::IoResult::ok;
+  }
+  loop::CanBatch can_send_batch(std::span<const hal::CanFrame> frames) noexcept override {
+    ++send_batches;
+    return Transport::can_send_batch(frames);
+  }
   const hal::CanBusStatus& can_status() const noexcept override { return status_; }
   std::ptrdiff_t imu_read(std::span<std::uint8_t>, std::int64_t&) noexcept override { return 0; }
   bool imu_write(std::span<const std::uint8_t>) noexcept override { return true; }
@@ -197,6 +210,62 @@ TEST(CanBatch, TheSimulatedBusGivesTheSameFramesInAnyBatchSize) {
     ASSERT_EQ(batched.size(), one.size()) << size;
     for (std::size_t k = 0; k < one.size(); ++k) ASSERT_TRUE(same(batched[k], one[k])) << size << " " << k;
   }
+}
+
+bool same_bytes(const hal::CanFrame& a, const hal::CanFrame& b) {
+  return a.id == b.id && a.dlc == b.dlc && a.data == b.data;
+}
+
+/// One write() of distinct references to every head joint (boards still handshaking: the
+/// VELOCITY_MOVE frames, then one setup frame), the sends answered with `results`.
+QueueTransport write_references(const std::vector<hal::IoResult>& results,
+                                loop::HeadIoCounters& counters) {
+  Rig rig;
+  rig.bus.send_results = results;
+  loop::HeadCommand command;
+  command.q_N_dot << 0.1, -0.2, 0.3;
+  command.q_E_dot << -0.4, 0.5, -0.6;
+  rig.io.write(rig.bus, command, kNow);
+  counters = rig.io.counters();
+  return rig.bus;
+}
+
+TEST(CanBatch, TheDefaultBatchSendStopsAtTheFirstRefusedFrame) {
+  QueueTransport bus;
+  bus.send_results = {hal::IoResult::ok, hal::IoResult::ok, hal::IoResult::nothing};
+  const std::array<hal::CanFrame, 5> frames{neck_position(1), neck_position(2), neck_position(3),
+                                            neck_position(4), neck_position(5)};
+  const auto batch = bus.can_send_batch(frames);
+  EXPECT_EQ(batch.count, 2U);
+  EXPECT_EQ(batch.end, hal::IoResult::nothing);
+  ASSERT_EQ(bus.tried.size(), 3U);  // the refused one tried, none after it
+  EXPECT_EQ(bus.tried[2].rx_time_ns, 3);
+  const auto rest = bus.can_send_batch(std::span(frames).subspan(3));
+  EXPECT_EQ(rest.count, 2U);
+  EXPECT_EQ(rest.end, hal::IoResult::ok);
+}
+
+TEST(CanBatch, TheReferencesAreOneBatchSentAsSixSendsWouldBe) {
+  loop::HeadIoCounters clean;
+  const auto all_ok = write_references({}, clean);
+  EXPECT_EQ(all_ok.send_batches, 1);  // one call for the six
+  ASSERT_EQ(all_ok.tried.size(), 7U);  // six references, one setup frame
+  for (std::size_t k = 0; k < 6; ++k) {
+    EXPECT_EQ(all_ok.tried[k].data[0] & 0x7F, 28) << k;  // VELOCITY_MOVE
+  }
+  EXPECT_EQ(clean.can_tx_full + clean.can_tx_errors, 0U);
+
+  // The second finds the TX queue full, the fourth fails: each counted, the ones after still sent.
+  using R = hal::IoResult;
+  loop::HeadIoCounters refused;
+  const auto faulty = write_references({R::ok, R::nothing, R::ok, R::error, R::ok, R::ok}, refused);
+  ASSERT_EQ(faulty.tried.size(), all_ok.tried.size());
+  for (std::size_t k = 0; k < faulty.tried.size(); ++k) {
+    EXPECT_TRUE(same_bytes(faulty.tried[k], all_ok.tried[k])) << k;  // each frame once, in order
+  }
+  EXPECT_EQ(faulty.send_batches, 3);  // resumed after each refused frame
+  EXPECT_EQ(refused.can_tx_full, 1U);
+  EXPECT_EQ(refused.can_tx_errors, 1U);
 }
 
 }  // namespace

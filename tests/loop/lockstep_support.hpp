@@ -93,7 +93,7 @@ class FaultyTransport final : public loop::Transport {
     return inner_.can_send(f);
   }
   loop::CanBatch can_receive_batch(std::span<hal::CanFrame> out) noexcept override {
-    return loop::receive_each(out, [this](hal::CanFrame& f) { return receive_one(f); });
+    return loop::each_frame(out, [this](hal::CanFrame& f) { return receive_one(f); });
   }
   const hal::CanBusStatus& can_status() const noexcept override {
     status_ = inner_.can_status();
