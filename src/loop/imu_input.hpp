@@ -30,12 +30,12 @@ class ImuInput {
     if (bytes.empty()) return;
     parser_.feed(bytes);
     xsens::MtMessage message;
-    xsens::MtSample sample;
     bool any_message = false;
     while (parser_.next(message)) {
       any_message = true;
-      if (decoder_.decode(message, sample) == xsens::MtDataDecoder::Result::sample) {
-        take(Eigen::Vector3f(sample.gyr[0], sample.gyr[1], sample.gyr[2]).cast<double>(), rx_ns);
+      if (decoder_.decode(message, sample_) == xsens::MtDataDecoder::Result::sample) {
+        const auto& gyr = sample_.gyr;
+        take(Eigen::Vector3f(gyr[0], gyr[1], gyr[2]).cast<double>(), rx_ns);
       } else {
         on_other(message);
       }
@@ -95,6 +95,9 @@ class ImuInput {
 
   xsens::MtParser parser_{xsens::MAXSHORTDATALEN};
   xsens::MtDataDecoder decoder_;
+  /// The decoder's output, kept rather than zeroed for each chunk: it writes the layout's fields
+  /// of every sample it returns (a gyro outside the layout stays zero).
+  xsens::MtSample sample_{};
   double gyro_range_rad_s_;
   bool implausible_ = false;
   std::uint64_t rejected_ = 0;
