@@ -1,5 +1,7 @@
 #include "estimation/estimator.hpp"
 
+#include "common/finite.hpp"
+
 namespace gazestab::est {
 
 namespace {
@@ -116,7 +118,7 @@ void Estimator::update_torso_velocity(const EstimatorInputs& inputs, double dt) 
   torso_diff_.update(q_T, dt);
   q_T_dot_ = params_.torso_velocity == TorsoVelocitySource::commanded ? inputs.q_T_dot_commanded
                                                                       : torso_diff_.q_dot();
-  if (!q_T_dot_.allFinite()) q_T_dot_.setZero();
+  if (!all_finite(q_T_dot_)) q_T_dot_.setZero();
 }
 
 void Estimator::adapt_model(const kin::HeadKinematicsData& data, const EstimatorInputs& inputs,
@@ -138,7 +140,7 @@ void Estimator::adapt_model(const kin::HeadKinematicsData& data, const Estimator
 bool Estimator::update_gyro(const EstimatorInputs& inputs, double dt,
                             Eigen::Vector3d& w_S) noexcept {
   const bool imu_ok = !status_.imu_stale && bias_.status() == BiasStatus::calibrated &&
-                      inputs.w_S.allFinite();
+                      all_finite(inputs.w_S);
   w_S.setZero();
   if (imu_ok) {
     if (inputs.gyro_new) bias_.track(inputs.w_S, inputs.commanded_motion, dt);
