@@ -3,7 +3,6 @@
 // No I/O, no heap, no exceptions: every function here is real-time safe.
 #pragma once
 
-#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -40,8 +39,11 @@ inline double round_half_away(double x) noexcept {
 template <typename Int>
 Int saturate_round(double x) noexcept {
   constexpr double hi = static_cast<double>(std::numeric_limits<Int>::max());
+  // Inside the range (the common case) round(x) is too: no clamp; at or beyond it, or infinite,
+  // round(x) is at least hi in magnitude and saturates.
+  if (std::fabs(x) < hi) return static_cast<Int>(round_half_away(x));
   if (std::isnan(x)) return 0;
-  return static_cast<Int>(std::clamp(round_half_away(std::clamp(x, -hi - 1.0, hi + 1.0)), -hi, hi));
+  return static_cast<Int>(x > 0.0 ? hi : -hi);
 }
 }  // namespace detail
 

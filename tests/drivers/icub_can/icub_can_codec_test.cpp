@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <vector>
 
 #include "config/robot_loader.hpp"
@@ -123,6 +124,27 @@ TEST(IcubCanCodec, TicksRoundHalvesAwayFromZeroAndSaturate) {
     EXPECT_EQ(deg_to_ticks(deg, unit), expected) << deg;
   }
   EXPECT_EQ(deg_to_ticks(std::nan(""), unit), 0);
+}
+
+/// std::round then the clamp to +-max, NaN to 0: what saturate_round answers without the clamps.
+template <typename Int>
+void expect_rounds_as_clamped_round(double x) {
+  constexpr double hi = static_cast<double>(std::numeric_limits<Int>::max());
+  const Int expected = std::isnan(x) ? 0 : static_cast<Int>(std::clamp(std::round(x), -hi, hi));
+  EXPECT_EQ(detail::saturate_round<Int>(x), expected) << x;
+}
+
+TEST(IcubCanCodec, SaturatedRoundingIsTheClampedRound) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  for (const double hi : {32767.0, 2147483647.0}) {
+    for (const double x : {0.0, -0.0, 0.5, -0.5, 0.49999999999999994, -2.5, hi, -hi, hi - 0.5, -hi + 0.5,
+                           std::nextafter(hi, 0.0), std::nextafter(-hi, 0.0), hi + 0.4, hi + 0.5,
+                           -hi - 0.5, hi + 1.0, -hi - 1.6, 1e300, -1e300, inf, -inf, std::nan("")}) {
+      expect_rounds_as_clamped_round<std::int16_t>(x);
+      expect_rounds_as_clamped_round<std::int32_t>(x);
+    }
+  }
+  for (int k = -8 * 32770; k <= 8 * 32770; ++k) expect_rounds_as_clamped_round<std::int16_t>(k / 8.0);
 }
 
 TEST(IcubCanCodec, OtherCommandsGolden) {
