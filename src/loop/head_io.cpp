@@ -302,8 +302,9 @@ void HeadIo::send_references(Transport& transport, const HeadCommand& command) n
 
 void HeadIo::send_setup_frames(Transport& transport, std::int64_t now_ns) noexcept {
   // The common case: a streaming axis has no setup frame pending, and no slot turns the round.
-  const auto streaming = [](const BoardLifecycle& b) { return b.streaming(); };
-  if (std::all_of(boards_.begin(), boards_.end(), streaming)) return;
+  bool all_streaming = true;
+  for (const auto& board : boards_) all_streaming = all_streaming && board.streaming();
+  if (all_streaming) return;
   int budget = params_.setup_frames_per_cycle;
   for (int k = 0; k < kNumHeadJoints && budget > 0; ++k) {
     const int from_next = next_setup_joint_ + k;
