@@ -8,6 +8,9 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Nothing reads errno after a math call: sqrt and the like compile to their instruction without
+# the errno branch (the same results; docs/performance.md, "Compiler flags").
+add_compile_options(-fno-math-errno)
 
 option(GAZESTAB_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(GAZESTAB_BUILD_TESTS "Build the test suite" ON)
