@@ -26,7 +26,7 @@ toml::table parse_text(std::string_view text, const std::string& file);
 /// a string's their \u or \U escapes, and a literal string the basic string of the same value.
 /// Refuses (ConfigError naming `file` and the line) malformed UTF-8, non-ASCII outside comments
 /// and strings, a backslash before a non-ASCII character, and the two ASCII inputs that also take
-/// toml++ 3.3 into undefined behaviour. Lines are kept; a column after an escape is toml++'s.
+/// toml++ 3.3 into undefined behaviour. Lines are kept; toml++'s columns count its ASCII text.
 std::string screen_toml_text(std::string_view text, const std::string& file);
 
 /// Parses `file` and, when its root has `include = "BASE"` (a path relative to `file`), the base
